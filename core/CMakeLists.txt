@@ -1,0 +1,21 @@
+add_library(eigenquad_core STATIC
+  src/result.cpp
+  src/mesh_io.cpp
+  src/mesh_report.cpp
+  src/generate.cpp
+  src/operators.cpp
+  src/eigenbasis.cpp
+)
+target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                          PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(eigenquad_core PUBLIC eq_thirdparty)
+target_compile_options(eigenquad_core PRIVATE
+  $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter>)
+
+if(NOT EMSCRIPTEN)
+  find_package(CLI11 2.1 REQUIRED)
+  add_executable(eigenquad cli/main.cpp)
+  target_link_libraries(eigenquad PRIVATE eigenquad_core CLI11::CLI11)
+  # build/native/eigenquad, the path the README names
+  set_target_properties(eigenquad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
+endif()

@@ -1,0 +1,253 @@
+// eigenquad: the command-line face of the library. Thin by design: parse flags, call the
+// core, print. Every failure prints "eigenquad: error: <sentence>" on stderr and exits with
+// eigenquad::exitCode(code) (10 + the error code, see result.hpp); CLI11 usage errors exit
+// with CLI11's own codes (100+).
+#include <CLI/CLI.hpp>
+#include <chrono>
+#include <cstdio>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "eigenquad/eigenbasis.hpp"
+#include "eigenquad/mesh_io.hpp"
+#include "eigenquad/mesh_report.hpp"
+#include "eigenquad/operators.hpp"
+
+namespace eq = eigenquad;
+
+namespace {
+
+int fail(const eq::Error& e) {
+  std::cerr << "eigenquad: error: " << e.message << " [" << eq::errorCodeName(e.code) << "]\n";
+  return eq::exitCode(e.code);
+}
+
+std::string yesNo(bool b) { return b ? "yes" : "no"; }
+
+void printReport(const std::string& path, const eq::ReadInfo& info, const eq::MeshReport& r) {
+  std::printf("%s (%s)\n", path.c_str(), eq::formatName(info.format));
+  std::printf("  vertices              %zu\n", r.vertices);
+  std::printf("  faces                 %zu", r.faces);
+  if (info.polygonsTriangulated > 0)
+    std::printf("  (from %zu polygons, %zu fan-triangulated)", info.polygonsRead, info.polygonsTriangulated);
+  std::printf("\n  edges                 %zu\n", r.edges);
+  std::printf("  components            %zu\n", r.components);
+  std::printf("  boundary loops        %zu (%zu edges)\n", r.boundaryLoops, r.boundaryEdges);
+  std::printf("  Euler characteristic  %ld\n", r.eulerCharacteristic);
+  std::printf("  genus                 %ld%s\n", r.genus, r.orientable ? "" : " (non-orientable)");
+  std::printf("  closed                %s\n", yesNo(r.closed()).c_str());
+  std::printf("  manifold              %s (%zu non-manifold edges, %zu non-manifold vertices)\n", yesNo(r.manifold()).c_str(),
+              r.nonManifoldEdges, r.nonManifoldVertices);
+  std::printf("  oriented              %s (%zu inconsistent edges)\n", yesNo(r.oriented).c_str(), r.inconsistentEdges);
+  std::printf("  degenerate faces      %zu\n", r.degenerateFaces);
+  std::printf("  duplicate faces       %zu\n", r.duplicateFaces);
+  std::printf("  unreferenced vertices %zu\n", r.unreferencedVertices);
+  if (info.verticesWelded > 0) std::printf("  welded STL corners    %zu\n", info.verticesWelded);
+  std::printf("  bounding box          [%g %g %g] - [%g %g %g], diagonal %g\n", r.bboxMin[0], r.bboxMin[1], r.bboxMin[2],
+              r.bboxMax[0], r.bboxMax[1], r.bboxMax[2], r.bboxDiagonal);
+  std::printf("  surface area          %g\n", r.surfaceArea);
+  if (r.components > 1 && r.components <= 64) {
+    std::printf("  per component (vertices faces boundary-loops genus):\n");
+    for (std::size_t c = 0; c < r.perComponent.size(); ++c) {
+      const auto& pc = r.perComponent[c];
+      std::printf("    %3zu: %zu %zu %zu %ld\n", c, pc.vertices, pc.faces, pc.boundaryLoops, pc.genus);
+    }
+  }
+}
+
+int runInfo(const std::string& path, bool json) {
+  auto read = eq::readMeshFile(path);
+  if (!read) return fail(read.error());
+  auto report = eq::analyzeMesh(read->mesh);
+  if (!report) return fail(report.error());
+  if (json) {
+    auto j = nlohmann::ordered_json::parse(eq::reportToJson(*report));
+    j["file"] = path;
+    j["format"] = eq::formatName(read->info.format);
+    j["read"] = {{"polygons_read", read->info.polygonsRead},
+                 {"polygons_triangulated", read->info.polygonsTriangulated},
+                 {"vertices_welded", read->info.verticesWelded}};
+    std::cout << j.dump(2) << "\n";
+  } else {
+    printReport(path, read->info, *report);
+  }
+  return 0;
+}
+
+int runConvert(const std::string& in, const std::string& out, bool plyAscii) {
+  auto read = eq::readMeshFile(in);
+  if (!read) return fail(read.error());
+  eq::WriteOptions options;
+  options.plyEncoding = plyAscii ? eq::PlyEncoding::Ascii : eq::PlyEncoding::BinaryLittleEndian;
+  if (auto st = eq::writeMeshFile(read->mesh, out, options); !st) return fail(st.error());
+  std::cerr << "wrote " << out << ": " << read->mesh.vertexCount() << " vertices, " << read->mesh.faceCount() << " faces\n";
+  return 0;
+}
+
+
+struct EigsArgs {
+  std::string mesh;
+  int k = 20;
+  std::string laplacian = "cotan";
+  int band = -1;
+  int bandWidth = 12;
+  double tolerance = 1e-10;
+  std::string jsonOut;
+  int field = -1;
+  std::string fieldOut;
+  bool quiet = false;
+};
+
+double secondsSince(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+// Writes text to a temporary file and renames it over path (no half-written outputs).
+eq::Status writeTextFile(const std::string& path, const std::string& text) {
+  const std::string tmp = path + ".tmp";
+  {
+    std::ofstream out(tmp, std::ios::binary);
+    if (!out || !(out << text) || !out.flush()) {
+      std::remove(tmp.c_str());
+      return eq::Status{eq::ErrorCode::Io, "cannot write " + path};
+    }
+  }
+  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
+    std::remove(tmp.c_str());
+    return eq::Status{eq::ErrorCode::Io, "cannot write " + path};
+  }
+  return eq::Status::success();
+}
+
+int runEigs(const EigsArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto kind = eq::parseLaplacianKind(a.laplacian);
+  if (!kind) return fail(kind.error());
+  auto read = eq::readMeshFile(a.mesh);
+  if (!read) return fail(read.error());
+  const double readSeconds = secondsSince(t0);
+  const auto t1 = std::chrono::steady_clock::now();
+  auto op = eq::buildOperators(read->mesh, *kind);
+  if (!op) return fail(op.error());
+  const double assemblySeconds = secondsSince(t1);
+
+  eq::EigenOptions o;
+  o.k = a.k;
+  o.band = a.band;
+  o.bandWidth = a.bandWidth;
+  o.tolerance = a.tolerance;
+  double lastPrint = -1;
+  if (!a.quiet) {
+    o.progress = [&](const eq::SolverProgress& p) {
+      if (p.seconds - lastPrint >= 0.5 || std::string(p.phase) != "iterations") {
+        std::fprintf(stderr, "eigs: %-13s %6ld solves  %7.2f s\n", p.phase, p.operations, p.seconds);
+        lastPrint = p.seconds;
+      }
+      return true;
+    };
+  }
+  auto basis = eq::computeEigenbasis(*op, o);
+  if (!basis) return fail(basis.error());
+  const eq::Eigenbasis& b = *basis;
+
+  if (a.field >= 0 || !a.fieldOut.empty()) {
+    if (a.field < 0 || a.fieldOut.empty()) return fail({eq::ErrorCode::InvalidArgument, "--field and --field-out go together"});
+    const int c = b.column(a.field);
+    if (c < 0)
+      return fail({eq::ErrorCode::InvalidArgument, "eigenfield " + std::to_string(a.field) + " is not among the computed indices " +
+                                                       std::to_string(b.firstIndex) + ".." + std::to_string(b.firstIndex + b.count() - 1) +
+                                                       "; use --k " + std::to_string(a.field + 1) + " or --band " + std::to_string(a.field)});
+    std::string text;
+    text.reserve(static_cast<std::size_t>(b.vectors.rows()) * 25);
+    char buf[40];
+    for (Eigen::Index i = 0; i < b.vectors.rows(); ++i) {
+      std::snprintf(buf, sizeof buf, "%.17g\n", b.vectors(i, c));
+      text += buf;
+    }
+    if (auto st = writeTextFile(a.fieldOut, text); !st) return fail(st.error());
+  }
+
+  nlohmann::ordered_json j;
+  j["mesh"] = a.mesh;
+  j["vertices"] = read->mesh.vertexCount();
+  j["first_index"] = b.firstIndex;
+  j["eigenvalues"] = std::vector<double>(b.values.data(), b.values.data() + b.count());
+  j["residuals"] = std::vector<double>(b.residuals.data(), b.residuals.data() + b.count());
+  j["max_residual"] = b.maxResidual;
+  j["timings"] = {{"read", readSeconds},
+                  {"assembly", assemblySeconds},
+                  {"factorization", b.timings.factorization},
+                  {"iterations", b.timings.iterations},
+                  {"residuals", b.timings.residuals},
+                  {"total", assemblySeconds + b.timings.total}};
+  j["settings"] = {{"laplacian", eq::laplacianName(*kind)},
+                   {"mode", a.band >= 0 ? "band" : "full"},
+                   {"k", a.band >= 0 ? b.count() : a.k},
+                   {"band", a.band},
+                   {"band_width", a.bandWidth},
+                   {"tolerance", a.tolerance},
+                   {"shift", b.shift},
+                   {"ncv", b.ncv},
+                   {"dense", b.dense}};
+  j["solver"] = {{"factorizations", b.factorizations}, {"restarts", b.iterations}, {"operations", b.operations}};
+  j["operator"] = {{"area", op->area},
+                   {"edges", op->edges},
+                   {"negative_weights_before", op->negativeWeightsBefore},
+                   {"negative_weights_after", op->negativeWeightsAfter},
+                   {"flips", op->flips}};
+  if (!a.jsonOut.empty()) {
+    if (auto st = writeTextFile(a.jsonOut, j.dump(2) + "\n"); !st) return fail(st.error());
+  }
+  if (!a.quiet || a.jsonOut.empty()) {
+    std::printf("%s: %zu vertices, %s Laplacian, %s\n", a.mesh.c_str(), read->mesh.vertexCount(), eq::laplacianName(*kind),
+                a.band >= 0 ? ("band around " + std::to_string(a.band)).c_str() : ("k = " + std::to_string(a.k)).c_str());
+    for (int i = 0; i < b.count(); ++i)
+      std::printf("  %4d  %.12g  (residual %.1e)\n", b.firstIndex + i, b.values[i], b.residuals[i]);
+    std::printf("max residual %.2e; assembly %.3f s, factorization %.3f s, iterations %.3f s, total %.3f s\n", b.maxResidual,
+                assemblySeconds, b.timings.factorization, b.timings.iterations, assemblySeconds + b.timings.total);
+  }
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"eigenquad: spectral surface quadrangulation (Dong et al. 2006)", "eigenquad"};
+  app.require_subcommand(1);
+  app.set_version_flag("--version", "eigenquad 0.1.0");
+
+  std::string infoPath;
+  bool infoJson = false;
+  auto* info = app.add_subcommand("info", "Read a mesh (OBJ, OFF, PLY, STL) and print its report");
+  info->add_option("MESH", infoPath, "mesh file")->required();
+  info->add_flag("--json", infoJson, "print the report as JSON");
+
+  std::string convIn, convOut;
+  bool plyAscii = false;
+  auto* convert = app.add_subcommand("convert", "Convert a mesh between formats (by extension: .obj .off .ply)");
+  convert->add_option("IN", convIn, "input mesh (OBJ, OFF, PLY, STL)")->required();
+  convert->add_option("OUT", convOut, "output mesh (OBJ, OFF, PLY)")->required();
+  convert->add_flag("--ply-ascii", plyAscii, "write PLY as ASCII instead of binary little endian");
+
+  EigsArgs eigs;
+  auto* eigsCmd = app.add_subcommand("eigs", "Laplacian eigenpairs (eigenfields) of a mesh: L x = lambda M x");
+  eigsCmd->add_option("MESH", eigs.mesh, "mesh file")->required();
+  eigsCmd->add_option("--k", eigs.k, "number of eigenpairs, indices 0..k-1 (index 0 is the constant)")->capture_default_str();
+  eigsCmd->add_option("--laplacian", eigs.laplacian, "cotan | intrinsic (intrinsic Delaunay) | plain (M = I) | graph")
+      ->capture_default_str();
+  eigsCmd->add_option("--band", eigs.band, "band mode: only the eigenpairs around index J")->type_name("J");
+  eigsCmd->add_option("--band-width", eigs.bandWidth, "band mode: eigenpairs per window")->capture_default_str();
+  eigsCmd->add_option("--tolerance", eigs.tolerance, "Lanczos convergence tolerance")->capture_default_str();
+  eigsCmd->add_option("--json", eigs.jsonOut, "write eigenvalues, residuals, timings and settings as JSON")->type_name("OUT");
+  eigsCmd->add_option("--field", eigs.field, "eigenfield index to write with --field-out")->type_name("J");
+  eigsCmd->add_option("--field-out", eigs.fieldOut, "write eigenfield J, one value per vertex (17 digits)")->type_name("F.txt");
+  eigsCmd->add_flag("--quiet", eigs.quiet, "no progress on stderr (and no table when --json is given)");
+
+  CLI11_PARSE(app, argc, argv);
+  if (*eigsCmd) return runEigs(eigs);
+  if (*info) return runInfo(infoPath, infoJson);
+  if (*convert) return runConvert(convIn, convOut, plyAscii);
+  return 0;
+}

@@ -1,0 +1,79 @@
+// eigenquad/eigenbasis.hpp: the low-frequency eigenpairs ("eigenfields") of L x = lambda M x
+// (paper Sec. 4.1).
+//
+// Full mode computes indices 0 .. k-1: shift-invert Lanczos (Spectra SymGEigsShiftSolver)
+// with one sparse LDLT factorization of L - sigma M, sigma slightly below 0, so the constant
+// vector (lambda = 0) comes first and every eigenvalue is transformed to a well separated
+// 1 / (lambda - sigma). Band mode computes a few eigenpairs around index j only: sigma is put
+// at Weyl's estimate lambda_j ~ 4 pi j / area, the eigenvalues below sigma are counted exactly
+// by the inertia of the LDLT factor (Sylvester's law), and sigma moves until index j is inside
+// the computed window; the result is labelled with true spectrum indices.
+// Small problems (n <= 600) use a dense generalized solver instead.
+//
+// Eigenvectors are M-orthonormal (x_i^T M x_j = delta_ij); each carries its residual
+//   r_i = || L x_i - lambda_i M x_i ||_2 / (||L||_1 ||x_i||_2)   (scale invariant).
+// Errors: k < 1 or k >= n (InvalidArgument), a disconnected operator (Unsupported, naming the
+// components' sizes), a failed factorization or no convergence (NumericalFailure),
+// cancellation by the progress callback (Cancelled). Never a partial result.
+// Cost: one factorization (nnz fill ~ n log n for these meshes) + O(iterations * ncv * n).
+#pragma once
+
+#include <Eigen/Core>
+#include <functional>
+#include <string>
+
+#include "eigenquad/operators.hpp"
+#include "eigenquad/result.hpp"
+
+namespace eigenquad {
+
+struct SolverProgress {
+  const char* phase;  // "factorization", "iterations", "residuals"
+  long operations;    // triangular solves so far (iterations phase)
+  double seconds;     // since the solve started
+};
+
+// Return false to cancel; the solve then ends with ErrorCode::Cancelled.
+using ProgressCallback = std::function<bool(const SolverProgress&)>;
+
+struct EigenOptions {
+  int k = 20;               // full mode: eigenpairs 0 .. k-1
+  int band = -1;            // >= 0: band mode around this index (k is then ignored)
+  int bandWidth = 12;       // band mode: eigenpairs computed per window (grown for clusters)
+  double tolerance = 1e-10; // Spectra's relative tolerance on Ritz values
+  int maxIterations = 1000; // Lanczos restarts
+  ProgressCallback progress;
+};
+
+struct EigenTimings {
+  double factorization = 0;  // seconds, all factorizations
+  double iterations = 0;     // Lanczos (or dense solve)
+  double residuals = 0;
+  double total = 0;
+};
+
+struct Eigenbasis {
+  Eigen::VectorXd values;     // ascending
+  Eigen::MatrixXd vectors;    // #V by values.size(), M-orthonormal columns
+  Eigen::VectorXd residuals;  // per pair, see above
+  int firstIndex = 0;         // spectrum index of column 0 (0 in full mode)
+  double maxResidual = 0;
+  double shift = 0;           // the (last) sigma used
+  int factorizations = 0;
+  long iterations = 0;        // Lanczos restarts (sum over windows)
+  long operations = 0;        // triangular solves (sum over windows)
+  int ncv = 0;                // Krylov subspace size (last window)
+  bool dense = false;         // solved by the dense path
+  EigenTimings timings;
+
+  int count() const { return static_cast<int>(values.size()); }
+  // Column of spectrum index j, or -1 if j is not in this basis.
+  int column(int j) const { return j >= firstIndex && j < firstIndex + count() ? j - firstIndex : -1; }
+};
+
+Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& options);
+
+// Weyl's law for a surface: lambda_j ~ 4 pi j / area.
+inline double weylEstimate(int j, double area) { return 4.0 * 3.14159265358979323846 * j / area; }
+
+}  // namespace eigenquad

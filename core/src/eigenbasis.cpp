@@ -1,0 +1,390 @@
+// The Eigen/Spectra templates of the project live in this one translation unit: under em++
+// it is the slow file to compile (see shared/TOOLCHAIN.md), so nothing else includes them.
+#include "eigenquad/eigenbasis.hpp"
+
+#include <Eigen/Dense>
+#include <Eigen/SparseCholesky>
+#include <Spectra/SymGEigsShiftSolver.h>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+#include <vector>
+
+#include "detail/union_find.hpp"
+
+namespace eigenquad {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using SpMat = Eigen::SparseMatrix<double>;
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// Thrown inside the Spectra iteration when the callback cancels; caught in computeEigenbasis
+// and never seen by callers.
+struct CancelSignal {};
+
+// (L - sigma M)^{-1} x by a sparse LDLT, factored by us (Spectra's set_shift is a no-op), with
+// the pattern analysed once so a moved shift costs one numeric factorization.
+class ShiftInvertLdlt {
+ public:
+  using Scalar = double;
+
+  ShiftInvertLdlt(const SpMat& L, const Eigen::VectorXd& mass, const ProgressCallback& progress, Clock::time_point start)
+      : L_(L), mass_(mass), progress_(progress), start_(start) {}
+
+  Status factor(double sigma) {
+    SpMat A = L_;
+    for (Eigen::Index i = 0; i < A.rows(); ++i) A.coeffRef(i, i) -= sigma * mass_[i];
+    if (!analysed_) {
+      ldlt_.analyzePattern(A);
+      analysed_ = true;
+    }
+    ldlt_.factorize(A);
+    if (ldlt_.info() != Eigen::Success)
+      return Status{ErrorCode::NumericalFailure, "the sparse LDLT factorization of L - sigma M failed (sigma = " + std::to_string(sigma) + ")"};
+    const Eigen::VectorXd& D = ldlt_.vectorD();
+    if (!D.allFinite()) return Status{ErrorCode::NumericalFailure, "the LDLT factor of L - sigma M has non-finite pivots"};
+    negatives_ = 0;
+    double maxAbs = D.cwiseAbs().maxCoeff();
+    for (Eigen::Index i = 0; i < D.size(); ++i) {
+      if (D[i] < 0) ++negatives_;
+      if (std::abs(D[i]) <= 1e-15 * maxAbs) return Status{ErrorCode::NumericalFailure, "L - sigma M is singular at this shift"};
+    }
+    sigma_ = sigma;
+    return Status::success();
+  }
+
+  Eigen::Index rows() const { return L_.rows(); }
+  Eigen::Index cols() const { return L_.cols(); }
+  void set_shift(const Scalar&) {}  // factor() already did it
+
+  void perform_op(const Scalar* x_in, Scalar* y_out) const {
+    Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
+    Eigen::Map<Eigen::VectorXd> y(y_out, rows());
+    y = ldlt_.solve(x);
+    ++operations_;
+    if (progress_ && operations_ % 8 == 0 && !progress_({"iterations", operations_, since(start_)})) throw CancelSignal{};
+  }
+
+  long negatives() const { return negatives_; }  // eigenvalues below sigma (Sylvester's law of inertia)
+  long operations() const { return operations_; }
+  double sigma() const { return sigma_; }
+
+ private:
+  const SpMat& L_;
+  const Eigen::VectorXd& mass_;
+  const ProgressCallback& progress_;
+  Clock::time_point start_;
+  Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
+  bool analysed_ = false;
+  long negatives_ = 0;
+  double sigma_ = 0;
+  mutable long operations_ = 0;
+};
+
+// y = M x for the lumped (diagonal) mass matrix.
+class DiagonalProduct {
+ public:
+  using Scalar = double;
+  explicit DiagonalProduct(const Eigen::VectorXd& d) : d_(d) {}
+  Eigen::Index rows() const { return d_.size(); }
+  Eigen::Index cols() const { return d_.size(); }
+  void perform_op(const Scalar* x_in, Scalar* y_out) const {
+    Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
+    Eigen::Map<Eigen::VectorXd>(y_out, rows()) = d_.cwiseProduct(x);
+  }
+
+ private:
+  const Eigen::VectorXd& d_;
+};
+
+// Component sizes of the graph of L's off-diagonal entries.
+std::vector<std::size_t> componentSizes(const SpMat& L) {
+  detail::UnionFind uf(static_cast<std::size_t>(L.rows()));
+  for (Eigen::Index c = 0; c < L.outerSize(); ++c)
+    for (SpMat::InnerIterator it(L, c); it; ++it)
+      if (it.row() != it.col()) uf.unite(static_cast<std::size_t>(it.row()), static_cast<std::size_t>(c));
+  std::vector<std::size_t> sizeOfRoot(static_cast<std::size_t>(L.rows()), 0);
+  for (Eigen::Index i = 0; i < L.rows(); ++i) ++sizeOfRoot[uf.find(static_cast<std::size_t>(i))];
+  std::vector<std::size_t> sizes;
+  for (std::size_t s : sizeOfRoot)
+    if (s > 0) sizes.push_back(s);
+  return sizes;
+}
+
+struct Window {
+  Eigen::VectorXd values;
+  Eigen::MatrixXd vectors;
+  long iterations = 0;
+  int ncv = 0;
+};
+
+// The nev eigenpairs nearest the current factorization's shift, ascending.
+Result<Window> lanczosWindow(ShiftInvertLdlt& op, DiagonalProduct& bop, int nev, unsigned seed, const EigenOptions& o) {
+  const auto n = static_cast<int>(op.rows());
+  Window w;
+  w.ncv = std::min(n, std::max(2 * nev + 1, nev + 20));
+  Spectra::SymGEigsShiftSolver<ShiftInvertLdlt, DiagonalProduct, Spectra::GEigsMode::ShiftInvert> solver(op, bop, nev, w.ncv,
+                                                                                                         op.sigma());
+  // A seeded pseudo-random start (deterministic; a retry uses another seed).
+  Eigen::VectorXd start(n);
+  std::uint64_t state = 0x9E3779B97F4A7C15ull * (seed + 1);
+  for (int i = 0; i < n; ++i) {
+    state ^= state << 13;
+    state ^= state >> 7;
+    state ^= state << 17;
+    start[i] = static_cast<double>(state >> 11) / 9007199254740992.0 - 0.5;
+  }
+  solver.init(start.data());
+  solver.compute(Spectra::SortRule::LargestMagn, o.maxIterations, o.tolerance, Spectra::SortRule::SmallestAlge);
+  if (solver.info() != Spectra::CompInfo::Successful)
+    return Error{ErrorCode::NumericalFailure, "the Lanczos iteration did not converge in " + std::to_string(o.maxIterations) +
+                                                  " restarts (k = " + std::to_string(nev) + ", tolerance " + std::to_string(o.tolerance) + ")"};
+  w.values = solver.eigenvalues();
+  w.vectors = solver.eigenvectors();
+  w.iterations = solver.num_iterations();
+  // SmallestAlge already gives ascending order; keep it explicit in case of ties.
+  std::vector<int> order(w.values.size());
+  for (int i = 0; i < w.values.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](int a, int b) { return w.values[a] < w.values[b]; });
+  Window sorted = w;
+  for (int i = 0; i < static_cast<int>(order.size()); ++i) {
+    sorted.values[i] = w.values[order[i]];
+    sorted.vectors.col(i) = w.vectors.col(order[i]);
+  }
+  return sorted;
+}
+
+void computeResiduals(const Operators& op, Eigenbasis& b) {
+  const Eigen::Index n = op.L.rows();
+  double normL = 0;
+  for (Eigen::Index c = 0; c < op.L.outerSize(); ++c) {
+    double s = 0;
+    for (SpMat::InnerIterator it(op.L, c); it; ++it) s += std::abs(it.value());
+    normL = std::max(normL, s);
+  }
+  normL = std::max(normL, 1e-300);
+  b.residuals.resize(b.count());
+  b.maxResidual = 0;
+  for (int i = 0; i < b.count(); ++i) {
+    const Eigen::VectorXd x = b.vectors.col(i);
+    const Eigen::VectorXd r = op.L * x - b.values[i] * op.mass.cwiseProduct(x);
+    b.residuals[i] = r.norm() / (normL * std::max(x.norm(), 1e-300));
+    b.maxResidual = std::max(b.maxResidual, b.residuals[i]);
+  }
+  (void)n;
+}
+
+// Signs fixed so results are deterministic: the entry of largest magnitude is positive.
+void normalizeSigns(Eigenbasis& b) {
+  for (int i = 0; i < b.count(); ++i) {
+    Eigen::Index at = 0;
+    b.vectors.col(i).cwiseAbs().maxCoeff(&at);
+    if (b.vectors(at, i) < 0) b.vectors.col(i) *= -1.0;
+  }
+}
+
+Result<Eigenbasis> solveDense(const Operators& op, int first, int count) {
+  const Eigen::MatrixXd A = Eigen::MatrixXd(op.L);
+  const Eigen::MatrixXd B = op.mass.asDiagonal();
+  Eigen::GeneralizedSelfAdjointEigenSolver<Eigen::MatrixXd> es(A, B);
+  if (es.info() != Eigen::Success) return Error{ErrorCode::NumericalFailure, "the dense generalized eigensolver failed"};
+  Eigenbasis b;
+  b.dense = true;
+  b.firstIndex = first;
+  b.values = es.eigenvalues().segment(first, count);
+  b.vectors = es.eigenvectors().middleCols(first, count);
+  return b;
+}
+
+constexpr int kDenseLimit = 600;
+
+}  // namespace
+
+Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o) {
+  const auto start = Clock::now();
+  const auto n = static_cast<int>(op.L.rows());
+  if (n == 0) return Error{ErrorCode::Empty, "the operator is empty (no vertices)"};
+  if (op.mass.size() != n || op.L.cols() != n) return Error{ErrorCode::InvalidArgument, "L and M have different sizes"};
+  if (!(op.mass.array() > 0).all()) return Error{ErrorCode::NumericalFailure, "the mass matrix has a zero or negative entry"};
+  const bool band = o.band >= 0;
+  if (!band && o.k < 1) return Error{ErrorCode::InvalidArgument, "k must be at least 1, got " + std::to_string(o.k)};
+  if (!band && o.k >= n)
+    return Error{ErrorCode::InvalidArgument, "k = " + std::to_string(o.k) + " eigenpairs asked of a mesh with " + std::to_string(n) +
+                                                 " vertices; k must be below the vertex count"};
+  if (band && o.band >= n)
+    return Error{ErrorCode::InvalidArgument, "eigenfield index " + std::to_string(o.band) + " does not exist: the mesh has " +
+                                                 std::to_string(n) + " vertices (indices 0.." + std::to_string(n - 1) + ")"};
+  if (band && o.bandWidth < 1) return Error{ErrorCode::InvalidArgument, "band width must be at least 1"};
+  if (!(o.tolerance > 0) || o.maxIterations < 1) return Error{ErrorCode::InvalidArgument, "tolerance must be > 0 and iterations >= 1"};
+
+  const auto sizes = componentSizes(op.L);
+  if (sizes.size() > 1) {
+    std::ostringstream s;
+    s << "the mesh has " << sizes.size() << " connected components (vertex counts:";
+    for (std::size_t i = 0; i < sizes.size() && i < 8; ++i) s << " " << sizes[i];
+    if (sizes.size() > 8) s << " ...";
+    s << "); each component has its own zero eigenvalue, so solve them one at a time";
+    return Error{ErrorCode::Unsupported, s.str()};
+  }
+
+  Eigenbasis b;
+  if (n <= kDenseLimit) {
+    const auto t0 = Clock::now();
+    const int first = band ? std::max(0, o.band - o.bandWidth / 2) : 0;
+    const int count = band ? std::min(o.bandWidth, n - first) : o.k;
+    auto dense = solveDense(op, first, count);
+    if (!dense) return dense.error();
+    b = std::move(dense.value());
+    b.timings.iterations = since(t0);
+  } else {
+    ShiftInvertLdlt shiftOp(op.L, op.mass, o.progress, start);
+    DiagonalProduct massOp(op.mass);
+    const double scale = op.L.diagonal().sum() / op.mass.sum();  // a typical eigenvalue magnitude
+    auto factorAt = [&](double sigma) -> Status {
+      if (o.progress && !o.progress({"factorization", shiftOp.operations(), since(start)})) return Status{ErrorCode::Cancelled, "cancelled"};
+      const auto t0 = Clock::now();
+      Status st = shiftOp.factor(sigma);
+      if (!st) st = shiftOp.factor(sigma + 1e-7 * scale);  // an exactly singular shift: nudge once
+      b.timings.factorization += since(t0);
+      ++b.factorizations;
+      return st;
+    };
+    // Lanczos finds one vector per distinct eigenvalue in exact arithmetic, so copies of an
+    // exactly multiple eigenvalue (symmetric meshes) can be missed. Every window is therefore
+    // checked by Sylvester's law of inertia: the LDLT of L - s M at a shift s in a gap of the
+    // computed values must count exactly the computed values below s. A failed check retries
+    // with a wider window and another start vector.
+    auto verifyBelow = [&](double s, long expected) -> Result<bool> {
+      if (auto st = factorAt(s); !st) return st.error();
+      return shiftOp.negatives() == expected;
+    };
+    // Index of the last value of the cluster that contains v[i] (relative gap below 1e-8).
+    auto clusterEnd = [](const Eigen::VectorXd& v, int i) {
+      while (i + 1 < v.size() && v[i + 1] - v[i] <= 1e-8 * std::max(std::abs(v[i]), std::abs(v[i + 1]))) ++i;
+      return i;
+    };
+    auto clusterStart = [](const Eigen::VectorXd& v, int i) {
+      while (i > 0 && v[i] - v[i - 1] <= 1e-8 * std::max(std::abs(v[i]), std::abs(v[i - 1]))) --i;
+      return i;
+    };
+    try {
+      if (!band) {
+        int extra = std::max(3, o.k / 5);
+        bool verified = false;
+        for (int attempt = 0; attempt < 4 && !verified; ++attempt, extra *= 2) {
+          const int nev = std::min(n - 1, o.k + extra);
+          const double sigma0 = -1e-8 * scale;
+          if (auto st = factorAt(sigma0); !st) return st.error();
+          const auto t0 = Clock::now();
+          auto w = lanczosWindow(shiftOp, massOp, nev, attempt, o);
+          b.timings.iterations += since(t0);
+          if (!w) return w.error();
+          b.iterations += w->iterations;
+          b.ncv = w->ncv;
+          const Eigen::VectorXd& v = w->values;
+          const int end = clusterEnd(v, o.k - 1);
+          if (end + 1 >= v.size()) {
+            if (nev == n - 1) {  // the window is as wide as it can be: accept without a gap
+              verified = true;
+            } else {
+              continue;
+            }
+          } else {
+            auto ok = verifyBelow(0.5 * (v[end] + v[end + 1]), end + 1);
+            if (!ok) return ok.error();
+            verified = *ok;
+          }
+          if (verified) {
+            b.values = v.head(o.k);
+            b.vectors = w->vectors.leftCols(o.k);
+            b.firstIndex = 0;
+          }
+        }
+        if (!verified)
+          return Error{ErrorCode::NumericalFailure, "the eigensolver kept missing eigenvalues below index " + std::to_string(o.k) +
+                                                        " (checked by the inertia of L - sigma M)"};
+      } else {
+        const double area = op.identityMass ? static_cast<double>(n) : op.mass.sum();
+        double sigma = o.band == 0 ? -1e-8 * scale : weylEstimate(o.band, area);
+        int width = std::min(o.bandWidth, n - 1);
+        bool found = false;
+        unsigned seed = 0;
+        for (int attempt = 0; attempt < 16 && !found; ++attempt) {
+          if (auto st = factorAt(sigma); !st) return st.error();
+          const long below = shiftOp.negatives();
+          const auto t0 = Clock::now();
+          auto w = lanczosWindow(shiftOp, massOp, width, seed, o);
+          b.timings.iterations += since(t0);
+          if (!w) return w.error();
+          b.iterations += w->iterations;
+          b.ncv = w->ncv;
+          const Eigen::VectorXd& v = w->values;
+          long computedBelow = 0;
+          for (int i = 0; i < v.size(); ++i)
+            if (v[i] < sigma) ++computedBelow;
+          const long first = below - computedBelow;
+          const long last = first + v.size() - 1;
+          if (o.band < first || o.band > last) {
+            // Move sigma by the index distance, using the window's mean eigenvalue spacing.
+            const double spacing = v.size() > 1 ? (v[v.size() - 1] - v[0]) / (v.size() - 1) : scale * 1e-3;
+            const double target = o.band < first ? v[0] - (first - o.band) * spacing : v[v.size() - 1] + (o.band - last) * spacing;
+            sigma = std::max(target, -1e-8 * scale);
+            continue;
+          }
+          // The labels are exact if nothing was missed between sigma and lambda_j's cluster:
+          // check at the gap on the far side of that cluster. A cluster that reaches the
+          // window's edge may continue outside it: widen.
+          const int c = static_cast<int>(o.band - first);
+          const int lo = clusterStart(v, c), hi = clusterEnd(v, c);
+          const bool above = v[c] >= sigma;
+          const bool atEdge = above ? hi + 1 >= v.size() && last < n - 1 : lo == 0 && first > 0;
+          if (atEdge) {
+            width = std::min(2 * width, n - 1);
+            continue;
+          }
+          bool ok = true;
+          if (above && hi + 1 < v.size()) {
+            auto r = verifyBelow(0.5 * (v[hi] + v[hi + 1]), first + hi + 1);
+            if (!r) return r.error();
+            ok = *r;
+          } else if (!above && lo > 0) {
+            auto r = verifyBelow(0.5 * (v[lo - 1] + v[lo]), first + lo);
+            if (!r) return r.error();
+            ok = *r;
+          }
+          if (!ok) {  // a copy was missed: more room, another start
+            width = std::min(2 * width, n - 1);
+            ++seed;
+            continue;
+          }
+          b.values = v;
+          b.vectors = w->vectors;
+          b.firstIndex = static_cast<int>(first);
+          b.shift = sigma;
+          found = true;
+        }
+        if (!found)
+          return Error{ErrorCode::NumericalFailure, "band mode could not bracket eigenvalue index " + std::to_string(o.band)};
+      }
+    } catch (const CancelSignal&) {
+      return Error{ErrorCode::Cancelled, "the eigensolve was cancelled"};
+    }
+    b.operations = shiftOp.operations();
+    if (!band) b.shift = -1e-8 * scale;
+  }
+
+  const auto t0 = Clock::now();
+  normalizeSigns(b);
+  computeResiduals(op, b);
+  b.timings.residuals = since(t0);
+  if (!b.values.allFinite() || !b.vectors.allFinite())
+    return Error{ErrorCode::NumericalFailure, "the eigensolver produced non-finite values"};
+  b.timings.total = since(start);
+  return b;
+}
+
+}  // namespace eigenquad

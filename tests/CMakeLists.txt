@@ -1,0 +1,48 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+set(EQ_SHARED_MESHES "${CMAKE_SOURCE_DIR}/../shared/meshes" CACHE PATH
+    "Folder of real meshes for regression tests (tests skip when it is absent)")
+
+add_executable(eigenquad_tests
+  core/test_mesh_io.cpp
+  core/test_mesh_report.cpp
+  core/test_shared_meshes.cpp
+  core/test_eigenbasis.cpp
+)
+target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
+target_compile_definitions(eigenquad_tests PRIVATE
+  EQ_SHARED_MESHES="${EQ_SHARED_MESHES}" EQ_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+gtest_discover_tests(eigenquad_tests DISCOVERY_TIMEOUT 60)
+
+# CLI contract: exit status and message for good and bad files.
+set(EQ_CHECK ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_cli.cmake)
+function(eq_cli_test name expected_exit expected_text)
+  add_test(NAME cli.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:eigenquad> -DEXPECT_EXIT=${expected_exit}
+                   "-DEXPECT_TEXT=${expected_text}" "-DARGS=${ARGN}" -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                   -P ${EQ_CHECK})
+endfunction()
+set(D ${CMAKE_CURRENT_SOURCE_DIR}/data)
+eq_cli_test(help 0 "info" --help)
+eq_cli_test(info_help 0 "--json" info --help)
+eq_cli_test(convert_help 0 "--ply-ascii" convert --help)
+eq_cli_test(info_json 0 "\"genus\": 1" info --json ${D}/torus.obj)
+eq_cli_test(info_text 0 "genus                 1" info ${D}/torus.obj)
+eq_cli_test(missing_file 11 "cannot open" info ${D}/does-not-exist.off)
+eq_cli_test(unknown_format 12 "format" info ${D}/garbage.bin)
+eq_cli_test(empty_file 13 "empty" info ${D}/empty.off)
+eq_cli_test(truncated 14 "truncated" info ${D}/truncated.off)
+eq_cli_test(huge_count 16 "2000000000" info ${D}/huge_count.off)
+eq_cli_test(nan_coordinate 18 "line 3" info ${D}/nan.obj)
+eq_cli_test(index_out_of_range 19 "vertex" info ${D}/bad_index.off)
+eq_cli_test(convert_obj_to_ply 0 "wrote" convert ${D}/torus.obj ${CMAKE_CURRENT_BINARY_DIR}/torus_out.ply)
+eq_cli_test(convert_bad_target 12 "format" convert ${D}/torus.obj ${CMAKE_CURRENT_BINARY_DIR}/torus_out.xyz)
+eq_cli_test(no_subcommand 106 "subcommand")
+eq_cli_test(eigs_help 0 "--band" eigs --help)
+eq_cli_test(eigs_torus 0 "max residual" eigs ${D}/torus.obj --k 6 --field 1 --field-out ${CMAKE_CURRENT_BINARY_DIR}/torus_field1.txt --json ${CMAKE_CURRENT_BINARY_DIR}/torus_eigs.json)
+eq_cli_test(eigs_band 0 "band around 5" eigs ${D}/torus.obj --band 5 --band-width 4)
+eq_cli_test(eigs_k_too_large 25 "24 vertices" eigs ${D}/torus.obj --k 100)
+eq_cli_test(eigs_bad_laplacian 25 "unknown Laplacian" eigs ${D}/torus.obj --laplacian foo)
+eq_cli_test(eigs_field_not_computed 25 "--band 9" eigs ${D}/torus.obj --k 4 --field 9 --field-out ${CMAKE_CURRENT_BINARY_DIR}/x.txt)
+eq_cli_test(eigs_nan 18 "line 3" eigs ${D}/nan.obj)

@@ -1,0 +1,12 @@
+# Runs EXE with ARGS (a ;-list), checks the exit status and that stdout+stderr contain EXPECT_TEXT.
+execute_process(COMMAND ${EXE} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err
+                WORKING_DIRECTORY ${WORKDIR} TIMEOUT 60)
+set(all "${out}${err}")
+if(NOT rc STREQUAL "${EXPECT_EXIT}")
+  message(FATAL_ERROR "exit status ${rc}, expected ${EXPECT_EXIT}\n--- output ---\n${all}")
+endif()
+string(FIND "${all}" "${EXPECT_TEXT}" pos)
+if(pos EQUAL -1)
+  message(FATAL_ERROR "output lacks '${EXPECT_TEXT}'\n--- output ---\n${all}")
+endif()
+message(STATUS "ok: exit ${rc}, found '${EXPECT_TEXT}'")

@@ -1,0 +1,273 @@
+// Operators and eigenbasis: analytic checks that can fail (paper Sec. 3.2, 4.1).
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <random>
+
+#include "eigenquad/eigenbasis.hpp"
+#include "eigenquad/generate.hpp"
+#include "eigenquad/operators.hpp"
+
+using namespace eigenquad;
+
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+Operators operatorsOf(const Mesh& m, LaplacianKind kind = LaplacianKind::Cotan) {
+  auto op = buildOperators(m, kind);
+  EXPECT_TRUE(op.ok()) << (op.ok() ? "" : op.error().message);
+  return op.ok() ? std::move(op.value()) : Operators{};
+}
+
+Eigenbasis solve(const Operators& op, int k) {
+  EigenOptions o;
+  o.k = k;
+  auto b = computeEigenbasis(op, o);
+  EXPECT_TRUE(b.ok()) << (b.ok() ? "" : b.error().message);
+  return b.ok() ? std::move(b.value()) : Eigenbasis{};
+}
+
+// Flat torus [0,1)^2 as an N x N periodic grid of right triangles, by edge lengths only.
+Result<Operators> flatTorus(int N, LaplacianKind kind = LaplacianKind::Cotan) {
+  std::vector<int32_t> tri;
+  std::vector<double> len;
+  const double h = 1.0 / N;
+  auto id = [N](int i, int j) { return static_cast<int32_t>(((i + N) % N) * N + (j + N) % N); };
+  for (int i = 0; i < N; ++i)
+    for (int j = 0; j < N; ++j) {
+      // (i,j) (i+1,j) (i+1,j+1): sides h, h, h*sqrt2; (i,j) (i+1,j+1) (i,j+1): h*sqrt2, h, h.
+      tri.insert(tri.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1)});
+      len.insert(len.end(), {h, h, h * std::sqrt(2.0), h * std::sqrt(2.0), h, h});
+    }
+  return buildOperatorsFromLengths(tri, static_cast<std::size_t>(N) * N, len, kind);
+}
+
+Mesh jittered(Mesh m, double amount, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> u(-amount, amount);
+  for (double& x : m.positions) x += u(rng);
+  return m;
+}
+
+}  // namespace
+
+TEST(Operators, LaplacianIsSymmetricPsdWithConstantKernel) {
+  for (LaplacianKind kind : {LaplacianKind::Cotan, LaplacianKind::IntrinsicDelaunay, LaplacianKind::Plain, LaplacianKind::Graph}) {
+    SCOPED_TRACE(laplacianName(kind));
+    const Operators op = operatorsOf(jittered(makeGenusSurface(2, 3, 2), 0.02, 3), kind);
+    const Eigen::SparseMatrix<double> asym = op.L - Eigen::SparseMatrix<double>(op.L.transpose());
+    EXPECT_LT(asym.norm(), 1e-12 * op.L.norm());
+    const Eigen::VectorXd ones = Eigen::VectorXd::Ones(op.L.rows());
+    EXPECT_LT((op.L * ones).lpNorm<Eigen::Infinity>(), 1e-10 * op.L.diagonal().maxCoeff());
+    EXPECT_GT(op.mass.minCoeff(), 0.0);
+    // PSD: the Rayleigh quotient of random vectors is >= 0.
+    std::mt19937 rng(1);
+    std::normal_distribution<double> g;
+    for (int t = 0; t < 5; ++t) {
+      Eigen::VectorXd x(op.L.rows());
+      for (int i = 0; i < x.size(); ++i) x[i] = g(rng);
+      EXPECT_GE(x.dot(op.L * x), 0.0);
+    }
+  }
+}
+
+TEST(Operators, MassSumsToArea) {
+  const Operators op = operatorsOf(makeIcosphere(3));
+  EXPECT_NEAR(op.mass.sum(), op.area, 1e-12 * op.area);
+  EXPECT_GT(op.area, 0.99 * 4 * kPi);
+}
+
+TEST(Eigenbasis, SphereSpectrumIsSphericalHarmonics) {
+  const Operators op = operatorsOf(makeIcosphere(5));  // 10242 vertices
+  ASSERT_EQ(op.L.rows(), 10242);
+  const Eigenbasis b = solve(op, 25);
+  ASSERT_EQ(b.count(), 25);
+  int j = 0;
+  for (int l = 0; l <= 4; ++l)
+    for (int m = 0; m < 2 * l + 1; ++m, ++j) {
+      const double exact = l * (l + 1.0);
+      if (l == 0)
+        EXPECT_NEAR(b.values[j], 0.0, 1e-8);
+      else
+        EXPECT_NEAR(b.values[j], exact, 0.01 * exact) << "index " << j;
+    }
+  EXPECT_LT(b.maxResidual, 1e-8);
+  // M-orthonormal.
+  const Eigen::MatrixXd G = b.vectors.transpose() * op.mass.asDiagonal() * b.vectors;
+  EXPECT_LT((G - Eigen::MatrixXd::Identity(25, 25)).lpNorm<Eigen::Infinity>(), 1e-8);
+  // The constant vector first.
+  const Eigen::VectorXd v0 = b.vectors.col(0);
+  EXPECT_LT((v0.array() - v0.mean()).abs().maxCoeff(), 1e-8 * std::abs(v0.mean()));
+}
+
+TEST(Eigenbasis, FlatTorusMatchesTheAnalyticSpectrum) {
+  const int N = 40;
+  auto op = flatTorus(N);
+  ASSERT_TRUE(op.ok()) << op.error().message;
+  EXPECT_EQ(op->negativeWeightsBefore, 0u);
+  const Eigenbasis b = solve(*op, 21);
+  // Discrete: the cotan Laplacian of this grid is the 5-point stencil, with eigenvalues
+  // (4/h^2)(sin^2(pi p/N) + sin^2(pi q/N)) exactly; continuous: 4 pi^2 (p^2 + q^2).
+  std::vector<double> discrete, continuous;
+  for (int p = -3; p <= 3; ++p)
+    for (int q = -3; q <= 3; ++q) {
+      const double s = std::sin(kPi * p / N), t = std::sin(kPi * q / N);
+      discrete.push_back(4.0 * N * N * (s * s + t * t));
+      continuous.push_back(4 * kPi * kPi * (p * p + q * q));
+    }
+  std::sort(discrete.begin(), discrete.end());
+  std::sort(continuous.begin(), continuous.end());
+  // Multiplicities 1, 4, 4, 4, 8 (p^2+q^2 = 0, 1, 2, 4, 5): 21 values.
+  for (int j = 0; j < 21; ++j) {
+    EXPECT_NEAR(b.values[j], discrete[j], 1e-7 * std::max(1.0, discrete[j])) << "index " << j;
+    if (j > 0) EXPECT_NEAR(b.values[j], continuous[j], 0.01 * continuous[j]) << "index " << j;
+  }
+  EXPECT_LT(b.maxResidual, 1e-8);
+}
+
+TEST(Eigenbasis, EigenvaluesConvergeUnderRefinement) {
+  // lambda = 6 (l = 2) on the unit sphere: the error falls with each subdivision.
+  double previous = 1e9;
+  for (int s = 2; s <= 5; ++s) {
+    const Eigenbasis b = solve(operatorsOf(makeIcosphere(s)), 9);
+    const double err = std::abs(b.values[8] - 6.0);
+    EXPECT_LT(err, previous / 2.5) << "subdivision " << s;
+    previous = err;
+  }
+}
+
+TEST(Operators, IntrinsicDelaunayRemovesNegativeWeights) {
+  const Mesh rough = jittered(makeIcosphere(4), 0.02, 11);
+  auto op = buildOperators(rough, LaplacianKind::IntrinsicDelaunay);
+  ASSERT_TRUE(op.ok()) << op.error().message;
+  EXPECT_GT(op->negativeWeightsBefore, 10u);
+  EXPECT_EQ(op->negativeWeightsAfter, 0u);
+  EXPECT_GT(op->flips, 0u);
+  // Every off-diagonal entry of L is <= 0 (weights >= 0).
+  for (int c = 0; c < op->L.outerSize(); ++c)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(op->L, c); it; ++it)
+      if (it.row() != it.col()) EXPECT_LE(it.value(), 1e-10 * op->L.coeff(c, c));
+  EXPECT_NEAR(op->area, operatorsOf(rough).area, 1e-9 * op->area);
+}
+
+TEST(Operators, IntrinsicDelaunayKeepsAGoodMeshSpectrum) {
+  const Mesh good = makeIcosphere(4);
+  const Eigenbasis a = solve(operatorsOf(good, LaplacianKind::Cotan), 16);
+  const Eigenbasis b = solve(operatorsOf(good, LaplacianKind::IntrinsicDelaunay), 16);
+  for (int j = 1; j < 16; ++j) EXPECT_NEAR(a.values[j], b.values[j], 0.01 * a.values[j]);
+}
+
+TEST(Eigenbasis, BandModeMatchesTheFullSolve) {
+  const Operators op = operatorsOf(makeGenusSurface(2, 6, 3));
+  const Eigenbasis full = solve(op, 45);
+  for (int j : {7, 20, 40}) {
+    SCOPED_TRACE("index " + std::to_string(j));
+    EigenOptions o;
+    o.band = j;
+    auto band = computeEigenbasis(op, o);
+    ASSERT_TRUE(band.ok()) << band.error().message;
+    const int c = band->column(j);
+    ASSERT_GE(c, 0);
+    EXPECT_NEAR(band->values[c], full.values[j], 1e-8 * full.values[j]);
+    // The band vector lies in the full solve's eigenspace of lambda_j (up to sign/rotation).
+    const Eigen::VectorXd x = band->vectors.col(c);
+    double inSpace = 0;
+    for (int i = 0; i < full.count(); ++i)
+      if (std::abs(full.values[i] - full.values[j]) < 1e-6 * full.values[j]) {
+        const double p = full.vectors.col(i).dot(op.mass.cwiseProduct(x));
+        inSpace += p * p;
+      }
+    EXPECT_NEAR(inSpace, 1.0, 1e-6);
+    EXPECT_LT(band->maxResidual, 1e-8);
+    EXPECT_LT(band->count(), 40);
+  }
+}
+
+TEST(Eigenbasis, BandModeLabelsAreExactInsideANearlyMultipleEigenspace) {
+  // l = 6 (13 nearly equal values, indices 36..48; icosahedral symmetry keeps some exactly
+  // equal): every label of the band must match the full solve.
+  const Operators op = operatorsOf(makeIcosphere(4));
+  const Eigenbasis full = solve(op, 55);
+  EigenOptions o;
+  o.band = 40;
+  o.bandWidth = 6;
+  auto band = computeEigenbasis(op, o);
+  ASSERT_TRUE(band.ok()) << band.error().message;
+  ASSERT_GE(band->column(40), 0);
+  for (int i = 0; i < band->count(); ++i) {
+    const int j = band->firstIndex + i;
+    if (j < full.count()) EXPECT_NEAR(band->values[i], full.values[j], 1e-8 * full.values[j]) << "index " << j;
+  }
+  EXPECT_NEAR(band->values[band->column(40)], 42.0, 0.02 * 42.0);
+}
+
+TEST(Eigenbasis, SmallMeshesUseTheDensePath) {
+  const Operators op = operatorsOf(makeIcosphere(2));  // 162 vertices
+  const Eigenbasis b = solve(op, 9);
+  EXPECT_TRUE(b.dense);
+  EXPECT_NEAR(b.values[1], 2.0, 0.05 * 2.0);
+  EXPECT_LT(b.maxResidual, 1e-8);
+  EigenOptions o;
+  o.band = 5;
+  auto band = computeEigenbasis(op, o);
+  ASSERT_TRUE(band.ok());
+  EXPECT_NEAR(band->values[band->column(5)], b.values[5], 1e-9);
+}
+
+TEST(Eigenbasis, BadInputGivesClearErrors) {
+  // k >= n
+  const Operators small = operatorsOf(makeIcosphere(0));
+  EigenOptions o;
+  o.k = 12;
+  auto r = computeEigenbasis(small, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(r.error().message.find("12 vertices"), std::string::npos) << r.error().message;
+  // several components
+  const Operators two = operatorsOf(concatenate(makeIcosphere(3), makeIcosphere(3), 3.0));
+  o.k = 5;
+  r = computeEigenbasis(two, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::Unsupported);
+  EXPECT_NE(r.error().message.find("2 connected components"), std::string::npos) << r.error().message;
+  // non-manifold edge
+  auto fin = buildOperators(makeFin(), LaplacianKind::Cotan);
+  ASSERT_FALSE(fin.ok());
+  EXPECT_EQ(fin.error().code, ErrorCode::NonManifold);
+  // NaN coordinate
+  Mesh nan = makeIcosphere(1);
+  nan.positions[7] = std::nan("");
+  auto bad = buildOperators(nan, LaplacianKind::Cotan);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_EQ(bad.error().code, ErrorCode::NonFiniteCoordinate);
+  EXPECT_NE(bad.error().message.find("vertex 2"), std::string::npos);
+}
+
+TEST(Eigenbasis, ZeroAreaTriangleIsAnErrorForCotanAndHandledByIntrinsic) {
+  // Move a vertex of the sphere onto the midpoint of an opposite edge: a triangle of zero area.
+  Mesh m = makeIcosphere(3);
+  const int32_t a = m.indices[0], b = m.indices[1], c = m.indices[2];
+  for (int k = 0; k < 3; ++k) m.positions[3 * c + k] = 0.5 * (m.positions[3 * a + k] + m.positions[3 * b + k]);
+  auto cot = buildOperators(m, LaplacianKind::Cotan);
+  ASSERT_FALSE(cot.ok());
+  EXPECT_EQ(cot.error().code, ErrorCode::BadFace);
+  EXPECT_NE(cot.error().message.find("face 0"), std::string::npos) << cot.error().message;
+  auto op = buildOperators(m, LaplacianKind::IntrinsicDelaunay);
+  ASSERT_TRUE(op.ok()) << op.error().message;
+  const Eigenbasis eb = solve(*op, 10);
+  EXPECT_TRUE(eb.vectors.allFinite());
+  EXPECT_LT(eb.maxResidual, 1e-8);
+}
+
+TEST(Eigenbasis, ProgressCanCancel) {
+  const Operators op = operatorsOf(makeIcosphere(5));
+  EigenOptions o;
+  o.k = 30;
+  int calls = 0;
+  o.progress = [&](const SolverProgress& p) { return ++calls < 3; };
+  auto r = computeEigenbasis(op, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::Cancelled);
+  EXPECT_EQ(calls, 3);
+}

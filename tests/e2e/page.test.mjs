@@ -1,0 +1,238 @@
+// End-to-end test of the built web app (web/dist) in headless Chromium: the page starts the
+// worker, the worker loads the wasm core, the default bunny is read by the core and drawn;
+// a broken file shows the core's error and the page keeps working.
+//
+// Needs build/wasm/eigenquad.{mjs,wasm} (or $EIGENQUAD_WASM_DIR) and web/dist (`make web`), and /usr/bin/chromium.
+// Screenshots go to test-output/screenshots/.
+import { test, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import os from 'node:os';
+import path from 'node:path';
+import zlib from 'node:zlib';
+import { fileURLToPath } from 'node:url';
+import { chromium } from 'playwright-core';
+import bunny from 'bunny';
+import { startServer } from '../../scripts/serve.mjs';
+
+const repoRoot = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+const distDir = path.join(repoRoot, 'web/dist');
+// The same override as vite.config.js: where the built wasm module is.
+const wasmDir = path.resolve(repoRoot, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');
+const screenshotDir = path.join(repoRoot, 'test-output/screenshots');
+const CHROMIUM = '/usr/bin/chromium';
+const STAGE_TIMEOUT_MS = 60_000;
+
+let server;
+let context;
+let profileDir;
+
+before(async () => {
+  const missing = [
+    path.join(wasmDir, 'eigenquad.mjs'),
+    path.join(wasmDir, 'eigenquad.wasm'),
+    path.join(distDir, 'index.html'),
+  ].filter((file) => !fs.existsSync(file));
+  assert.deepEqual(missing, [], `missing ${missing.join(', ')}: run \`make web\` first (it builds the wasm module and the web app)`);
+  assert.ok(fs.existsSync(CHROMIUM), `${CHROMIUM} not found: apt-get install chromium`);
+
+  fs.mkdirSync(screenshotDir, { recursive: true });
+  server = await startServer({ root: distDir, port: 0 });
+  profileDir = fs.mkdtempSync(path.join(os.tmpdir(), 'eigenquad-e2e-'));
+  context = await chromium.launchPersistentContext(profileDir, {
+    executablePath: CHROMIUM,
+    headless: true,
+    viewport: { width: 1280, height: 800 },
+    args: [
+      '--no-sandbox',
+      '--disable-gpu',
+      '--disable-quic',
+      '--no-first-run',
+      '--disable-background-networking',
+      '--disable-component-update',
+      '--disable-sync',
+      '--enable-unsafe-swiftshader',
+    ],
+  });
+});
+
+after(async () => {
+  await context?.close();
+  await server?.close();
+  if (profileDir) fs.rmSync(profileDir, { recursive: true, force: true });
+});
+
+/** A new page that records console errors and uncaught exceptions (its own and its workers'). */
+async function openPage() {
+  const page = await context.newPage();
+  const problems = [];
+  page.on('console', (message) => {
+    if (message.type() === 'error') problems.push(`console.error: ${message.text()}`);
+  });
+  page.on('pageerror', (error) => problems.push(`page error: ${error.message}`));
+  page.on('worker', (worker) => {
+    worker.on('console', (message) => {
+      if (message.type() === 'error') problems.push(`worker console.error: ${message.text()}`);
+    });
+  });
+  await page.goto(server.url);
+  return { page, problems };
+}
+
+/** Waits for the status line to reach `stage`; on timeout says where it got stuck. */
+async function waitForStage(page, stage) {
+  const status = page.locator(`[data-testid=status][data-stage=${stage}]`);
+  try {
+    await status.waitFor({ timeout: STAGE_TIMEOUT_MS });
+  } catch (error) {
+    const now = page.locator('[data-testid=status]');
+    throw new Error(
+      `status never reached '${stage}': it is '${await now.getAttribute('data-stage')}' saying "${await now.textContent()}"`,
+      { cause: error },
+    );
+  }
+  return (await status.textContent()).trim();
+}
+
+async function readReport(page) {
+  return JSON.parse(await page.locator('[data-testid=report]').textContent());
+}
+
+/** Fraction of the canvas's pixels that differ clearly from its corner (background) pixel. */
+async function coveredFraction(page) {
+  const { width, height, channels, pixels } = decodePng(await page.locator('#viewport canvas').screenshot());
+  const bg = pixels.subarray(0, 3);
+  let covered = 0;
+  for (let i = 0; i < width * height; i++) {
+    const p = i * channels;
+    const d = Math.abs(pixels[p] - bg[0]) + Math.abs(pixels[p + 1] - bg[1]) + Math.abs(pixels[p + 2] - bg[2]);
+    if (d > 24) covered++;
+  }
+  return covered / (width * height);
+}
+
+test('the default bunny is read by the wasm core and drawn', async () => {
+  const { page, problems } = await openPage();
+  try {
+    const text = await waitForStage(page, 'done');
+    const report = await readReport(page);
+
+    assert.equal(report.vertices, bunny.positions.length, 'report.vertices');
+    assert.equal(report.faces, bunny.cells.length, 'report.faces');
+    assert.ok(report.edges > 0, `edges ${report.edges}`);
+    assert.ok(report.components >= 1, `components ${report.components}`);
+    assert.equal(report.euler_characteristic, report.vertices - report.edges + report.faces, 'chi = V - E + F');
+    for (const key of ['genus', 'boundary_loops', 'oriented', 'non_manifold_edges', 'degenerate_faces', 'bbox_diagonal']) {
+      assert.ok(key in report, `report has ${key}`);
+    }
+    assert.ok(report.bbox_diagonal > 0, `bbox_diagonal ${report.bbox_diagonal}`);
+    assert.match(text, /bunny\.obj/);
+
+    // The table shows the same numbers, and the mesh really was drawn.
+    const table = await page.locator('#report-table').textContent();
+    assert.ok(table.includes(report.vertices.toLocaleString('en-US')), `table shows the vertex count: ${table}`);
+    const triangles = Number(await page.locator('#viewport').getAttribute('data-triangles'));
+    assert.ok(triangles >= report.faces, `rendered ${triangles} triangles for ${report.faces} faces`);
+    const covered = await coveredFraction(page);
+    assert.ok(covered > 0.08 && covered < 0.9, `the mesh covers ${(covered * 100).toFixed(1)} % of the view`);
+
+    await page.screenshot({ path: path.join(screenshotDir, 'default-mesh.png') });
+    await page.locator('[data-testid=wireframe-toggle]').check();
+    await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+    await page.screenshot({ path: path.join(screenshotDir, 'default-mesh-wireframe.png') });
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+test('a broken file shows the core\'s error, and the page still loads the next file', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const input = page.locator('[data-testid=mesh-input]');
+
+    // Face 1 refers to vertex 7 in a file with 4 vertices.
+    const brokenOff = 'OFF\n4 2 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 1 2\n3 0 1 7\n';
+    await input.setInputFiles({ name: 'broken.off', mimeType: 'text/plain', buffer: Buffer.from(brokenOff) });
+    const message = await waitForStage(page, 'error');
+    assert.match(message, /broken\.off/, 'names the file');
+    assert.match(message, /\b7\b/, `mentions the bad index: "${message}"`);
+    assert.match(message, /vert/i, `mentions vertices: "${message}"`);
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-code'), 'indexOutOfRange');
+    await page.screenshot({ path: path.join(screenshotDir, 'error-state.png') });
+
+    // A closed tetrahedron, outward-facing.
+    const tetraObj = [
+      'v 0 0 0', 'v 1 0 0', 'v 0 1 0', 'v 0 0 1',
+      'f 1 3 2', 'f 1 2 4', 'f 1 4 3', 'f 2 3 4', '',
+    ].join('\n');
+    await input.setInputFiles({ name: 'tetra.obj', mimeType: 'text/plain', buffer: Buffer.from(tetraObj) });
+    await waitForStage(page, 'done');
+    const report = await readReport(page);
+    assert.equal(report.vertices, 4);
+    assert.equal(report.faces, 4);
+    assert.equal(report.edges, 6);
+    assert.equal(report.euler_characteristic, 2);
+    assert.equal(report.genus, 0);
+    await page.screenshot({ path: path.join(screenshotDir, 'after-error-tetra.png') });
+
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+/**
+ * Decodes the PNGs Chromium writes: 8-bit RGB or RGBA, not interlaced.
+ * @param {Buffer} png @returns {{width: number, height: number, channels: number, pixels: Uint8Array}}
+ */
+function decodePng(png) {
+  let offset = 8;
+  let width = 0;
+  let height = 0;
+  let channels = 0;
+  const data = [];
+  while (offset < png.length) {
+    const length = png.readUInt32BE(offset);
+    const type = png.toString('latin1', offset + 4, offset + 8);
+    const body = png.subarray(offset + 8, offset + 8 + length);
+    if (type === 'IHDR') {
+      width = body.readUInt32BE(0);
+      height = body.readUInt32BE(4);
+      const [depth, colorType, , , interlace] = body.subarray(8, 13);
+      assert.ok(depth === 8 && (colorType === 2 || colorType === 6) && interlace === 0, 'an 8-bit RGB(A) PNG');
+      channels = colorType === 6 ? 4 : 3;
+    } else if (type === 'IDAT') {
+      data.push(body);
+    }
+    offset += 12 + length;
+  }
+  const raw = zlib.inflateSync(Buffer.concat(data));
+  const stride = width * channels;
+  const pixels = new Uint8Array(height * stride);
+  for (let y = 0; y < height; y++) {
+    const filter = raw[y * (stride + 1)];
+    const line = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    const out = pixels.subarray(y * stride, (y + 1) * stride);
+    const prev = y > 0 ? pixels.subarray((y - 1) * stride, y * stride) : new Uint8Array(stride);
+    for (let x = 0; x < stride; x++) {
+      const a = x >= channels ? out[x - channels] : 0;
+      const b = prev[x];
+      const c = x >= channels ? prev[x - channels] : 0;
+      let predictor = 0;
+      if (filter === 1) predictor = a;
+      else if (filter === 2) predictor = b;
+      else if (filter === 3) predictor = (a + b) >> 1;
+      else if (filter === 4) {
+        const p = a + b - c;
+        const pa = Math.abs(p - a);
+        const pb = Math.abs(p - b);
+        const pc = Math.abs(p - c);
+        predictor = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      }
+      out[x] = (line[x] + predictor) & 0xff;
+    }
+  }
+  return { width, height, channels, pixels };
+}

@@ -1,0 +1,44 @@
+// Vite build of the web app (web/) into web/dist/.
+//
+// The WebAssembly module is not part of web/: the CMake/Emscripten build writes it to
+// build/wasm/ and the app imports it through the alias 'eigenquad-wasm'. Set
+// EIGENQUAD_WASM_DIR to point the alias elsewhere (another build folder, or a mock module
+// while the real one is being rebuilt).
+import { fileURLToPath } from 'node:url';
+import path from 'node:path';
+import { defineConfig } from 'vite';
+
+const repoRoot = path.dirname(fileURLToPath(import.meta.url));
+const wasmDir = path.resolve(repoRoot, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');
+
+export default defineConfig({
+  root: path.join(repoRoot, 'web'),
+  // Relative asset URLs, so web/dist works from any path (a static server, a sub-folder).
+  base: './',
+  resolve: {
+    alias: { 'eigenquad-wasm': wasmDir },
+  },
+  worker: {
+    // wasm/worker.js is a module worker; its chunks must stay ES modules.
+    format: 'es',
+  },
+  build: {
+    outDir: path.join(repoRoot, 'web/dist'),
+    emptyOutDir: true,
+    target: 'es2022',
+    // The .wasm must always be a file of its own (fetched and streamed by the worker),
+    // never a data: URI, however small a test build makes it.
+    assetsInlineLimit: (file) => (file.endsWith('.wasm') ? false : undefined),
+    // three.js alone is about 570 kB minified; warn only beyond that.
+    chunkSizeWarningLimit: 800,
+  },
+  optimizeDeps: {
+    // bunny (CommonJS) is imported only dynamically; pre-bundle it up front so the dev
+    // server does not discover it late and reload.
+    include: ['bunny'],
+  },
+  server: {
+    // The worker (wasm/) and the module (build/wasm/) live outside the Vite root.
+    fs: { allow: [repoRoot, wasmDir] },
+  },
+});

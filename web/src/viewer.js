@@ -1,0 +1,190 @@
+// The 3D view: one three.js scene with the current surface, orbit controls, a headlight.
+//
+// Coordinates: the surface is drawn in its file's coordinates. Its vertices are stored
+// relative to the bounding-box centre (float32 on the GPU loses digits far from the origin)
+// and `this.surface` (a Group) is placed at that centre; anything drawn on the surface
+// later (fields, curves, the quad mesh) goes into that group in the same local frame.
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+
+const BACKGROUND = 0x1f2329;
+const SURFACE_COLOR = 0xcfb89a;
+const WIRE_COLOR = 0x1b1e22;
+
+export class Viewer {
+  /** @param {HTMLElement} container  the viewer fills it and follows its size */
+  constructor(container) {
+    this.container = container;
+    this.renderer = new THREE.WebGLRenderer({ antialias: true });
+    this.renderer.setPixelRatio(Math.min(window.devicePixelRatio, 2));
+    this.renderer.domElement.classList.add('viewport-canvas');
+    container.append(this.renderer.domElement);
+
+    this.scene = new THREE.Scene();
+    this.scene.background = new THREE.Color(BACKGROUND);
+
+    this.camera = new THREE.PerspectiveCamera(40, 1, 0.01, 1000);
+    this.camera.position.set(0, 0, 5);
+    this.scene.add(this.camera);
+
+    // Soft sky/ground fill plus a light that moves with the camera, so every side the user
+    // turns towards is lit and the shading shows the shape.
+    this.scene.add(new THREE.HemisphereLight(0xe8ecff, 0x2a2522, 0.55));
+    const headlight = new THREE.DirectionalLight(0xffffff, 2.8);
+    headlight.position.set(-1, 1.2, 0.8);
+    this.camera.add(headlight);
+    this.camera.add(headlight.target); // target at the camera's origin: light points along the view
+
+    this.controls = new OrbitControls(this.camera, this.renderer.domElement);
+    this.controls.enableDamping = true;
+    this.controls.dampingFactor = 0.12;
+    this.controls.addEventListener('change', () => this.requestRender());
+
+    this.surface = new THREE.Group();
+    this.scene.add(this.surface);
+    this.material = new THREE.MeshStandardMaterial({
+      color: SURFACE_COLOR,
+      roughness: 0.62,
+      metalness: 0.0,
+      side: THREE.DoubleSide, // open meshes show their inside
+      // Push the filled triangles back a little so the wireframe draws on top of them cleanly.
+      polygonOffset: true,
+      polygonOffsetFactor: 1,
+      polygonOffsetUnits: 1,
+    });
+    this.wireMaterial = new THREE.LineBasicMaterial({ color: WIRE_COLOR, transparent: true, opacity: 0.35 });
+    this.mesh = null;
+    this.wireframe = null;
+    this.showWireframe = false;
+
+    this.needsRender = true;
+    this.resizeObserver = new ResizeObserver(() => this.resize());
+    this.resizeObserver.observe(container);
+    this.resize();
+    this.renderer.setAnimationLoop(() => {
+      const moved = this.controls.update();
+      if (moved || this.needsRender) this.render();
+    });
+  }
+
+  requestRender() {
+    this.needsRender = true;
+  }
+
+  render() {
+    this.needsRender = false;
+    this.renderer.render(this.scene, this.camera);
+  }
+
+  resize() {
+    const width = Math.max(1, this.container.clientWidth);
+    const height = Math.max(1, this.container.clientHeight);
+    this.renderer.setSize(width, height, false);
+    this.camera.aspect = width / height;
+    this.camera.updateProjectionMatrix();
+    this.requestRender();
+  }
+
+  /**
+   * Replaces the shown surface and frames the camera on it. Resolves once a frame with the
+   * new surface has been drawn.
+   * @param {{positions: Float64Array, indices: Uint32Array}} mesh  #V*3 positions, #F*3 triangle indices
+   */
+  async showMesh({ positions, indices }) {
+    this.clearMesh();
+
+    const box = boundingBox(positions);
+    const center = box.isEmpty() ? new THREE.Vector3() : box.getCenter(new THREE.Vector3());
+    const local = new Float32Array(positions.length);
+    for (let i = 0; i < positions.length; i += 3) {
+      local[i] = positions[i] - center.x;
+      local[i + 1] = positions[i + 1] - center.y;
+      local[i + 2] = positions[i + 2] - center.z;
+    }
+    const geometry = new THREE.BufferGeometry();
+    geometry.setAttribute('position', new THREE.BufferAttribute(local, 3));
+    geometry.setIndex(new THREE.BufferAttribute(indices, 1));
+    geometry.computeVertexNormals();
+    geometry.computeBoundingSphere();
+
+    this.surface.position.copy(center);
+    this.mesh = new THREE.Mesh(geometry, this.material);
+    this.surface.add(this.mesh);
+    this.updateWireframe();
+    if (!box.isEmpty()) this.frame(box);
+
+    this.render();
+    this.container.dataset.triangles = String(this.renderer.info.render.triangles);
+    // One more frame: the drawing above is on screen once the browser has presented it.
+    await new Promise((resolve) => requestAnimationFrame(() => resolve()));
+  }
+
+  clearMesh() {
+    if (this.wireframe) {
+      this.surface.remove(this.wireframe);
+      this.wireframe.geometry.dispose();
+      this.wireframe = null;
+    }
+    if (this.mesh) {
+      this.surface.remove(this.mesh);
+      this.mesh.geometry.dispose();
+      this.mesh = null;
+    }
+    delete this.container.dataset.triangles;
+    this.requestRender();
+  }
+
+  /** @param {boolean} on */
+  setWireframe(on) {
+    this.showWireframe = on;
+    this.updateWireframe();
+  }
+
+  updateWireframe() {
+    const want = this.showWireframe && this.mesh !== null;
+    if (want && !this.wireframe) {
+      this.wireframe = new THREE.LineSegments(new THREE.WireframeGeometry(this.mesh.geometry), this.wireMaterial);
+      this.surface.add(this.wireframe);
+    } else if (!want && this.wireframe) {
+      this.surface.remove(this.wireframe);
+      this.wireframe.geometry.dispose();
+      this.wireframe = null;
+    }
+    this.requestRender();
+  }
+
+  /**
+   * Looks at the box from the front, a little above and to the right, so that it fills
+   * most of the view whatever the window's aspect ratio.
+   * @param {THREE.Box3} box  in world coordinates
+   */
+  frame(box) {
+    const sphere = box.getBoundingSphere(new THREE.Sphere());
+    const radius = Math.max(sphere.radius, 1e-9);
+    const halfFov = THREE.MathUtils.degToRad(this.camera.fov) / 2;
+    const halfFovX = Math.atan(Math.tan(halfFov) * this.camera.aspect);
+    // The bounding sphere is loose around most shapes: let it overlap the view's edge a bit.
+    const distance = (radius / Math.sin(Math.min(halfFov, halfFovX))) * 0.85;
+    const direction = new THREE.Vector3(0.6, 0.35, 1).normalize();
+
+    this.camera.position.copy(sphere.center).addScaledVector(direction, distance);
+    this.camera.near = distance / 100;
+    this.camera.far = distance * 100;
+    this.camera.updateProjectionMatrix();
+    this.controls.target.copy(sphere.center);
+    this.controls.minDistance = radius * 0.05;
+    this.controls.maxDistance = distance * 20;
+    this.controls.update();
+    this.requestRender();
+  }
+}
+
+/** @param {Float64Array} positions #V*3 @returns {THREE.Box3} */
+function boundingBox(positions) {
+  const box = new THREE.Box3();
+  const p = new THREE.Vector3();
+  for (let i = 0; i < positions.length; i += 3) {
+    box.expandByPoint(p.set(positions[i], positions[i + 1], positions[i + 2]));
+  }
+  return box;
+}
