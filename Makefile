@@ -13,7 +13,7 @@ export NODE_PATH := /usr/share/nodejs
 run: web
 	node scripts/serve.mjs --port $(PORT)
 
-test: test-native test-wasm test-e2e
+test: test-native test-asan test-wasm test-e2e
 	@echo "make test: all suites passed"
 
 # ---- native --------------------------------------------------------------------------

@@ -126,7 +126,7 @@ struct Window {
 Result<Window> lanczosWindow(ShiftInvertLdlt& op, DiagonalProduct& bop, int nev, unsigned seed, const EigenOptions& o) {
   const auto n = static_cast<int>(op.rows());
   Window w;
-  w.ncv = std::min(n, std::max(2 * nev + 1, nev + 20));
+  w.ncv = o.ncv > nev ? std::min(n, o.ncv) : std::min(n, std::max(2 * nev + 1, nev + 20));
   Spectra::SymGEigsShiftSolver<ShiftInvertLdlt, DiagonalProduct, Spectra::GEigsMode::ShiftInvert> solver(op, bop, nev, w.ncv,
                                                                                                          op.sigma());
   // A seeded pseudo-random start (deterministic; a retry uses another seed).
@@ -273,7 +273,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
     };
     try {
       if (!band) {
-        int extra = std::max(3, o.k / 5);
+        int extra = o.extra >= 0 ? std::max(1, o.extra) : std::max(3, o.k / 5);
         bool verified = false;
         for (int attempt = 0; attempt < 4 && !verified; ++attempt, extra *= 2) {
           const int nev = std::min(n - 1, o.k + extra);

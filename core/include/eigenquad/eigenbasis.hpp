@@ -42,6 +42,8 @@ struct EigenOptions {
   int bandWidth = 12;       // band mode: eigenpairs computed per window (grown for clusters)
   double tolerance = 1e-10; // Spectra's relative tolerance on Ritz values
   int maxIterations = 1000; // Lanczos restarts
+  int ncv = 0;              // Krylov subspace size; 0: automatic (see eigenbasis.cpp)
+  int extra = -1;           // full mode: pairs computed beyond k to find a gap; -1: automatic
   ProgressCallback progress;
 };
 

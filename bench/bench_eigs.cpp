@@ -1,0 +1,139 @@
+// Eigensolver benchmark: time per phase versus mesh size, k and band mode. Prints one JSON
+// object per line (medians over --runs); never fails on time.
+//   eq_bench_eigs [--runs N] [--k 20,60,100] [--band 60] [--laplacian cotan] [--export DIR] [MESH...]
+// Without meshes: icospheres of 10k, 40k and 160k vertices. --export DIR writes each operator
+// as DIR/<name>.L.mtx and DIR/<name>.M.mtx (Matrix Market) so bench/arpack_compare.py can
+// solve the very same matrices with scipy's ARPACK.
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "eigenquad/eigenbasis.hpp"
+#include "eigenquad/generate.hpp"
+#include "eigenquad/mesh_io.hpp"
+#include "eigenquad/operators.hpp"
+
+using namespace eigenquad;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  if (v.empty()) return 0;
+  const std::size_t m = v.size() / 2;
+  return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
+}
+
+std::vector<int> parseList(const char* s) {
+  std::vector<int> out;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) out.push_back(std::atoi(item.c_str()));
+  return out;
+}
+
+bool exportMtx(const Operators& op, const std::string& base) {
+  FILE* f = std::fopen((base + ".L.mtx").c_str(), "w");
+  if (!f) return false;
+  std::fprintf(f, "%%%%MatrixMarket matrix coordinate real general\n%ld %ld %ld\n", static_cast<long>(op.L.rows()),
+               static_cast<long>(op.L.cols()), static_cast<long>(op.L.nonZeros()));
+  for (int c = 0; c < op.L.outerSize(); ++c)
+    for (Eigen::SparseMatrix<double>::InnerIterator it(op.L, c); it; ++it)
+      std::fprintf(f, "%ld %d %.17g\n", static_cast<long>(it.row()) + 1, c + 1, it.value());
+  std::fclose(f);
+  f = std::fopen((base + ".M.mtx").c_str(), "w");
+  if (!f) return false;
+  std::fprintf(f, "%%%%MatrixMarket matrix coordinate real general\n%ld %ld %ld\n", static_cast<long>(op.mass.size()),
+               static_cast<long>(op.mass.size()), static_cast<long>(op.mass.size()));
+  for (int i = 0; i < op.mass.size(); ++i) std::fprintf(f, "%d %d %.17g\n", i + 1, i + 1, op.mass[i]);
+  std::fclose(f);
+  return true;
+}
+
+void run(const std::string& name, const Mesh& mesh, LaplacianKind kind, const std::vector<int>& ks, const std::vector<int>& bands,
+         int runs, const std::string& exportDir) {
+  std::vector<double> assembly;
+  Operators op;
+  for (int r = 0; r < runs; ++r) {
+    const auto t0 = Clock::now();
+    auto built = buildOperators(mesh, kind);
+    assembly.push_back(std::chrono::duration<double>(Clock::now() - t0).count());
+    if (!built) {
+      std::printf("{\"input\": \"%s\", \"error\": \"%s\"}\n", name.c_str(), built.error().message.c_str());
+      return;
+    }
+    op = std::move(built.value());
+  }
+  if (!exportDir.empty() && !exportMtx(op, exportDir + "/" + name))
+    std::fprintf(stderr, "cannot write matrices to %s\n", exportDir.c_str());
+  auto one = [&](const char* mode, int kOrBand) {
+    EigenOptions o;
+    if (const char* e = std::getenv("EQ_NCV")) o.ncv = std::atoi(e);
+    if (const char* e = std::getenv("EQ_EXTRA")) o.extra = std::atoi(e);
+    if (std::strcmp(mode, "band") == 0) o.band = kOrBand;
+    else o.k = kOrBand;
+    std::vector<double> fact, iter, total;
+    Eigenbasis last;
+    for (int r = 0; r < runs; ++r) {
+      auto b = computeEigenbasis(op, o);
+      if (!b) {
+        std::printf("{\"input\": \"%s\", \"mode\": \"%s\", \"error\": \"%s\"}\n", name.c_str(), mode, b.error().message.c_str());
+        return;
+      }
+      fact.push_back(b->timings.factorization);
+      iter.push_back(b->timings.iterations);
+      total.push_back(b->timings.total);
+      last = std::move(b.value());
+    }
+    std::printf("{\"input\": \"%s\", \"vertices\": %ld, \"laplacian\": \"%s\", \"mode\": \"%s\", \"%s\": %d, \"runs\": %d, "
+                "\"assembly_s\": %.4f, \"factorization_s\": %.4f, \"iterations_s\": %.4f, \"solve_s\": %.4f, "
+                "\"total_s\": %.4f, \"factorizations\": %d, \"operations\": %ld, \"ncv\": %d, \"max_residual\": %.2e, "
+                "\"first_index\": %d, \"count\": %d}\n",
+                name.c_str(), static_cast<long>(op.L.rows()), laplacianName(kind), mode, std::strcmp(mode, "band") == 0 ? "band" : "k",
+                kOrBand, runs, median(assembly), median(fact), median(iter), median(total), median(assembly) + median(total),
+                last.factorizations, last.operations, last.ncv, last.maxResidual, last.firstIndex, last.count());
+    std::fflush(stdout);
+  };
+  for (int k : ks) one("full", k);
+  for (int j : bands) one("band", j);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  int runs = 3;
+  std::vector<int> ks = {20, 60, 100}, bands = {60};
+  LaplacianKind kind = LaplacianKind::Cotan;
+  std::string exportDir;
+  std::vector<std::string> files;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "--runs" && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
+    else if (a == "--k" && i + 1 < argc) ks = parseList(argv[++i]);
+    else if (a == "--band" && i + 1 < argc) bands = parseList(argv[++i]);
+    else if (a == "--export" && i + 1 < argc) exportDir = argv[++i];
+    else if (a == "--laplacian" && i + 1 < argc) {
+      auto k = parseLaplacianKind(argv[++i]);
+      if (!k) { std::fprintf(stderr, "%s\n", k.error().message.c_str()); return 2; }
+      kind = *k;
+    } else files.push_back(a);
+  }
+  if (files.empty()) {
+    for (int s : {5, 6, 7}) run("icosphere" + std::to_string(s), makeIcosphere(s), kind, ks, bands, runs, exportDir);
+    return 0;
+  }
+  for (const auto& path : files) {
+    auto read = readMeshFile(path);
+    if (!read) { std::printf("{\"input\": \"%s\", \"error\": \"%s\"}\n", path.c_str(), read.error().message.c_str()); continue; }
+    std::string name = path.substr(path.find_last_of('/') + 1);
+    name = name.substr(0, name.find('.'));
+    run(name, read->mesh, kind, ks, bands, runs, exportDir);
+  }
+  return 0;
+}
