@@ -5,6 +5,7 @@ add_library(eigenquad_core STATIC
   src/generate.cpp
   src/operators.cpp
   src/eigenbasis.cpp
+  src/pipeline.cpp
 )
 target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

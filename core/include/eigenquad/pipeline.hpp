@@ -1,0 +1,69 @@
+// eigenquad/pipeline.hpp: the stages of the method as a cache of immutable results.
+//
+// Data flows one way: mesh -> Operators -> Eigenbasis -> (later: Morse-Smale complex ->
+// simplified complex -> quad mesh). Each stage is a pure function of the stage before it and
+// its own parameters; the pipeline keeps the last result of each stage with the parameters
+// that made it, and recomputes a stage only when its parameters or an upstream result
+// changed. Results are shared_ptr<const T>: callers may keep them; nothing mutates them.
+// Every computation is appended to a log (stage name, seconds), which the CLI prints and the
+// web app's tests read to prove that, say, a new persistence threshold re-solved nothing.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "eigenquad/eigenbasis.hpp"
+#include "eigenquad/mesh.hpp"
+#include "eigenquad/mesh_report.hpp"
+#include "eigenquad/operators.hpp"
+#include "eigenquad/result.hpp"
+
+namespace eigenquad {
+
+struct EigenParams {
+  LaplacianKind laplacian = LaplacianKind::Cotan;
+  int k = 20;          // full mode: indices 0..k-1
+  int band = -1;       // >= 0: band mode around this index
+  int bandWidth = 12;
+  double tolerance = 1e-10;
+
+  bool operator==(const EigenParams& o) const {
+    return laplacian == o.laplacian && k == o.k && band == o.band && bandWidth == o.bandWidth && tolerance == o.tolerance;
+  }
+};
+
+struct StageLogEntry {
+  std::string stage;  // "mesh", "operators", "eigenbasis", ...
+  double seconds = 0;
+  std::string detail;  // parameters, in words
+};
+
+class Pipeline {
+ public:
+  // Replaces the mesh; every downstream result becomes stale.
+  Status setMesh(Mesh mesh);
+
+  std::shared_ptr<const Mesh> mesh() const { return mesh_; }
+  std::shared_ptr<const MeshReport> report() const { return report_; }
+
+  // Computed on first use, then cached by Laplacian kind.
+  Result<std::shared_ptr<const Operators>> operators(LaplacianKind kind);
+
+  // Cached by EigenParams (and the operators they use). `progress` may cancel; a cancelled
+  // or failed solve caches nothing.
+  Result<std::shared_ptr<const Eigenbasis>> eigenbasis(const EigenParams& params, const ProgressCallback& progress = {});
+
+  const std::vector<StageLogEntry>& log() const { return log_; }
+  void clearLog() { log_.clear(); }
+
+ private:
+  std::shared_ptr<const Mesh> mesh_;
+  std::shared_ptr<const MeshReport> report_;
+  std::shared_ptr<const Operators> operators_;
+  std::shared_ptr<const Eigenbasis> eigenbasis_;
+  EigenParams eigenParams_;
+  std::vector<StageLogEntry> log_;
+};
+
+}  // namespace eigenquad

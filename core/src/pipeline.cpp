@@ -1,0 +1,58 @@
+#include "eigenquad/pipeline.hpp"
+
+#include <chrono>
+
+namespace eigenquad {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+}  // namespace
+
+Status Pipeline::setMesh(Mesh mesh) {
+  const auto t0 = Clock::now();
+  auto report = analyzeMesh(mesh);
+  if (!report) return report.error();
+  mesh_ = std::make_shared<const Mesh>(std::move(mesh));
+  report_ = std::make_shared<const MeshReport>(std::move(report.value()));
+  operators_.reset();
+  eigenbasis_.reset();
+  log_.push_back({"mesh", since(t0), std::to_string(mesh_->vertexCount()) + " vertices, " + std::to_string(mesh_->faceCount()) + " faces"});
+  return Status::success();
+}
+
+Result<std::shared_ptr<const Operators>> Pipeline::operators(LaplacianKind kind) {
+  if (!mesh_) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
+  if (operators_ && operators_->kind == kind) return operators_;
+  const auto t0 = Clock::now();
+  auto op = buildOperators(*mesh_, kind);
+  if (!op) return op.error();
+  operators_ = std::make_shared<const Operators>(std::move(op.value()));
+  eigenbasis_.reset();
+  log_.push_back({"operators", since(t0), laplacianName(kind)});
+  return operators_;
+}
+
+Result<std::shared_ptr<const Eigenbasis>> Pipeline::eigenbasis(const EigenParams& params, const ProgressCallback& progress) {
+  auto op = operators(params.laplacian);
+  if (!op) return op.error();
+  if (eigenbasis_ && eigenParams_ == params) return eigenbasis_;
+  EigenOptions o;
+  o.k = params.k;
+  o.band = params.band;
+  o.bandWidth = params.bandWidth;
+  o.tolerance = params.tolerance;
+  o.progress = progress;
+  const auto t0 = Clock::now();
+  auto b = computeEigenbasis(*op.value(), o);
+  if (!b) return b.error();
+  eigenbasis_ = std::make_shared<const Eigenbasis>(std::move(b.value()));
+  eigenParams_ = params;
+  log_.push_back({"eigenbasis", since(t0),
+                  params.band >= 0 ? "band around " + std::to_string(params.band) : "k = " + std::to_string(params.k)});
+  return eigenbasis_;
+}
+
+}  // namespace eigenquad
