@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <limits>
 #include <sstream>
 #include <vector>
 
@@ -201,6 +202,9 @@ Result<Eigenbasis> solveDense(const Operators& op, int first, int count) {
 }
 
 constexpr int kDenseLimit = 600;
+// Full mode solves k <= kSliceMin in one window, larger k in windows of kSliceWidth.
+constexpr int kSliceMin = 40;
+constexpr int kSliceWidth = 30;
 
 }  // namespace
 
@@ -273,40 +277,82 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
     };
     try {
       if (!band) {
-        int extra = o.extra >= 0 ? std::max(1, o.extra) : std::max(3, o.k / 5);
-        bool verified = false;
-        for (int attempt = 0; attempt < 4 && !verified; ++attempt, extra *= 2) {
-          const int nev = std::min(n - 1, o.k + extra);
-          const double sigma0 = -1e-8 * scale;
-          if (auto st = factorAt(sigma0); !st) return st.error();
+        // Spectrum slicing: windows of about `width` eigenpairs, each a shift-invert solve
+        // centred on the eigenvalues it is to find, so the Krylov space stays small (the
+        // orthogonalization cost grows with its square). Consecutive windows meet at a
+        // boundary in a gap of the spectrum whose inertia count proves nothing in between
+        // was missed, so the indices are exact.
+        // Equal slices of at most kSliceWidth (k = 60: two of 30; k = 100: four of 25).
+        const int slices = o.k <= kSliceMin ? 1 : (o.k + kSliceWidth - 1) / kSliceWidth;
+        const int width = o.sliceWidth > 0 ? o.sliceWidth : (o.k + slices - 1) / slices;
+        const int baseMargin = o.extra >= 0 ? std::max(1, o.extra) : std::max(4, width / 6);  // tuned on bunny00, k = 60
+        const double area = op.identityMass ? static_cast<double>(n) : op.mass.sum();
+        double spacing = weylEstimate(1, area);  // mean eigenvalue gap, refined per window
+        b.values.resize(o.k);
+        b.vectors.resize(n, o.k);
+        int found = 0;
+        double boundary = -std::numeric_limits<double>::infinity();
+        int margin = baseMargin;
+        unsigned seed = 0;
+        for (int attempt = 0; found < o.k; ++attempt) {
+          if (attempt > 8 + 4 * (o.k / width))
+            return Error{ErrorCode::NumericalFailure, "the eigensolver kept missing eigenvalues below index " + std::to_string(o.k) +
+                                                          " (checked by the inertia of L - sigma M)"};
+          const int want = std::min(width, o.k - found);
+          const int nev = std::min(n - 1, want + margin);
+          const double sigma = found == 0 ? -1e-8 * scale : boundary + 0.5 * want * spacing;
+          if (auto st = factorAt(sigma); !st) return st.error();
+          const long belowSigma = shiftOp.negatives();
           const auto t0 = Clock::now();
-          auto w = lanczosWindow(shiftOp, massOp, nev, attempt, o);
+          auto w = lanczosWindow(shiftOp, massOp, nev, seed, o);
           b.timings.iterations += since(t0);
           if (!w) return w.error();
           b.iterations += w->iterations;
           b.ncv = w->ncv;
           const Eigen::VectorXd& v = w->values;
-          const int end = clusterEnd(v, o.k - 1);
-          if (end + 1 >= v.size()) {
-            if (nev == n - 1) {  // the window is as wide as it can be: accept without a gap
-              verified = true;
-            } else {
+          auto retry = [&] {
+            margin = std::min(2 * margin, n);
+            ++seed;
+          };
+          // Values below the boundary belong to earlier windows; every eigenvalue between
+          // the boundary and sigma must be in this window.
+          int first = 0;
+          while (first < v.size() && v[first] < boundary) ++first;
+          long computedBelow = 0;
+          for (int i = first; i < v.size(); ++i)
+            if (v[i] < sigma) ++computedBelow;
+          if (computedBelow != belowSigma - found) {
+            retry();
+            continue;
+          }
+          int last = first + want - 1;
+          if (last >= v.size()) {
+            retry();
+            continue;
+          }
+          last = clusterEnd(v, last);
+          double nextBoundary = std::numeric_limits<double>::infinity();
+          if (last + 1 < v.size()) {
+            nextBoundary = 0.5 * (v[last] + v[last + 1]);
+            auto ok = verifyBelow(nextBoundary, found + (last - first + 1));
+            if (!ok) return ok.error();
+            if (!*ok) {
+              retry();
               continue;
             }
-          } else {
-            auto ok = verifyBelow(0.5 * (v[end] + v[end + 1]), end + 1);
-            if (!ok) return ok.error();
-            verified = *ok;
+          } else if (nev < n - 1) {  // a cluster reaches the window's edge: widen
+            retry();
+            continue;
           }
-          if (verified) {
-            b.values = v.head(o.k);
-            b.vectors = w->vectors.leftCols(o.k);
-            b.firstIndex = 0;
-          }
+          const int take = std::min(last - first + 1, o.k - found);
+          b.values.segment(found, take) = v.segment(first, take);
+          b.vectors.middleCols(found, take) = w->vectors.middleCols(first, take);
+          if (last > first) spacing = (v[last] - v[first]) / (last - first);
+          found += take;
+          boundary = nextBoundary;
+          margin = baseMargin;
         }
-        if (!verified)
-          return Error{ErrorCode::NumericalFailure, "the eigensolver kept missing eigenvalues below index " + std::to_string(o.k) +
-                                                        " (checked by the inertia of L - sigma M)"};
+        b.firstIndex = 0;
       } else {
         const double area = op.identityMass ? static_cast<double>(n) : op.mass.sum();
         double sigma = o.band == 0 ? -1e-8 * scale : weylEstimate(o.band, area);

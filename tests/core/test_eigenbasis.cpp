@@ -271,3 +271,48 @@ TEST(Eigenbasis, ProgressCanCancel) {
   EXPECT_EQ(r.error().code, ErrorCode::Cancelled);
   EXPECT_EQ(calls, 3);
 }
+
+TEST(Eigenbasis, SlicedFullSolveKeepsExactIndicesThroughMultipleEigenvalues) {
+  // k > 40 is solved in slices; the flat torus has exact multiplicities 1,4,4,4,8,4,8,... so
+  // slice boundaries must fall in gaps, and every index must match the analytic list.
+  const int N = 48;
+  auto op = flatTorus(N);
+  ASSERT_TRUE(op.ok());
+  EigenOptions o;
+  o.k = 70;
+  auto b = computeEigenbasis(*op, o);
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  std::vector<double> discrete;
+  for (int p = -6; p <= 6; ++p)
+    for (int q = -6; q <= 6; ++q) {
+      const double s = std::sin(kPi * p / N), t = std::sin(kPi * q / N);
+      discrete.push_back(4.0 * N * N * (s * s + t * t));
+    }
+  std::sort(discrete.begin(), discrete.end());
+  for (int j = 0; j < 70; ++j) EXPECT_NEAR(b->values[j], discrete[j], 1e-7 * std::max(1.0, discrete[j])) << "index " << j;
+  EXPECT_LT(b->maxResidual, 1e-8);
+  EXPECT_GE(b->factorizations, 3);  // more than one slice
+  const Eigen::MatrixXd G = b->vectors.transpose() * op->mass.asDiagonal() * b->vectors;
+  EXPECT_LT((G - Eigen::MatrixXd::Identity(70, 70)).lpNorm<Eigen::Infinity>(), 1e-8);
+  // The same with a fixed slice width that cuts through clusters.
+  o.sliceWidth = 7;
+  auto c = computeEigenbasis(*op, o);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  for (int j = 0; j < 70; ++j) EXPECT_NEAR(c->values[j], discrete[j], 1e-7 * std::max(1.0, discrete[j])) << "index " << j;
+}
+
+TEST(Eigenbasis, SlicedAndSingleWindowAgreeOnTheSphere) {
+  const Operators op = operatorsOf(makeIcosphere(4));
+  EigenOptions o;
+  o.k = 64;  // l = 0..7: ends exactly at a cluster end
+  auto sliced = computeEigenbasis(op, o);
+  o.sliceWidth = 64;
+  auto single = computeEigenbasis(op, o);
+  ASSERT_TRUE(sliced.ok() && single.ok());
+  for (int j = 1; j < 64; ++j) EXPECT_NEAR(sliced->values[j], single->values[j], 1e-9 * single->values[j]) << "index " << j;
+  int j = 0;
+  for (int l = 0; l <= 7; ++l)
+    for (int m = 0; m < 2 * l + 1; ++m, ++j)
+      // discretization error at 2562 vertices reaches 2 % for l = 7
+      if (l > 0) EXPECT_NEAR(sliced->values[j], l * (l + 1.0), 0.03 * l * (l + 1.0)) << "index " << j;
+}

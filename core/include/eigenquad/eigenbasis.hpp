@@ -43,7 +43,8 @@ struct EigenOptions {
   double tolerance = 1e-10; // Spectra's relative tolerance on Ritz values
   int maxIterations = 1000; // Lanczos restarts
   int ncv = 0;              // Krylov subspace size; 0: automatic (see eigenbasis.cpp)
-  int extra = -1;           // full mode: pairs computed beyond k to find a gap; -1: automatic
+  int extra = -1;           // full mode: pairs computed beyond each window to find a gap; -1: automatic
+  int sliceWidth = 0;       // full mode: eigenpairs per spectrum slice; 0: automatic
   ProgressCallback progress;
 };
 
