@@ -1,7 +1,8 @@
 // Eigensolver benchmark: time per phase versus mesh size, k and band mode. Prints one JSON
 // object per line (medians over --runs); never fails on time.
 //   eq_bench_eigs [--runs N] [--k 20,60,100] [--band 60] [--laplacian cotan] [--export DIR] [MESH...]
-// Without meshes: icospheres of 10k, 40k and 160k vertices. --export DIR writes each operator
+// Without meshes: icospheres of 10k, 40k and 160k vertices; gen:icosphere:S, gen:torus:NU:NV and
+// gen:genus:G:RES:SMOOTH name generated meshes, PATH@N a mesh file midpoint-subdivided N times. --export DIR writes each operator
 // as DIR/<name>.L.mtx and DIR/<name>.M.mtx (Matrix Market) so bench/arpack_compare.py can
 // solve the very same matrices with scipy's ARPACK.
 #include <algorithm>
@@ -17,6 +18,7 @@
 #include "eigenquad/generate.hpp"
 #include "eigenquad/mesh_io.hpp"
 #include "eigenquad/operators.hpp"
+#include "eigenquad/platform.hpp"
 
 using namespace eigenquad;
 using Clock = std::chrono::steady_clock;
@@ -108,6 +110,7 @@ void run(const std::string& name, const Mesh& mesh, LaplacianKind kind, const st
 }  // namespace
 
 int main(int argc, char** argv) {
+  eigenquad::configureAllocator();
   int runs = 3;
   std::vector<int> ks = {20, 60, 100}, bands = {60};
   LaplacianKind kind = LaplacianKind::Cotan;
@@ -130,11 +133,33 @@ int main(int argc, char** argv) {
     return 0;
   }
   for (const auto& path : files) {
-    auto read = readMeshFile(path);
+    if (path.rfind("gen:", 0) == 0) {  // gen:icosphere:S, gen:torus:NU:NV, gen:genus:G:RES:SMOOTH
+      std::vector<int> a;
+      std::string gen = path.substr(4, path.find(':', 4) - 4);
+      for (std::size_t p = path.find(':', 4); p != std::string::npos; p = path.find(':', p + 1))
+        a.push_back(std::atoi(path.c_str() + p + 1));
+      Mesh m;
+      if (gen == "icosphere" && a.size() == 1) m = makeIcosphere(a[0]);
+      else if (gen == "torus" && a.size() == 2) m = makeTorus(a[0], a[1]);
+      else if (gen == "genus" && a.size() == 3) m = makeGenusSurface(a[0], a[1], a[2]);
+      else { std::printf("{\"input\": \"%s\", \"error\": \"unknown generator\"}\n", path.c_str()); continue; }
+      std::string name = path.substr(4);
+      for (char& c : name) if (c == ':') c = '_';
+      run(name, m, kind, ks, bands, runs, exportDir);
+      continue;
+    }
+    // PATH@N: the mesh midpoint-subdivided N times (same surface, 4^N x the faces).
+    const std::size_t at = path.find('@');
+    const std::string file = path.substr(0, at);
+    auto read = readMeshFile(file);
     if (!read) { std::printf("{\"input\": \"%s\", \"error\": \"%s\"}\n", path.c_str(), read.error().message.c_str()); continue; }
-    std::string name = path.substr(path.find_last_of('/') + 1);
+    Mesh mesh = read->mesh;
+    const int levels = at == std::string::npos ? 0 : std::atoi(path.c_str() + at + 1);
+    for (int l = 0; l < levels; ++l) mesh = subdivideMidpoint(mesh);
+    std::string name = file.substr(file.find_last_of('/') + 1);
     name = name.substr(0, name.find('.'));
-    run(name, read->mesh, kind, ks, bands, runs, exportDir);
+    if (levels > 0) name += "_sub" + std::to_string(levels);
+    run(name, mesh, kind, ks, bands, runs, exportDir);
   }
   return 0;
 }

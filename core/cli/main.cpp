@@ -14,6 +14,7 @@
 #include "eigenquad/mesh_io.hpp"
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/operators.hpp"
+#include "eigenquad/platform.hpp"
 
 namespace eq = eigenquad;
 
@@ -191,7 +192,7 @@ int runEigs(const EigsArgs& a) {
                    {"shift", b.shift},
                    {"ncv", b.ncv},
                    {"dense", b.dense}};
-  j["solver"] = {{"factorizations", b.factorizations}, {"restarts", b.iterations}, {"operations", b.operations}};
+  j["solver"] = {{"factorizations", b.factorizations}, {"restarts", b.iterations}, {"operations", b.operations}, {"retries", b.retries}};
   j["operator"] = {{"area", op->area},
                    {"edges", op->edges},
                    {"negative_weights_before", op->negativeWeightsBefore},
@@ -214,6 +215,7 @@ int runEigs(const EigsArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  eigenquad::configureAllocator();
   CLI::App app{"eigenquad: spectral surface quadrangulation (Dong et al. 2006)", "eigenquad"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "eigenquad 0.1.0");

@@ -294,12 +294,15 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         double boundary = -std::numeric_limits<double>::infinity();
         int margin = baseMargin;
         unsigned seed = 0;
-        for (int attempt = 0; found < o.k; ++attempt) {
-          if (attempt > 8 + 4 * (o.k / width))
+        int windowRetries = 0;
+        while (found < o.k) {  // every accepted window adds at least one pair
+          if (windowRetries > 10)
             return Error{ErrorCode::NumericalFailure, "the eigensolver kept missing eigenvalues below index " + std::to_string(o.k) +
                                                           " (checked by the inertia of L - sigma M)"};
           const int want = std::min(width, o.k - found);
           const int nev = std::min(n - 1, want + margin);
+          // Centred on the `want` values to find; a retry widens the window around the same
+          // centre, so it reaches further down towards the boundary.
           const double sigma = found == 0 ? -1e-8 * scale : boundary + 0.5 * want * spacing;
           if (auto st = factorAt(sigma); !st) return st.error();
           const long belowSigma = shiftOp.negatives();
@@ -313,6 +316,8 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           auto retry = [&] {
             margin = std::min(2 * margin, n);
             ++seed;
+            ++b.retries;
+            ++windowRetries;
           };
           // Values below the boundary belong to earlier windows; every eigenvalue between
           // the boundary and sigma must be in this window.
@@ -325,12 +330,26 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             retry();
             continue;
           }
-          int last = first + want - 1;
-          if (last >= v.size()) {
+          // Take up to `want` values from `first`, ending at a cluster end with a gap after it
+          // inside the window (a window that came out short is taken as it is; the next one
+          // continues from its boundary).
+          if (first >= v.size()) {
             retry();
             continue;
           }
-          last = clusterEnd(v, last);
+          const int top = static_cast<int>(v.size()) - 1;
+          int last = std::min(first + want - 1, top);
+          if (clusterEnd(v, last) != last || (last == top && nev < n - 1)) {
+            // Prefer an earlier cluster end with a gap after it; if the candidates are all one
+            // cluster, take the whole cluster (more than `want`).
+            int back = std::min(last, top - 1);
+            while (back >= first && clusterEnd(v, back) != back) --back;
+            last = back >= first ? back : clusterEnd(v, first);
+          }
+          if (last == top && nev < n - 1) {  // the cluster reaches the window's edge: widen
+            retry();
+            continue;
+          }
           double nextBoundary = std::numeric_limits<double>::infinity();
           if (last + 1 < v.size()) {
             nextBoundary = 0.5 * (v[last] + v[last + 1]);
@@ -340,9 +359,6 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
               retry();
               continue;
             }
-          } else if (nev < n - 1) {  // a cluster reaches the window's edge: widen
-            retry();
-            continue;
           }
           const int take = std::min(last - first + 1, o.k - found);
           b.values.segment(found, take) = v.segment(first, take);
@@ -351,6 +367,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           found += take;
           boundary = nextBoundary;
           margin = baseMargin;
+          windowRetries = 0;
         }
         b.firstIndex = 0;
       } else {
@@ -405,6 +422,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           if (!ok) {  // a copy was missed: more room, another start
             width = std::min(2 * width, n - 1);
             ++seed;
+            ++b.retries;
             continue;
           }
           b.values = v;

@@ -172,6 +172,28 @@ Mesh makeGridDisk(int n) {
   return m;
 }
 
+Mesh subdivideMidpoint(const Mesh& t) {
+  Mesh m;
+  m.positions = t.positions;
+  std::map<std::pair<int32_t, int32_t>, int32_t> midpoint;
+  auto mid = [&](int32_t a, int32_t b) {
+    const auto key = std::minmax(a, b);
+    auto it = midpoint.find(key);
+    if (it != midpoint.end()) return it->second;
+    const int32_t v = addVertex(m, 0.5 * (t.positions[3 * a] + t.positions[3 * b]), 0.5 * (t.positions[3 * a + 1] + t.positions[3 * b + 1]),
+                                0.5 * (t.positions[3 * a + 2] + t.positions[3 * b + 2]));
+    midpoint.emplace(key, v);
+    return v;
+  };
+  m.indices.reserve(t.indices.size() * 4);
+  for (std::size_t f = 0; f < t.faceCount(); ++f) {
+    const int32_t a = t.corner(f, 0), b = t.corner(f, 1), c = t.corner(f, 2);
+    const int32_t ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
+    m.indices.insert(m.indices.end(), {a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca});
+  }
+  return m;
+}
+
 Mesh concatenate(const Mesh& a, const Mesh& b, double shiftX) {
   Mesh m = a;
   const auto offset = static_cast<int32_t>(a.vertexCount());

@@ -66,6 +66,7 @@ struct Eigenbasis {
   long iterations = 0;        // Lanczos restarts (sum over windows)
   long operations = 0;        // triangular solves (sum over windows)
   int ncv = 0;                // Krylov subspace size (last window)
+  int retries = 0;            // windows solved again after a failed inertia check
   bool dense = false;         // solved by the dense path
   EigenTimings timings;
 

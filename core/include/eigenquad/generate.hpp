@@ -25,6 +25,10 @@ Mesh makeGenusSurface(int genus, int resolution = 4, int smoothingSteps = 0);
 // Open square disk [0,1]^2 in the z = 0 plane, n x n squares (one boundary loop).
 Mesh makeGridDisk(int n);
 
+// 1-to-4 midpoint subdivision of a triangle mesh: same surface, 4x the faces
+// (V' = V + E). Shared edges get one midpoint, so the result stays conforming.
+Mesh subdivideMidpoint(const Mesh& triangles);
+
 // Two meshes side by side (indices of the second shifted), e.g. two components.
 Mesh concatenate(const Mesh& a, const Mesh& b, double shiftX = 3.0);
 

@@ -1,0 +1,487 @@
+// The eigenbasis through a Session of the real WASM build: analytic spectra, eigenfields,
+// band mode, the session's cache and stage log, progress and cancellation, every error path.
+// Meshes are made here (an icosphere like the core's makeIcosphere, a torus grid), so the
+// test depends on nothing but the build.
+import test from 'node:test';
+import assert from 'node:assert/strict';
+import { readFileSync } from 'node:fs';
+import path from 'node:path';
+import { EigenquadError } from '../../wasm/eigenquad.js';
+import { loadEigenquad, encode, wasmDir } from './helpers.mjs';
+
+const eq = await loadEigenquad();
+
+// ---- meshes ------------------------------------------------------------------------------
+
+/** Unit icosphere: the icosahedron subdivided s times, V = 10*4^s + 2 (as core/src/generate.cpp). */
+function icosphere(s) {
+  const t = (1 + Math.sqrt(5)) / 2;
+  const base = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
+    [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]];
+  const positions = [];
+  for (const [x, y, z] of base) { const l = Math.hypot(x, y, z); positions.push(x / l, y / l, z / l); }
+  let faces = [0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1, 8,
+    3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1];
+  for (let k = 0; k < s; ++k) {
+    const mids = new Map();
+    const mid = (a, b) => {
+      const key = a < b ? a * 0x200000 + b : b * 0x200000 + a;
+      let v = mids.get(key);
+      if (v === undefined) {
+        const p = [0, 1, 2].map((c) => 0.5 * (positions[3 * a + c] + positions[3 * b + c]));
+        const l = Math.hypot(...p);
+        v = positions.length / 3;
+        positions.push(p[0] / l, p[1] / l, p[2] / l);
+        mids.set(key, v);
+      }
+      return v;
+    };
+    const next = [];
+    for (let f = 0; f < faces.length; f += 3) {
+      const [a, b, c] = [faces[f], faces[f + 1], faces[f + 2]];
+      const ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
+      next.push(a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca);
+    }
+    faces = next;
+  }
+  return { positions, faces };
+}
+
+/** Torus of revolution (R, r) on an nu x nv grid, outward-oriented triangles (as makeTorus). */
+function torus(nu, nv, R = 1, r = 0.4) {
+  const positions = [];
+  for (let i = 0; i < nu; ++i) {
+    const u = (2 * Math.PI * i) / nu;
+    for (let j = 0; j < nv; ++j) {
+      const v = (2 * Math.PI * j) / nv;
+      const rho = R + r * Math.cos(v);
+      positions.push(rho * Math.cos(u), rho * Math.sin(u), r * Math.sin(v));
+    }
+  }
+  const id = (i, j) => ((i + nu) % nu) * nv + ((j + nv) % nv);
+  const faces = [];
+  for (let i = 0; i < nu; ++i) {
+    for (let j = 0; j < nv; ++j) faces.push(id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1));
+  }
+  return { positions, faces };
+}
+
+/** Two meshes side by side: two components. */
+function concatenate(a, b, shiftX = 3) {
+  const n = a.positions.length / 3;
+  const positions = [...a.positions];
+  for (let i = 0; i < b.positions.length; i += 3) positions.push(b.positions[i] + shiftX, b.positions[i + 1], b.positions[i + 2]);
+  return { positions, faces: [...a.faces, ...b.faces.map((v) => v + n)] };
+}
+
+function toOff({ positions, faces }) {
+  const lines = [`OFF\n${positions.length / 3} ${faces.length / 3} 0`];
+  for (let i = 0; i < positions.length; i += 3) lines.push(`${positions[i]} ${positions[i + 1]} ${positions[i + 2]}`);
+  for (let f = 0; f < faces.length; f += 3) lines.push(`3 ${faces[f]} ${faces[f + 1]} ${faces[f + 2]}`);
+  return encode(lines.join('\n') + '\n');
+}
+
+/** Lumped barycentric mass, M_ii = (area of the triangles at i) / 3, as operators.hpp. */
+function lumpedMass({ positions, faces }) {
+  const m = new Float64Array(positions.length / 3);
+  const p = (v, c) => positions[3 * v + c];
+  for (let f = 0; f < faces.length; f += 3) {
+    const [a, b, c] = [faces[f], faces[f + 1], faces[f + 2]];
+    const u = [0, 1, 2].map((k) => p(b, k) - p(a, k));
+    const w = [0, 1, 2].map((k) => p(c, k) - p(a, k));
+    const area = 0.5 * Math.hypot(u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]);
+    for (const v of [a, b, c]) m[v] += area / 3;
+  }
+  return m;
+}
+
+const mDot = (x, y, m) => x.reduce((s, xi, i) => s + xi * y[i] * m[i], 0);
+
+const sphere = icosphere(4); // 2562 vertices: the sparse (shift-invert) path, not the dense one
+const sphereOff = toOff(sphere);
+const sphereV = sphere.positions.length / 3;
+const ring = torus(40, 20); // 800 vertices
+const ringOff = toOff(ring);
+
+function expectError(fn, code, fragment) {
+  assert.throws(fn, (e) => {
+    assert.ok(e instanceof EigenquadError, `expected EigenquadError, got ${e}`);
+    assert.equal(e.code, code, e.message);
+    if (fragment) assert.match(e.message, fragment);
+    return true;
+  });
+}
+
+/** A session with `off` loaded, deleted after `fn`. */
+function withSession(off, name, fn) {
+  const session = eq.createSession();
+  try {
+    if (off) session.load(off, name);
+    return fn(session);
+  } finally {
+    session.delete();
+  }
+}
+
+const stages = (session) => session.log().map((e) => e.stage);
+
+// ---- spectra -----------------------------------------------------------------------------
+
+test('unit sphere: eigenvalues l(l+1) with multiplicity 2l+1, tiny residuals', () => {
+  withSession(sphereOff, 'sphere.off', (s) => {
+    const b = s.eigenbasis({ k: 16 });
+    assert.equal(b.cached, false);
+    assert.equal(b.mode, 'full');
+    assert.equal(b.laplacian, 'cotan');
+    assert.equal(b.firstIndex, 0);
+    assert.equal(b.dense, false);
+    assert.ok(b.values instanceof Float64Array && b.residuals instanceof Float64Array);
+    assert.equal(b.values.length, 16);
+    assert.equal(b.residuals.length, 16);
+    assert.ok(Math.abs(b.values[0]) < 1e-8, `lambda_0 = ${b.values[0]}`);
+    const expected = (j) => (j === 0 ? 0 : j <= 3 ? 2 : j <= 8 ? 6 : 12);
+    for (let j = 1; j < 16; ++j) {
+      const rel = Math.abs(b.values[j] - expected(j)) / expected(j);
+      assert.ok(rel < 0.02, `lambda_${j} = ${b.values[j]}, expected ~${expected(j)} (${(rel * 100).toFixed(2)} %)`);
+    }
+    for (let j = 1; j < 16; ++j) assert.ok(b.values[j] >= b.values[j - 1], 'ascending');
+    for (const r of b.residuals) assert.ok(r < 1e-8, `residual ${r}`);
+    assert.ok(b.maxResidual < 1e-8 && b.maxResidual === Math.max(...b.residuals));
+    assert.ok(Math.abs(b.operator.area - 4 * Math.PI) / (4 * Math.PI) < 0.01, `area ${b.operator.area}`);
+    assert.equal(b.operator.edges, 3 * sphereV - 6);
+    assert.ok(b.factorizations >= 1 && b.operations > 0 && b.ncv > 16 && b.shift < 0);
+    for (const key of ['factorization', 'iterations', 'residuals', 'total']) assert.ok(b.timings[key] >= 0, key);
+    assert.ok(b.timings.total >= b.timings.factorization + b.timings.iterations);
+  });
+});
+
+test('eigenfields: #V finite values, M-orthonormal, l = 1 fields are linear in x, y, z', () => {
+  withSession(sphereOff, 'sphere.off', (s) => {
+    const b = s.eigenbasis({ k: 9 });
+    const m = lumpedMass(sphere);
+    const fields = [];
+    for (let j = 0; j < 9; ++j) {
+      const e = s.eigenfield(j);
+      assert.equal(e.index, j);
+      assert.equal(e.value, b.values[j]);
+      assert.ok(e.field instanceof Float64Array);
+      assert.equal(e.field.length, sphereV);
+      assert.ok(e.field.every(Number.isFinite), `eigenfield ${j} has non-finite values`);
+      assert.ok(Math.abs(mDot(e.field, e.field, m) - 1) < 1e-6, `x_${j}^T M x_${j} = ${mDot(e.field, e.field, m)}`);
+      fields.push(e.field);
+    }
+    // Field 0 is the constant 1/sqrt(area); the others are not constant.
+    const c = 1 / Math.sqrt(4 * Math.PI);
+    assert.ok(fields[0].every((x) => Math.abs(Math.abs(x) - c) < 1e-2 * c), 'eigenfield 0 is constant');
+    for (let j = 1; j < 9; ++j) {
+      const f = fields[j];
+      assert.ok(Math.max(...f) - Math.min(...f) > 0.1, `eigenfield ${j} is not constant`);
+    }
+    for (let i = 0; i < 9; ++i) for (let j = 0; j < i; ++j) {
+      assert.ok(Math.abs(mDot(fields[i], fields[j], m)) < 1e-6, `x_${i}^T M x_${j} = ${mDot(fields[i], fields[j], m)}`);
+    }
+    // On the sphere, l = 1 eigenfunctions are a x + b y + c z: least squares fit, small residual.
+    const P = sphere.positions;
+    for (let j = 1; j <= 3; ++j) {
+      const f = fields[j];
+      const A = [[0, 0, 0], [0, 0, 0], [0, 0, 0]];
+      const rhs = [0, 0, 0];
+      for (let v = 0; v < sphereV; ++v) for (let r = 0; r < 3; ++r) {
+        rhs[r] += P[3 * v + r] * f[v];
+        for (let q = 0; q < 3; ++q) A[r][q] += P[3 * v + r] * P[3 * v + q];
+      }
+      const det3 = (M) => M[0][0] * (M[1][1] * M[2][2] - M[1][2] * M[2][1]) - M[0][1] * (M[1][0] * M[2][2] - M[1][2] * M[2][0]) +
+        M[0][2] * (M[1][0] * M[2][1] - M[1][1] * M[2][0]);
+      const d = det3(A);
+      const coef = [0, 1, 2].map((col) => det3(A.map((row, r) => row.map((x, q) => (q === col ? rhs[r] : x)))) / d);
+      let err = 0, norm = 0;
+      for (let v = 0; v < sphereV; ++v) {
+        const fit = coef[0] * P[3 * v] + coef[1] * P[3 * v + 1] + coef[2] * P[3 * v + 2];
+        err += (f[v] - fit) ** 2;
+        norm += f[v] ** 2;
+      }
+      assert.ok(Math.sqrt(err / norm) < 0.01, `eigenfield ${j} is ${Math.sqrt(err / norm)} away from linear`);
+    }
+  });
+});
+
+test('band mode gives the same eigenvalues as the full solve, labelled with true indices', () => {
+  for (const [off, name, j] of [[ringOff, 'torus.off', 20], [sphereOff, 'sphere.off', 10]]) {
+    withSession(off, name, (s) => {
+      const full = s.eigenbasis({ k: 30 });
+      const band = s.eigenbasis({ band: j });
+      assert.equal(band.mode, 'band');
+      assert.equal(band.cached, false);
+      assert.ok(band.firstIndex <= j && j < band.firstIndex + band.values.length, `index ${j} in [${band.firstIndex}, +${band.values.length})`);
+      for (let i = 0; i < band.values.length; ++i) {
+        const idx = band.firstIndex + i;
+        if (idx >= 30) break;
+        const rel = Math.abs(band.values[i] - full.values[idx]) / Math.abs(full.values[idx]);
+        assert.ok(rel < 1e-8, `${name}: band lambda_${idx} = ${band.values[i]}, full ${full.values[idx]}`);
+      }
+      for (const r of band.residuals) assert.ok(r < 1e-8, `residual ${r}`);
+      const e = s.eigenfield(j);
+      assert.equal(e.index, j);
+      assert.equal(e.value, band.values[j - band.firstIndex]);
+      // Indices outside the band window are not available any more.
+      if (band.firstIndex > 0) expectError(() => s.eigenfield(0), 'invalidArgument', /indices \d+\.\.\d+/);
+    });
+  }
+});
+
+test('every Laplacian kind solves; intrinsic equals cotan on a Delaunay mesh', () => {
+  withSession(sphereOff, 'sphere.off', (s) => {
+    const cot = s.eigenbasis({ k: 9, laplacian: 'cotan' });
+    const intr = s.eigenbasis({ k: 9, laplacian: 'intrinsic' });
+    assert.equal(intr.laplacian, 'intrinsic');
+    assert.equal(intr.operator.negativeWeightsAfter, 0);
+    if (intr.operator.flips === 0) {
+      for (let j = 1; j < 9; ++j) assert.ok(Math.abs(intr.values[j] - cot.values[j]) < 1e-9 * cot.values[j]);
+    }
+    for (const laplacian of ['plain', 'graph']) {
+      const b = s.eigenbasis({ k: 9, laplacian });
+      assert.equal(b.laplacian, laplacian);
+      assert.ok(Math.abs(b.values[0]) < 1e-8, `${laplacian}: lambda_0 = ${b.values[0]}`);
+      assert.ok(b.values[1] > 1e-6, `${laplacian}: lambda_1 = ${b.values[1]}`);
+      assert.ok(b.maxResidual < 1e-8, `${laplacian}: residual ${b.maxResidual}`);
+      // M = I: the fields are Euclidean-unit vectors.
+      const f = s.eigenfield(4).field;
+      assert.ok(Math.abs(f.reduce((a, x) => a + x * x, 0) - 1) < 1e-6);
+    }
+  });
+});
+
+// ---- the session's cache -----------------------------------------------------------------
+
+test('the session recomputes only what a parameter change makes stale', () => {
+  withSession(null, '', (s) => {
+    s.load(ringOff, 'torus.off');
+    assert.deepEqual(stages(s), ['mesh']);
+    s.clearLog();
+    assert.deepEqual(s.log(), []);
+
+    const a = s.eigenbasis({ k: 10 });
+    assert.equal(a.cached, false);
+    assert.deepEqual(stages(s), ['operators', 'eigenbasis']);
+    for (const e of s.log()) {
+      assert.ok(e.seconds >= 0 && typeof e.detail === 'string');
+    }
+    assert.equal(s.log()[1].detail, 'k = 10');
+
+    const again = s.eigenbasis({ k: 10, laplacian: 'cotan', tolerance: 1e-10 });
+    assert.equal(again.cached, true);
+    assert.deepEqual(Array.from(again.values), Array.from(a.values));
+    assert.deepEqual(again.timings, a.timings, 'the stored result, with the timings of the solve that made it');
+    // bandWidth means nothing in full mode: changing it re-solves nothing.
+    assert.equal(s.eigenbasis({ k: 10, bandWidth: 5 }).cached, true);
+    assert.deepEqual(stages(s), ['operators', 'eigenbasis']);
+
+    const b = s.eigenbasis({ k: 12 }); // a new solve on the same operators
+    assert.equal(b.cached, false);
+    assert.equal(b.values.length, 12);
+    assert.deepEqual(stages(s), ['operators', 'eigenbasis', 'eigenbasis']);
+    for (let j = 0; j < 10; ++j) assert.ok(Math.abs(b.values[j] - a.values[j]) <= 1e-9 * Math.max(1, a.values[j]));
+
+    s.eigenbasis({ k: 12, tolerance: 1e-9 }); // tolerance is a solver parameter
+    assert.deepEqual(stages(s), ['operators', 'eigenbasis', 'eigenbasis', 'eigenbasis']);
+
+    s.eigenbasis({ k: 12, laplacian: 'graph' }); // new operators and a new solve
+    assert.deepEqual(stages(s).slice(4), ['operators', 'eigenbasis']);
+
+    s.clearLog();
+    s.load(sphereOff, 'sphere.off'); // a new mesh: everything stale
+    expectError(() => s.eigenfield(0), 'invalidArgument', /no eigenbasis/);
+    const c = s.eigenbasis({ k: 12, laplacian: 'graph' });
+    assert.equal(c.cached, false);
+    assert.deepEqual(stages(s), ['mesh', 'operators', 'eigenbasis']);
+  });
+});
+
+test('a failed load keeps the previous mesh and its results', () => {
+  withSession(ringOff, 'torus.off', (s) => {
+    const a = s.eigenbasis({ k: 8 });
+    expectError(() => s.load(encode('OFF\n4 4 0\n0 0 0\n1 0 0\n'), 'cut.off'), 'truncated');
+    const b = s.eigenbasis({ k: 8 });
+    assert.equal(b.cached, true);
+    assert.deepEqual(Array.from(b.values), Array.from(a.values));
+    assert.equal(s.eigenfield(7).field.length, 800);
+  });
+});
+
+// ---- progress and cancellation -----------------------------------------------------------
+
+test('the progress callback sees the phases, and returning false cancels', () => {
+  withSession(sphereOff, 'sphere.off', (s) => {
+    const seen = [];
+    const b = s.eigenbasis({ k: 20 }, (p) => { seen.push(p); });
+    assert.equal(b.cached, false);
+    assert.ok(seen.length > 2, `${seen.length} progress calls`);
+    assert.equal(seen[0].phase, 'factorization');
+    assert.ok(seen.some((p) => p.phase === 'iterations'));
+    for (const p of seen) {
+      assert.ok(['factorization', 'iterations'].includes(p.phase), p.phase);
+      assert.ok(Number.isInteger(p.operations) && p.operations >= 0);
+      assert.ok(p.seconds >= 0);
+    }
+    for (let i = 1; i < seen.length; ++i) assert.ok(seen[i].operations >= seen[i - 1].operations);
+
+    s.clearLog();
+    for (const stopAt of [1, 3]) { // in the factorization phase, then inside the Lanczos iteration
+      let calls = 0;
+      expectError(() => s.eigenbasis({ k: 30 }, () => ++calls < stopAt), 'cancelled');
+      assert.equal(calls, stopAt);
+    }
+    assert.deepEqual(stages(s), [], 'a cancelled solve logs (and caches) nothing');
+    // The last good result is still there, and the session still solves.
+    assert.equal(s.eigenfield(19).index, 19);
+    const c = s.eigenbasis({ k: 30 }, () => true);
+    assert.equal(c.cached, false);
+    assert.equal(c.values.length, 30);
+    assert.ok(c.maxResidual < 1e-8);
+    assert.deepEqual(stages(s), ['eigenbasis']);
+  });
+});
+
+test('an exception in the progress callback cancels the solve and reaches the caller', () => {
+  withSession(sphereOff, 'sphere.off', (s) => {
+    const boom = new Error('boom');
+    assert.throws(() => s.eigenbasis({ k: 20 }, () => { throw boom; }), (e) => e === boom);
+    assert.deepEqual(stages(s), ['mesh', 'operators'], 'nothing solved');
+    assert.equal(s.eigenbasis({ k: 20 }).values.length, 20);
+  });
+});
+
+// ---- errors ------------------------------------------------------------------------------
+
+test('eigenbasis and eigenfield before anything is loaded', () => {
+  withSession(null, '', (s) => {
+    expectError(() => s.eigenbasis({ k: 5 }), 'invalidArgument', /no mesh is loaded/);
+    expectError(() => s.eigenfield(0), 'invalidArgument', /no eigenbasis/);
+    assert.deepEqual(s.log(), []);
+  });
+});
+
+test('out-of-range and mistyped parameters', () => {
+  withSession(ringOff, 'torus.off', (s) => {
+    expectError(() => s.eigenbasis({ k: 800 }), 'invalidArgument', /800 vertices/);
+    expectError(() => s.eigenbasis({ k: 5000 }), 'invalidArgument', /below the vertex count/);
+    expectError(() => s.eigenbasis({ band: 800 }), 'invalidArgument', /does not exist/);
+    expectError(() => s.eigenbasis({ k: 0 }), 'invalidArgument', /'k'/);
+    expectError(() => s.eigenbasis({ k: -3 }), 'invalidArgument', /'k'/);
+    expectError(() => s.eigenbasis({ k: 2.5 }), 'invalidArgument', /integer/);
+    expectError(() => s.eigenbasis({ k: 2 ** 40 }), 'invalidArgument', /'k'/);
+    expectError(() => s.eigenbasis({ band: -2 }), 'invalidArgument', /'band'/);
+    expectError(() => s.eigenbasis({ band: 4, bandWidth: 0 }), 'invalidArgument', /'bandWidth'/);
+    expectError(() => s.eigenbasis({ tolerance: 0 }), 'invalidArgument', /tolerance/);
+    expectError(() => s.eigenbasis({ tolerance: NaN }), 'invalidArgument', /tolerance/);
+    expectError(() => s.eigenbasis({ laplacian: 'fem' }), 'invalidArgument', /unknown Laplacian 'fem'/);
+    expectError(() => s.eigenbasis({ kk: 10 }), 'invalidArgument', /unknown eigenbasis parameter 'kk'/);
+    assert.throws(() => s.eigenbasis({ k: '10' }), TypeError);
+    assert.throws(() => s.eigenbasis({ k: null }), TypeError);
+    assert.throws(() => s.eigenbasis({ laplacian: 3 }), TypeError);
+    assert.throws(() => s.eigenbasis({ tolerance: '1e-8' }), TypeError);
+    assert.throws(() => s.eigenbasis('k=10'), TypeError);
+    assert.throws(() => s.eigenbasis([10]), TypeError);
+    assert.throws(() => s.eigenbasis({ k: 5 }, 'not a function'), TypeError);
+    assert.throws(() => s.eigenfield('1'), TypeError);
+    assert.throws(() => s.load('not bytes', 'a.off'), TypeError);
+    assert.throws(() => s.load(ringOff, 7), TypeError);
+    // None of these solved anything (the core's range checks come after the operators are
+    // built: those are cached, not wasted); defaults (k = 20) work.
+    assert.ok(!stages(s).includes('eigenbasis'), stages(s).join());
+    assert.equal(s.eigenbasis().values.length, 20);
+    assert.equal(s.eigenbasis(undefined).cached, true);
+  });
+});
+
+test('eigenfield of an index that is not in the current eigenbasis', () => {
+  withSession(ringOff, 'torus.off', (s) => {
+    s.eigenbasis({ k: 10 });
+    expectError(() => s.eigenfield(10), 'invalidArgument', /eigenfield 10 is not in the current eigenbasis, which has indices 0\.\.9/);
+    expectError(() => s.eigenfield(1e12), 'invalidArgument', /indices 0\.\.9/);
+    expectError(() => s.eigenfield(-1), 'invalidArgument', /index/);
+    expectError(() => s.eigenfield(1.5), 'invalidArgument', /integer/);
+    assert.equal(s.eigenfield(9).index, 9);
+  });
+});
+
+test('a mesh with two components is unsupported, naming the components', () => {
+  const two = toOff(concatenate(icosphere(3), icosphere(3)));
+  withSession(two, 'two.off', (s) => {
+    expectError(() => s.eigenbasis({ k: 10 }), 'unsupported', /2 connected components \(vertex counts: 642 642\)/);
+    // Small enough for the dense path: still refused.
+    s.load(toOff(concatenate(icosphere(1), icosphere(1))), 'small.off');
+    expectError(() => s.eigenbasis({ k: 5 }), 'unsupported', /components/);
+  });
+});
+
+test('a non-manifold mesh is refused by the cotangent Laplacian', () => {
+  // Three triangles on one edge (a fin), and a bow-tie vertex.
+  const fin = 'OFF\n5 3 0\n0 0 0\n1 0 0\n0.5 1 0\n0.5 -1 0\n0.5 0 1\n3 0 1 2\n3 1 0 3\n3 0 1 4\n';
+  withSession(encode(fin), 'fin.off', (s) => {
+    expectError(() => s.eigenbasis({ k: 2 }), 'nonManifold');
+    expectError(() => s.eigenbasis({ k: 2, laplacian: 'intrinsic' }), 'nonManifold');
+  });
+});
+
+test('the bindings return error values for anything, without the wrapper', async () => {
+  const { default: factory } = await import(path.join(wasmDir, 'eigenquad.mjs'));
+  const module = await factory({ wasmBinary: readFileSync(path.join(wasmDir, 'eigenquad.wasm')) });
+  const s = new module.Session();
+  try {
+    assert.equal(s.eigenbasis({ k: 5 }, undefined).code, 'invalidArgument');
+    assert.equal(s.load(ringOff, 'torus.off').ok, true);
+    const bad = [
+      [{ k: '5' }, /'k' must be a number/], [{ k: 1.5 }, /'k' must be an integer/], [{ k: 1e300 }, /'k' must be an integer/],
+      [{ k: Infinity }, /integer/], [{ band: NaN }, /integer/], [{ laplacian: 1 }, /'laplacian' must be a string/],
+      [{ tolerance: -1 }, /tolerance/], [{ tolerance: 'x' }, /tolerance/], [{ band: -5 }, /'band'/], [5, /must be an object/],
+      [[1, 2], /must be an object, got an array/], [{ k: 0 }, /k must be at least 1/],
+    ];
+    for (const [params, message] of bad) {
+      const r = s.eigenbasis(params, undefined);
+      assert.equal(r.ok, false, JSON.stringify(params));
+      assert.equal(r.code, 'invalidArgument');
+      assert.match(r.message, message);
+    }
+    assert.match(s.eigenbasis({ k: 5 }, 42).message, /progress callback must be a function/);
+    assert.equal(s.eigenbasis(null, null).ok, true);
+    for (const j of ['1', 1.5, NaN, -1, 1e20, {}, undefined]) {
+      const r = s.eigenfield(j);
+      assert.equal(r.ok, false, String(j));
+      assert.equal(r.code, 'invalidArgument');
+    }
+    assert.equal(s.eigenfield(19).field.length, 800);
+    assert.ok(Array.isArray(s.log()));
+  } finally {
+    s.delete();
+  }
+});
+
+test('a deleted session refuses every call', () => {
+  const s = eq.createSession();
+  s.load(ringOff, 'torus.off');
+  s.delete();
+  s.delete(); // twice is harmless
+  expectError(() => s.eigenbasis({ k: 5 }), 'invalidArgument', /deleted/);
+  expectError(() => s.eigenfield(0), 'invalidArgument', /deleted/);
+  expectError(() => s.log(), 'invalidArgument', /deleted/);
+  expectError(() => s.load(ringOff, 'torus.off'), 'invalidArgument', /deleted/);
+});
+
+test('eigenvalues and eigenfields are copies that survive heap growth', () => {
+  withSession(sphereOff, 'sphere.off', (s) => {
+    const b = s.eigenbasis({ k: 6 });
+    const f = s.eigenfield(5).field;
+    const values = Array.from(b.values), field = Array.from(f);
+    const other = eq.createSession();
+    try {
+      other.load(toOff(icosphere(6)), 'big.off'); // ~41k vertices: the heap grows
+      other.eigenbasis({ k: 6 });
+    } finally {
+      other.delete();
+    }
+    assert.deepEqual(Array.from(b.values), values);
+    assert.deepEqual(Array.from(f), field);
+    assert.deepEqual(Array.from(s.eigenfield(5).field), field);
+  });
+});
