@@ -6,6 +6,7 @@ add_library(eigenquad_core STATIC
   src/operators.cpp
   src/eigenbasis.cpp
   src/pipeline.cpp
+  src/morse_smale.cpp
   src/platform.cpp
 )
 target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

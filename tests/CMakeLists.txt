@@ -10,6 +10,7 @@ add_executable(eigenquad_tests
   core/test_shared_meshes.cpp
   core/test_eigenbasis.cpp
   core/test_pipeline.cpp
+  core/test_morse_smale.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(eigenquad_tests PRIVATE

@@ -1,0 +1,172 @@
+// Morse-Smale complexes of eigenfields and analytic fields on generated surfaces.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <numeric>
+#include <random>
+
+#include "eigenquad/eigenbasis.hpp"
+#include "eigenquad/generate.hpp"
+#include "eigenquad/morse_smale.hpp"
+#include "eigenquad/operators.hpp"
+
+using namespace eigenquad;
+
+namespace {
+
+std::vector<double> eigenfield(const Mesh& m, int j) {
+  auto op = buildOperators(m, LaplacianKind::Cotan);
+  EXPECT_TRUE(op.ok());
+  EigenOptions o;
+  o.k = j + 1;
+  auto b = computeEigenbasis(*op, o);
+  EXPECT_TRUE(b.ok()) << (b.ok() ? "" : b.error().message);
+  const Eigen::VectorXd x = b->vectors.col(j);
+  return std::vector<double>(x.data(), x.data() + x.size());
+}
+
+void expectValid(const Mesh& m, const std::vector<double>& f, const std::string& what) {
+  SCOPED_TRACE(what);
+  auto c = extractMorseSmaleComplex(m, f);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->minima - c->saddles + c->maxima, c->eulerCharacteristic);
+  EXPECT_EQ(c->cells.size(), 2u * c->saddles);
+  EXPECT_EQ(c->arcs.size(), 4u * c->saddles);
+  EXPECT_TRUE(validateComplex(*c).ok());
+}
+
+}  // namespace
+
+TEST(MorseSmale, HeightOnTheSphereHasOneMinimumAndOneMaximum) {
+  const Mesh m = makeIcosphere(3);
+  std::vector<double> z(m.vertexCount());
+  for (std::size_t v = 0; v < z.size(); ++v) z[v] = m.positions[3 * v + 2];
+  auto c = extractMorseSmaleComplex(m, z);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_EQ(c->minima, 1);
+  EXPECT_EQ(c->maxima, 1);
+  EXPECT_EQ(c->saddles, 0);
+  EXPECT_EQ(c->cells.size(), 0u);
+  EXPECT_TRUE(validateComplex(*c).ok());
+}
+
+TEST(MorseSmale, EigenfieldsOnGeneratedSurfaces) {
+  struct Case {
+    const char* name;
+    Mesh mesh;
+  };
+  std::vector<Case> cases;
+  cases.push_back({"sphere", makeIcosphere(4)});
+  cases.push_back({"torus", makeTorus(64, 24)});
+  cases.push_back({"genus2", makeGenusSurface(2, 6, 4)});
+  cases.push_back({"genus3", makeGenusSurface(3, 5, 4)});
+  for (const Case& c : cases)
+    for (int j : {5, 12, 30}) expectValid(c.mesh, eigenfield(c.mesh, j), std::string(c.name) + " field " + std::to_string(j));
+}
+
+TEST(MorseSmale, NoisyFieldsStillGiveValidComplexes) {
+  const Mesh m = makeTorus(40, 20);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int trial = 0; trial < 5; ++trial) {
+    std::vector<double> f(m.vertexCount());
+    for (double& x : f) x = u(rng);  // white noise: many critical points, multi-saddles
+    expectValid(m, f, "noise " + std::to_string(trial));
+  }
+}
+
+TEST(MorseSmale, TiesAreBrokenByVertexIndex) {
+  // A field with only two distinct values still gets a complex, deterministically.
+  const Mesh m = makeIcosphere(2);
+  std::vector<double> f(m.vertexCount());
+  for (std::size_t v = 0; v < f.size(); ++v) f[v] = m.positions[3 * v] > 0 ? 1.0 : 0.0;
+  auto a = extractMorseSmaleComplex(m, f);
+  auto b = extractMorseSmaleComplex(m, f);
+  ASSERT_TRUE(a.ok() && b.ok()) << (a.ok() ? "" : a.error().message);
+  ASSERT_EQ(a->criticalPoints.size(), b->criticalPoints.size());
+  for (std::size_t i = 0; i < a->criticalPoints.size(); ++i) EXPECT_EQ(a->criticalPoints[i].vertex, b->criticalPoints[i].vertex);
+  EXPECT_TRUE(validateComplex(*a).ok());
+}
+
+TEST(MorseSmale, CriticalPointsDoNotDependOnFaceOrder) {
+  Mesh m = makeGenusSurface(2, 5, 3);
+  const std::vector<double> f = eigenfield(m, 9);
+  auto a = extractMorseSmaleComplex(m, f);
+  ASSERT_TRUE(a.ok());
+  // Reverse the face order and rotate each face's corners.
+  Mesh r = m;
+  const std::size_t nf = m.faceCount();
+  for (std::size_t i = 0; i < nf; ++i)
+    for (int k = 0; k < 3; ++k) r.indices[3 * i + k] = m.indices[3 * (nf - 1 - i) + (k + 1) % 3];
+  auto b = extractMorseSmaleComplex(r, f);
+  ASSERT_TRUE(b.ok());
+  ASSERT_EQ(a->criticalPoints.size(), b->criticalPoints.size());
+  for (std::size_t i = 0; i < a->criticalPoints.size(); ++i) {
+    EXPECT_EQ(a->criticalPoints[i].vertex, b->criticalPoints[i].vertex);
+    EXPECT_EQ(a->criticalPoints[i].type, b->criticalPoints[i].type);
+  }
+  EXPECT_EQ(a->cells.size(), b->cells.size());
+}
+
+TEST(MorseSmale, MonkeySaddleIsSplitIntoTwoSimpleSaddles) {
+  // Re((a + ib)^3) in a tangent frame at a valence-6 vertex p, with the frame's first axis
+  // towards one neighbour: the six neighbours alternate in sign, a multi-saddle of
+  // multiplicity 2 at p.
+  const Mesh m = makeIcosphere(3);
+  const int pole = 12;  // the first edge midpoint of the icosahedron: valence 6
+  std::vector<int> nbrs;
+  for (std::size_t f = 0; f < m.faceCount(); ++f)
+    for (int k = 0; k < 3; ++k)
+      if (m.corner(f, k) == pole) nbrs.push_back(m.corner(f, (k + 1) % 3));
+  ASSERT_EQ(nbrs.size(), 6u);
+  const auto P = m.position(pole), Q = m.position(nbrs[0]);
+  double u[3], w[3];
+  const double d = Q[0] * P[0] + Q[1] * P[1] + Q[2] * P[2];
+  for (int k = 0; k < 3; ++k) u[k] = Q[k] - d * P[k];
+  const double nu = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]);
+  for (double& x : u) x /= nu;
+  w[0] = P[1] * u[2] - P[2] * u[1], w[1] = P[2] * u[0] - P[0] * u[2], w[2] = P[0] * u[1] - P[1] * u[0];
+  std::vector<double> f(m.vertexCount());
+  for (std::size_t v = 0; v < f.size(); ++v) {
+    const auto X = m.position(v);
+    const double a = X[0] * u[0] + X[1] * u[1] + X[2] * u[2], b = X[0] * w[0] + X[1] * w[1] + X[2] * w[2];
+    const double h = X[0] * P[0] + X[1] * P[1] + X[2] * P[2];
+    f[v] = (a * a * a - 3 * a * b * b) + 0.1 * h * (a * a * a - 3 * a * b * b);
+  }
+  auto c = extractMorseSmaleComplex(m, f);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  EXPECT_TRUE(validateComplex(*c).ok());
+  int atPole = 0;
+  for (const CriticalPoint& p : c->criticalPoints)
+    if (p.vertex == pole) {
+      EXPECT_EQ(p.type, CriticalType::Saddle);
+      ++atPole;
+    }
+  EXPECT_EQ(atPole, 2);  // six sign changes: two simple saddles on one vertex
+}
+
+TEST(MorseSmale, BadInputIsRejected) {
+  const Mesh sphere = makeIcosphere(2);
+  std::vector<double> constant(sphere.vertexCount(), 1.0);
+  auto r = extractMorseSmaleComplex(sphere, constant);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("constant"), std::string::npos);
+  std::vector<double> nan(sphere.vertexCount(), 0.5);
+  nan[3] = std::nan("");
+  r = extractMorseSmaleComplex(sphere, nan);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("3"), std::string::npos);
+  r = extractMorseSmaleComplex(sphere, std::vector<double>(5, 0.0));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+  const Mesh disk = makeGridDisk(6);
+  std::vector<double> x(disk.vertexCount());
+  for (std::size_t v = 0; v < x.size(); ++v) x[v] = disk.positions[3 * v];
+  r = extractMorseSmaleComplex(disk, x);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::NotClosed);
+  const Mesh two = concatenate(makeIcosphere(1), makeIcosphere(1));
+  r = extractMorseSmaleComplex(two, std::vector<double>(two.vertexCount(), 0.0));
+  ASSERT_FALSE(r.ok());
+}
