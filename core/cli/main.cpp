@@ -13,6 +13,7 @@
 #include "eigenquad/eigenbasis.hpp"
 #include "eigenquad/mesh_io.hpp"
 #include "eigenquad/mesh_report.hpp"
+#include "eigenquad/morse_smale.hpp"
 #include "eigenquad/operators.hpp"
 #include "eigenquad/platform.hpp"
 
@@ -212,6 +213,85 @@ int runEigs(const EigsArgs& a) {
   return 0;
 }
 
+struct ComplexArgs {
+  std::string mesh;
+  int field = 10;
+  std::string laplacian = "cotan";
+  std::string jsonOut;
+  std::string fieldOut;
+  bool quiet = false;
+};
+
+nlohmann::ordered_json complexToJson(const eq::MorseSmaleComplex& c) {
+  nlohmann::ordered_json j;
+  j["minima"] = c.minima;
+  j["saddles"] = c.saddles;
+  j["maxima"] = c.maxima;
+  j["cells"] = c.cells.size();
+  j["euler_characteristic"] = c.eulerCharacteristic;
+  nlohmann::ordered_json cps = nlohmann::ordered_json::array();
+  for (const auto& p : c.criticalPoints)
+    cps.push_back({{"vertex", p.vertex}, {"type", eq::criticalTypeName(p.type)}, {"value", p.value}});
+  j["critical_points"] = cps;
+  nlohmann::ordered_json arcs = nlohmann::ordered_json::array();
+  for (const auto& a : c.arcs)
+    arcs.push_back({{"kind", a.kind == eq::ArcKind::Descending ? "descending" : "ascending"},
+                    {"saddle", a.saddle},
+                    {"extremum", a.extremum},
+                    {"nodes", a.nodes.size()}});
+  j["arcs"] = arcs;
+  nlohmann::ordered_json cells = nlohmann::ordered_json::array();
+  for (const auto& cell : c.cells)
+    cells.push_back({{"min", cell.minimum}, {"max", cell.maximum}, {"saddles", {cell.saddles[0], cell.saddles[1]}}, {"sub_triangles", cell.triangles}});
+  j["cell_list"] = cells;
+  return j;
+}
+
+int runComplex(const ComplexArgs& a) {
+  const auto t0 = std::chrono::steady_clock::now();
+  auto kind = eq::parseLaplacianKind(a.laplacian);
+  if (!kind) return fail(kind.error());
+  auto read = eq::readMeshFile(a.mesh);
+  if (!read) return fail(read.error());
+  if (a.field < 0) return fail({eq::ErrorCode::InvalidArgument, "--field must be >= 0"});
+  auto op = eq::buildOperators(read->mesh, *kind);
+  if (!op) return fail(op.error());
+  eq::EigenOptions o;
+  o.band = a.field;
+  auto basis = eq::computeEigenbasis(*op, o);
+  if (!basis) return fail(basis.error());
+  const int col = basis->column(a.field);
+  const Eigen::VectorXd x = basis->vectors.col(col);
+  const std::vector<double> field(x.data(), x.data() + x.size());
+  const double solveSeconds = secondsSince(t0);
+  if (!a.fieldOut.empty()) {
+    std::string text;
+    char buf[40];
+    for (double v : field) {
+      std::snprintf(buf, sizeof buf, "%.17g\n", v);
+      text += buf;
+    }
+    if (auto st = writeTextFile(a.fieldOut, text); !st) return fail(st.error());
+  }
+  const auto t1 = std::chrono::steady_clock::now();
+  auto complex = eq::extractMorseSmaleComplex(read->mesh, field);
+  if (!complex) return fail(complex.error());
+  const double complexSeconds = secondsSince(t1);
+  nlohmann::ordered_json j;
+  j["mesh"] = a.mesh;
+  j["field"] = a.field;
+  j["eigenvalue"] = basis->values[col];
+  j["raw"] = complexToJson(*complex);
+  j["timings"] = {{"eigenfield", solveSeconds}, {"complex", complexSeconds}};
+  if (!a.jsonOut.empty())
+    if (auto st = writeTextFile(a.jsonOut, j.dump(1) + "\n"); !st) return fail(st.error());
+  if (!a.quiet)
+    std::printf("%s field %d (lambda %.6g): %d minima, %d saddles, %d maxima, %zu cells (chi %d); eigenfield %.3f s, complex %.3f s\n",
+                a.mesh.c_str(), a.field, basis->values[col], complex->minima, complex->saddles, complex->maxima, complex->cells.size(),
+                complex->eulerCharacteristic, solveSeconds, complexSeconds);
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -247,7 +327,17 @@ int main(int argc, char** argv) {
   eigsCmd->add_option("--field-out", eigs.fieldOut, "write eigenfield J, one value per vertex (17 digits)")->type_name("F.txt");
   eigsCmd->add_flag("--quiet", eigs.quiet, "no progress on stderr (and no table when --json is given)");
 
+  ComplexArgs cx;
+  auto* complexCmd = app.add_subcommand("complex", "Morse-Smale complex of an eigenfield (raw, before simplification)");
+  complexCmd->add_option("MESH", cx.mesh, "closed triangle mesh")->required();
+  complexCmd->add_option("--field", cx.field, "eigenfield index (0 is the constant)")->capture_default_str();
+  complexCmd->add_option("--laplacian", cx.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
+  complexCmd->add_option("--json", cx.jsonOut, "write critical points, arcs and cells as JSON")->type_name("OUT");
+  complexCmd->add_option("--field-out", cx.fieldOut, "write the field used, one value per vertex (17 digits)")->type_name("F.txt");
+  complexCmd->add_flag("--quiet", cx.quiet, "print nothing on success");
+
   CLI11_PARSE(app, argc, argv);
+  if (*complexCmd) return runComplex(cx);
   if (*eigsCmd) return runEigs(eigs);
   if (*info) return runInfo(infoPath, infoJson);
   if (*convert) return runConvert(convIn, convOut, plyAscii);
