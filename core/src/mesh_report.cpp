@@ -114,14 +114,16 @@ Result<MeshReport> analyzeMesh(const Mesh& m) {
 
   // Duplicate faces: same vertex set.
   {
-    std::vector<std::vector<int32_t>> keys(nf);
-    for (std::size_t f = 0; f < nf; ++f) {
-      keys[f].assign(m.indices.begin() + f * deg, m.indices.begin() + (f + 1) * deg);
-      std::sort(keys[f].begin(), keys[f].end());
-    }
-    std::sort(keys.begin(), keys.end());
-    for (std::size_t f = 1; f < nf; ++f)
-      if (keys[f] == keys[f - 1]) ++r.duplicateFaces;
+    // Sorted corner lists, flat (one allocation): face f's key is keys[deg*f .. deg*f+deg).
+    std::vector<int32_t> keys(m.indices);
+    for (std::size_t f = 0; f < nf; ++f) std::sort(keys.begin() + f * deg, keys.begin() + (f + 1) * deg);
+    std::vector<int32_t> order(nf);
+    std::iota(order.begin(), order.end(), 0);
+    auto key = [&](int32_t f) { return keys.begin() + static_cast<std::ptrdiff_t>(f) * deg; };
+    std::sort(order.begin(), order.end(),
+              [&](int32_t a, int32_t b) { return std::lexicographical_compare(key(a), key(a) + deg, key(b), key(b) + deg); });
+    for (std::size_t i = 1; i < nf; ++i)
+      if (std::equal(key(order[i]), key(order[i]) + deg, key(order[i - 1]))) ++r.duplicateFaces;
   }
 
   // Edges from sorted half-edges. Self-edges of faces with a repeated index are not edges.

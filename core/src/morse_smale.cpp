@@ -29,27 +29,41 @@ Topology buildTopology(const Mesh& m) {
   Topology t;
   t.V = static_cast<int32_t>(m.vertexCount());
   t.F = static_cast<int32_t>(m.faceCount());
-  struct Side {
-    int32_t lo, hi, slot;
+  // Sides bucketed by their lower vertex (a counting sort), then each small bucket sorted by
+  // the upper vertex: equal sides are adjacent.
+  const std::size_t sideCount = m.indices.size();
+  std::vector<int32_t> bucketStart(t.V + 1, 0), bucket(sideCount);
+  auto lowOf = [&](std::size_t slot) {
+    const int32_t a = m.indices[slot], b = m.indices[slot - slot % 3 + (slot % 3 + 1) % 3];
+    return std::min(a, b);
   };
-  std::vector<Side> sides(m.indices.size());
-  for (int32_t f = 0; f < t.F; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int32_t a = m.corner(f, k), b = m.corner(f, (k + 1) % 3);
-      sides[3 * f + k] = {std::min(a, b), std::max(a, b), 3 * f + k};
+  auto highOf = [&](std::size_t slot) {
+    const int32_t a = m.indices[slot], b = m.indices[slot - slot % 3 + (slot % 3 + 1) % 3];
+    return std::max(a, b);
+  };
+  for (std::size_t i = 0; i < sideCount; ++i) ++bucketStart[lowOf(i) + 1];
+  for (int32_t v = 0; v < t.V; ++v) bucketStart[v + 1] += bucketStart[v];
+  {
+    std::vector<int32_t> fill(bucketStart.begin(), bucketStart.end() - 1);
+    for (std::size_t i = 0; i < sideCount; ++i) bucket[fill[lowOf(i)]++] = static_cast<int32_t>(i);
+  }
+  t.faceEdges.assign(sideCount, kNone);
+  t.edgeVertices.reserve(sideCount);
+  t.edgeFaces.reserve(sideCount);
+  for (int32_t v = 0; v < t.V; ++v) {
+    auto first = bucket.begin() + bucketStart[v], last = bucket.begin() + bucketStart[v + 1];
+    std::sort(first, last, [&](int32_t x, int32_t y) { return highOf(x) != highOf(y) ? highOf(x) < highOf(y) : x < y; });
+    for (auto i = first; i != last;) {
+      auto j = i;
+      while (j != last && highOf(*j) == highOf(*i)) ++j;
+      const int32_t e = t.E++;
+      t.edgeVertices.push_back(v);
+      t.edgeVertices.push_back(highOf(*i));
+      t.edgeFaces.push_back(*i / 3);
+      t.edgeFaces.push_back(j - i > 1 ? *(i + 1) / 3 : kNone);
+      for (auto k = i; k != j; ++k) t.faceEdges[*k] = e;
+      i = j;
     }
-  std::sort(sides.begin(), sides.end(), [](const Side& x, const Side& y) { return x.lo != y.lo ? x.lo < y.lo : x.hi < y.hi; });
-  t.faceEdges.assign(m.indices.size(), kNone);
-  for (std::size_t i = 0; i < sides.size();) {
-    std::size_t j = i;
-    while (j < sides.size() && sides[j].lo == sides[i].lo && sides[j].hi == sides[i].hi) ++j;
-    const int32_t e = t.E++;
-    t.edgeVertices.push_back(sides[i].lo);
-    t.edgeVertices.push_back(sides[i].hi);
-    t.edgeFaces.push_back(sides[i].slot / 3);
-    t.edgeFaces.push_back(j - i > 1 ? sides[i + 1].slot / 3 : kNone);
-    for (std::size_t k = i; k < j; ++k) t.faceEdges[sides[k].slot] = e;
-    i = j;
   }
   t.vertexEdgeStart.assign(t.V + 1, 0);
   for (int32_t e = 0; e < t.E; ++e) {
@@ -195,6 +209,59 @@ Gradient processLowerStars(const Mesh& m, const Topology& t, const std::vector<i
   return g;
 }
 
+// The preconditions, checked in O(F) on the topology: every edge has two faces that walk it
+// in opposite directions, the faces around every vertex form one fan, every vertex is used,
+// and the surface is connected. (On failure, analyzeMesh says what is wrong.)
+bool isClosedOrientedSurface(const Mesh& m, const Topology& t) {
+  for (int32_t e = 0; e < t.E; ++e) {
+    const int32_t f0 = t.edgeFaces[2 * e], f1 = t.edgeFaces[2 * e + 1];
+    if (f1 == kNone) return false;
+    // Sides of e in f0 and f1 must run in opposite directions; a third side is non-manifold.
+    int found = 0;
+    bool forward[2] = {false, false};
+    for (int side = 0; side < 2; ++side) {
+      const int32_t f = side == 0 ? f0 : f1;
+      for (int k = 0; k < 3; ++k)
+        if (t.faceEdges[3 * f + k] == e) {
+          forward[side] = m.corner(f, k) == t.edgeVertices[2 * e];
+          ++found;
+        }
+    }
+    if (found != 2 || forward[0] == forward[1]) return false;
+  }
+  // Sides per edge: exactly two (a third side would have been bucketed into the same edge).
+  std::vector<int32_t> sidesOfEdge(t.E, 0);
+  for (int32_t e : t.faceEdges) ++sidesOfEdge[e];
+  for (int32_t n : sidesOfEdge)
+    if (n != 2) return false;
+  // One fan per vertex: walking around v from one face across its edges must meet every face of v.
+  std::vector<int32_t> faceCount(t.V, 0);
+  for (int32_t v : m.indices) ++faceCount[v];
+  std::vector<char> visited(t.V, 0);
+  for (int32_t f0 = 0; f0 < t.F; ++f0)
+    for (int k0 = 0; k0 < 3; ++k0) {
+      const int32_t v = m.corner(f0, k0);
+      if (visited[v]) continue;
+      visited[v] = 1;
+      int32_t f = f0, k = k0, steps = 0;
+      do {
+        const int32_t e = t.faceEdges[3 * f + k];  // side from v to the next corner
+        f = t.edgeFaces[2 * e] == f ? t.edgeFaces[2 * e + 1] : t.edgeFaces[2 * e];
+        k = 0;  // the neighbour walks the edge w -> v, so v's outgoing side there is v's corner
+        while (m.corner(f, k) != v) ++k;
+        ++steps;
+      } while (!(f == f0 && k == k0) && steps <= faceCount[v]);
+      if (steps != faceCount[v]) return false;
+    }
+  for (int32_t v = 0; v < t.V; ++v)
+    if (faceCount[v] == 0) return false;
+  detail::UnionFind uf(static_cast<std::size_t>(t.V));
+  std::size_t components = static_cast<std::size_t>(t.V);
+  for (int32_t e = 0; e < t.E; ++e)
+    if (uf.unite(static_cast<std::size_t>(t.edgeVertices[2 * e]), static_cast<std::size_t>(t.edgeVertices[2 * e + 1]))) --components;
+  return components == 1;
+}
+
 int32_t otherEnd(const Topology& t, int32_t e, int32_t v) {
   return t.edgeVertices[2 * e] == v ? t.edgeVertices[2 * e + 1] : t.edgeVertices[2 * e];
 }
@@ -214,6 +281,14 @@ const char* criticalTypeName(CriticalType type) {
   return "min";
 }
 
+int32_t Subdivision::neighbour(int32_t sub, int side) const {
+  const int32_t f = sub / 6, k = (sub % 6) / 2, half = sub % 2;
+  if (side == 1) return 6 * f + 2 * k + (1 - half);                            // (midpoint, centre)
+  if (side == 2) return half == 0 ? 6 * f + 2 * ((k + 2) % 3) + 1 : 6 * f + 2 * ((k + 1) % 3);  // spoke
+  const int32_t twin = sideTwin[3 * f + k];  // the other face walks the edge backwards
+  return 6 * (twin / 3) + 2 * (twin % 3) + (1 - half);
+}
+
 Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::vector<double>& field) {
   if (mesh.degree != 3) return Error{ErrorCode::InvalidArgument, "the Morse-Smale complex needs a triangle mesh"};
   if (field.size() != mesh.vertexCount())
@@ -222,17 +297,26 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
   for (std::size_t i = 0; i < field.size(); ++i)
     if (!std::isfinite(field[i]))
       return Error{ErrorCode::NonFiniteCoordinate, "field value " + std::to_string(i) + " is NaN or infinite"};
-  auto report = analyzeMesh(mesh);
-  if (!report) return report.error();
-  SurfaceRequirements req;
-  req.singleComponent = true;
-  if (auto st = checkSurface(*report, req); !st) return st.error();
-  if (report->unreferencedVertices > 0)
-    return Error{ErrorCode::InvalidArgument, "the mesh has vertices that no face uses"};
+  for (int32_t v : mesh.indices)
+    if (v < 0 || static_cast<std::size_t>(v) >= mesh.vertexCount())
+      return Error{ErrorCode::IndexOutOfRange, "a face references vertex " + std::to_string(v) + " but the mesh has " +
+                                                   std::to_string(mesh.vertexCount()) + " vertices"};
   const auto [lo, hi] = std::minmax_element(field.begin(), field.end());
+  if (mesh.faceCount() == 0) return Error{ErrorCode::Empty, "the mesh has no faces"};
   if (!(*hi > *lo)) return Error{ErrorCode::InvalidArgument, "the field is constant: it has no Morse-Smale complex"};
 
   const Topology t = buildTopology(mesh);
+  if (!isClosedOrientedSurface(mesh, t)) {
+    // The full report names what is wrong, and where.
+    auto report = analyzeMesh(mesh);
+    if (!report) return report.error();
+    SurfaceRequirements req;
+    req.singleComponent = true;
+    if (auto st = checkSurface(*report, req); !st) return st.error();
+    if (report->unreferencedVertices > 0)
+      return Error{ErrorCode::InvalidArgument, std::to_string(report->unreferencedVertices) + " vertices are used by no face"};
+    return Error{ErrorCode::Unsupported, "the mesh is not a closed, oriented surface with one component"};
+  }
   // Simulation of simplicity: order by value, ties by vertex index.
   std::vector<int32_t> order(t.V);
   std::iota(order.begin(), order.end(), 0);
@@ -250,6 +334,14 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
   s.edgeCount = t.E;
   s.faceCount = t.F;
   s.edgeVertices = t.edgeVertices;
+  s.faceEdges = t.faceEdges;
+  s.sideTwin.assign(3 * static_cast<std::size_t>(t.F), kNone);
+  for (int32_t f = 0; f < t.F; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t e = t.faceEdges[3 * f + k], gface = otherFace(t, e, f);
+      for (int j = 0; j < 3; ++j)
+        if (t.faceEdges[3 * gface + j] == e && (gface != f || j != k)) s.sideTwin[3 * f + k] = 3 * gface + j;
+    }
   const int32_t edgeNode0 = t.V, faceNode0 = t.V + t.E;
   s.positions.resize(3 * static_cast<std::size_t>(t.V + t.E + t.F));
   std::copy(mesh.positions.begin(), mesh.positions.end(), s.positions.begin());
@@ -328,7 +420,7 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
     }
     c.criticalPoints.push_back(p);
   }
-  c.eulerCharacteristic = static_cast<int>(report->eulerCharacteristic);
+  c.eulerCharacteristic = t.V - t.E + t.F;
   if (c.minima - c.saddles + c.maxima != c.eulerCharacteristic)
     return Error{ErrorCode::Internal, "Morse relation failed: " + std::to_string(c.minima) + " minima - " + std::to_string(c.saddles) +
                                           " saddles + " + std::to_string(c.maxima) + " maxima != Euler characteristic " +
@@ -398,41 +490,44 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
     c.cellOfTriangle.assign(subCount, kNone);
     return c;
   }
-  detail::UnionFind cells(subCount);
-  for (int32_t f = 0; f < t.F; ++f)
-    for (int k = 0; k < 3; ++k) {
-      const std::size_t here = 6 * static_cast<std::size_t>(f) + 2 * k;
-      cells.unite(here, 6 * static_cast<std::size_t>(f) + 2 * ((k + 2) % 3) + 1);  // spoke corner k -> centre
-      if (!halfDualOnArc[3 * f + k]) cells.unite(here, here + 1);
-      const int32_t e = t.faceEdges[3 * f + k];
-      const int32_t gface = otherFace(t, e, f);
-      if (gface < f) continue;  // each primal edge once
-      int j = 0;
-      while (t.faceEdges[3 * gface + j] != e) ++j;
-      const int32_t a = mesh.corner(f, k);  // f walks a -> b; gface walks b -> a
-      const int endA = t.edgeVertices[2 * e] == a ? 0 : 1;
-      // half (a, mid): f's sub-triangle `here`, gface's sub-triangle next to its corner j+1 (= a)
-      if (!halfPrimalOnArc[2 * e + endA]) cells.unite(here, 6 * static_cast<std::size_t>(gface) + 2 * j + 1);
-      if (!halfPrimalOnArc[2 * e + (1 - endA)]) cells.unite(here + 1, 6 * static_cast<std::size_t>(gface) + 2 * j);
+  // Flood fill across every sub-edge that no arc runs along.
+  auto blocked = [&](int32_t sub, int side) {
+    const int32_t f = sub / 6, k = (sub % 6) / 2, half = sub % 2;
+    if (side == 1) return halfDualOnArc[3 * f + k] != 0;
+    if (side == 2) return false;  // spokes are never on an arc
+    const int32_t e = t.faceEdges[3 * f + k];
+    const int32_t endpoint = mesh.corner(f, half == 0 ? k : (k + 1) % 3);
+    return halfPrimalOnArc[2 * e + (t.edgeVertices[2 * e] == endpoint ? 0 : 1)] != 0;
+  };
+  c.cellOfTriangle.assign(subCount, kNone);
+  std::vector<int32_t> stack;
+  for (std::size_t seed = 0; seed < subCount; ++seed) {
+    if (c.cellOfTriangle[seed] != kNone) continue;
+    const auto id = static_cast<int32_t>(c.cells.size());
+    c.cells.push_back(Cell{kNone, kNone, {kNone, kNone}, 0});
+    c.cellOfTriangle[seed] = id;
+    stack.push_back(static_cast<int32_t>(seed));
+    while (!stack.empty()) {
+      const int32_t sub = stack.back();
+      stack.pop_back();
+      ++c.cells[id].triangles;
+      for (int side = 0; side < 3; ++side) {
+        if (blocked(sub, side)) continue;
+        const int32_t nb = s.neighbour(sub, side);
+        if (c.cellOfTriangle[nb] == kNone) {
+          c.cellOfTriangle[nb] = id;
+          stack.push_back(nb);
+        }
+      }
     }
-  // Cell ids in order of first sub-triangle; labels and corner critical points follow.
-  std::vector<int32_t> idOfRoot(subCount, kNone);
-  c.cellOfTriangle.resize(subCount);
-  for (std::size_t i = 0; i < subCount; ++i) {
-    const std::size_t r = cells.find(i);
-    if (idOfRoot[r] == kNone) {
-      idOfRoot[r] = static_cast<int32_t>(c.cells.size());
-      c.cells.push_back(Cell{kNone, kNone, {kNone, kNone}, 0});
-    }
-    c.cellOfTriangle[i] = idOfRoot[r];
-    ++c.cells[idOfRoot[r]].triangles;
   }
   // Every sub-triangle flows down from its mesh-vertex corner to one minimum and up from
   // its triangle to one maximum; a cell takes the pair of its sub-triangles (checked equal).
   std::vector<int32_t> minOfVertex(t.V, kNone), maxOfFace(t.F, kNone);
+  std::vector<int32_t> path;
   for (int32_t v0 = 0; v0 < t.V; ++v0) {
     int32_t x = v0;
-    std::vector<int32_t> path;
+    path.clear();
     while (minOfVertex[x] == kNone && g.vertexPair[x] != kNone) {
       path.push_back(x);
       x = otherEnd(t, g.vertexPair[x], x);
@@ -443,7 +538,7 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
   }
   for (int32_t f0 = 0; f0 < t.F; ++f0) {
     int32_t f = f0;
-    std::vector<int32_t> path;
+    path.clear();
     while (maxOfFace[f] == kNone && g.facePair[f] != kNone) {
       path.push_back(f);
       f = otherFace(t, g.facePair[f], f);
@@ -531,25 +626,124 @@ Status validateComplex(const MorseSmaleComplex& c) {
     if (a.kind == ArcKind::Descending && c.criticalPoints[a.extremum].type != CriticalType::Minimum)
       return fail("descending arcs end at minima");
 
-  // Each cell is a disk (chi = 1) with a minimum, a maximum and one or two saddles.
-  std::vector<std::vector<int32_t>> trianglesOf(c.cells.size());
-  for (std::size_t i = 0; i < subCount; ++i) trianglesOf[c.cellOfTriangle[i]].push_back(static_cast<int32_t>(i));
-  std::unordered_set<int64_t> edges;
-  std::unordered_set<int32_t> nodes;
+  // Each cell is a disk: chi = V - E + F = 1 over its closed sub-triangles, counted for all
+  // cells at once: a node counts once for every distinct cell among the sub-triangles around
+  // it, an edge once per cell on either side (2 chi = 2 V + 2 F - 2 E, integers).
+  if (s.sideTwin.size() != 3 * static_cast<std::size_t>(s.faceCount)) return fail("the subdivision has its side table");
+  std::vector<long> chi2(c.cells.size(), 0);
+  std::vector<int32_t> seen, starts;
+  // `seen` holds the cell labels around one node in cyclic order. Each cell counts once for
+  // the node; a cell that appears in two separate runs around it is pinched there (two
+  // pieces touching at a point), which no disk is.
+  bool pinched = false;
+  int32_t pinchNode = -1;
+  auto countNode = [&](int32_t node) {
+    starts.clear();
+    const std::size_t n = seen.size();
+    for (std::size_t i = 0; i < n; ++i)
+      if (seen[i] != seen[(i + n - 1) % n]) starts.push_back(seen[i]);
+    if (starts.empty()) starts.push_back(seen[0]);
+    std::sort(starts.begin(), starts.end());
+    if (std::adjacent_find(starts.begin(), starts.end()) != starts.end() && !pinched) {
+      pinched = true;
+      pinchNode = node;
+    }
+    starts.erase(std::unique(starts.begin(), starts.end()), starts.end());
+    for (int32_t id : starts) chi2[id] += 2;
+    seen.clear();
+  };
+  for (int32_t f = 0; f < s.faceCount; ++f) {  // centres
+    for (int i = 0; i < 6; ++i) seen.push_back(c.cellOfTriangle[6 * f + i]);
+    countNode(s.vertexCount + s.edgeCount + f);
+  }
+  for (int32_t f = 0; f < s.faceCount; ++f)  // midpoints, once per edge
+    for (int k = 0; k < 3; ++k) {
+      const int32_t twin = s.sideTwin[3 * f + k];
+      if (twin < 3 * f + k) continue;
+      for (int32_t sub : {6 * f + 2 * k, 6 * f + 2 * k + 1, 6 * (twin / 3) + 2 * (twin % 3), 6 * (twin / 3) + 2 * (twin % 3) + 1})
+        seen.push_back(c.cellOfTriangle[sub]);  // cyclic order around the midpoint
+      countNode(s.vertexCount + s.faceEdges[3 * f + k]);
+    }
+  {  // mesh vertices: walk the fan of each vertex once
+    std::vector<char> done(s.vertexCount, 0);
+    for (int32_t f0 = 0; f0 < s.faceCount; ++f0)
+      for (int k0 = 0; k0 < 3; ++k0) {
+        const int32_t v = s.triangles[3 * (6 * f0 + 2 * k0)];
+        if (done[v]) continue;
+        done[v] = 1;
+        int32_t f = f0, k = k0, steps = 0;
+        do {
+          seen.push_back(c.cellOfTriangle[6 * f + 2 * ((k + 2) % 3) + 1]);  // cyclic order around v
+          seen.push_back(c.cellOfTriangle[6 * f + 2 * k]);
+          const int32_t twin = s.sideTwin[3 * f + k];  // across v's outgoing side; v is the twin side's end
+          f = twin / 3;
+          k = (twin % 3 + 1) % 3;
+        } while (!(f == f0 && k == k0) && ++steps < 1 << 20);
+        countNode(v);
+      }
+  }
+  for (std::size_t sub = 0; sub < subCount; ++sub) {
+    const int32_t id = c.cellOfTriangle[sub];
+    chi2[id] += 2;
+    for (int side = 0; side < 3; ++side) chi2[id] -= c.cellOfTriangle[s.neighbour(static_cast<int32_t>(sub), side)] != id ? 2 : 1;
+  }
+  {  // cells meet only along arcs
+    std::unordered_set<int64_t> arcEdges;
+    auto key = [](int32_t a, int32_t b) { return static_cast<int64_t>(std::min(a, b)) << 32 | static_cast<uint32_t>(std::max(a, b)); };
+    for (const Arc& a : c.arcs)
+      for (std::size_t i = 0; i + 1 < a.nodes.size(); ++i) arcEdges.insert(key(a.nodes[i], a.nodes[i + 1]));
+    std::size_t boundaryOnArcs = 0;
+    for (std::size_t sub = 0; sub < subCount; ++sub)
+      for (int side = 0; side < 3; ++side) {
+        const int32_t nb = s.neighbour(static_cast<int32_t>(sub), side);
+        if (nb < static_cast<int32_t>(sub) || c.cellOfTriangle[nb] == c.cellOfTriangle[sub]) continue;
+        // the shared sub-edge: side 0 (corner, midpoint), 1 (midpoint, centre), 2 (corner, centre)
+        const int32_t* tri = &s.triangles[3 * sub];
+        const int32_t half = static_cast<int32_t>(sub % 2);
+        int32_t a = 0, b = 0;
+        if (side == 0) a = tri[0], b = tri[1];
+        else if (side == 1) a = half == 0 ? tri[1] : tri[0], b = tri[2];
+        else a = half == 0 ? tri[0] : tri[1], b = tri[2];
+        if (!arcEdges.count(key(a, b)))
+          return fail("cells meet only along arcs (sub-triangles " + std::to_string(sub) + " and " + std::to_string(nb) +
+                      " are in different cells across a sub-edge on no arc)");
+        ++boundaryOnArcs;
+      }
+    // The converse does not hold: an extremum reached by a single arc lies inside one cell,
+    // and that arc is a slit whose two sides bound the same cell (Fig. 6b of the paper).
+    (void)boundaryOnArcs;
+  }
+  if (pinched) return fail("every cell is a disk (a cell touches itself at subdivision node " + std::to_string(pinchNode) + ")");
+  {  // each cell is connected: one flood fill per cell
+    std::vector<char> reached(subCount, 0);
+    std::vector<int32_t> stack;
+    std::size_t pieces = 0;
+    for (std::size_t seed = 0; seed < subCount; ++seed) {
+      if (reached[seed]) continue;
+      ++pieces;
+      reached[seed] = 1;
+      stack.push_back(static_cast<int32_t>(seed));
+      while (!stack.empty()) {
+        const int32_t sub = stack.back();
+        stack.pop_back();
+        for (int side = 0; side < 3; ++side) {
+          const int32_t nb = s.neighbour(sub, side);
+          if (!reached[nb] && c.cellOfTriangle[nb] == c.cellOfTriangle[sub]) {
+            reached[nb] = 1;
+            stack.push_back(nb);
+          }
+        }
+      }
+    }
+    if (pieces != c.cells.size())
+      return fail("every cell is connected (" + std::to_string(pieces) + " pieces for " + std::to_string(c.cells.size()) + " cells)");
+  }
   for (std::size_t id = 0; id < c.cells.size(); ++id) {
     const Cell& cell = c.cells[id];
     if (cell.minimum < 0 || cell.maximum < 0 || cell.saddles[0] < 0)
       return fail("cell " + std::to_string(id) + " has a minimum, a maximum and a saddle on its boundary");
-    edges.clear();
-    nodes.clear();
-    for (int32_t tri : trianglesOf[id])
-      for (int k = 0; k < 3; ++k) {
-        const int32_t a = s.triangles[3 * tri + k], b = s.triangles[3 * tri + (k + 1) % 3];
-        nodes.insert(a);
-        edges.insert(static_cast<int64_t>(std::min(a, b)) << 32 | static_cast<uint32_t>(std::max(a, b)));
-      }
-    const long chi = static_cast<long>(nodes.size()) - static_cast<long>(edges.size()) + static_cast<long>(trianglesOf[id].size());
-    if (chi != 1) return fail("cell " + std::to_string(id) + " is a disk (its Euler characteristic is " + std::to_string(chi) + ")");
+    if (chi2[id] != 2)
+      return fail("cell " + std::to_string(id) + " is a disk (its Euler characteristic is " + std::to_string(chi2[id] / 2.0) + ")");
   }
   (void)edgeNode0;
   return Status::success();

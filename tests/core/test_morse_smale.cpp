@@ -170,3 +170,43 @@ TEST(MorseSmale, BadInputIsRejected) {
   r = extractMorseSmaleComplex(two, std::vector<double>(two.vertexCount(), 0.0));
   ASSERT_FALSE(r.ok());
 }
+
+TEST(MorseSmale, ValidationCatchesABrokenComplex) {
+  const Mesh m = makeTorus(48, 20);
+  auto c = extractMorseSmaleComplex(m, eigenfield(m, 8));
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  ASSERT_GT(c->cells.size(), 2u);
+  {  // a sub-triangle moved into another cell: that cell is no longer a disk
+    MorseSmaleComplex broken = *c;
+    const int32_t a = broken.cellOfTriangle[0];
+    std::size_t far = 0;
+    while (broken.cellOfTriangle[far] == a || broken.subdivision.neighbour(static_cast<int32_t>(far), 0) == 0) ++far;
+    broken.cellOfTriangle[far] = a;
+    --broken.cells[c->cellOfTriangle[far]].triangles;
+    ++broken.cells[a].triangles;
+    const Status st = validateComplex(broken);
+    ASSERT_FALSE(st.ok());
+    EXPECT_EQ(st.error().code, ErrorCode::Internal);
+  }
+  {  // a lost cell
+    MorseSmaleComplex broken = *c;
+    broken.cells.pop_back();
+    EXPECT_FALSE(validateComplex(broken).ok());
+  }
+  {  // an ascending arc rerouted through a descending arc's vertex
+    MorseSmaleComplex broken = *c;
+    const Arc* down = nullptr;
+    for (const Arc& a : broken.arcs)
+      if (a.kind == ArcKind::Descending && a.nodes.size() > 3) down = &a;
+    ASSERT_NE(down, nullptr);
+    const int32_t through = down->nodes[2];
+    for (Arc& a : broken.arcs)
+      if (a.kind == ArcKind::Ascending && a.nodes.size() > 2) {
+        a.nodes.insert(a.nodes.begin() + 1, through);
+        break;
+      }
+    const Status st = validateComplex(broken);
+    ASSERT_FALSE(st.ok());
+    EXPECT_NE(st.error().message.find("meet"), std::string::npos) << st.error().message;
+  }
+}

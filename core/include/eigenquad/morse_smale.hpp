@@ -20,9 +20,12 @@
 // of their edges, maxima at the centres of their triangles.
 //
 // Checks run on every extraction (a failure is ErrorCode::Internal naming the check):
-// Morse relation, cells = 2 x saddles, every sub-triangle in exactly one cell, every cell a
-// disk whose boundary is ascending arcs from two saddles to one maximum and descending arcs
-// from the same saddles to one minimum (arcs may merge before their end).
+// Morse relation, 4 arcs per saddle ending at extrema of the right kind, cells = 2 x saddles,
+// every sub-triangle in exactly one cell, every cell a disk (connected, Euler characteristic
+// 1, not pinched at any node) with a minimum, a maximum and one or two saddles whose arcs
+// reach them, cells meeting only along arcs, and arcs of opposite direction sharing no node
+// but a saddle. Arcs of one direction may merge. An extremum reached by a single arc lies
+// inside one cell: that arc is a slit with the same cell on both sides (paper Fig. 6b).
 // Preconditions: a closed, manifold, consistently oriented triangle mesh, one component, one
 // finite value per vertex, not constant. Cost: O(F log F).
 #pragma once
@@ -73,7 +76,13 @@ struct Subdivision {
   std::vector<double> positions;     // #nodes * 3
   std::vector<int32_t> triangles;    // 6F * 3, oriented like the mesh
   std::vector<int32_t> edgeVertices; // E * 2: the mesh edges, lower index first
+  std::vector<int32_t> faceEdges;    // F * 3: the edge of side k of face f
+  std::vector<int32_t> sideTwin;     // F * 3: side k of face f is side sideTwin % 3 of face sideTwin / 3
   int32_t vertexCount = 0, edgeCount = 0, faceCount = 0;
+
+  // The sub-triangle across side `side` (0: the half mesh edge, 1: the half dual edge to the
+  // centre, 2: the spoke from the mesh vertex to the centre) of sub-triangle `sub`.
+  int32_t neighbour(int32_t sub, int side) const;
 };
 
 struct MorseSmaleComplex {
