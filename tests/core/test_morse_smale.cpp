@@ -210,3 +210,24 @@ TEST(MorseSmale, ValidationCatchesABrokenComplex) {
     EXPECT_NE(st.error().message.find("meet"), std::string::npos) << st.error().message;
   }
 }
+
+TEST(MorseSmale, LowTorusFieldsHaveTheAnalyticCriticalPoints) {
+  // On a torus of revolution the lowest eigenfunctions are g(v) cos(n (u - phi)) around the
+  // long circle, n = 1, 1, 2, 2 (each a pair): n maxima, n minima and 2n saddles.
+  const Mesh m = makeTorus(72, 24, 1.0, 0.35);
+  auto op = buildOperators(m, LaplacianKind::Cotan);
+  ASSERT_TRUE(op.ok());
+  EigenOptions o;
+  o.k = 5;
+  auto b = computeEigenbasis(*op, o);
+  ASSERT_TRUE(b.ok());
+  for (int j = 1; j <= 4; ++j) {
+    const int n = (j + 1) / 2;
+    const Eigen::VectorXd x = b->vectors.col(j);
+    auto c = extractMorseSmaleComplex(m, std::vector<double>(x.data(), x.data() + x.size()));
+    ASSERT_TRUE(c.ok()) << c.error().message;
+    EXPECT_EQ(c->maxima, n) << "field " << j;
+    EXPECT_EQ(c->minima, n) << "field " << j;
+    EXPECT_EQ(c->saddles, 2 * n) << "field " << j;
+  }
+}
