@@ -7,6 +7,7 @@ add_library(eigenquad_core STATIC
   src/eigenbasis.cpp
   src/pipeline.cpp
   src/morse_smale.cpp
+  src/simplify.cpp
   src/platform.cpp
 )
 target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -11,6 +11,7 @@ add_executable(eigenquad_tests
   core/test_eigenbasis.cpp
   core/test_pipeline.cpp
   core/test_morse_smale.cpp
+  core/test_simplify.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(eigenquad_tests PRIVATE
@@ -48,3 +49,15 @@ eq_cli_test(eigs_k_too_large 25 "24 vertices" eigs ${D}/torus.obj --k 100)
 eq_cli_test(eigs_bad_laplacian 25 "unknown Laplacian" eigs ${D}/torus.obj --laplacian foo)
 eq_cli_test(eigs_field_not_computed 25 "--band 9" eigs ${D}/torus.obj --k 4 --field 9 --field-out ${CMAKE_CURRENT_BINARY_DIR}/x.txt)
 eq_cli_test(eigs_nan 18 "line 3" eigs ${D}/nan.obj)
+eq_cli_test(complex_help 0 "--persistence" complex --help)
+eq_cli_test(complex_help_cells 0 "--cells" complex --help)
+eq_cli_test(complex_help_auto 0 "--auto" complex --help)
+eq_cli_test(complex_persistence_above_one 25 "must lie in [0, 1], not 2" complex ${D}/torus.obj --field 5 --persistence 2)
+eq_cli_test(complex_persistence_negative 25 "must lie in [0, 1], not -0.5" complex ${D}/torus.obj --field 5 --persistence -0.5)
+eq_cli_test(complex_cells_negative 25 "--cells must be >= 0" complex ${D}/torus.obj --field 5 --cells -2)
+eq_cli_test(complex_flags_exclusive 108 "excludes" complex ${D}/torus.obj --cells 4 --auto)
+eq_cli_test(complex_torus_auto 0 "simplified (auto)" complex ${D}/torus.obj --field 5 --json ${CMAKE_CURRENT_BINARY_DIR}/torus_complex.json)
+eq_cli_test(complex_torus_json 0 "\"simplified\": {" complex ${D}/torus.obj --field 5 --json - --quiet)
+eq_cli_test(complex_torus_json_threshold 0 "\"smallest_remaining_persistence\":" complex ${D}/torus.obj --field 5 --json - --quiet)
+eq_cli_test(complex_torus_persistence 0 "4 of 4 cancellations" complex ${D}/torus.obj --field 5 --persistence 1)
+eq_cli_test(complex_torus_cells 0 "4 cells" complex ${D}/torus.obj --field 5 --cells 4)

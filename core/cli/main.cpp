@@ -16,6 +16,7 @@
 #include "eigenquad/morse_smale.hpp"
 #include "eigenquad/operators.hpp"
 #include "eigenquad/platform.hpp"
+#include "eigenquad/simplify.hpp"
 
 namespace eq = eigenquad;
 
@@ -27,6 +28,12 @@ int fail(const eq::Error& e) {
 }
 
 std::string yesNo(bool b) { return b ? "yes" : "no"; }
+
+std::string formatNumber(double v) {
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%g", v);
+  return buf;
+}
 
 void printReport(const std::string& path, const eq::ReadInfo& info, const eq::MeshReport& r) {
   std::printf("%s (%s)\n", path.c_str(), eq::formatName(info.format));
@@ -220,6 +227,11 @@ struct ComplexArgs {
   std::string jsonOut;
   std::string fieldOut;
   bool quiet = false;
+  // Simplification level: at most one of the three; none means --auto.
+  double persistence = 0;
+  bool byPersistence = false;
+  long cells = 0;
+  bool byCells = false;
 };
 
 nlohmann::ordered_json complexToJson(const eq::MorseSmaleComplex& c) {
@@ -247,10 +259,52 @@ nlohmann::ordered_json complexToJson(const eq::MorseSmaleComplex& c) {
   return j;
 }
 
+// The simplified level in the shape of complexToJson; arcs and cells refer to positions in
+// its own critical_points list, each of which names its "raw" index as well.
+nlohmann::ordered_json simplifiedToJson(const eq::MorseSmaleComplex& raw, const eq::SimplifiedComplex& c) {
+  std::vector<int32_t> position(raw.criticalPoints.size(), -1);
+  for (std::size_t i = 0; i < c.criticalPoints.size(); ++i) position[c.criticalPoints[i]] = static_cast<int32_t>(i);
+  nlohmann::ordered_json j;
+  j["minima"] = c.minima;
+  j["saddles"] = c.saddles;
+  j["maxima"] = c.maxima;
+  j["cells"] = c.cells.size();
+  j["euler_characteristic"] = c.eulerCharacteristic;
+  nlohmann::ordered_json cps = nlohmann::ordered_json::array();
+  for (int32_t r : c.criticalPoints) {
+    const auto& p = raw.criticalPoints[r];
+    cps.push_back({{"vertex", p.vertex}, {"type", eq::criticalTypeName(p.type)}, {"value", p.value}, {"raw", r}});
+  }
+  j["critical_points"] = cps;
+  nlohmann::ordered_json arcs = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < c.arcs.size(); ++i) {
+    const auto& a = c.arcs[i];
+    arcs.push_back({{"kind", a.kind == eq::ArcKind::Descending ? "descending" : "ascending"},
+                    {"saddle", position[a.saddle]},
+                    {"extremum", position[a.extremum]},
+                    {"segments", a.segmentCount},
+                    {"nodes", eq::arcNodes(raw, c, i).size()}});
+  }
+  j["arcs"] = arcs;
+  nlohmann::ordered_json cells = nlohmann::ordered_json::array();
+  for (const auto& cell : c.cells)
+    cells.push_back({{"min", position[cell.minimum]},
+                     {"max", position[cell.maximum]},
+                     {"saddles", {position[cell.saddles[0]], position[cell.saddles[1]]}},
+                     {"sub_triangles", cell.triangles}});
+  j["cell_list"] = cells;
+  return j;
+}
+
 int runComplex(const ComplexArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   auto kind = eq::parseLaplacianKind(a.laplacian);
   if (!kind) return fail(kind.error());
+  // Level parameters are checked before any work (the same rules as the core's).
+  if (a.byPersistence && !(a.persistence >= 0 && a.persistence <= 1))
+    return fail({eq::ErrorCode::InvalidArgument, "--persistence is a fraction of the field's range and must lie in [0, 1], not " +
+                                                     formatNumber(a.persistence)});
+  if (a.byCells && a.cells < 0) return fail({eq::ErrorCode::InvalidArgument, "--cells must be >= 0, not " + std::to_string(a.cells)});
   auto read = eq::readMeshFile(a.mesh);
   if (!read) return fail(read.error());
   if (a.field < 0) return fail({eq::ErrorCode::InvalidArgument, "--field must be >= 0"});
@@ -277,18 +331,66 @@ int runComplex(const ComplexArgs& a) {
   auto complex = eq::extractMorseSmaleComplex(read->mesh, field);
   if (!complex) return fail(complex.error());
   const double complexSeconds = secondsSince(t1);
+  const auto t2 = std::chrono::steady_clock::now();
+  auto hierarchy = eq::buildPersistenceHierarchy(*complex);
+  if (!hierarchy) return fail(hierarchy.error());
+  const double hierarchySeconds = secondsSince(t2);
+  eq::LevelChoice choice;
+  const char* rule = "auto";
+  if (a.byPersistence) {
+    auto c = eq::stepsForPersistence(*hierarchy, a.persistence);
+    if (!c) return fail(c.error());
+    choice = *c;
+    rule = "persistence";
+  } else if (a.byCells) {
+    auto c = eq::stepsForCells(*hierarchy, a.cells);
+    if (!c) return fail(c.error());
+    choice = *c;
+    rule = "cells";
+  } else {
+    choice = eq::autoSteps(*hierarchy);
+  }
+  const auto t3 = std::chrono::steady_clock::now();
+  auto level = eq::complexAtLevel(*hierarchy, choice.steps);
+  if (!level) return fail(level.error());
+  const double levelSeconds = secondsSince(t3);
+  if (auto st = eq::validateSimplified(*level, *complex); !st) return fail(st.error());
+
   nlohmann::ordered_json j;
   j["mesh"] = a.mesh;
   j["field"] = a.field;
   j["eigenvalue"] = basis->values[col];
   j["raw"] = complexToJson(*complex);
-  j["timings"] = {{"eigenfield", solveSeconds}, {"complex", complexSeconds}};
-  if (!a.jsonOut.empty())
+  j["simplified"] = simplifiedToJson(*complex, *level);
+  j["level_rule"] = rule;
+  j["threshold"] = choice.threshold;
+  j["smallest_remaining_persistence"] = choice.smallestRemaining;
+  j["steps"] = choice.steps;
+  j["hierarchy_steps"] = hierarchy->cancellations.size();
+  nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
+  for (std::size_t i = 0; i < choice.steps; ++i) {
+    const auto& c = hierarchy->cancellations[i];
+    pairs.push_back({{"saddle", complex->criticalPoints[c.saddle].vertex},
+                     {"extremum", complex->criticalPoints[c.extremum].vertex},
+                     {"type", eq::criticalTypeName(c.type)},
+                     {"persistence", c.persistence},
+                     {"effective_persistence", c.effectivePersistence}});
+  }
+  j["pairs"] = pairs;
+  j["timings"] = {{"eigenfield", solveSeconds}, {"complex", complexSeconds}, {"hierarchy", hierarchySeconds}, {"level", levelSeconds}};
+  if (a.jsonOut == "-") std::cout << j.dump(1) << "\n";
+  else if (!a.jsonOut.empty())
     if (auto st = writeTextFile(a.jsonOut, j.dump(1) + "\n"); !st) return fail(st.error());
-  if (!a.quiet)
+  const bool quiet = a.quiet || a.jsonOut == "-";  // stdout holds the JSON alone
+  if (!quiet)
     std::printf("%s field %d (lambda %.6g): %d minima, %d saddles, %d maxima, %zu cells (chi %d); eigenfield %.3f s, complex %.3f s\n",
                 a.mesh.c_str(), a.field, basis->values[col], complex->minima, complex->saddles, complex->maxima, complex->cells.size(),
                 complex->eulerCharacteristic, solveSeconds, complexSeconds);
+  if (!quiet)
+    std::printf("simplified (%s): %zu of %zu cancellations, threshold %.3g%%, smallest remaining %.3g%%: %d minima, %d saddles, %d maxima, "
+                "%zu cells\n",
+                rule, choice.steps, hierarchy->cancellations.size(), 100 * choice.threshold, 100 * choice.smallestRemaining, level->minima,
+                level->saddles, level->maxima, level->cells.size());
   return 0;
 }
 
@@ -328,15 +430,24 @@ int main(int argc, char** argv) {
   eigsCmd->add_flag("--quiet", eigs.quiet, "no progress on stderr (and no table when --json is given)");
 
   ComplexArgs cx;
-  auto* complexCmd = app.add_subcommand("complex", "Morse-Smale complex of an eigenfield (raw, before simplification)");
+  auto* complexCmd = app.add_subcommand("complex", "Morse-Smale complex of an eigenfield: raw, and simplified by persistence");
   complexCmd->add_option("MESH", cx.mesh, "closed triangle mesh")->required();
   complexCmd->add_option("--field", cx.field, "eigenfield index (0 is the constant)")->capture_default_str();
   complexCmd->add_option("--laplacian", cx.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
-  complexCmd->add_option("--json", cx.jsonOut, "write critical points, arcs and cells as JSON")->type_name("OUT");
+  complexCmd->add_option("--json", cx.jsonOut, "write the raw and the simplified complex (critical points, arcs, cells, cancelled pairs) as JSON (- for stdout, instead of the summary)")->type_name("OUT");
   complexCmd->add_option("--field-out", cx.fieldOut, "write the field used, one value per vertex (17 digits)")->type_name("F.txt");
   complexCmd->add_flag("--quiet", cx.quiet, "print nothing on success");
+  auto* persistenceOpt = complexCmd->add_option("--persistence", cx.persistence,
+                                                "simplify: cancel every pair of persistence <= P (a fraction of the field's range, 0..1)")
+                             ->type_name("P");
+  auto* cellsOpt = complexCmd->add_option("--cells", cx.cells, "simplify: the fewest cancellations leaving at most N cells")->type_name("N");
+  auto* autoOpt = complexCmd->add_flag("--auto", "simplify at the largest gap in log persistence (the default)");
+  persistenceOpt->excludes(cellsOpt)->excludes(autoOpt);
+  cellsOpt->excludes(autoOpt);
 
   CLI11_PARSE(app, argc, argv);
+  cx.byPersistence = persistenceOpt->count() > 0;
+  cx.byCells = cellsOpt->count() > 0;
   if (*complexCmd) return runComplex(cx);
   if (*eigsCmd) return runEigs(eigs);
   if (*info) return runInfo(infoPath, infoJson);
