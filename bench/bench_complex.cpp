@@ -1,4 +1,5 @@
-// Morse-Smale complex extraction time versus mesh size. Prints JSON lines; never fails on time.
+// Morse-Smale complex extraction, persistence hierarchy and level-change times versus mesh
+// size. Prints JSON lines (medians over --runs); never fails on time.
 //   eq_bench_complex [--runs N] [SUBDIVISIONS...]   (icospheres; default 6 7 8: 41k, 164k, 655k vertices)
 // The field is a smooth function with about 100 critical points (a sum of a few plane waves),
 // so the timing is that of the extraction, not of an eigensolve.
@@ -13,6 +14,7 @@
 #include "eigenquad/generate.hpp"
 #include "eigenquad/morse_smale.hpp"
 #include "eigenquad/platform.hpp"
+#include "eigenquad/simplify.hpp"
 
 using namespace eigenquad;
 
@@ -32,21 +34,43 @@ int main(int argc, char** argv) {
       const double x = m.positions[3 * v], y = m.positions[3 * v + 1], z = m.positions[3 * v + 2];
       f[v] = std::sin(4 * x + 1) * std::cos(3 * y) + std::sin(5 * z - 2 * x);
     }
-    std::vector<double> t;
+    auto median = [](std::vector<double> v) {
+      std::sort(v.begin(), v.end());
+      return v[v.size() / 2];
+    };
+    std::vector<double> tComplex, tHierarchy, tLevel;
     int saddles = 0;
+    std::size_t steps = 0;
     for (int r = 0; r < runs; ++r) {
       const auto t0 = std::chrono::steady_clock::now();
       auto c = extractMorseSmaleComplex(m, f);
-      t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+      const auto t1 = std::chrono::steady_clock::now();
       if (!c) {
         std::printf("{\"input\": \"icosphere%d\", \"error\": \"%s\"}\n", s, c.error().message.c_str());
         return 1;
       }
+      auto h = buildPersistenceHierarchy(*c);
+      const auto t2 = std::chrono::steady_clock::now();
+      if (!h) {
+        std::printf("{\"input\": \"icosphere%d\", \"error\": \"%s\"}\n", s, h.error().message.c_str());
+        return 1;
+      }
+      // A slider move: the complex at another level, from the hierarchy alone.
+      steps = h->cancellations.size();
+      for (std::size_t level : {steps / 2, steps, std::size_t{0}}) {
+        const auto t3 = std::chrono::steady_clock::now();
+        auto l = complexAtLevel(*h, level);
+        tLevel.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t3).count());
+        if (!l) return 1;
+      }
+      tComplex.push_back(std::chrono::duration<double>(t1 - t0).count());
+      tHierarchy.push_back(std::chrono::duration<double>(t2 - t1).count());
       saddles = c->saddles;
     }
-    std::sort(t.begin(), t.end());
-    std::printf("{\"input\": \"icosphere%d\", \"vertices\": %zu, \"saddles\": %d, \"runs\": %d, \"complex_s_median\": %.4f}\n", s,
-                m.vertexCount(), saddles, runs, t[t.size() / 2]);
+    std::printf("{\"input\": \"icosphere%d\", \"vertices\": %zu, \"saddles\": %d, \"cancellations\": %zu, \"runs\": %d, "
+                "\"complex_s\": %.4f, \"hierarchy_s\": %.4f, \"complex_plus_hierarchy_s\": %.4f, \"level_ms\": %.3f}\n",
+                s, m.vertexCount(), saddles, steps, runs, median(tComplex), median(tHierarchy), median(tComplex) + median(tHierarchy),
+                1e3 * median(tLevel));
     std::fflush(stdout);
   }
   return 0;
