@@ -19,6 +19,8 @@ Status Pipeline::setMesh(Mesh mesh) {
   report_ = std::make_shared<const MeshReport>(std::move(report.value()));
   operators_.reset();
   eigenbasis_.reset();
+  complex_.reset();
+  hierarchy_.reset();
   log_.push_back({"mesh", since(t0), std::to_string(mesh_->vertexCount()) + " vertices, " + std::to_string(mesh_->faceCount()) + " faces"});
   return Status::success();
 }
@@ -31,6 +33,8 @@ Result<std::shared_ptr<const Operators>> Pipeline::operators(LaplacianKind kind)
   if (!op) return op.error();
   operators_ = std::make_shared<const Operators>(std::move(op.value()));
   eigenbasis_.reset();
+  complex_.reset();
+  hierarchy_.reset();
   log_.push_back({"operators", since(t0), laplacianName(kind)});
   return operators_;
 }
@@ -50,9 +54,47 @@ Result<std::shared_ptr<const Eigenbasis>> Pipeline::eigenbasis(const EigenParams
   if (!b) return b.error();
   eigenbasis_ = std::make_shared<const Eigenbasis>(std::move(b.value()));
   eigenParams_ = params;
+  complex_.reset();
+  hierarchy_.reset();
   log_.push_back({"eigenbasis", since(t0),
                   params.band >= 0 ? "band around " + std::to_string(params.band) : "k = " + std::to_string(params.k)});
   return eigenbasis_;
+}
+
+Result<std::shared_ptr<const MorseSmaleComplex>> Pipeline::complex(const EigenParams& params, int field,
+                                                                  const ProgressCallback& progress) {
+  auto basis = eigenbasis(params, progress);
+  if (!basis) return basis.error();
+  if (complex_ && complexField_ == field && complexParams_ == params) return complex_;
+  const Eigenbasis& b = *basis.value();
+  const int col = b.column(field);
+  if (col < 0)
+    return Error{ErrorCode::InvalidArgument, "eigenfield " + std::to_string(field) + " is not among the computed indices " +
+                                                 std::to_string(b.firstIndex) + ".." + std::to_string(b.firstIndex + b.count() - 1)};
+  const auto t0 = Clock::now();
+  const Eigen::VectorXd x = b.vectors.col(col);
+  auto c = extractMorseSmaleComplex(*mesh_, std::vector<double>(x.data(), x.data() + x.size()));
+  if (!c) return c.error();
+  const double extract = since(t0);
+  const auto t1 = Clock::now();
+  auto h = buildPersistenceHierarchy(*c);
+  if (!h) return h.error();
+  complex_ = std::make_shared<const MorseSmaleComplex>(std::move(c.value()));
+  hierarchy_ = std::make_shared<const PersistenceHierarchy>(std::move(h.value()));
+  complexParams_ = params;
+  complexField_ = field;
+  log_.push_back({"complex", extract, "field " + std::to_string(field)});
+  log_.push_back({"hierarchy", since(t1), std::to_string(hierarchy_->cancellations.size()) + " cancellations"});
+  return complex_;
+}
+
+Result<SimplifiedComplex> Pipeline::level(std::size_t steps) {
+  if (!hierarchy_) return Error{ErrorCode::InvalidArgument, "no complex has been computed yet"};
+  const auto t0 = Clock::now();
+  auto l = complexAtLevel(*hierarchy_, steps);
+  if (!l) return l.error();
+  log_.push_back({"level", since(t0), std::to_string(steps) + " cancellations"});
+  return l;
 }
 
 }  // namespace eigenquad

@@ -57,3 +57,27 @@ TEST(Pipeline, FailuresCacheNothing) {
   ASSERT_TRUE(ok.ok()) << ok.error().message;
   EXPECT_EQ(ok.value()->count(), 30);
 }
+
+TEST(Pipeline, NewThresholdsReuseTheComplex) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeGenusSurface(2, 6, 3)).ok());
+  EigenParams params;
+  params.k = 16;
+  auto c = p.complex(params, 15);
+  ASSERT_TRUE(c.ok()) << c.error().message;
+  ASSERT_NE(p.hierarchy(), nullptr);
+  const std::size_t steps = p.hierarchy()->cancellations.size();
+  p.clearLog();
+  for (std::size_t s = 0; s <= steps; ++s) {
+    auto level = p.level(s);
+    ASSERT_TRUE(level.ok()) << level.error().message;
+    EXPECT_TRUE(validateSimplified(*level, *c.value()).ok());
+  }
+  for (const auto& e : p.log()) EXPECT_EQ(e.stage, "level");  // no eigensolve, no extraction
+  auto again = p.complex(params, 15);
+  ASSERT_TRUE(again.ok());
+  EXPECT_EQ(again.value().get(), c.value().get());
+  auto missing = p.complex(params, 40);
+  ASSERT_FALSE(missing.ok());
+  EXPECT_NE(missing.error().message.find("0..15"), std::string::npos) << missing.error().message;
+}

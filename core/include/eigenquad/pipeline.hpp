@@ -1,7 +1,7 @@
 // eigenquad/pipeline.hpp: the stages of the method as a cache of immutable results.
 //
-// Data flows one way: mesh -> Operators -> Eigenbasis -> (later: Morse-Smale complex ->
-// simplified complex -> quad mesh). Each stage is a pure function of the stage before it and
+// Data flows one way: mesh -> Operators -> Eigenbasis -> eigenfield j -> Morse-Smale complex
+// and its persistence hierarchy -> a level of the hierarchy (-> later: the quad mesh). Each stage is a pure function of the stage before it and
 // its own parameters; the pipeline keeps the last result of each stage with the parameters
 // that made it, and recomputes a stage only when its parameters or an upstream result
 // changed. Results are shared_ptr<const T>: callers may keep them; nothing mutates them.
@@ -16,8 +16,10 @@
 #include "eigenquad/eigenbasis.hpp"
 #include "eigenquad/mesh.hpp"
 #include "eigenquad/mesh_report.hpp"
+#include "eigenquad/morse_smale.hpp"
 #include "eigenquad/operators.hpp"
 #include "eigenquad/result.hpp"
+#include "eigenquad/simplify.hpp"
 
 namespace eigenquad {
 
@@ -54,6 +56,17 @@ class Pipeline {
   // or failed solve caches nothing.
   Result<std::shared_ptr<const Eigenbasis>> eigenbasis(const EigenParams& params, const ProgressCallback& progress = {});
 
+  // Eigenfield `field` (a spectrum index present in eigenbasis(params)) and its raw complex
+  // with the whole persistence hierarchy, cached by (params, field). A new threshold is then
+  // level(): no eigensolve, no extraction.
+  Result<std::shared_ptr<const MorseSmaleComplex>> complex(const EigenParams& params, int field,
+                                                          const ProgressCallback& progress = {});
+  std::shared_ptr<const PersistenceHierarchy> hierarchy() const { return hierarchy_; }
+
+  // The complex after the first `steps` cancellations of the current hierarchy (not cached:
+  // it costs milliseconds).
+  Result<SimplifiedComplex> level(std::size_t steps);
+
   const std::vector<StageLogEntry>& log() const { return log_; }
   void clearLog() { log_.clear(); }
 
@@ -63,6 +76,10 @@ class Pipeline {
   std::shared_ptr<const Operators> operators_;
   std::shared_ptr<const Eigenbasis> eigenbasis_;
   EigenParams eigenParams_;
+  std::shared_ptr<const MorseSmaleComplex> complex_;
+  std::shared_ptr<const PersistenceHierarchy> hierarchy_;
+  EigenParams complexParams_;
+  int complexField_ = -1;
   std::vector<StageLogEntry> log_;
 };
 
