@@ -13,7 +13,26 @@
  * @property {string} name          file name, e.g. "bunny.obj"
  * @property {ArrayBuffer} bytes    the file's contents (transferred)
  *
- * @typedef {LoadRequest} WorkerRequest
+ * @typedef {object} EigenbasisRequest  Eigenpairs of the loaded mesh. The worker keeps one session
+ *   (see wasm/eigenquad.js): the same params again are answered from it (cached: true), a new k
+ *   re-solves without rebuilding the operators. While solving, 'progress' messages with this
+ *   request's id come before the reply. The worker is busy until the solve ends: a page that
+ *   wants to stop it early terminates the worker.
+ * @property {number} id
+ * @property {'eigenbasis'} type
+ * @property {import('./eigenquad.js').EigenParams} [params]  {laplacian, k, band, bandWidth, tolerance}, all optional
+ *
+ * @typedef {object} EigenfieldRequest  One eigenfield of the last computed eigenbasis.
+ * @property {number} id
+ * @property {'eigenfield'} type
+ * @property {number} index          spectrum index, within the eigenbasis' firstIndex .. firstIndex + values.length - 1
+ *
+ * @typedef {object} LogRequest  The session's stage log (what was computed, how long it took).
+ * @property {number} id
+ * @property {'log'} type
+ * @property {boolean} [clear]       empty the log after reading it
+ *
+ * @typedef {LoadRequest | EigenbasisRequest | EigenfieldRequest | LogRequest} WorkerRequest
  *
  * @typedef {object} ReadyMessage
  * @property {'ready'} type
@@ -32,6 +51,46 @@
  * @property {object} info             reader facts: format, polygons_read, polygons_triangulated, vertices_welded
  * @property {number} ms               time spent in the core, milliseconds
  *
+ * @typedef {object} ProgressMessage  sent during an eigenbasis request (at most about every 50 ms,
+ *   and at each change of phase); not a reply: the request stays pending
+ * @property {number} id               the eigenbasis request's id
+ * @property {'progress'} type
+ * @property {string} phase            "factorization" | "iterations"
+ * @property {number} operations       triangular solves so far
+ * @property {number} seconds          since the solve started
+ *
+ * @typedef {object} EigenbasisReply  the session's EigenbasisResult (see wasm/eigenquad.js) plus ms
+ * @property {number} id
+ * @property {'eigenbasis'} type
+ * @property {boolean} cached          true if nothing was recomputed
+ * @property {'full' | 'band'} mode
+ * @property {string} laplacian
+ * @property {number} firstIndex       spectrum index of values[0]
+ * @property {Float64Array} values     eigenvalues, ascending (buffer transferred)
+ * @property {Float64Array} residuals  per pair (buffer transferred)
+ * @property {number} maxResidual
+ * @property {{factorization: number, iterations: number, residuals: number, total: number}} timings  seconds, of the solve that made the result
+ * @property {number} shift
+ * @property {number} ncv
+ * @property {number} factorizations
+ * @property {number} iterations
+ * @property {number} operations
+ * @property {boolean} dense
+ * @property {{area: number, edges: number, negativeWeightsBefore: number, negativeWeightsAfter: number, flips: number}} operator
+ * @property {number} ms               time spent in the core for this request, milliseconds
+ *
+ * @typedef {object} EigenfieldReply
+ * @property {number} id
+ * @property {'eigenfield'} type
+ * @property {number} index            spectrum index
+ * @property {number} value            its eigenvalue
+ * @property {Float64Array} field      #V values, M-orthonormal (buffer transferred)
+ *
+ * @typedef {object} LogReply
+ * @property {number} id
+ * @property {'log'} type
+ * @property {{stage: string, seconds: number, detail: string}[]} entries  oldest first
+ *
  * @typedef {object} ErrorReply
  * @property {number} id
  * @property {'error'} type
@@ -39,7 +98,7 @@
  *                             "invalidRequest", "unknownRequest", "wasmUnavailable", "internal"
  * @property {string} message  one sentence for a person
  *
- * @typedef {ReadyMessage | FatalMessage | MeshReply | ErrorReply} WorkerMessage
+ * @typedef {ReadyMessage | FatalMessage | MeshReply | ProgressMessage | EigenbasisReply | EigenfieldReply | LogReply | ErrorReply} WorkerMessage
  */
 import createModule from 'eigenquad-wasm/eigenquad.mjs';
 import wasmUrl from 'eigenquad-wasm/eigenquad.wasm?url';
@@ -55,18 +114,21 @@ function errorMessage(error) {
   return String(error);
 }
 
-function instantiate() {
-  return createEigenquad(createModule, {
+/** The module and the worker's one session (the mesh and its stage results live there). */
+async function instantiate() {
+  const eq = await createEigenquad(createModule, {
     locateFile: (name) => (name.endsWith('.wasm') ? wasmUrl : name),
   });
+  return { eq, session: eq.createSession() };
 }
 
 // The current instance. After an unexpected failure (a wasm trap leaves the instance in an
-// unknown state) it is replaced by a fresh one before the next request runs.
+// unknown state) it is replaced by a fresh one before the next request runs; its session
+// starts empty, so the page must send 'load' again.
 let instance = instantiate();
 
 instance.then(
-  (eq) => post({ type: 'ready', version: String(eq.version) }),
+  ({ eq }) => post({ type: 'ready', version: String(eq.version) }),
   (error) => {
     console.error('eigenquad worker: could not load the WebAssembly module', error);
     post({ type: 'fatal', message: `Could not load the WebAssembly module: ${errorMessage(error)}` });
@@ -83,22 +145,35 @@ function ownBuffer(array) {
   return whole && array.buffer instanceof ArrayBuffer ? array : array.slice();
 }
 
+/**
+ * The loaded instance, or undefined after replying 'wasmUnavailable' to request `id`.
+ * @param {number} id
+ */
+async function ready(id) {
+  try {
+    return await instance;
+  } catch (error) {
+    post({ id, type: 'error', code: 'wasmUnavailable', message: `The WebAssembly module is not available: ${errorMessage(error)}` });
+    return undefined;
+  }
+}
+
+/** @param {number} id @param {string} message */
+function invalidRequest(id, message) {
+  post({ id, type: 'error', code: 'invalidRequest', message });
+}
+
 /** @param {LoadRequest} request */
 async function handleLoad(request) {
   const { id, name, bytes } = request;
   if (typeof name !== 'string' || !(bytes instanceof ArrayBuffer)) {
-    post({ id, type: 'error', code: 'invalidRequest', message: "A 'load' request needs a file name and an ArrayBuffer of bytes." });
+    invalidRequest(id, "A 'load' request needs a file name and an ArrayBuffer of bytes.");
     return;
   }
-  let eq;
-  try {
-    eq = await instance;
-  } catch (error) {
-    post({ id, type: 'error', code: 'wasmUnavailable', message: `The WebAssembly module is not available: ${errorMessage(error)}` });
-    return;
-  }
+  const ctx = await ready(id);
+  if (!ctx) return;
   const start = performance.now();
-  const result = eq.loadMesh(new Uint8Array(bytes), name);
+  const result = ctx.session.load(new Uint8Array(bytes), name);
   const ms = performance.now() - start;
   const positions = ownBuffer(result.positions);
   const indices = ownBuffer(result.indices);
@@ -106,6 +181,63 @@ async function handleLoad(request) {
     { id, type: 'mesh', positions, indices, report: result.report, info: result.info, ms },
     [positions.buffer, indices.buffer],
   );
+}
+
+// Progress messages are throttled: the core calls back every 8 triangular solves, which on a
+// small mesh is far more often than a page can use.
+const PROGRESS_INTERVAL_MS = 50;
+
+/** @param {EigenbasisRequest} request */
+async function handleEigenbasis(request) {
+  const { id, params } = request;
+  if (params !== undefined && (params === null || typeof params !== 'object')) {
+    invalidRequest(id, "An 'eigenbasis' request's params must be an object such as {k: 20}.");
+    return;
+  }
+  const ctx = await ready(id);
+  if (!ctx) return;
+  let lastPost = -Infinity;
+  let lastPhase = '';
+  /** @param {import('./eigenquad.js').SolverProgress} p */
+  const onProgress = (p) => {
+    const now = performance.now();
+    if (p.phase !== lastPhase || now - lastPost >= PROGRESS_INTERVAL_MS) {
+      lastPost = now;
+      lastPhase = p.phase;
+      post({ id, type: 'progress', phase: p.phase, operations: p.operations, seconds: p.seconds });
+    }
+    return true;
+  };
+  const start = performance.now();
+  const result = ctx.session.eigenbasis(params, onProgress);
+  const ms = performance.now() - start;
+  const values = ownBuffer(result.values);
+  const residuals = ownBuffer(result.residuals);
+  post({ ...result, values, residuals, id, type: 'eigenbasis', ms }, [values.buffer, residuals.buffer]);
+}
+
+/** @param {EigenfieldRequest} request */
+async function handleEigenfield(request) {
+  const { id, index } = request;
+  if (typeof index !== 'number') {
+    invalidRequest(id, "An 'eigenfield' request needs a numeric spectrum index.");
+    return;
+  }
+  const ctx = await ready(id);
+  if (!ctx) return;
+  const result = ctx.session.eigenfield(index);
+  const field = ownBuffer(result.field);
+  post({ id, type: 'eigenfield', index: result.index, value: result.value, field }, [field.buffer]);
+}
+
+/** @param {LogRequest} request */
+async function handleLog(request) {
+  const { id, clear } = request;
+  const ctx = await ready(id);
+  if (!ctx) return;
+  const entries = ctx.session.log();
+  if (clear === true) ctx.session.clearLog();
+  post({ id, type: 'log', entries });
 }
 
 /** @param {MessageEvent<WorkerRequest>} event */
@@ -117,12 +249,26 @@ async function handleMessage(event) {
       case 'load':
         await handleLoad(request);
         break;
+      case 'eigenbasis':
+        await handleEigenbasis(request);
+        break;
+      case 'eigenfield':
+        await handleEigenfield(request);
+        break;
+      case 'log':
+        await handleLog(request);
+        break;
       default:
         post({ id, type: 'error', code: 'unknownRequest', message: `The worker does not know the request type '${request?.type}'.` });
     }
   } catch (error) {
     if (error instanceof EigenquadError) {
       post({ id, type: 'error', code: error.code, message: error.message });
+      return;
+    }
+    if (error instanceof TypeError) {
+      // The wrapper's argument checks (a parameter of the wrong type): the instance is fine.
+      post({ id, type: 'error', code: 'invalidRequest', message: error.message });
       return;
     }
     // Not the core's orderly error: a bug or a trap. Report it, and start a fresh instance.

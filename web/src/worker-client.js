@@ -21,7 +21,7 @@ export class WorkerClient {
   constructor(createWorker, { onDeath } = {}) {
     this.onDeath = onDeath ?? (() => {});
     this.nextId = 1;
-    /** @type {Map<number, {resolve: (reply: any) => void, reject: (error: Error) => void}>} */
+    /** @type {Map<number, {resolve: (reply: any) => void, reject: (error: Error) => void, onProgress?: (message: any) => void}>} */
     this.pending = new Map();
     this.dead = null;
 
@@ -49,13 +49,15 @@ export class WorkerClient {
 
   /**
    * Sends a request and resolves with the reply, or rejects with a WorkerRequestError.
+   * `progress` messages for the request go to `onProgress` and do not settle it.
    * @param {string} type @param {object} payload @param {Transferable[]} [transfer]
+   * @param {(message: any) => void} [onProgress]
    */
-  request(type, payload, transfer = []) {
+  request(type, payload, transfer = [], onProgress = undefined) {
     if (this.dead) return Promise.reject(this.dead);
     const id = this.nextId++;
     return new Promise((resolve, reject) => {
-      this.pending.set(id, { resolve, reject });
+      this.pending.set(id, { resolve, reject, onProgress });
       try {
         this.worker.postMessage({ ...payload, id, type }, transfer);
       } catch (error) {
@@ -87,6 +89,10 @@ export class WorkerClient {
     const entry = this.pending.get(message.id);
     if (!entry) {
       console.warn('eigenquad: a worker reply matches no pending request', message);
+      return;
+    }
+    if (message.type === 'progress') {
+      entry.onProgress?.(message);
       return;
     }
     this.pending.delete(message.id);
