@@ -97,10 +97,10 @@ void run(const std::string& name, const Mesh& mesh, LaplacianKind kind, const st
     std::printf("{\"input\": \"%s\", \"vertices\": %ld, \"laplacian\": \"%s\", \"mode\": \"%s\", \"%s\": %d, \"runs\": %d, "
                 "\"assembly_s\": %.4f, \"factorization_s\": %.4f, \"iterations_s\": %.4f, \"solve_s\": %.4f, "
                 "\"total_s\": %.4f, \"factorizations\": %d, \"operations\": %ld, \"ncv\": %d, \"max_residual\": %.2e, "
-                "\"first_index\": %d, \"count\": %d}\n",
+                "\"first_index\": %d, \"count\": %d, \"retries\": %d, \"repairs\": %d}\n",
                 name.c_str(), static_cast<long>(op.L.rows()), laplacianName(kind), mode, std::strcmp(mode, "band") == 0 ? "band" : "k",
                 kOrBand, runs, median(assembly), median(fact), median(iter), median(total), median(assembly) + median(total),
-                last.factorizations, last.operations, last.ncv, last.maxResidual, last.firstIndex, last.count());
+                last.factorizations, last.operations, last.ncv, last.maxResidual, last.firstIndex, last.count(), last.retries, last.repairs);
     std::fflush(stdout);
   };
   for (int k : ks) one("full", k);

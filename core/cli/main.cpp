@@ -200,7 +200,7 @@ int runEigs(const EigsArgs& a) {
                    {"shift", b.shift},
                    {"ncv", b.ncv},
                    {"dense", b.dense}};
-  j["solver"] = {{"factorizations", b.factorizations}, {"restarts", b.iterations}, {"operations", b.operations}, {"retries", b.retries}};
+  j["solver"] = {{"factorizations", b.factorizations}, {"restarts", b.iterations}, {"operations", b.operations}, {"retries", b.retries}, {"repairs", b.repairs}};
   j["operator"] = {{"area", op->area},
                    {"edges", op->edges},
                    {"negative_weights_before", op->negativeWeightsBefore},

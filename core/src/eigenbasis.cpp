@@ -62,10 +62,16 @@ class ShiftInvertLdlt {
   Eigen::Index cols() const { return L_.cols(); }
   void set_shift(const Scalar&) {}  // factor() already did it
 
+  // Deflation: with X (M-orthonormal eigenvectors) set, the operator becomes
+  // (I - X X^T M) (L - sigma M)^{-1}, which maps X to 0 and leaves the rest of the spectrum
+  // alone, so a Lanczos run finds the copies of a multiple eigenvalue that an earlier run missed.
+  void setDeflation(const Eigen::MatrixXd* X) { deflate_ = X; }
+
   void perform_op(const Scalar* x_in, Scalar* y_out) const {
     Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
     Eigen::Map<Eigen::VectorXd> y(y_out, rows());
     y = ldlt_.solve(x);
+    if (deflate_) y.noalias() -= *deflate_ * (deflate_->transpose() * mass_.cwiseProduct(y));
     ++operations_;
     if (progress_ && operations_ % 8 == 0 && !progress_({"iterations", operations_, since(start_)})) throw CancelSignal{};
   }
@@ -84,6 +90,7 @@ class ShiftInvertLdlt {
   long negatives_ = 0;
   double sigma_ = 0;
   mutable long operations_ = 0;
+  const Eigen::MatrixXd* deflate_ = nullptr;
 };
 
 // y = M x for the lumped (diagonal) mass matrix.
@@ -205,6 +212,9 @@ constexpr int kDenseLimit = 600;
 // Full mode solves k <= kSliceMin in one window, larger k in windows of kSliceWidth.
 constexpr int kSliceMin = 40;
 constexpr int kSliceWidth = 30;
+// A slice's shift sits this fraction of its width above the boundary (0.4 was tried: shorter
+// slices, more of them, slower on bunny00).
+constexpr double kSliceCentre = 0.5;
 
 }  // namespace
 
@@ -303,7 +313,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           const int nev = std::min(n - 1, want + margin);
           // Centred on the `want` values to find; a retry widens the window around the same
           // centre, so it reaches further down towards the boundary.
-          const double sigma = found == 0 ? -1e-8 * scale : boundary + 0.5 * want * spacing;
+          const double sigma = found == 0 ? -1e-8 * scale : boundary + kSliceCentre * want * spacing;
           if (auto st = factorAt(sigma); !st) return st.error();
           const long belowSigma = shiftOp.negatives();
           const auto t0 = Clock::now();
@@ -312,57 +322,98 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           if (!w) return w.error();
           b.iterations += w->iterations;
           b.ncv = w->ncv;
-          const Eigen::VectorXd& v = w->values;
+          Eigen::VectorXd v = w->values;
+          Eigen::MatrixXd X = w->vectors;
           auto retry = [&] {
             margin = std::min(2 * margin, n);
             ++seed;
             ++b.retries;
             ++windowRetries;
           };
-          // Values below the boundary belong to earlier windows; every eigenvalue between
-          // the boundary and sigma must be in this window.
-          int first = 0;
-          while (first < v.size() && v[first] < boundary) ++first;
-          long computedBelow = 0;
-          for (int i = first; i < v.size(); ++i)
-            if (v[i] < sigma) ++computedBelow;
-          if (computedBelow != belowSigma - found) {
-            retry();
-            continue;
-          }
-          // Take up to `want` values from `first`, ending at a cluster end with a gap after it
-          // inside the window (a window that came out short is taken as it is; the next one
-          // continues from its boundary).
-          if (first >= v.size()) {
-            retry();
-            continue;
-          }
-          const int top = static_cast<int>(v.size()) - 1;
-          int last = std::min(first + want - 1, top);
-          if (clusterEnd(v, last) != last || (last == top && nev < n - 1)) {
-            // Prefer an earlier cluster end with a gap after it; if the candidates are all one
-            // cluster, take the whole cluster (more than `want`).
-            int back = std::min(last, top - 1);
-            while (back >= first && clusterEnd(v, back) != back) --back;
-            last = back >= first ? back : clusterEnd(v, first);
-          }
-          if (last == top && nev < n - 1) {  // the cluster reaches the window's edge: widen
-            retry();
-            continue;
-          }
+          // Checks the window; on success sets first/last/nextBoundary. `missing` > 0 means the
+          // inertia counts that many eigenvalues the window lacks inside its range.
+          int first = 0, last = 0;
+          long missing = 0;
           double nextBoundary = std::numeric_limits<double>::infinity();
-          if (last + 1 < v.size()) {
-            nextBoundary = 0.5 * (v[last] + v[last + 1]);
-            auto ok = verifyBelow(nextBoundary, found + (last - first + 1));
-            if (!ok) return ok.error();
-            if (!*ok) {
-              retry();
-              continue;
+          enum class Verdict { Ok, Missing, Widen };
+          auto evaluate = [&]() -> Result<Verdict> {
+            missing = 0;
+            // Values below the boundary belong to earlier windows; every eigenvalue between
+            // the boundary and sigma must be in this window.
+            first = 0;
+            while (first < v.size() && v[first] < boundary) ++first;
+            long computedBelow = 0;
+            for (int i = first; i < v.size(); ++i)
+              if (v[i] < sigma) ++computedBelow;
+            if (computedBelow < belowSigma - found && first > 0) {
+              missing = belowSigma - found - computedBelow;  // copies between boundary and sigma
+              return Verdict::Missing;
             }
+            if (computedBelow != belowSigma - found) return Verdict::Widen;  // the window stops short of the boundary
+            if (first >= v.size()) return Verdict::Widen;
+            // Take up to `want` values from `first`, ending at a cluster end with a gap after
+            // it inside the window (a short window is taken as it is; the next one continues
+            // from its boundary).
+            const int top = static_cast<int>(v.size()) - 1;
+            last = std::min(first + want - 1, top);
+            if (clusterEnd(v, last) != last || (last == top && nev < n - 1)) {
+              // Prefer an earlier cluster end with a gap after it; if the candidates are all
+              // one cluster, take the whole cluster (more than `want`).
+              int back = std::min(last, top - 1);
+              while (back >= first && clusterEnd(v, back) != back) --back;
+              last = back >= first ? back : clusterEnd(v, first);
+            }
+            if (last == top && nev < n - 1) return Verdict::Widen;  // a cluster reaches the edge
+            nextBoundary = std::numeric_limits<double>::infinity();
+            if (last + 1 < v.size()) {
+              nextBoundary = 0.5 * (v[last] + v[last + 1]);
+              if (auto st = factorAt(nextBoundary); !st) return st.error();
+              missing = shiftOp.negatives() - (found + (last - first + 1));
+              if (missing != 0) return missing > 0 ? Verdict::Missing : Verdict::Widen;
+            }
+            return Verdict::Ok;
+          };
+          auto verdict = evaluate();
+          if (!verdict) return verdict.error();
+          // Missing copies of multiple eigenvalues: find them with the window deflated, at the
+          // same shift, instead of solving a wider window from scratch.
+          for (int repair = 0; repair < 3 && *verdict == Verdict::Missing && X.cols() + missing + 2 < n; ++repair) {
+            if (auto st = factorAt(sigma); !st) return st.error();
+            shiftOp.setDeflation(&X);
+            const auto t1 = Clock::now();
+            auto extra = lanczosWindow(shiftOp, massOp, static_cast<int>(missing) + 2, seed + 101 + repair, o);
+            shiftOp.setDeflation(nullptr);
+            b.timings.iterations += since(t1);
+            if (!extra) return extra.error();
+            b.iterations += extra->iterations;
+            ++b.repairs;
+            // Merge, keeping the ascending order.
+            Eigen::VectorXd mv(v.size() + extra->values.size());
+            Eigen::MatrixXd mx(n, X.cols() + extra->vectors.cols());
+            std::vector<std::pair<double, int>> order;
+            for (int i = 0; i < v.size(); ++i) order.push_back({v[i], i});
+            for (int i = 0; i < extra->values.size(); ++i) order.push_back({extra->values[i], static_cast<int>(v.size()) + i});
+            std::sort(order.begin(), order.end());
+            for (std::size_t i = 0; i < order.size(); ++i) {
+              mv[static_cast<Eigen::Index>(i)] = order[i].first;
+              const int src = order[i].second;
+              if (src < v.size())
+                mx.col(static_cast<Eigen::Index>(i)) = X.col(src);
+              else
+                mx.col(static_cast<Eigen::Index>(i)) = extra->vectors.col(src - v.size());
+            }
+            v = std::move(mv);
+            X = std::move(mx);
+            verdict = evaluate();
+            if (!verdict) return verdict.error();
+          }
+          if (*verdict != Verdict::Ok) {
+            retry();
+            continue;
           }
           const int take = std::min(last - first + 1, o.k - found);
           b.values.segment(found, take) = v.segment(first, take);
-          b.vectors.middleCols(found, take) = w->vectors.middleCols(first, take);
+          b.vectors.middleCols(found, take) = X.middleCols(first, take);
           if (last > first) spacing = (v[last] - v[first]) / (last - first);
           found += take;
           boundary = nextBoundary;

@@ -316,3 +316,26 @@ TEST(Eigenbasis, SlicedAndSingleWindowAgreeOnTheSphere) {
       // discretization error at 2562 vertices reaches 2 % for l = 7
       if (l > 0) EXPECT_NEAR(sliced->values[j], l * (l + 1.0), 0.03 * l * (l + 1.0)) << "index " << j;
 }
+
+TEST(Eigenbasis, DeflationRepairsMissedCopiesOfMultipleEigenvalues) {
+  // The icosphere keeps icosahedral symmetry, so some eigenvalues are exactly multiple; for
+  // k = 20 a single Lanczos run misses a copy, which the inertia check catches and a deflated
+  // solve (the window's vectors projected out) recovers.
+  const Operators op = operatorsOf(makeIcosphere(4));
+  EigenOptions o;
+  o.k = 20;
+  auto b = computeEigenbasis(op, o);
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  EXPECT_GE(b->repairs, 1);
+  // Reference: one wide window with a large Krylov space.
+  EigenOptions wide;
+  wide.k = 20;
+  wide.extra = 40;
+  wide.ncv = 160;
+  auto ref = computeEigenbasis(op, wide);
+  ASSERT_TRUE(ref.ok());
+  for (int j = 1; j < 20; ++j) EXPECT_NEAR(b->values[j], ref->values[j], 1e-9 * ref->values[j]) << "index " << j;
+  const Eigen::MatrixXd G = b->vectors.transpose() * op.mass.asDiagonal() * b->vectors;
+  EXPECT_LT((G - Eigen::MatrixXd::Identity(20, 20)).lpNorm<Eigen::Infinity>(), 1e-8);
+  EXPECT_LT(b->maxResidual, 1e-8);
+}

@@ -67,6 +67,7 @@ struct Eigenbasis {
   long operations = 0;        // triangular solves (sum over windows)
   int ncv = 0;                // Krylov subspace size (last window)
   int retries = 0;            // windows solved again after a failed inertia check
+  int repairs = 0;            // deflated solves that found copies a window had missed
   bool dense = false;         // solved by the dense path
   EigenTimings timings;
 
