@@ -12,6 +12,7 @@ import { existsSync, readFileSync } from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { createEigenquad } from '../wasm/eigenquad.js';
+import { icosphere, toOff } from '../tests/wasm/meshes.mjs';
 
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
 const wasmDir = process.env.EIGENQUAD_WASM_DIR ?? path.join(root, 'build/wasm');
@@ -32,42 +33,8 @@ function parseArgs(argv) {
   return o;
 }
 
-/** Unit icosphere as OFF bytes: the icosahedron subdivided s times (as core/src/generate.cpp). */
-function icosphereOff(s) {
-  const t = (1 + Math.sqrt(5)) / 2;
-  const base = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
-    [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]];
-  const pos = [];
-  for (const [x, y, z] of base) { const l = Math.hypot(x, y, z); pos.push(x / l, y / l, z / l); }
-  let faces = [0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1, 8,
-    3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1];
-  for (let k = 0; k < s; ++k) {
-    const mids = new Map();
-    const mid = (a, b) => {
-      const key = a < b ? a * 0x200000 + b : b * 0x200000 + a;
-      let v = mids.get(key);
-      if (v === undefined) {
-        const x = 0.5 * (pos[3 * a] + pos[3 * b]), y = 0.5 * (pos[3 * a + 1] + pos[3 * b + 1]), z = 0.5 * (pos[3 * a + 2] + pos[3 * b + 2]);
-        const l = Math.hypot(x, y, z);
-        v = pos.length / 3;
-        pos.push(x / l, y / l, z / l);
-        mids.set(key, v);
-      }
-      return v;
-    };
-    const next = [];
-    for (let f = 0; f < faces.length; f += 3) {
-      const a = faces[f], b = faces[f + 1], c = faces[f + 2];
-      const ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
-      next.push(a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca);
-    }
-    faces = next;
-  }
-  const lines = [`OFF\n${pos.length / 3} ${faces.length / 3} 0`];
-  for (let i = 0; i < pos.length; i += 3) lines.push(`${pos[i]} ${pos[i + 1]} ${pos[i + 2]}`);
-  for (let f = 0; f < faces.length; f += 3) lines.push(`3 ${faces[f]} ${faces[f + 1]} ${faces[f + 2]}`);
-  return new TextEncoder().encode(lines.join('\n') + '\n');
-}
+/** Unit icosphere as OFF bytes (tests/wasm/meshes.mjs). */
+const icosphereOff = (s) => toOff(icosphere(s));
 
 function median(v) {
   if (v.length === 0) return 0;
