@@ -61,3 +61,4 @@ eq_cli_test(complex_torus_json 0 "\"simplified\": {" complex ${D}/torus.obj --fi
 eq_cli_test(complex_torus_json_threshold 0 "\"smallest_remaining_persistence\":" complex ${D}/torus.obj --field 5 --json - --quiet)
 eq_cli_test(complex_torus_persistence 0 "4 of 4 cancellations" complex ${D}/torus.obj --field 5 --persistence 1)
 eq_cli_test(complex_torus_cells 0 "4 cells" complex ${D}/torus.obj --field 5 --cells 4)
+eq_cli_test(complex_constant_field 25 "constant" complex ${D}/torus.obj --field 0)

@@ -9,11 +9,13 @@
 //                              results (mesh, operators, eigenbasis) stay where they were
 //                              computed and a parameter change recomputes only what it makes
 //                              stale. Only what JS asks for (one eigenfield, the eigenvalues)
-//                              is copied out.
+//                              is copied out. complex() and level() add the Morse-Smale
+//                              complex of one eigenfield and the levels of its hierarchy.
 #include <emscripten/bind.h>
 #include <emscripten/val.h>
 
 #include <cmath>
+#include <cstdint>
 #include <exception>
 #include <memory>
 #include <new>
@@ -23,8 +25,10 @@
 #include "eigenquad/eigenbasis.hpp"
 #include "eigenquad/mesh_io.hpp"
 #include "eigenquad/mesh_report.hpp"
+#include "eigenquad/morse_smale.hpp"
 #include "eigenquad/operators.hpp"
 #include "eigenquad/pipeline.hpp"
+#include "eigenquad/simplify.hpp"
 
 using emscripten::val;
 namespace eq = eigenquad;
@@ -201,6 +205,8 @@ class Session {
       const eq::ReadInfo info = read->info;
       if (auto st = pipeline_.setMesh(std::move(read.value().mesh)); !st) return errorValue(st.error());
       current_.reset();
+      complex_.reset();
+      hierarchy_.reset();
       return meshValue(*pipeline_.mesh(), *pipeline_.report(), info);
     });
   }
@@ -249,6 +255,53 @@ class Session {
     });
   }
 
+  // The Morse-Smale complex of eigenfield `field` of eigenbasis(params), with its whole
+  // persistence hierarchy (Pipeline::complex: cached by (params, field)). Copies out what
+  // does not change with the level: the critical points, the cancellation sequence and the
+  // barycentric subdivision's geometry (drawn once per complex; level() only relabels it).
+  val complex(const val& params, const val& field, const val& progress) {
+    return guarded("computing the Morse-Smale complex", [&] {
+      if (!pipeline_.mesh()) return errorValue(eq::ErrorCode::InvalidArgument, "no mesh is loaded: call load() before complex()");
+      if (!progress.isUndefined() && !progress.isNull() && progress.typeOf().as<std::string>() != "function")
+        return errorValue(eq::ErrorCode::InvalidArgument, "the progress callback must be a function, got " + typeName(progress));
+      auto p = eigenParamsFrom(params);
+      if (!p) return errorValue(p.error());
+      const double d = field.isNumber() ? field.as<double>() : NAN;
+      if (!std::isfinite(d) || d != std::floor(d) || d < 0 || d > 2147483647.0)
+        return errorValue(eq::ErrorCode::InvalidArgument, "the eigenfield index of complex() must be an integer >= 0, got " +
+                                                              (field.isNumber() ? val(d).call<std::string>("toString") : typeName(field)));
+      const int j = static_cast<int>(d);
+      const std::size_t logBefore = pipeline_.log().size();
+      auto c = pipeline_.complex(*p, j, progressFrom(progress));
+      if (!c) return errorValue(c.error());
+      auto basis = pipeline_.eigenbasis(*p);  // cached: complex() just used it
+      if (!basis) return errorValue(basis.error());
+      const auto h = pipeline_.hierarchy();
+      if (!h) return errorValue(eq::ErrorCode::Internal, "the pipeline returned a complex without its hierarchy");
+      bool computed = false;
+      for (std::size_t i = logBefore; i < pipeline_.log().size(); ++i) computed |= pipeline_.log()[i].stage == "complex";
+      current_ = basis.value();
+      complex_ = c.value();
+      hierarchy_ = h;
+      return complexValue(*complex_, *h, *current_, j, !computed);
+    });
+  }
+
+  // A level of the current complex's hierarchy. spec: exactly one of {steps: integer},
+  // {persistence: fraction in [0, 1]}, {cells: integer >= 0}, {auto: true}.
+  val level(const val& spec) {
+    return guarded("computing a level of the complex", [&] {
+      // The pipeline drops its hierarchy when a new mesh or eigenbasis makes it stale.
+      if (!complex_ || !hierarchy_ || pipeline_.hierarchy() != hierarchy_)
+        return errorValue(eq::ErrorCode::InvalidArgument, "no Morse-Smale complex is current: call complex() before level()");
+      auto choice = levelChoiceFrom(spec, *hierarchy_);
+      if (!choice) return errorValue(choice.error());
+      auto l = pipeline_.level(choice->steps);
+      if (!l) return errorValue(l.error());
+      return levelValue(*complex_, *l, *choice);
+    });
+  }
+
   // The pipeline's stage log: [{stage, seconds, detail}], oldest first.
   val log() const {
     return guarded("reading the log", [&] {
@@ -267,6 +320,183 @@ class Session {
   void clearLog() { pipeline_.clearLog(); }
 
  private:
+  static val complexValue(const eq::MorseSmaleComplex& c, const eq::PersistenceHierarchy& h, const eq::Eigenbasis& b, int field,
+                          bool cached) {
+    val out = okValue();
+    out.set("cached", cached);
+    out.set("index", field);
+    val raw = val::object();
+    raw.set("minima", c.minima);
+    raw.set("saddles", c.saddles);
+    raw.set("maxima", c.maxima);
+    raw.set("cells", static_cast<double>(c.cells.size()));
+    out.set("raw", raw);
+    out.set("eulerCharacteristic", c.eulerCharacteristic);
+    out.set("valueMin", c.valueMin);
+    out.set("valueMax", c.valueMax);
+    const int col = b.column(field);
+    const auto rows = static_cast<std::size_t>(b.vectors.rows());
+    out.set("field", copyOut(b.vectors.data() + rows * static_cast<std::size_t>(col), rows));
+
+    const std::size_t n = c.criticalPoints.size();
+    std::vector<int32_t> vertex(n), node(n);
+    std::vector<int8_t> type(n);
+    std::vector<double> value(n), positions(3 * n);
+    for (std::size_t i = 0; i < n; ++i) {
+      const auto& cp = c.criticalPoints[i];
+      vertex[i] = cp.vertex;
+      node[i] = cp.node;
+      type[i] = static_cast<int8_t>(cp.type);
+      value[i] = cp.value;
+      for (int k = 0; k < 3; ++k) positions[3 * i + k] = c.subdivision.positions[3 * static_cast<std::size_t>(cp.node) + k];
+    }
+    val cps = val::object();
+    cps.set("vertex", copyOut(vertex));
+    cps.set("type", copyOut(type));
+    cps.set("node", copyOut(node));
+    cps.set("value", copyOut(value));
+    cps.set("positions", copyOut(positions));
+    out.set("criticalPoints", cps);
+    out.set("positions", cps["positions"]);
+
+    const std::size_t m = h.cancellations.size();
+    out.set("steps", static_cast<double>(m));
+    std::vector<int32_t> saddle(m), extremum(m), survivor(m);
+    std::vector<int8_t> ptype(m);
+    std::vector<double> persistence(m), effective(m);
+    for (std::size_t i = 0; i < m; ++i) {
+      const auto& k = h.cancellations[i];
+      saddle[i] = k.saddle;
+      extremum[i] = k.extremum;
+      survivor[i] = k.survivor;
+      ptype[i] = static_cast<int8_t>(k.type);
+      persistence[i] = k.persistence;
+      effective[i] = k.effectivePersistence;
+    }
+    val pairs = val::object();
+    pairs.set("saddle", copyOut(saddle));
+    pairs.set("extremum", copyOut(extremum));
+    pairs.set("survivor", copyOut(survivor));
+    pairs.set("type", copyOut(ptype));
+    pairs.set("persistence", copyOut(persistence));
+    pairs.set("effectivePersistence", copyOut(effective));
+    out.set("pairs", pairs);
+
+    const auto& s = c.subdivision;
+    std::vector<float> sp(s.positions.begin(), s.positions.end());
+    std::vector<uint32_t> st(s.triangles.begin(), s.triangles.end());
+    val sub = val::object();
+    sub.set("positions", copyOut(sp));
+    sub.set("triangles", copyOut(st));
+    sub.set("vertices", s.vertexCount);
+    sub.set("edges", s.edgeCount);
+    sub.set("faces", s.faceCount);
+    out.set("subdivision", sub);
+    return out;
+  }
+
+  static eq::Result<double> numberKey(const val& spec, const char* key) {
+    const val v = spec[key];
+    if (!v.isNumber())
+      return eq::Error{eq::ErrorCode::InvalidArgument, std::string("level spec '") + key + "' must be a number, got " + typeName(v)};
+    const double d = v.as<double>();
+    if (!std::isfinite(d))
+      return eq::Error{eq::ErrorCode::InvalidArgument, std::string("level spec '") + key + "' must be finite, got " + val(d).call<std::string>("toString")};
+    return d;
+  }
+
+  static eq::Result<double> integerKey(const val& spec, const char* key) {
+    auto d = numberKey(spec, key);
+    if (!d) return d;
+    if (*d != std::floor(*d) || *d < 0)
+      return eq::Error{eq::ErrorCode::InvalidArgument,
+                       std::string("level spec '") + key + "' must be an integer >= 0, got " + val(*d).call<std::string>("toString")};
+    return d;
+  }
+
+  static eq::Result<eq::LevelChoice> levelChoiceFrom(const val& spec, const eq::PersistenceHierarchy& h) {
+    const char* usage = "a level spec is one of {steps}, {persistence}, {cells}, {auto: true}";
+    if (spec.isUndefined() || spec.isNull() || spec.typeOf().as<std::string>() != "object" || spec.isArray())
+      return eq::Error{eq::ErrorCode::InvalidArgument, std::string(usage) + ", got " + typeName(spec)};
+    const val keys = val::global("Object").call<val>("keys", spec);
+    const int count = keys["length"].as<int>();
+    if (count != 1) return eq::Error{eq::ErrorCode::InvalidArgument, std::string(usage) + ", got " + std::to_string(count) + " keys"};
+    const std::string key = keys[0].as<std::string>();
+    const std::size_t m = h.cancellations.size();
+    if (key == "steps") {
+      auto d = integerKey(spec, "steps");
+      if (!d) return d.error();
+      if (*d > static_cast<double>(m))
+        return eq::Error{eq::ErrorCode::InvalidArgument, "level spec 'steps' is " + val(*d).call<std::string>("toString") +
+                                                             " but the hierarchy has " + std::to_string(m) + " cancellations"};
+      eq::LevelChoice c;
+      c.steps = static_cast<std::size_t>(*d);
+      c.threshold = c.steps > 0 ? h.cancellations[c.steps - 1].effectivePersistence : 0;
+      c.smallestRemaining = c.steps < m ? h.cancellations[c.steps].effectivePersistence : 1;
+      return c;
+    }
+    if (key == "persistence") {
+      auto d = numberKey(spec, "persistence");
+      if (!d) return d.error();
+      return eq::stepsForPersistence(h, *d);
+    }
+    if (key == "cells") {
+      auto d = integerKey(spec, "cells");
+      if (!d) return d.error();
+      return eq::stepsForCells(h, *d > 2e9 ? 2000000000L : static_cast<long>(*d));
+    }
+    if (key == "auto") {
+      if (!spec["auto"].strictlyEquals(val(true)))
+        return eq::Error{eq::ErrorCode::InvalidArgument, "level spec 'auto' must be true, got " + typeName(spec["auto"])};
+      return eq::autoSteps(h);
+    }
+    return eq::Error{eq::ErrorCode::InvalidArgument, "unknown level spec key '" + key + "': " + usage};
+  }
+
+  static val levelValue(const eq::MorseSmaleComplex& raw, const eq::SimplifiedComplex& l, const eq::LevelChoice& choice) {
+    val out = okValue();
+    out.set("steps", static_cast<double>(l.steps));
+    out.set("threshold", choice.threshold);
+    out.set("smallestRemaining", choice.smallestRemaining);
+    out.set("minima", l.minima);
+    out.set("saddles", l.saddles);
+    out.set("maxima", l.maxima);
+    out.set("cells", static_cast<double>(l.cells.size()));
+    out.set("survivors", copyOut(l.criticalPoints));
+
+    const std::size_t a = l.arcs.size();
+    std::vector<int8_t> kind(a);
+    std::vector<int32_t> saddle(a), extremum(a), offsets(a + 1, 0);
+    std::vector<float> points;
+    for (std::size_t i = 0; i < a; ++i) {
+      kind[i] = static_cast<int8_t>(l.arcs[i].kind);
+      saddle[i] = l.arcs[i].saddle;
+      extremum[i] = l.arcs[i].extremum;
+      for (int32_t nd : eq::arcNodes(raw, l, i))
+        for (int k = 0; k < 3; ++k) points.push_back(static_cast<float>(raw.subdivision.positions[3 * static_cast<std::size_t>(nd) + k]));
+      offsets[i + 1] = static_cast<int32_t>(points.size() / 3);
+    }
+    val arcs = val::object();
+    arcs.set("kind", copyOut(kind));
+    arcs.set("saddle", copyOut(saddle));
+    arcs.set("extremum", copyOut(extremum));
+    arcs.set("offsets", copyOut(offsets));
+    arcs.set("points", copyOut(points));
+    out.set("arcs", arcs);
+
+    std::vector<int32_t> corners(4 * l.cells.size());
+    for (std::size_t i = 0; i < l.cells.size(); ++i) {
+      const auto& c = l.cells[i];
+      corners[4 * i] = c.minimum;
+      corners[4 * i + 1] = c.maximum;
+      corners[4 * i + 2] = c.saddles[0];
+      corners[4 * i + 3] = c.saddles[1];
+    }
+    out.set("cellCorners", copyOut(corners));
+    out.set("cellOfTriangle", copyOut(l.cellOfTriangle));
+    return out;
+  }
+
   static val basisValue(const eq::Eigenbasis& b, const eq::Operators& op, const eq::EigenParams& p, bool cached) {
     val out = okValue();
     out.set("cached", cached);
@@ -300,6 +530,9 @@ class Session {
 
   eq::Pipeline pipeline_;
   std::shared_ptr<const eq::Eigenbasis> current_;  // the last eigenbasis returned, for eigenfield()
+  // The last complex returned and its hierarchy, for level(); stale once the pipeline's differs.
+  std::shared_ptr<const eq::MorseSmaleComplex> complex_;
+  std::shared_ptr<const eq::PersistenceHierarchy> hierarchy_;
 };
 
 std::string version() { return "0.1.0"; }
@@ -314,6 +547,8 @@ EMSCRIPTEN_BINDINGS(eigenquad) {
       .function("load", &Session::load)
       .function("eigenbasis", &Session::eigenbasis)
       .function("eigenfield", &Session::eigenfield)
+      .function("complex", &Session::complex)
+      .function("level", &Session::level)
       .function("log", &Session::log)
       .function("clearLog", &Session::clearLog);
 }

@@ -14,6 +14,8 @@
  *   session.load(bytes, 'bunny.obj');
  *   const basis = session.eigenbasis({ k: 60 }, (p) => true); // again with the same params: cached
  *   const { field } = session.eigenfield(12);               // #V values of eigenfield 12
+ *   const msc = session.complex({ k: 60 }, 12);             // Morse-Smale complex + hierarchy
+ *   const lvl = session.level({ auto: true });              // or {steps}, {persistence}, {cells}
  *   session.delete();                                       // frees the C++ object
  */
 
@@ -131,6 +133,76 @@ export class EigenquadError extends Error {
  */
 
 /**
+ * @typedef {object} CriticalPoints  the raw complex's critical points, index i of every array
+ *   being critical point i (minima, then saddles, then maxima)
+ * @property {Int32Array} vertex       the mesh vertex whose lower star holds it
+ * @property {Int8Array} type          0 minimum, 1 saddle, 2 maximum
+ * @property {Int32Array} node         its node in the barycentric subdivision
+ * @property {Float64Array} value      field value at `vertex`
+ * @property {Float64Array} positions  #crit*3: xyz of `node` (a vertex, edge midpoint or triangle centre)
+ */
+
+/**
+ * @typedef {object} PersistencePairs  the cancellation sequence, in order (index = step)
+ * @property {Int32Array} saddle       raw critical index of the cancelled saddle
+ * @property {Int32Array} extremum     raw critical index of the cancelled extremum
+ * @property {Int32Array} survivor     raw critical index of the extremum inheriting its arcs
+ * @property {Int8Array} type          the extremum's type: 0 minimum, 2 maximum
+ * @property {Float64Array} persistence           |f(saddle) - f(extremum)| / (valueMax - valueMin)
+ * @property {Float64Array} effectivePersistence  running maximum of persistence: non-decreasing
+ */
+
+/**
+ * @typedef {object} ComplexResult  see core/include/eigenquad/morse_smale.hpp and simplify.hpp
+ * @property {boolean} cached          true if the session returned its stored complex
+ * @property {number} index            the eigenfield's spectrum index
+ * @property {{minima: number, saddles: number, maxima: number, cells: number}} raw  counts of the raw complex
+ * @property {number} eulerCharacteristic  minima - saddles + maxima
+ * @property {number} valueMin
+ * @property {number} valueMax
+ * @property {Float64Array} field      #V values: the eigenfield the complex was extracted from
+ * @property {CriticalPoints} criticalPoints
+ * @property {Float64Array} positions  = criticalPoints.positions
+ * @property {number} steps            length of the persistence hierarchy (the largest level)
+ * @property {PersistencePairs} pairs
+ * @property {{positions: Float32Array, triangles: Uint32Array, vertices: number, edges: number, faces: number}} subdivision
+ *   the barycentric subdivision every level is drawn on: node positions (#nodes*3; nodes are
+ *   the mesh vertices, then edge midpoints, then triangle centres) and 6F sub-triangles
+ *   (sub-triangle 6f + i lies in mesh face f); level().cellOfTriangle labels them
+ */
+
+/**
+ * @typedef {{steps: number} | {persistence: number} | {cells: number} | {auto: true}} LevelSpec
+ *   exactly one key: the first `steps` cancellations (0 .. ComplexResult.steps); every step of
+ *   effective persistence <= a fraction in [0, 1] of the field's range; the fewest steps
+ *   leaving at most `cells` cells; or the largest gap in log persistence (simplify.hpp autoSteps)
+ */
+
+/**
+ * @typedef {object} LevelArcs  4 arcs per surviving saddle (order of survivors): descending 0, 1, ascending 0, 1
+ * @property {Int8Array} kind          0 descending (saddle -> minimum), 1 ascending (saddle -> maximum)
+ * @property {Int32Array} saddle       raw critical index
+ * @property {Int32Array} extremum     raw critical index
+ * @property {Int32Array} offsets      #arcs+1: arc i is points[3*offsets[i] .. 3*offsets[i+1])
+ * @property {Float32Array} points     xyz of the subdivision nodes along each arc, saddle to extremum
+ */
+
+/**
+ * @typedef {object} LevelResult
+ * @property {number} steps            cancellations applied
+ * @property {number} threshold        persistence fraction the level corresponds to (0 when no step is taken)
+ * @property {number} smallestRemaining  effective persistence of the next step, or 1 when none remains
+ * @property {number} minima
+ * @property {number} saddles
+ * @property {number} maxima
+ * @property {number} cells            2 x saddles
+ * @property {Int32Array} survivors    surviving raw critical indices, ascending
+ * @property {LevelArcs} arcs
+ * @property {Int32Array} cellCorners  #cells*4: minimum, maximum, saddle 0, saddle 1 (raw critical indices)
+ * @property {Int32Array} cellOfTriangle  6F: cell of each sub-triangle (all -1 when saddles == 0)
+ */
+
+/**
  * @typedef {object} StageLogEntry
  * @property {string} stage    "mesh", "operators", "eigenbasis", ...
  * @property {number} seconds
@@ -146,6 +218,11 @@ export class EigenquadError extends Error {
  *   the eigenbasis of the session's mesh; recomputes only what changed parameters make stale
  * @property {(index: number) => Eigenfield} eigenfield
  *   one eigenfield of the last computed eigenbasis (copied out of the wasm heap)
+ * @property {(params: EigenParams | undefined, field: number, onProgress?: ProgressCallback) => ComplexResult} complex
+ *   the Morse-Smale complex of eigenfield `field` of eigenbasis(params) and its persistence
+ *   hierarchy (solving the eigenbasis first if needed); the same arguments again: cached
+ * @property {(spec: LevelSpec) => LevelResult} level
+ *   a level of the last complex's hierarchy: no eigensolve, no extraction (the log gains one 'level' entry)
  * @property {() => StageLogEntry[]} log   every stage computation since the last clearLog()
  * @property {() => void} clearLog
  * @property {() => void} delete   frees the C++ object; the session is unusable afterwards
@@ -232,6 +309,57 @@ function checkEigenParams(params) {
   return out;
 }
 
+const LEVEL_KEYS = ['steps', 'persistence', 'cells', 'auto'];
+
+/**
+ * Checks a level spec: exactly one known key with a value of the right type and range
+ * (steps <= the hierarchy's length is the core's to check).
+ * @param {unknown} spec @returns {LevelSpec}
+ */
+function checkLevelSpec(spec) {
+  if (spec === null || typeof spec !== 'object' || Array.isArray(spec)) {
+    throw new TypeError(`level: spec must be an object such as {steps: 3}, got ${spec === null ? 'null' : Array.isArray(spec) ? 'an array' : typeof spec}`);
+  }
+  const keys = Object.keys(spec);
+  if (keys.length !== 1) throw new EigenquadError('invalidArgument', `a level spec has exactly one of the keys ${LEVEL_KEYS.join(', ')}; got ${keys.length} keys`);
+  const key = keys[0];
+  if (!LEVEL_KEYS.includes(key)) throw new EigenquadError('invalidArgument', `unknown level spec key '${key}' (known: ${LEVEL_KEYS.join(', ')})`);
+  const value = /** @type {Record<string, unknown>} */ (spec)[key];
+  if (key === 'auto') {
+    if (value !== true) throw new EigenquadError('invalidArgument', `level spec 'auto' must be true, got ${String(value)}`);
+    return { auto: true };
+  }
+  if (typeof value !== 'number') throw new TypeError(`level: '${key}' must be a number, got ${typeof value}`);
+  if (key === 'persistence') {
+    if (!(value >= 0 && value <= 1)) throw new EigenquadError('invalidArgument', `level spec 'persistence' must be a fraction in [0, 1] of the field's range, got ${value}`);
+    return { persistence: value };
+  }
+  if (!Number.isInteger(value) || value < 0 || value > INT32_MAX) throw new EigenquadError('invalidArgument', `level spec '${key}' must be an integer in 0..${INT32_MAX}, got ${value}`);
+  return /** @type {LevelSpec} */ ({ [key]: value });
+}
+
+/**
+ * Wraps a progress callback so that an exception thrown by it cancels the solve instead of
+ * unwinding through the wasm frames; `rethrow()` then throws it.
+ * @param {ProgressCallback | undefined} onProgress
+ */
+function guardProgress(onProgress) {
+  /** @type {{error: unknown} | null} */
+  let thrown = null;
+  const progress = onProgress && ((/** @type {SolverProgress} */ info) => {
+    try {
+      return onProgress(info) !== false;
+    } catch (error) {
+      thrown = { error };
+      return false;
+    }
+  });
+  const rethrow = () => {
+    if (thrown) throw /** @type {{error: unknown}} */ (thrown).error;
+  };
+  return { progress, rethrow };
+}
+
 /**
  * Wraps a session of the Embind module.
  * @param {any} native  a module.Session
@@ -255,18 +383,9 @@ function wrapSession(native) {
       if (onProgress !== undefined && typeof onProgress !== 'function') throw new TypeError('eigenbasis: onProgress must be a function');
       // The callback runs inside the solve: an exception thrown by it must not unwind through
       // the wasm frames. It cancels the solve instead, and is rethrown here.
-      /** @type {{error: unknown} | null} */
-      let thrown = null;
-      const progress = onProgress && ((/** @type {SolverProgress} */ info) => {
-        try {
-          return onProgress(info) !== false;
-        } catch (error) {
-          thrown = { error };
-          return false;
-        }
-      });
+      const { progress, rethrow } = guardProgress(onProgress);
       const r = native.eigenbasis(p, progress);
-      if (thrown) throw /** @type {{error: unknown}} */ (thrown).error;
+      rethrow();
       unwrap(r);
       delete r.ok;
       return r;
@@ -278,6 +397,27 @@ function wrapSession(native) {
       if (!Number.isInteger(index) || index < 0) throw new EigenquadError('invalidArgument', `eigenfield: index must be an integer >= 0, got ${index}`);
       const r = unwrap(native.eigenfield(index));
       return { index: r.index, value: r.value, field: r.field };
+    },
+
+    complex(params, field, onProgress) {
+      check('complex');
+      const p = checkEigenParams(params);
+      if (typeof field !== 'number') throw new TypeError(`complex: field must be a number, got ${typeof field}`);
+      if (!Number.isInteger(field) || field < 0 || field > INT32_MAX) throw new EigenquadError('invalidArgument', `complex: field must be an integer >= 0, got ${field}`);
+      if (onProgress !== undefined && typeof onProgress !== 'function') throw new TypeError('complex: onProgress must be a function');
+      const { progress, rethrow } = guardProgress(onProgress);
+      const r = native.complex(p, field, progress);
+      rethrow();
+      unwrap(r);
+      delete r.ok;
+      return r;
+    },
+
+    level(spec) {
+      check('level');
+      const r = unwrap(native.level(checkLevelSpec(spec)));
+      delete r.ok;
+      return r;
     },
 
     log() {

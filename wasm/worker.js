@@ -27,12 +27,28 @@
  * @property {'eigenfield'} type
  * @property {number} index          spectrum index, within the eigenbasis' firstIndex .. firstIndex + values.length - 1
  *
+ * @typedef {object} ComplexRequest  The Morse-Smale complex of eigenfield `field` of the eigenbasis
+ *   of `params`, with its whole persistence hierarchy, cached by (params, field). Solves the
+ *   eigenbasis first when it is not the session's current one ('progress' messages as for
+ *   'eigenbasis'). Needs a closed, oriented, one-component mesh (else 'notClosed', ...).
+ * @property {number} id
+ * @property {'complex'} type
+ * @property {import('./eigenquad.js').EigenParams} [params]  as for 'eigenbasis'
+ * @property {number} field          spectrum index of the eigenfield, within the eigenbasis
+ *
+ * @typedef {object} LevelRequest  One level of the last complex's hierarchy: milliseconds, no
+ *   eigensolve and no extraction (the stage log gains exactly one 'level' entry). Before any
+ *   'complex' reply, or after a 'load' or an 'eigenbasis' with new params: 'invalidArgument'.
+ * @property {number} id
+ * @property {'level'} type
+ * @property {import('./eigenquad.js').LevelSpec} spec  exactly one of {steps}, {persistence}, {cells}, {auto: true}
+ *
  * @typedef {object} LogRequest  The session's stage log (what was computed, how long it took).
  * @property {number} id
  * @property {'log'} type
  * @property {boolean} [clear]       empty the log after reading it
  *
- * @typedef {LoadRequest | EigenbasisRequest | EigenfieldRequest | LogRequest} WorkerRequest
+ * @typedef {LoadRequest | EigenbasisRequest | EigenfieldRequest | ComplexRequest | LevelRequest | LogRequest} WorkerRequest
  *
  * @typedef {object} ReadyMessage
  * @property {'ready'} type
@@ -51,7 +67,7 @@
  * @property {object} info             reader facts: format, polygons_read, polygons_triangulated, vertices_welded
  * @property {number} ms               time spent in the core, milliseconds
  *
- * @typedef {object} ProgressMessage  sent during an eigenbasis request (at most about every 50 ms,
+ * @typedef {object} ProgressMessage  sent during an eigenbasis (or complex) request (at most about every 50 ms,
  *   and at each change of phase); not a reply: the request stays pending
  * @property {number} id               the eigenbasis request's id
  * @property {'progress'} type
@@ -86,6 +102,45 @@
  * @property {number} value            its eigenvalue
  * @property {Float64Array} field      #V values, M-orthonormal (buffer transferred)
  *
+ * @typedef {object} ComplexReply  the session's ComplexResult (see wasm/eigenquad.js) plus ms; every
+ *   typed array's buffer is transferred. Draw subdivision.triangles once per complex and colour
+ *   them by a level's cellOfTriangle.
+ * @property {number} id
+ * @property {'complex'} type
+ * @property {boolean} cached          true if nothing was recomputed
+ * @property {number} index            the eigenfield's spectrum index
+ * @property {{minima: number, saddles: number, maxima: number, cells: number}} raw
+ * @property {number} eulerCharacteristic
+ * @property {number} valueMin
+ * @property {number} valueMax
+ * @property {Float64Array} field      #V values of the eigenfield
+ * @property {{vertex: Int32Array, type: Int8Array, node: Int32Array, value: Float64Array, positions: Float64Array}} criticalPoints
+ *                                     type 0 min, 1 saddle, 2 max; positions #crit*3
+ * @property {Float64Array} positions  the same array as criticalPoints.positions
+ * @property {number} steps            length of the hierarchy: levels are 0..steps
+ * @property {{saddle: Int32Array, extremum: Int32Array, survivor: Int32Array, type: Int8Array, persistence: Float64Array, effectivePersistence: Float64Array}} pairs
+ *                                     the cancellations in order (raw critical indices); effectivePersistence non-decreasing
+ * @property {{positions: Float32Array, triangles: Uint32Array, vertices: number, edges: number, faces: number}} subdivision
+ *                                     barycentric subdivision: #nodes*3 positions, 6F*3 sub-triangle corners
+ * @property {number} ms
+ *
+ * @typedef {object} LevelReply  the session's LevelResult (see wasm/eigenquad.js) plus ms; buffers transferred
+ * @property {number} id
+ * @property {'level'} type
+ * @property {number} steps            cancellations applied
+ * @property {number} threshold        persistence fraction of the level (0 for no step)
+ * @property {number} smallestRemaining  effective persistence of the next step (1 when none)
+ * @property {number} minima
+ * @property {number} saddles
+ * @property {number} maxima
+ * @property {number} cells            2 x saddles
+ * @property {Int32Array} survivors    surviving raw critical indices
+ * @property {{kind: Int8Array, saddle: Int32Array, extremum: Int32Array, offsets: Int32Array, points: Float32Array}} arcs
+ *                                     kind 0 descending, 1 ascending; arc i is points[3*offsets[i] .. 3*offsets[i+1])
+ * @property {Int32Array} cellCorners  #cells*4: minimum, maximum, saddle 0, saddle 1
+ * @property {Int32Array} cellOfTriangle  per sub-triangle (all -1 when there is no saddle)
+ * @property {number} ms
+ *
  * @typedef {object} LogReply
  * @property {number} id
  * @property {'log'} type
@@ -98,7 +153,7 @@
  *                             "invalidRequest", "unknownRequest", "wasmUnavailable", "internal"
  * @property {string} message  one sentence for a person
  *
- * @typedef {ReadyMessage | FatalMessage | MeshReply | ProgressMessage | EigenbasisReply | EigenfieldReply | LogReply | ErrorReply} WorkerMessage
+ * @typedef {ReadyMessage | FatalMessage | MeshReply | ProgressMessage | EigenbasisReply | EigenfieldReply | ComplexReply | LevelReply | LogReply | ErrorReply} WorkerMessage
  */
 import createModule from 'eigenquad-wasm/eigenquad.mjs';
 import wasmUrl from 'eigenquad-wasm/eigenquad.wasm?url';
@@ -138,7 +193,7 @@ instance.then(
 /**
  * A typed array that owns its whole buffer, so transferring the buffer moves exactly this
  * data (and never, say, the wasm heap a view might sit on).
- * @template {Float64Array | Uint32Array} T @param {T} array @returns {T}
+ * @template {ArrayBufferView & {slice(): any}} T @param {T} array @returns {T}
  */
 function ownBuffer(array) {
   const whole = array.byteOffset === 0 && array.byteLength === array.buffer.byteLength;
@@ -187,6 +242,25 @@ async function handleLoad(request) {
 // small mesh is far more often than a page can use.
 const PROGRESS_INTERVAL_MS = 50;
 
+/**
+ * A progress callback posting throttled 'progress' messages for request `id`.
+ * @param {number} id
+ */
+function progressPoster(id) {
+  let lastPost = -Infinity;
+  let lastPhase = '';
+  /** @param {import('./eigenquad.js').SolverProgress} p */
+  return (p) => {
+    const now = performance.now();
+    if (p.phase !== lastPhase || now - lastPost >= PROGRESS_INTERVAL_MS) {
+      lastPost = now;
+      lastPhase = p.phase;
+      post({ id, type: 'progress', phase: p.phase, operations: p.operations, seconds: p.seconds });
+    }
+    return true;
+  };
+}
+
 /** @param {EigenbasisRequest} request */
 async function handleEigenbasis(request) {
   const { id, params } = request;
@@ -196,18 +270,7 @@ async function handleEigenbasis(request) {
   }
   const ctx = await ready(id);
   if (!ctx) return;
-  let lastPost = -Infinity;
-  let lastPhase = '';
-  /** @param {import('./eigenquad.js').SolverProgress} p */
-  const onProgress = (p) => {
-    const now = performance.now();
-    if (p.phase !== lastPhase || now - lastPost >= PROGRESS_INTERVAL_MS) {
-      lastPost = now;
-      lastPhase = p.phase;
-      post({ id, type: 'progress', phase: p.phase, operations: p.operations, seconds: p.seconds });
-    }
-    return true;
-  };
+  const onProgress = progressPoster(id);
   const start = performance.now();
   const result = ctx.session.eigenbasis(params, onProgress);
   const ms = performance.now() - start;
@@ -228,6 +291,70 @@ async function handleEigenfield(request) {
   const result = ctx.session.eigenfield(index);
   const field = ownBuffer(result.field);
   post({ id, type: 'eigenfield', index: result.index, value: result.value, field }, [field.buffer]);
+}
+
+/**
+ * Replaces every typed array in `obj` (one level of nesting into plain objects) by one owning
+ * its buffer, and collects the buffers to transfer.
+ * @param {Record<string, any>} obj @param {Transferable[]} transfer
+ */
+function ownAll(obj, transfer) {
+  /** @type {Record<string, any>} */
+  const out = {};
+  for (const [key, value] of Object.entries(obj)) {
+    if (ArrayBuffer.isView(value)) {
+      const own = ownBuffer(/** @type {any} */ (value));
+      if (!transfer.includes(own.buffer)) transfer.push(own.buffer);
+      out[key] = own;
+    } else if (value && typeof value === 'object' && !Array.isArray(value)) {
+      out[key] = ownAll(value, transfer);
+    } else {
+      out[key] = value;
+    }
+  }
+  return out;
+}
+
+/** @param {ComplexRequest} request */
+async function handleComplex(request) {
+  const { id, params, field } = request;
+  if (params !== undefined && (params === null || typeof params !== 'object')) {
+    invalidRequest(id, "A 'complex' request's params must be an object such as {k: 20}.");
+    return;
+  }
+  if (typeof field !== 'number') {
+    invalidRequest(id, "A 'complex' request needs a numeric eigenfield index 'field'.");
+    return;
+  }
+  const ctx = await ready(id);
+  if (!ctx) return;
+  const onProgress = progressPoster(id);
+  const start = performance.now();
+  const result = ctx.session.complex(params, field, onProgress);
+  const ms = performance.now() - start;
+  /** @type {Transferable[]} */
+  const transfer = [];
+  const body = ownAll(result, transfer);
+  body.positions = body.criticalPoints.positions; // one array, sent once
+  post(/** @type {ComplexReply} */ ({ ...body, id, type: 'complex', ms }), transfer);
+}
+
+/** @param {LevelRequest} request */
+async function handleLevel(request) {
+  const { id, spec } = request;
+  if (spec === null || typeof spec !== 'object') {
+    invalidRequest(id, "A 'level' request needs a spec such as {steps: 3}, {persistence: 0.01}, {cells: 40} or {auto: true}.");
+    return;
+  }
+  const ctx = await ready(id);
+  if (!ctx) return;
+  const start = performance.now();
+  const result = ctx.session.level(spec);
+  const ms = performance.now() - start;
+  /** @type {Transferable[]} */
+  const transfer = [];
+  const body = ownAll(result, transfer);
+  post(/** @type {LevelReply} */ ({ ...body, id, type: 'level', ms }), transfer);
 }
 
 /** @param {LogRequest} request */
@@ -254,6 +381,12 @@ async function handleMessage(event) {
         break;
       case 'eigenfield':
         await handleEigenfield(request);
+        break;
+      case 'complex':
+        await handleComplex(request);
+        break;
+      case 'level':
+        await handleLevel(request);
         break;
       case 'log':
         await handleLog(request);

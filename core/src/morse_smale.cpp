@@ -303,7 +303,10 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
                                                    std::to_string(mesh.vertexCount()) + " vertices"};
   const auto [lo, hi] = std::minmax_element(field.begin(), field.end());
   if (mesh.faceCount() == 0) return Error{ErrorCode::Empty, "the mesh has no faces"};
-  if (!(*hi > *lo)) return Error{ErrorCode::InvalidArgument, "the field is constant: it has no Morse-Smale complex"};
+  // Constant up to rounding (eigenfield 0 is the constant vector, computed to ~1e-14): its
+  // critical points would be noise.
+  if (!(*hi - *lo > 1e-9 * std::max(std::abs(*hi), std::abs(*lo))))
+    return Error{ErrorCode::InvalidArgument, "the field is constant (up to rounding): it has no Morse-Smale complex"};
 
   const Topology t = buildTopology(mesh);
   if (!isClosedOrientedSurface(mesh, t)) {
