@@ -175,8 +175,91 @@ test('a broken file shows the core\'s error, and the page still loads the next f
     assert.equal(report.edges, 6);
     assert.equal(report.euler_characteristic, 2);
     assert.equal(report.genus, 0);
+    // Too small for eigenfield 12: the plain mesh, a note saying why, and still 'done'.
+    const note = page.locator('[data-testid=complex-note]');
+    assert.equal(await note.isVisible(), true, 'a note says why there is no complex');
+    assert.match(await note.textContent(), /vertices/);
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'done');
     await page.screenshot({ path: path.join(screenshotDir, 'after-error-tetra.png') });
 
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+async function readCounts(page) {
+  return JSON.parse(await page.locator('[data-testid=complex-counts]').textContent());
+}
+
+/** Moves the persistence slider to `steps` as a person would (an 'input' event), and waits for its level. */
+async function moveSlider(page, steps) {
+  await page.locator('[data-testid=persistence-slider]').evaluate((slider, value) => {
+    slider.value = String(value);
+    slider.dispatchEvent(new Event('input', { bubbles: true }));
+  }, steps);
+  await page.waitForFunction((want) => {
+    const counts = document.querySelector('[data-testid=complex-counts]').textContent;
+    const log = document.querySelector('[data-testid=stage-log]').textContent;
+    return counts !== '' && JSON.parse(counts).steps === want && log !== '';
+  }, steps, { timeout: STAGE_TIMEOUT_MS });
+  return { counts: await readCounts(page), log: JSON.parse(await page.locator('[data-testid=stage-log]').textContent()) };
+}
+
+test('the bunny\'s Morse-Smale complex is drawn, and the persistence slider only re-levels it', async () => {
+  const { page, problems } = await openPage();
+  try {
+    const text = await waitForStage(page, 'done');
+    assert.match(text, /eigenfield 12\b/, `the status names the complex: "${text}"`);
+    assert.equal(await page.locator('[data-testid=complex-note]').isHidden(), true, 'no note: the bunny qualifies');
+
+    // The auto level: a sphere's Morse relation.
+    const auto = await readCounts(page);
+    assert.equal(auto.minima - auto.saddles + auto.maxima, 2, `chi of ${JSON.stringify(auto)}`);
+    assert.equal(auto.euler, 2);
+    assert.equal(auto.cells, 2 * auto.saddles);
+    assert.ok(auto.minima >= 1 && auto.maxima >= 1, `extrema in ${JSON.stringify(auto)}`);
+    const eigenvalue = await page.locator('[data-testid=eigenvalue]').textContent();
+    assert.match(eigenvalue, /λ\S* = \d/, `the eigenvalue is shown: "${eigenvalue}"`);
+    const firstLog = JSON.parse(await page.locator('[data-testid=stage-log]').textContent());
+    assert.ok(firstLog.length > 0, 'the complex request left a stage log');
+
+    const slider = page.locator('[data-testid=persistence-slider]');
+    const max = Number(await slider.getAttribute('max'));
+    assert.ok(max >= 1, `the hierarchy has steps: ${max}`);
+    assert.equal(Number(await slider.inputValue()), auto.steps, 'the slider starts at the auto level');
+    await page.screenshot({ path: path.join(screenshotDir, 'complex.png') });
+
+    const raw = await moveSlider(page, 0);
+    await page.screenshot({ path: path.join(screenshotDir, 'complex-level0.png') });
+    const top = await moveSlider(page, max);
+    for (const [name, c] of [['raw', raw.counts], ['top', top.counts]]) {
+      assert.equal(c.minima - c.saddles + c.maxima, 2, `${name}: chi of ${JSON.stringify(c)}`);
+      assert.equal(c.cells, 2 * c.saddles, `${name}: cells`);
+    }
+    assert.ok(raw.counts.saddles >= top.counts.saddles, `saddles: ${raw.counts.saddles} at 0, ${top.counts.saddles} at ${max}`);
+    assert.ok(raw.counts.saddles > top.counts.saddles || max === 0, 'the cancellations remove saddles');
+    for (const { log } of [raw, top]) {
+      assert.ok(log.length > 0, 'a slider move is logged');
+      assert.deepEqual([...new Set(log.map((e) => e.stage))], ['level'], `a slider move only re-levels: ${JSON.stringify(log)}`);
+    }
+
+    // Another eigenfield: a new complex (an eigensolve), then 'done' again.
+    await page.locator('[data-testid=field-input]').evaluate((input) => {
+      input.value = '6';
+      input.dispatchEvent(new Event('change', { bubbles: true }));
+    });
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      return status.dataset.stage === 'done' && /eigenfield 6\b/.test(status.textContent);
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    const six = await readCounts(page);
+    assert.equal(six.euler, 2, `eigenfield 6: ${JSON.stringify(six)}`);
+    assert.match(await page.locator('[data-testid=eigenvalue]').textContent(), /λ₆ = /);
+    const sixLog = JSON.parse(await page.locator('[data-testid=stage-log]').textContent());
+    assert.ok(sixLog.some((e) => e.stage !== 'level'), `a new field computes more than a level: ${JSON.stringify(sixLog)}`);
+    await page.screenshot({ path: path.join(screenshotDir, 'complex-field6.png') });
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'done');
     assert.deepEqual(problems, [], 'no console errors');
   } finally {
     await page.close();

@@ -6,6 +6,8 @@
 import './style.css';
 import { Viewer } from './viewer.js';
 import { ReportPanel } from './report-panel.js';
+import { ComplexView } from './complex-view.js';
+import { ComplexPanel } from './complex-panel.js';
 import { StatusLine } from './status-line.js';
 import { WorkerClient } from './worker-client.js';
 import { meshToObj } from './mesh-text.js';
@@ -32,6 +34,20 @@ const ui = {
   }),
 };
 const viewer = new Viewer(ui.viewport);
+const complexView = new ComplexView(viewer);
+const complexPanel = new ComplexPanel(
+  {
+    field: /** @type {HTMLInputElement} */ ($('[data-testid="field-input"]')),
+    slider: /** @type {HTMLInputElement} */ ($('[data-testid="persistence-slider"]')),
+    sliderValue: $('[data-testid="persistence-value"]'),
+    eigenvalue: $('[data-testid="eigenvalue"]'),
+    counts: $('[data-testid="complex-counts"]'),
+    countsTable: $('#complex-table tbody'),
+    note: $('[data-testid="complex-note"]'),
+    log: $('[data-testid="stage-log"]'),
+  },
+  { onField: (field) => recomputeComplex(field), onSteps: (steps) => requestLevel(steps) },
+);
 
 // ---- the worker -------------------------------------------------------------------------
 
@@ -84,15 +100,145 @@ async function loadFile(name, bytes) {
   try {
     const reply = await client.loadMesh(name, bytes);
     if (seq !== loadSeq) return;
+    complexSeq += 1; // a complex still on its way belongs to the previous mesh
+    complexView.clear();
+    complexPanel.reset();
     await viewer.showMesh(reply);
     if (seq !== loadSeq) return;
     hasMesh = true;
     ui.report.show(name, reply.report, reply.info, reply.ms);
     const { vertices, faces } = reply.report;
-    ui.status.set('done', `${name}: ${vertices.toLocaleString('en-US')} vertices, ${faces.toLocaleString('en-US')} faces`);
+    current = { name, report: reply.report, summary: `${name}: ${vertices.toLocaleString('en-US')} vertices, ${faces.toLocaleString('en-US')} faces` };
   } catch (error) {
     if (seq !== loadSeq) return;
     ui.status.error(`${name}: ${error.message}`, error.code);
+    return;
+  }
+  await showComplex(complexPanel.field);
+}
+
+// ---- the Morse-Smale complex of an eigenfield ---------------------------------------------
+
+/** The shown mesh: its name, report and status summary. */
+let current = null;
+/** Increases with every complex asked for; replies for an older one are dropped. */
+let complexSeq = 0;
+
+/**
+ * Why the mesh has no complex ('' when it may have one).
+ * @param {any} report @param {number} field
+ */
+function whyNoComplex(report, field) {
+  const reasons = [];
+  if (report.closed !== true) reasons.push(report.boundary_loops > 0 ? `it has ${report.boundary_loops} boundary loop(s)` : 'it is not closed');
+  if (report.manifold !== true) reasons.push('it is not manifold');
+  if (report.oriented !== true) reasons.push('it is not consistently oriented');
+  if (report.components !== 1) reasons.push(`it has ${report.components} components`);
+  if (reasons.length > 0) return `No Morse–Smale complex: ${reasons.join(', ')}; it needs a closed, manifold, oriented surface in one piece.`;
+  if (field >= report.vertices - 1) return `No Morse–Smale complex: eigenfield ${field} needs more than ${report.vertices} vertices.`;
+  return '';
+}
+
+/** Ends a complex computation: the mesh (and its complex, if any) is on screen. */
+function done(extra = '') {
+  if (current) ui.status.set('done', current.summary + extra);
+}
+
+/**
+ * Computes (or fetches from the worker's cache) the complex of eigenfield `field` of the
+ * current mesh, its auto level, and shows them; on failure, the plain mesh and a note.
+ * @param {number} field
+ */
+async function showComplex(field) {
+  if (!current) return;
+  const seq = ++complexSeq;
+  complexView.clear();
+  complexPanel.reset();
+  const reason = whyNoComplex(current.report, field);
+  if (reason) {
+    complexPanel.note(reason);
+    await refreshLog(seq);
+    if (seq === complexSeq) done();
+    return;
+  }
+  complexPanel.setBusy(true);
+  complexPanel.setLog(null);
+  ui.status.set('eigenfield', `Eigenfield ${field}: solving…`);
+  try {
+    const params = { laplacian: 'cotan', band: field };
+    const complex = await client.request('complex', { params, field }, [], (p) => {
+      if (seq === complexSeq) ui.status.set('eigenfield', `Eigenfield ${field}: ${p.phase}, ${p.operations} solves, ${p.seconds.toFixed(1)} s`);
+    });
+    if (seq !== complexSeq) return;
+    ui.status.set('complex', `Eigenfield ${field}: simplifying the complex…`);
+    const level = await client.request('level', { spec: { auto: true } });
+    const eigen = await client.request('eigenfield', { index: field });
+    const log = await client.request('log', { clear: true });
+    if (seq !== complexSeq) return;
+    complexView.showComplex(complex);
+    complexView.showLevel(level);
+    complexPanel.setComplex(complex, eigen.value);
+    complexPanel.setLevel(level);
+    complexPanel.setLog(log.entries);
+    await viewer.present();
+    if (seq !== complexSeq) return;
+    done(` · Morse–Smale complex of eigenfield ${field}`);
+  } catch (error) {
+    if (seq !== complexSeq) return;
+    complexView.clear();
+    complexPanel.reset();
+    if (client.dead) return; // handleWorkerDeath shows it
+    complexPanel.note(`No Morse–Smale complex: ${error.message}`);
+    await refreshLog(seq);
+    done();
+  } finally {
+    if (seq === complexSeq) complexPanel.setBusy(false);
+  }
+}
+
+/** Puts the worker's stage log (since the last read) in the panel. @param {number} seq */
+async function refreshLog(seq) {
+  try {
+    const log = await client.request('log', { clear: true });
+    if (seq === complexSeq) complexPanel.setLog(log.entries);
+  } catch {
+    // the log is a convenience: without it the panel just shows none
+  }
+}
+
+/** @param {number} field */
+function recomputeComplex(field) {
+  showComplex(field).catch((error) => console.warn('eigenquad: the complex failed', error));
+}
+
+// Slider moves: at most one 'level' request in flight; the latest wanted level wins.
+let wantedSteps = null;
+let levelRunning = false;
+
+/** @param {number} steps */
+async function requestLevel(steps) {
+  wantedSteps = steps;
+  complexPanel.setLog(null);
+  if (levelRunning) return;
+  levelRunning = true;
+  try {
+    while (wantedSteps !== null) {
+      const target = wantedSteps;
+      wantedSteps = null;
+      const seq = complexSeq;
+      const level = await client.request('level', { spec: { steps: target } });
+      const log = await client.request('log', { clear: true });
+      if (seq !== complexSeq) break;
+      complexView.showLevel(level);
+      if (wantedSteps === null) {
+        complexPanel.setLevel(level);
+        complexPanel.setLog(log.entries);
+      }
+    }
+  } catch (error) {
+    if (!client.dead) complexPanel.note(`Could not show that level: ${error.message}`);
+  } finally {
+    levelRunning = false;
   }
 }
 

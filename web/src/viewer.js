@@ -113,6 +113,11 @@ export class Viewer {
     this.updateWireframe();
     if (!box.isEmpty()) this.frame(box);
 
+    await this.present();
+  }
+
+  /** Draws the scene now; resolves once the browser has presented that frame. */
+  async present() {
     this.render();
     this.container.dataset.triangles = String(this.renderer.info.render.triangles);
     // One more frame: the drawing above is on screen once the browser has presented it.

@@ -1,0 +1,198 @@
+// The three.js objects of a Morse-Smale complex drawn on the viewer's surface: the eigenfield
+// as vertex colours (blue-white-red, symmetric around 0), the surviving critical points as
+// small instanced spheres (minima blue, saddles green, maxima red), and the arcs of one level
+// of the persistence hierarchy as screen-space thick lines (descending blue-ish, ascending
+// red-ish).
+//
+// Everything goes into viewer.surface, whose local frame is the file's coordinates minus
+// the surface's position (see viewer.js): positions from the worker are shifted by it.
+import * as THREE from 'three';
+import { LineSegments2 } from 'three/addons/lines/LineSegments2.js';
+import { LineSegmentsGeometry } from 'three/addons/lines/LineSegmentsGeometry.js';
+import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
+
+/** Critical point colours by type: 0 minimum, 1 saddle, 2 maximum. */
+const CRITICAL_COLORS = [new THREE.Color(0x2f6bff), new THREE.Color(0x2fd35a), new THREE.Color(0xff3b30)];
+/** Arc colours by kind: 0 descending (saddle -> minimum), 1 ascending (saddle -> maximum). */
+const ARC_COLORS = [new THREE.Color(0x4fa3ff), new THREE.Color(0xff7a45)];
+/** Glyph radius as a fraction of the mesh's bounding-box diagonal. */
+const GLYPH_RADIUS = 0.009;
+const ARC_WIDTH_PX = 2.5;
+
+// Diverging map end points (sRGB): a ColorBrewer-like blue, white, red.
+const COLD = [0.13, 0.4, 0.85];
+const NEUTRAL = [0.97, 0.97, 0.97];
+const WARM = [0.85, 0.17, 0.15];
+
+/**
+ * Blue-white-red colour of t in [-1, 1] (sRGB components written to out).
+ * @param {number} t @param {number[]} out
+ */
+export function divergingColor(t, out) {
+  const s = Math.max(-1, Math.min(1, t));
+  const end = s < 0 ? COLD : WARM;
+  const a = Math.abs(s);
+  for (let c = 0; c < 3; c++) out[c] = NEUTRAL[c] + (end[c] - NEUTRAL[c]) * a;
+  return out;
+}
+
+export class ComplexView {
+  /** @param {import('./viewer.js').Viewer} viewer */
+  constructor(viewer) {
+    this.viewer = viewer;
+    this.fieldMaterial = new THREE.MeshStandardMaterial({
+      color: 0xffffff,
+      vertexColors: true,
+      roughness: 0.7,
+      metalness: 0.0,
+      side: THREE.DoubleSide,
+      // The arcs lie exactly on the surface: push the triangles back so the lines win.
+      polygonOffset: true,
+      polygonOffsetFactor: 2,
+      polygonOffsetUnits: 2,
+    });
+    this.glyphMaterial = new THREE.MeshStandardMaterial({ color: 0xffffff, roughness: 0.35, metalness: 0.0 });
+    this.arcMaterial = new LineMaterial({ linewidth: ARC_WIDTH_PX, vertexColors: true, worldUnits: false });
+    /** @type {THREE.Material | null} the surface's own material while the field colours it */
+    this.plainMaterial = null;
+    /** @type {THREE.InstancedMesh | null} */
+    this.glyphs = null;
+    /** @type {LineSegments2 | null} */
+    this.arcs = null;
+    /** @type {{criticalPoints: any} | null} */
+    this.complex = null;
+  }
+
+  /** The surface mesh's local offset (its group's position) and bounding-box diagonal. */
+  frame() {
+    const mesh = this.viewer.mesh;
+    if (!mesh) return null;
+    mesh.geometry.computeBoundingBox();
+    const diagonal = mesh.geometry.boundingBox.getSize(new THREE.Vector3()).length();
+    return { origin: this.viewer.surface.position.clone(), diagonal: diagonal || 1 };
+  }
+
+  /**
+   * Shows a complex: its field as colours on the surface. Levels come with showLevel.
+   * @param {{field: Float64Array, criticalPoints: {type: Int8Array, positions: Float64Array}}} complex
+   */
+  showComplex(complex) {
+    this.clear();
+    const mesh = this.viewer.mesh;
+    if (!mesh) return;
+    const { field } = complex;
+    const geometry = mesh.geometry;
+    const n = geometry.getAttribute('position').count;
+    if (field.length !== n) throw new Error(`the field has ${field.length} values for ${n} vertices`);
+    let scale = 0;
+    for (let i = 0; i < n; i++) scale = Math.max(scale, Math.abs(field[i]));
+    scale = scale || 1;
+    const colors = new Float32Array(n * 3);
+    const rgb = [0, 0, 0];
+    const color = new THREE.Color();
+    for (let i = 0; i < n; i++) {
+      divergingColor(field[i] / scale, rgb);
+      color.setRGB(rgb[0], rgb[1], rgb[2], THREE.SRGBColorSpace); // to the working (linear) space
+      colors[3 * i] = color.r;
+      colors[3 * i + 1] = color.g;
+      colors[3 * i + 2] = color.b;
+    }
+    geometry.setAttribute('color', new THREE.BufferAttribute(colors, 3));
+    this.plainMaterial = mesh.material;
+    mesh.material = this.fieldMaterial;
+    this.complex = complex;
+    this.viewer.requestRender();
+  }
+
+  /**
+   * Draws one level of the current complex: its surviving critical points and its arcs.
+   * @param {{survivors: Int32Array, arcs: {kind: Int8Array, offsets: Int32Array, points: Float32Array}}} level
+   */
+  showLevel(level) {
+    this.clearLevel();
+    const frame = this.frame();
+    if (!this.complex || !frame) return;
+    const { origin, diagonal } = frame;
+    const group = this.viewer.surface;
+
+    // Critical points: one instanced sphere each.
+    const { type, positions } = this.complex.criticalPoints;
+    const survivors = level.survivors;
+    const sphere = new THREE.SphereGeometry(GLYPH_RADIUS * diagonal, 16, 12);
+    this.glyphs = new THREE.InstancedMesh(sphere, this.glyphMaterial, Math.max(1, survivors.length));
+    this.glyphs.count = survivors.length;
+    const matrix = new THREE.Matrix4();
+    for (let s = 0; s < survivors.length; s++) {
+      const c = survivors[s];
+      matrix.makeTranslation(positions[3 * c] - origin.x, positions[3 * c + 1] - origin.y, positions[3 * c + 2] - origin.z);
+      this.glyphs.setMatrixAt(s, matrix);
+      this.glyphs.setColorAt(s, CRITICAL_COLORS[type[c]] ?? CRITICAL_COLORS[1]);
+    }
+    this.glyphs.instanceMatrix.needsUpdate = true;
+    if (this.glyphs.instanceColor) this.glyphs.instanceColor.needsUpdate = true;
+    this.glyphs.computeBoundingSphere();
+    this.glyphs.name = 'critical-points';
+    group.add(this.glyphs);
+
+    // Arcs: consecutive points of each arc become segments.
+    const { kind, offsets, points } = level.arcs;
+    let segments = 0;
+    for (let a = 0; a < kind.length; a++) segments += Math.max(0, offsets[a + 1] - offsets[a] - 1);
+    if (segments > 0) {
+      const xyz = new Float32Array(segments * 6);
+      const rgb = new Float32Array(segments * 6);
+      let w = 0;
+      for (let a = 0; a < kind.length; a++) {
+        const col = ARC_COLORS[kind[a]] ?? ARC_COLORS[0];
+        for (let p = offsets[a]; p < offsets[a + 1] - 1; p++) {
+          for (let end = 0; end < 2; end++) {
+            const q = 3 * (p + end);
+            xyz[w] = points[q] - origin.x;
+            xyz[w + 1] = points[q + 1] - origin.y;
+            xyz[w + 2] = points[q + 2] - origin.z;
+            rgb[w] = col.r;
+            rgb[w + 1] = col.g;
+            rgb[w + 2] = col.b;
+            w += 3;
+          }
+        }
+      }
+      const geometry = new LineSegmentsGeometry();
+      geometry.setPositions(xyz);
+      geometry.setColors(rgb);
+      this.arcs = new LineSegments2(geometry, this.arcMaterial);
+      this.arcs.name = 'arcs';
+      group.add(this.arcs);
+    }
+    this.viewer.requestRender();
+  }
+
+  clearLevel() {
+    const group = this.viewer.surface;
+    if (this.glyphs) {
+      group.remove(this.glyphs);
+      this.glyphs.geometry.dispose();
+      this.glyphs.dispose();
+      this.glyphs = null;
+    }
+    if (this.arcs) {
+      group.remove(this.arcs);
+      this.arcs.geometry.dispose();
+      this.arcs = null;
+    }
+    this.viewer.requestRender();
+  }
+
+  /** Back to the plain surface. */
+  clear() {
+    this.clearLevel();
+    const mesh = this.viewer.mesh;
+    if (mesh && this.plainMaterial) {
+      mesh.material = this.plainMaterial;
+      mesh.geometry.deleteAttribute('color');
+    }
+    this.plainMaterial = null;
+    this.complex = null;
+    this.viewer.requestRender();
+  }
+}
