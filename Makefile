@@ -8,12 +8,12 @@ JOBS ?= $(shell nproc)
 export NODE_PATH := /usr/share/nodejs
 
 .PHONY: run test cli native wasm web deps-native deps-wasm deps-web deps-browser \
-        test-native test-wasm test-e2e test-asan bench clean
+        test-native test-wasm test-e2e test-asan bench clean deps-fuzz fuzz-build fuzz test-fuzz
 
 run: web
 	node scripts/serve.mjs --port $(PORT)
 
-test: test-native test-asan test-wasm test-e2e
+test: test-native test-asan test-fuzz test-wasm test-e2e
 	@echo "make test: all suites passed"
 
 # ---- native --------------------------------------------------------------------------
@@ -31,6 +31,34 @@ test-asan: deps-native
 	cmake --preset asan >/dev/null
 	cmake --build --preset asan -j $(JOBS)
 	ctest --preset asan -j $(JOBS)
+
+# ---- fuzzing (libFuzzer, clang) --------------------------------------------------------
+# make fuzz [FUZZ_SECONDS=600]: runs tests/fuzz/fuzz_readers on a copy of the seed corpus in
+# build/fuzz/corpus-run (new inputs accumulate there, the repo stays clean); a crashing input
+# is written to build/fuzz/artifacts/ and the target fails. test-fuzz is the short CI run.
+FUZZ_SECONDS ?= 60
+FUZZ_DIR := build/fuzz
+deps-fuzz:
+	@scripts/ensure-packages.sh fuzz
+
+fuzz-build: deps-fuzz
+	cmake --preset fuzz >/dev/null
+	cmake --build --preset fuzz -j $(JOBS)
+
+fuzz: fuzz-build
+	@mkdir -p $(FUZZ_DIR)/corpus-run $(FUZZ_DIR)/artifacts
+	@cp -n tests/fuzz/corpus/* $(FUZZ_DIR)/corpus-run/
+	@echo "fuzz: fuzz_readers for $(FUZZ_SECONDS) s (log: $(FUZZ_DIR)/fuzz.log)"
+	@set -o pipefail; status=0; \
+	  $(FUZZ_DIR)/tests/fuzz/fuzz_readers -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 \
+	    -max_len=4096 -print_final_stats=1 -artifact_prefix=$(FUZZ_DIR)/artifacts/ \
+	    $(FUZZ_DIR)/corpus-run >$(FUZZ_DIR)/fuzz.log 2>&1 || status=$$?; \
+	  grep -E '^#[0-9]+[[:space:]]+(INITED|DONE)|^stat::|ERROR|SUMMARY|Test unit written|^artifact_prefix' $(FUZZ_DIR)/fuzz.log; \
+	  if (( status != 0 )); then echo "fuzz: FAILED (exit $$status), see $(FUZZ_DIR)/fuzz.log" >&2; exit 1; fi; \
+	  echo "fuzz: no crash in $(FUZZ_SECONDS) s; corpus: $$(ls $(FUZZ_DIR)/corpus-run | wc -l) inputs"
+
+test-fuzz:
+	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=30
 
 bench: native
 	build/native/bench/eq_bench_io

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # ensure-packages.sh GROUP...: makes sure the Debian packages (and node) that a build step
 # needs are present. As root it installs what is missing; otherwise it names the packages
-# to install and stops. Groups: native, wasm, web, browser.
+# to install and stops. Groups: native, wasm, web, browser, fuzz.
 set -euo pipefail
 
 declare -A GROUP=(
@@ -9,6 +9,7 @@ declare -A GROUP=(
   [wasm]="emscripten libeigen3-dev libspectra-dev nlohmann-json3-dev"
   [web]=""
   [browser]="chromium"
+  [fuzz]="cmake ninja-build clang libclang-rt-14-dev libeigen3-dev libspectra-dev libcli11-dev nlohmann-json3-dev"
 )
 
 missing=()

@@ -1,0 +1,127 @@
+// fuzz_readers.cpp: libFuzzer target for the mesh readers and, on small closed manifolds,
+// the whole pipeline (operators, eigenbasis, Morse-Smale complex, persistence hierarchy).
+//
+// Input layout: byte 0 is a selector, the rest is the file content.
+//   selector & 3         format: 0 OBJ, 1 OFF, 2 PLY, 3 STL  (ASCII '0'..'3' select them too)
+//   (selector >> 2) & 3  Laplacian kind for the pipeline: 0 cotan, 1 intrinsic, 2 plain, 3 graph
+//                        ('0'..'3' = 0x30..0x33 all give cotan)
+// Every error Result is an acceptable outcome; a crash, sanitizer report, leak or timeout is a
+// finding. With EIGENQUAD_FUZZ_STRICT=1 in the environment an ErrorCode::Internal (a failed
+// self-check of the library) aborts too, so such inputs can be collected; with
+// EIGENQUAD_FUZZ_VERBOSE=1 every stage's outcome is printed (for triaging one input).
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <string_view>
+#include <vector>
+
+#include "eigenquad/eigenbasis.hpp"
+#include "eigenquad/mesh_io.hpp"
+#include "eigenquad/mesh_report.hpp"
+#include "eigenquad/morse_smale.hpp"
+#include "eigenquad/operators.hpp"
+#include "eigenquad/simplify.hpp"
+
+namespace eq = eigenquad;
+
+namespace {
+
+bool envFlag(const char* name) {
+  const char* s = std::getenv(name);
+  return s != nullptr && s[0] != '\0' && s[0] != '0';
+}
+
+bool strictMode() {
+  static const bool strict = envFlag("EIGENQUAD_FUZZ_STRICT");
+  return strict;
+}
+
+bool verbose() {
+  static const bool v = envFlag("EIGENQUAD_FUZZ_VERBOSE");
+  return v;
+}
+
+void note(const char* stage, const char* what) {
+  if (verbose()) std::fprintf(stderr, "  %s: %s\n", stage, what);
+}
+
+void check(const eq::Error& e, const char* stage) {
+  if (verbose()) std::fprintf(stderr, "  %s: error %s: %s\n", stage, eq::errorCodeName(e.code), e.message.c_str());
+  if (e.code == eq::ErrorCode::Internal && strictMode()) {
+    std::fprintf(stderr, "fuzz_readers: %s: internal error: %s\n", stage, e.message.c_str());
+    std::abort();
+  }
+}
+
+constexpr std::size_t kMinPipelineVertices = 4;
+constexpr std::size_t kMaxPipelineVertices = 400;
+constexpr int kMaxEigenpairs = 5;  // fields 1 .. k-1 are run through Morse-Smale
+
+void runPipeline(const eq::Mesh& mesh, eq::LaplacianKind kind) {
+  auto op = eq::buildOperators(mesh, kind);
+  if (!op) return check(op.error(), "buildOperators");
+  const int n = static_cast<int>(op->L.rows());
+  eq::EigenOptions options;
+  options.k = std::min(kMaxEigenpairs, n - 1);
+  options.maxIterations = 200;
+  auto basis = eq::computeEigenbasis(*op, options);
+  if (!basis) return check(basis.error(), "computeEigenbasis");
+  note("computeEigenbasis", "ok");
+  for (int j = 1; j < basis->count(); ++j) {
+    const Eigen::VectorXd x = basis->vectors.col(j);
+    const std::vector<double> field(x.data(), x.data() + x.size());
+    auto complex = eq::extractMorseSmaleComplex(mesh, field);
+    if (!complex) {
+      check(complex.error(), "extractMorseSmaleComplex");
+      continue;
+    }
+    auto hierarchy = eq::buildPersistenceHierarchy(*complex);
+    if (!hierarchy) {
+      check(hierarchy.error(), "buildPersistenceHierarchy");
+      continue;
+    }
+    if (verbose())
+      std::fprintf(stderr, "  field %d: %d saddles, %zu cancellations\n", j, complex->saddles,
+                   hierarchy->cancellations.size());
+    for (std::size_t steps = 0; steps <= hierarchy->cancellations.size(); ++steps) {
+      auto level = eq::complexAtLevel(*hierarchy, steps);
+      if (!level) check(level.error(), "complexAtLevel");
+    }
+  }
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
+  if (size < 1) return 0;
+  const uint8_t selector = data[0];
+  static constexpr eq::MeshFormat kFormats[] = {eq::MeshFormat::Obj, eq::MeshFormat::Off, eq::MeshFormat::Ply,
+                                                eq::MeshFormat::Stl};
+  static constexpr eq::LaplacianKind kKinds[] = {eq::LaplacianKind::Cotan, eq::LaplacianKind::IntrinsicDelaunay,
+                                                 eq::LaplacianKind::Plain, eq::LaplacianKind::Graph};
+  const eq::MeshFormat format = kFormats[selector & 3];
+  const eq::LaplacianKind kind = kKinds[(selector >> 2) & 3];
+  const std::string_view bytes(reinterpret_cast<const char*>(data + 1), size - 1);
+
+  // Small limits keep the fuzzer's memory bounded; the readers must honour them.
+  eq::ReadLimits limits;
+  limits.maxVertices = 1'000'000;
+  limits.maxFaces = 2'000'000;
+  auto read = eq::readMesh(bytes, format, limits);
+  if (!read) return check(read.error(), "readMesh"), 0;
+  const eq::Mesh& mesh = read->mesh;
+
+  auto report = eq::analyzeMesh(mesh);
+  if (!report) return check(report.error(), "analyzeMesh"), 0;
+  (void)eq::reportToJson(*report);
+  (void)eq::checkSurface(*report, eq::SurfaceRequirements{});
+
+  const std::size_t nv = mesh.vertexCount();
+  if (verbose())
+    std::fprintf(stderr, "  read %zu vertices, %zu faces; closed %d manifold %d\n", nv, mesh.faceCount(),
+                 int(report->closed()), int(report->manifold()));
+  if (report->closed() && report->manifold() && nv >= kMinPipelineVertices && nv <= kMaxPipelineVertices)
+    runPipeline(mesh, kind);
+  return 0;
+}
