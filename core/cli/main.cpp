@@ -113,21 +113,16 @@ double secondsSince(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-// Writes text to a temporary file and renames it over path (no half-written outputs).
-eq::Status writeTextFile(const std::string& path, const std::string& text) {
-  const std::string tmp = path + ".tmp";
-  {
-    std::ofstream out(tmp, std::ios::binary);
-    if (!out || !(out << text) || !out.flush()) {
-      std::remove(tmp.c_str());
-      return eq::Status{eq::ErrorCode::Io, "cannot write " + path};
-    }
+// A field file: one value per vertex, vertex order, 17 significant digits (exact round trip).
+eq::Status writeField(const std::string& path, const double* values, std::size_t n) {
+  std::string text;
+  text.reserve(n * 25);
+  char buf[40];
+  for (std::size_t i = 0; i < n; ++i) {
+    std::snprintf(buf, sizeof buf, "%.17g\n", values[i]);
+    text += buf;
   }
-  if (std::rename(tmp.c_str(), path.c_str()) != 0) {
-    std::remove(tmp.c_str());
-    return eq::Status{eq::ErrorCode::Io, "cannot write " + path};
-  }
-  return eq::Status::success();
+  return eq::writeFileAtomically(path, text);
 }
 
 int runEigs(const EigsArgs& a) {
@@ -168,14 +163,8 @@ int runEigs(const EigsArgs& a) {
       return fail({eq::ErrorCode::InvalidArgument, "eigenfield " + std::to_string(a.field) + " is not among the computed indices " +
                                                        std::to_string(b.firstIndex) + ".." + std::to_string(b.firstIndex + b.count() - 1) +
                                                        "; use --k " + std::to_string(a.field + 1) + " or --band " + std::to_string(a.field)});
-    std::string text;
-    text.reserve(static_cast<std::size_t>(b.vectors.rows()) * 25);
-    char buf[40];
-    for (Eigen::Index i = 0; i < b.vectors.rows(); ++i) {
-      std::snprintf(buf, sizeof buf, "%.17g\n", b.vectors(i, c));
-      text += buf;
-    }
-    if (auto st = writeTextFile(a.fieldOut, text); !st) return fail(st.error());
+    const Eigen::VectorXd x = b.vectors.col(c);
+    if (auto st = writeField(a.fieldOut, x.data(), static_cast<std::size_t>(x.size())); !st) return fail(st.error());
   }
 
   nlohmann::ordered_json j;
@@ -207,7 +196,7 @@ int runEigs(const EigsArgs& a) {
                    {"negative_weights_after", op->negativeWeightsAfter},
                    {"flips", op->flips}};
   if (!a.jsonOut.empty()) {
-    if (auto st = writeTextFile(a.jsonOut, j.dump(2) + "\n"); !st) return fail(st.error());
+    if (auto st = eq::writeFileAtomically(a.jsonOut, j.dump(2) + "\n"); !st) return fail(st.error());
   }
   if (!a.quiet || a.jsonOut.empty()) {
     std::printf("%s: %zu vertices, %s Laplacian, %s\n", a.mesh.c_str(), read->mesh.vertexCount(), eq::laplacianName(*kind),
@@ -318,15 +307,8 @@ int runComplex(const ComplexArgs& a) {
   const Eigen::VectorXd x = basis->vectors.col(col);
   const std::vector<double> field(x.data(), x.data() + x.size());
   const double solveSeconds = secondsSince(t0);
-  if (!a.fieldOut.empty()) {
-    std::string text;
-    char buf[40];
-    for (double v : field) {
-      std::snprintf(buf, sizeof buf, "%.17g\n", v);
-      text += buf;
-    }
-    if (auto st = writeTextFile(a.fieldOut, text); !st) return fail(st.error());
-  }
+  if (!a.fieldOut.empty())
+    if (auto st = writeField(a.fieldOut, field.data(), field.size()); !st) return fail(st.error());
   const auto t1 = std::chrono::steady_clock::now();
   auto complex = eq::extractMorseSmaleComplex(read->mesh, field);
   if (!complex) return fail(complex.error());
@@ -380,7 +362,7 @@ int runComplex(const ComplexArgs& a) {
   j["timings"] = {{"eigenfield", solveSeconds}, {"complex", complexSeconds}, {"hierarchy", hierarchySeconds}, {"level", levelSeconds}};
   if (a.jsonOut == "-") std::cout << j.dump(1) << "\n";
   else if (!a.jsonOut.empty())
-    if (auto st = writeTextFile(a.jsonOut, j.dump(1) + "\n"); !st) return fail(st.error());
+    if (auto st = eq::writeFileAtomically(a.jsonOut, j.dump(1) + "\n"); !st) return fail(st.error());
   const bool quiet = a.quiet || a.jsonOut == "-";  // stdout holds the JSON alone
   if (!quiet)
     std::printf("%s field %d (lambda %.6g): %d minima, %d saddles, %d maxima, %zu cells (chi %d); eigenfield %.3f s, complex %.3f s\n",

@@ -1323,7 +1323,10 @@ Status writeMeshFile(const Mesh& mesh, const std::string& path, const WriteOptio
   if (!format) return format.error();
   Result<std::string> data = writeMesh(mesh, *format, options);
   if (!data) return data.error();
+  return writeFileAtomically(path, *data);
+}
 
+Status writeFileAtomically(const std::string& path, std::string_view bytes) {
   // A fresh name next to the target ("x" = fail if it exists), so rename stays on one file
   // system and is atomic.
   static std::atomic<unsigned> counter{0};
@@ -1338,7 +1341,6 @@ Status writeMeshFile(const Mesh& mesh, const std::string& path, const WriteOptio
   }
   if (!file) return Status(ErrorCode::Io, cat("cannot create a temporary file next to '", path, "'"));
 
-  const std::string& bytes = *data;
   bool ok = std::fwrite(bytes.data(), 1, bytes.size(), file) == bytes.size();
   int error = ok ? 0 : errno;
   if (ok && std::fflush(file) != 0) {

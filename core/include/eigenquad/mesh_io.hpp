@@ -77,4 +77,7 @@ Result<std::string> writeMesh(const Mesh& mesh, MeshFormat format, const WriteOp
 // leaves a half-written file behind.
 Status writeMeshFile(const Mesh& mesh, const std::string& path, const WriteOptions& options = {});
 
+// The same for any bytes (JSON reports, field files): temporary file, then rename.
+Status writeFileAtomically(const std::string& path, std::string_view bytes);
+
 }  // namespace eigenquad
