@@ -266,6 +266,62 @@ test('the bunny\'s Morse-Smale complex is drawn, and the persistence slider only
   }
 });
 
+test('colour by cells: the subdivision is drawn with one colour per cell, and follows the slider', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const mode = page.locator('[data-testid=colour-mode]');
+    assert.equal(await mode.inputValue(), 'eigenfield', 'eigenfield colours by default');
+    const before = await page.locator('#viewport canvas').screenshot();
+    await mode.selectOption('cells');
+    await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'done');
+    const covered = await coveredFraction(page);
+    assert.ok(covered > 0.08 && covered < 0.9, `the cells cover ${(covered * 100).toFixed(1)} % of the view`);
+    const cells = await page.locator('#viewport canvas').screenshot();
+    assert.ok(!before.equals(cells), 'cells mode changes the picture');
+    assert.ok(distinctHues(decodePng(cells)) >= 6, 'several cell colours are visible');
+
+    const slider = page.locator('[data-testid=persistence-slider]');
+    const max = Number(await slider.getAttribute('max'));
+    const { counts } = await moveSlider(page, Math.max(0, Math.floor(max / 2)));
+    assert.equal(counts.euler, 2, `chi of ${JSON.stringify(counts)}`);
+    await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'done');
+    await page.screenshot({ path: path.join(screenshotDir, 'cells.png') });
+    const moved = await page.locator('#viewport canvas').screenshot();
+    assert.ok(!moved.equals(cells), 'the cells follow the slider');
+
+    // And back: the eigenfield colours again.
+    await mode.selectOption('eigenfield');
+    await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+    assert.ok(distinctHues(decodePng(await page.locator('#viewport canvas').screenshot())) < distinctHues(decodePng(moved)),
+      'fewer hues in eigenfield mode than in cells mode');
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+/** Number of clearly saturated 30-degree hue bins holding at least 0.2 % of the pixels. */
+function distinctHues({ width, height, channels, pixels }) {
+  const bins = new Array(12).fill(0);
+  for (let i = 0; i < width * height; i++) {
+    const r = pixels[i * channels] / 255;
+    const g = pixels[i * channels + 1] / 255;
+    const b = pixels[i * channels + 2] / 255;
+    const hi = Math.max(r, g, b);
+    const lo = Math.min(r, g, b);
+    if (hi - lo < 0.25) continue;
+    let h;
+    if (hi === r) h = ((g - b) / (hi - lo) + 6) % 6;
+    else if (hi === g) h = (b - r) / (hi - lo) + 2;
+    else h = (r - g) / (hi - lo) + 4;
+    bins[Math.floor(h * 2) % 12]++;
+  }
+  return bins.filter((n) => n > 0.002 * width * height).length;
+}
+
 /**
  * Decodes the PNGs Chromium writes: 8-bit RGB or RGBA, not interlaced.
  * @param {Buffer} png @returns {{width: number, height: number, channels: number, pixels: Uint8Array}}

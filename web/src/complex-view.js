@@ -2,7 +2,8 @@
 // as vertex colours (blue-white-red, symmetric around 0), the surviving critical points as
 // small instanced spheres (minima blue, saddles green, maxima red), and the arcs of one level
 // of the persistence hierarchy as screen-space thick lines (descending blue-ish, ascending
-// red-ish).
+// red-ish). In 'cells' colour mode the surface is drawn instead as the complex's barycentric
+// subdivision with every Morse-Smale cell of the shown level in its own colour.
 //
 // Everything goes into viewer.surface, whose local frame is the file's coordinates minus
 // the surface's position (see viewer.js): positions from the worker are shifted by it.
@@ -36,6 +37,23 @@ export function divergingColor(t, out) {
   return out;
 }
 
+/** Colour of sub-triangles in no cell (a level without saddles), sRGB. */
+const NO_CELL = [0.78, 0.78, 0.78];
+const GOLDEN = 0.618033988749895;
+const CELL_LIGHTNESS = [0.6, 0.45, 0.72];
+const CELL_SATURATION = [0.75, 0.85, 0.6];
+
+/**
+ * Deterministic colour of cell `c` (written as linear RGB to `color`): golden-ratio hue steps,
+ * with lightness and saturation cycling so that even cells of close hues look different.
+ * @param {number} c @param {THREE.Color} color
+ */
+export function cellColor(c, color) {
+  if (c < 0) return color.setRGB(NO_CELL[0], NO_CELL[1], NO_CELL[2], THREE.SRGBColorSpace);
+  const hue = (0.11 + c * GOLDEN) % 1;
+  return color.setHSL(hue, CELL_SATURATION[c % 3], CELL_LIGHTNESS[(c % 7) % 3], THREE.SRGBColorSpace);
+}
+
 export class ComplexView {
   /** @param {import('./viewer.js').Viewer} viewer */
   constructor(viewer) {
@@ -59,8 +77,107 @@ export class ComplexView {
     this.glyphs = null;
     /** @type {LineSegments2 | null} */
     this.arcs = null;
-    /** @type {{criticalPoints: any} | null} */
+    /** @type {{criticalPoints: any, subdivision?: {positions: Float32Array, triangles: Uint32Array}} | null} */
     this.complex = null;
+    /** @type {'eigenfield' | 'cells'} */
+    this.colourMode = 'eigenfield';
+    /** @type {THREE.Mesh | null} the subdivision, one vertex per sub-triangle corner (cells mode) */
+    this.cellsMesh = null;
+    /** @type {Int32Array | null} the shown level's cell of each sub-triangle */
+    this.cellOfTriangle = null;
+  }
+
+  /**
+   * Colours the surface by the eigenfield (the mesh with vertex colours) or by the cells of
+   * the shown level (the barycentric subdivision, one colour per cell).
+   * @param {'eigenfield' | 'cells'} mode
+   */
+  setColourMode(mode) {
+    this.colourMode = mode === 'cells' ? 'cells' : 'eigenfield';
+    this.updateCells();
+    this.viewer.requestRender();
+  }
+
+  /** Shows, builds (once per complex), recolours or hides the cells mesh as the mode asks. */
+  updateCells() {
+    const mesh = this.viewer.mesh;
+    const want = this.colourMode === 'cells' && this.complex?.subdivision && mesh;
+    if (!want) {
+      if (this.cellsMesh) this.cellsMesh.visible = false;
+      if (mesh) mesh.visible = true;
+      return;
+    }
+    if (!this.cellsMesh) this.buildCellsMesh();
+    if (!this.cellsMesh) return;
+    this.colourCells();
+    this.cellsMesh.visible = true;
+    mesh.visible = false;
+  }
+
+  /** The subdivision as a non-indexed geometry (smooth normals), positions shifted to the surface's frame. */
+  buildCellsMesh() {
+    const frame = this.frame();
+    const sub = this.complex?.subdivision;
+    if (!frame || !sub) return;
+    const { origin } = frame;
+    const src = sub.positions;
+    const local = new Float32Array(src.length);
+    for (let i = 0; i < src.length; i += 3) {
+      local[i] = src[i] - origin.x;
+      local[i + 1] = src[i + 1] - origin.y;
+      local[i + 2] = src[i + 2] - origin.z;
+    }
+    const indexed = new THREE.BufferGeometry();
+    indexed.setAttribute('position', new THREE.BufferAttribute(local, 3));
+    indexed.setIndex(new THREE.BufferAttribute(sub.triangles, 1));
+    indexed.computeVertexNormals();
+    const geometry = indexed.toNonIndexed();
+    indexed.dispose();
+    const corners = geometry.getAttribute('position').count;
+    geometry.setAttribute('color', new THREE.BufferAttribute(new Float32Array(corners * 3), 3));
+    geometry.computeBoundingSphere();
+    this.cellsMesh = new THREE.Mesh(geometry, this.fieldMaterial);
+    this.cellsMesh.name = 'cells';
+    this.cellsMesh.visible = false;
+    this.viewer.surface.add(this.cellsMesh);
+  }
+
+  /** Writes the shown level's cell colours into the cells mesh (positions untouched). */
+  colourCells() {
+    if (!this.cellsMesh) return;
+    const attribute = /** @type {THREE.BufferAttribute} */ (this.cellsMesh.geometry.getAttribute('color'));
+    const colors = /** @type {Float32Array} */ (attribute.array);
+    const triangles = colors.length / 9;
+    const cells = this.cellOfTriangle;
+    const color = new THREE.Color();
+    const cache = new Map();
+    for (let t = 0; t < triangles; t++) {
+      const c = cells && t < cells.length ? cells[t] : -1;
+      let rgb = cache.get(c);
+      if (!rgb) {
+        cellColor(c, color);
+        rgb = [color.r, color.g, color.b];
+        cache.set(c, rgb);
+      }
+      for (let k = 0; k < 3; k++) {
+        const w = 9 * t + 3 * k;
+        colors[w] = rgb[0];
+        colors[w + 1] = rgb[1];
+        colors[w + 2] = rgb[2];
+      }
+    }
+    attribute.needsUpdate = true;
+  }
+
+  /** Removes the cells mesh (a new complex or none). */
+  disposeCells() {
+    if (this.cellsMesh) {
+      this.viewer.surface.remove(this.cellsMesh);
+      this.cellsMesh.geometry.dispose();
+      this.cellsMesh = null;
+    }
+    this.cellOfTriangle = null;
+    if (this.viewer.mesh) this.viewer.mesh.visible = true;
   }
 
   /** The surface mesh's local offset (its group's position) and bounding-box diagonal. */
@@ -101,17 +218,20 @@ export class ComplexView {
     this.plainMaterial = mesh.material;
     mesh.material = this.fieldMaterial;
     this.complex = complex;
+    this.updateCells();
     this.viewer.requestRender();
   }
 
   /**
    * Draws one level of the current complex: its surviving critical points and its arcs.
-   * @param {{survivors: Int32Array, arcs: {kind: Int8Array, offsets: Int32Array, points: Float32Array}}} level
+   * @param {{survivors: Int32Array, arcs: {kind: Int8Array, offsets: Int32Array, points: Float32Array}, cellOfTriangle?: Int32Array}} level
    */
   showLevel(level) {
     this.clearLevel();
     const frame = this.frame();
     if (!this.complex || !frame) return;
+    this.cellOfTriangle = level.cellOfTriangle ?? null;
+    this.updateCells();
     const { origin, diagonal } = frame;
     const group = this.viewer.surface;
 
@@ -186,6 +306,7 @@ export class ComplexView {
   /** Back to the plain surface. */
   clear() {
     this.clearLevel();
+    this.disposeCells();
     const mesh = this.viewer.mesh;
     if (mesh && this.plainMaterial) {
       mesh.material = this.plainMaterial;

@@ -27,6 +27,7 @@ const ui = {
   version: $('#version'),
   fileInput: /** @type {HTMLInputElement} */ ($('[data-testid="mesh-input"]')),
   wireframe: /** @type {HTMLInputElement} */ ($('[data-testid="wireframe-toggle"]')),
+  colourMode: /** @type {HTMLSelectElement} */ ($('[data-testid="colour-mode"]')),
   report: new ReportPanel({
     title: $('#report-title'),
     table: $('#report-table tbody'),
@@ -292,6 +293,9 @@ ui.viewport.addEventListener('drop', (event) => {
 
 ui.wireframe.addEventListener('change', () => viewer.setWireframe(ui.wireframe.checked));
 viewer.setWireframe(ui.wireframe.checked);
+
+ui.colourMode.addEventListener('change', () => complexView.setColourMode(/** @type {any} */ (ui.colourMode.value)));
+complexView.setColourMode(/** @type {any} */ (ui.colourMode.value));
 
 boot().catch((error) => {
   console.error('eigenquad: start-up failed', error);
