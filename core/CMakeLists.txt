@@ -9,6 +9,7 @@ add_library(eigenquad_core STATIC
   src/morse_smale.cpp
   src/simplify.cpp
   src/platform.cpp
+  src/quad_quality.cpp
 )
 target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

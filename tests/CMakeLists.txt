@@ -12,6 +12,7 @@ add_executable(eigenquad_tests
   core/test_pipeline.cpp
   core/test_morse_smale.cpp
   core/test_simplify.cpp
+  core/test_quad_quality.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(eigenquad_tests PRIVATE

@@ -1,0 +1,89 @@
+// eigenquad/quad_quality.hpp: how good a quad mesh is, as numbers a test or a UI can read.
+//
+// measureQuadMesh computes, for a mesh of degree 4 (the output of the quadrangulation):
+//   topology      faces, closed, manifold, oriented, genus (from analyzeMesh)
+//   valence       histogram valence -> vertex count over vertices referenced by faces, where the
+//                 valence of a vertex is its number of distinct incident edges;
+//                 irregular vertices: an interior vertex is irregular when its valence != 4; a
+//                 boundary vertex (one on an edge used by exactly one face) is irregular when its
+//                 valence != 3, so the corners of a square grid (valence 2) are irregular and the
+//                 vertices along its sides (valence 3) are not; valence2Vertices counts every
+//                 vertex of valence 2 (boundary corners and interior "doublet" vertices alike)
+//   angles        the 4 corner angles of every quad, each between its two edges in 3D, in
+//                 degrees: mean |theta - 90|, min, max
+//   scaled Jacobian  per corner (e_next x e_prev) . n / (|e_next| |e_prev|), where n is the unit
+//                 average of the quad's 4 unit corner normals: sin(theta) signed by orientation,
+//                 1 for a rectangle, negative at a reflex (non-convex) or inverted corner, 0 at a
+//                 corner with a zero-length edge; min over all corners and the fraction of quads
+//                 whose smallest corner value is below 0.3 (the usual "bad element" threshold)
+//   edge lengths  edgeLengthVariation = population stddev / mean over the distinct edges
+//   distances     when `reference` (a triangle mesh) is given, the two-sided Hausdorff and RMS
+//                 distances as fractions of the reference's bounding-box diagonal. One side samples
+//                 every quad-mesh vertex and quad centre (mean of its 4 corners) and measures to the
+//                 reference surface; the other samples every reference vertex and measures to the
+//                 quad mesh (each quad split into 2 triangles along its 0-2 diagonal). Distances to
+//                 a surface are exact point-triangle distances, the nearest triangle found through
+//                 a uniform grid holding each triangle in the cells its bounding box overlaps.
+//                 hausdorff = max of the two one-sided maxima; rms = max of the two one-sided RMS.
+// A triangle mesh (degree 3) is not an error: pureQuad = false, topology, valence (with the quad
+// rule above), edge lengths and distances are reported, the quad-only angle and scaled-Jacobian
+// fields are empty (null in JSON).
+//
+// Complexity: O(F log F) for topology and edges, O(F) for angles; distances O((S + T) * k) with
+// S samples, T triangles and k the triangles in the grid cells around a sample (a handful for
+// samples near the surface): 50k quads against 50k triangles takes about 0.2 s. The grid is
+// tuned for what this measures, two surfaces close to each other; a sample many cells away
+// from the other surface visits every cell within its distance (a reference displaced by a
+// few bounding-box diagonals takes seconds at that size, not minutes).
+// Preconditions (else InvalidArgument with a sentence): degree 3 or 4, at least one face, indices
+// in range, finite positions; the reference, when given, has degree 3, at least one face, indices
+// in range, finite positions and a non-zero bounding box.
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <optional>
+#include <string>
+
+#include "eigenquad/mesh.hpp"
+#include "eigenquad/result.hpp"
+
+namespace eigenquad {
+
+struct QuadQuality {
+  std::size_t faces = 0;
+  bool pureQuad = false;  // degree 4
+  bool closed = false;
+  bool manifold = false;
+  bool oriented = false;
+  long genus = 0;
+
+  std::map<int, std::size_t> valenceHistogram;  // valence -> number of vertices
+  std::size_t irregularVertices = 0;            // see the boundary rule above
+  std::size_t valence2Vertices = 0;
+  std::size_t boundaryVertices = 0;
+
+  // Quad-only (empty for a triangle mesh).
+  std::optional<double> angleMeanDeviationDeg;  // mean |theta - 90| over all corners
+  std::optional<double> angleMinDeg;
+  std::optional<double> angleMaxDeg;
+  std::optional<double> scaledJacobianMin;
+  std::optional<double> scaledJacobianBelow03;  // fraction of quads whose min corner SJ < 0.3
+
+  double edgeLengthVariation = 0;  // stddev / mean of distinct edge lengths
+
+  // Only with a reference mesh; fractions of the reference's bounding-box diagonal.
+  std::optional<double> hausdorff;
+  std::optional<double> rms;
+};
+
+// See the header comment. `reference` may be null (no distances).
+Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference = nullptr);
+
+// Keys: faces, pure_quad, closed, manifold, oriented, genus, valence_histogram ({"3": n, ...}),
+// irregular_vertices, valence2_vertices, angle_mean_deviation_deg, angle_min_deg, angle_max_deg,
+// scaled_jacobian_min, scaled_jacobian_below_0_3, edge_length_variation, hausdorff, rms
+// (absent values are null).
+std::string qualityToJson(const QuadQuality& quality, int indent = 2);
+
+}  // namespace eigenquad

@@ -1,0 +1,247 @@
+// measureQuadMesh on quad meshes of known shape: cube, torus grid, flat grid, a dart, and
+// distances against a triangulated torus and a scaled copy of it.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "eigenquad/generate.hpp"
+#include "eigenquad/mesh_report.hpp"
+#include "eigenquad/quad_quality.hpp"
+
+using namespace eigenquad;
+
+namespace {
+
+QuadQuality qualityOf(const Mesh& m, const Mesh* reference = nullptr) {
+  auto r = measureQuadMesh(m, reference);
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+  return r.ok() ? *r : QuadQuality{};
+}
+
+// Unit cube, vertex x + 2y + 4z at (x, y, z), faces counter-clockwise seen from outside.
+Mesh makeQuadCube() {
+  Mesh m;
+  m.degree = 4;
+  for (int v = 0; v < 8; ++v) m.positions.insert(m.positions.end(), {double(v & 1), double((v >> 1) & 1), double((v >> 2) & 1)});
+  m.indices = {0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5};
+  return m;
+}
+
+// The makeTorus vertices joined as nu x nv quads (i,j) -> (i+1,j) -> (i+1,j+1) -> (i,j+1).
+Mesh makeQuadTorus(int nu, int nv) {
+  Mesh m = makeTorus(nu, nv);
+  m.degree = 4;
+  m.indices.clear();
+  auto id = [&](int i, int j) { return static_cast<int32_t>((i % nu) * nv + j % nv); };
+  for (int i = 0; i < nu; ++i)
+    for (int j = 0; j < nv; ++j) m.indices.insert(m.indices.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+  return m;
+}
+
+// [0,1]^2 in z = 0 as n x n quads; vertex (i, j) is i * (n+1) + j.
+Mesh makeQuadGrid(int n) {
+  Mesh m;
+  m.degree = 4;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) m.positions.insert(m.positions.end(), {double(i) / n, double(j) / n, 0.0});
+  auto id = [&](int i, int j) { return static_cast<int32_t>(i * (n + 1) + j); };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) m.indices.insert(m.indices.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+  return m;
+}
+
+}  // namespace
+
+TEST(QuadQuality, CubeIsPerfectButHasEightValenceThreeVertices) {
+  const QuadQuality q = qualityOf(makeQuadCube());
+  EXPECT_EQ(q.faces, 6u);
+  EXPECT_TRUE(q.pureQuad);
+  EXPECT_TRUE(q.closed);
+  EXPECT_TRUE(q.manifold);
+  EXPECT_TRUE(q.oriented);
+  EXPECT_EQ(q.genus, 0);
+  EXPECT_EQ(q.valenceHistogram, (std::map<int, std::size_t>{{3, 8}}));
+  EXPECT_EQ(q.irregularVertices, 8u);
+  EXPECT_EQ(q.valence2Vertices, 0u);
+  EXPECT_EQ(q.boundaryVertices, 0u);
+  ASSERT_TRUE(q.angleMinDeg && q.angleMaxDeg && q.angleMeanDeviationDeg);
+  EXPECT_NEAR(*q.angleMinDeg, 90.0, 1e-12);
+  EXPECT_NEAR(*q.angleMaxDeg, 90.0, 1e-12);
+  EXPECT_NEAR(*q.angleMeanDeviationDeg, 0.0, 1e-12);
+  ASSERT_TRUE(q.scaledJacobianMin && q.scaledJacobianBelow03);
+  EXPECT_NEAR(*q.scaledJacobianMin, 1.0, 1e-12);
+  EXPECT_EQ(*q.scaledJacobianBelow03, 0.0);
+  EXPECT_NEAR(q.edgeLengthVariation, 0.0, 1e-12);
+  EXPECT_FALSE(q.hausdorff);
+  EXPECT_FALSE(q.rms);
+}
+
+TEST(QuadQuality, SelfCrossingQuadIsBad) {
+  Mesh m = makeQuadCube();
+  // Swapping two corners of face 0 makes a bow-tie: its corner normals cancel, so no corner
+  // has a positive scaled Jacobian.
+  std::swap(m.indices[1], m.indices[2]);
+  const QuadQuality q = qualityOf(m);
+  ASSERT_TRUE(q.scaledJacobianMin);
+  EXPECT_LT(*q.scaledJacobianMin, 0.3);
+  EXPECT_GT(*q.scaledJacobianBelow03, 0.0);
+}
+
+TEST(QuadQuality, TorusGridIsRegularGenusOne) {
+  const int nu = 24, nv = 12;
+  const QuadQuality q = qualityOf(makeQuadTorus(nu, nv));
+  EXPECT_EQ(q.faces, std::size_t(nu * nv));
+  EXPECT_TRUE(q.pureQuad);
+  EXPECT_TRUE(q.closed);
+  EXPECT_TRUE(q.manifold);
+  EXPECT_TRUE(q.oriented);
+  EXPECT_EQ(q.genus, 1);
+  EXPECT_EQ(q.irregularVertices, 0u);
+  EXPECT_EQ(q.valence2Vertices, 0u);
+  EXPECT_EQ(q.valenceHistogram, (std::map<int, std::size_t>{{4, std::size_t(nu * nv)}}));
+  // Isosceles trapezoids: convex, corner angles close to but not exactly 90.
+  EXPECT_GT(*q.scaledJacobianMin, 0.9);
+  EXPECT_LE(*q.scaledJacobianMin, 1.0);
+  EXPECT_GT(*q.angleMeanDeviationDeg, 0.0);
+  EXPECT_LT(*q.angleMeanDeviationDeg, 10.0);
+  EXPECT_GT(q.edgeLengthVariation, 0.0);  // outer edges are longer than inner ones
+}
+
+TEST(QuadQuality, FlatGridBoundaryRule) {
+  const int n = 5;
+  const QuadQuality q = qualityOf(makeQuadGrid(n));
+  EXPECT_EQ(q.faces, std::size_t(n * n));
+  EXPECT_FALSE(q.closed);
+  EXPECT_TRUE(q.manifold);
+  EXPECT_TRUE(q.oriented);
+  EXPECT_EQ(q.genus, 0);
+  EXPECT_EQ(q.valenceHistogram,
+            (std::map<int, std::size_t>{{2, 4}, {3, std::size_t(4 * (n - 1))}, {4, std::size_t((n - 1) * (n - 1))}}));
+  EXPECT_EQ(q.boundaryVertices, std::size_t(4 * n));
+  EXPECT_EQ(q.valence2Vertices, 4u);
+  // Boundary vertices are regular at valence 3, so only the 4 corners are irregular.
+  EXPECT_EQ(q.irregularVertices, 4u);
+  EXPECT_DOUBLE_EQ(*q.angleMinDeg, 90.0);
+  EXPECT_DOUBLE_EQ(*q.angleMaxDeg, 90.0);
+  EXPECT_DOUBLE_EQ(*q.angleMeanDeviationDeg, 0.0);
+  EXPECT_DOUBLE_EQ(*q.scaledJacobianMin, 1.0);
+  EXPECT_NEAR(q.edgeLengthVariation, 0.0, 1e-12);
+}
+
+TEST(QuadQuality, NonConvexQuadHasNegativeScaledJacobian) {
+  const int n = 3;
+  Mesh m = makeQuadGrid(n);
+  // Pull interior vertex (1,1) inside the triangle of quad (0,0)'s other three corners: a dart.
+  const int v = 1 * (n + 1) + 1;
+  m.positions[3 * v] = 0.05;
+  m.positions[3 * v + 1] = 0.05;
+  const QuadQuality q = qualityOf(m);
+  ASSERT_TRUE(q.scaledJacobianMin);
+  EXPECT_LT(*q.scaledJacobianMin, 0.0);
+  EXPECT_GE(*q.scaledJacobianBelow03, 1.0 / (n * n));
+  EXPECT_LT(*q.scaledJacobianBelow03, 1.0);
+  // Unperturbed, the same grid is perfect: the test above is not vacuous.
+  EXPECT_DOUBLE_EQ(*qualityOf(makeQuadGrid(n)).scaledJacobianMin, 1.0);
+}
+
+TEST(QuadQuality, DistanceToItsOwnTriangulationIsZero) {
+  const int nu = 32, nv = 16;
+  const Mesh quads = makeQuadTorus(nu, nv);
+  const Mesh tris = makeTorus(nu, nv);
+  const QuadQuality q = qualityOf(quads, &tris);
+  ASSERT_TRUE(q.hausdorff && q.rms);
+  EXPECT_LT(*q.hausdorff, 1e-12);
+  EXPECT_LT(*q.rms, 1e-12);
+}
+
+TEST(QuadQuality, DistanceToScaledCopyIsTheOffset) {
+  const int nu = 32, nv = 16;
+  const double s = 1.01;
+  const Mesh quads = makeQuadTorus(nu, nv);
+  Mesh tris = makeTorus(nu, nv);
+  for (double& x : tris.positions) x *= s;
+  const QuadQuality q = qualityOf(quads, &tris);
+  ASSERT_TRUE(q.hausdorff && q.rms);
+  const double diag = analyzeMesh(tris)->bboxDiagonal;
+  // Scaling about the centre moves a point p by (s-1) p; its normal part (s-1) (R cos v + r) is
+  // largest on the outer equator: (s-1)(R + r) = 0.014 with R = 1, r = 0.4.
+  const double expectedHausdorff = (s - 1) * 1.4 / diag;
+  EXPECT_NEAR(*q.hausdorff, expectedHausdorff, 0.05 * expectedHausdorff);
+  // RMS over samples uniform in v: (s-1) sqrt(mean (cos v + 0.4)^2) = (s-1) sqrt(0.5 + 0.16).
+  const double expectedRms = (s - 1) * std::sqrt(0.66) / diag;
+  EXPECT_NEAR(*q.rms, expectedRms, 0.10 * expectedRms);
+}
+
+TEST(QuadQuality, TriangleMeshIsReportedNotRejected) {
+  const Mesh tris = makeTorus(12, 8);
+  const QuadQuality q = qualityOf(tris);
+  EXPECT_FALSE(q.pureQuad);
+  EXPECT_EQ(q.faces, tris.faceCount());
+  EXPECT_EQ(q.genus, 1);
+  EXPECT_TRUE(q.closed);
+  EXPECT_EQ(q.valenceHistogram, (std::map<int, std::size_t>{{6, 96}}));
+  EXPECT_EQ(q.irregularVertices, 96u);
+  EXPECT_FALSE(q.angleMinDeg);
+  EXPECT_FALSE(q.scaledJacobianMin);
+  const auto j = nlohmann::json::parse(qualityToJson(q));
+  EXPECT_FALSE(j["pure_quad"].get<bool>());
+  EXPECT_TRUE(j["angle_min_deg"].is_null());
+  EXPECT_TRUE(j["scaled_jacobian_min"].is_null());
+}
+
+TEST(QuadQuality, BadInputIsAnError) {
+  Mesh pent = makeQuadCube();
+  pent.degree = 5;
+  pent.indices.resize(10);
+  auto r = measureQuadMesh(pent);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(r.error().message.find("degree"), std::string::npos) << r.error().message;
+
+  Mesh bad = makeQuadCube();
+  bad.indices[7] = 8;
+  r = measureQuadMesh(bad);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(r.error().message.find("face 1 references vertex 8"), std::string::npos) << r.error().message;
+
+  bad.indices[7] = -1;
+  EXPECT_FALSE(measureQuadMesh(bad).ok());
+
+  Mesh empty;
+  empty.degree = 4;
+  EXPECT_FALSE(measureQuadMesh(empty).ok());
+
+  Mesh nan = makeQuadCube();
+  nan.positions[4] = std::nan("");
+  EXPECT_FALSE(measureQuadMesh(nan).ok());
+
+  const Mesh cube = makeQuadCube();
+  r = measureQuadMesh(cube, &cube);  // the reference must be a triangle mesh
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(r.error().message.find("reference"), std::string::npos) << r.error().message;
+}
+
+TEST(QuadQuality, JsonHasTheDocumentedKeys) {
+  const QuadQuality q = qualityOf(makeQuadCube());
+  const auto j = nlohmann::json::parse(qualityToJson(q));
+  for (const char* key : {"faces", "pure_quad", "closed", "manifold", "oriented", "genus", "valence_histogram",
+                          "irregular_vertices", "valence2_vertices", "angle_mean_deviation_deg", "angle_min_deg",
+                          "angle_max_deg", "scaled_jacobian_min", "scaled_jacobian_below_0_3", "edge_length_variation",
+                          "hausdorff", "rms"})
+    EXPECT_TRUE(j.contains(key)) << key;
+  EXPECT_EQ(j["faces"], 6);
+  EXPECT_EQ(j["valence_histogram"]["3"], 8);
+  EXPECT_EQ(j["irregular_vertices"], 8);
+  EXPECT_DOUBLE_EQ(j["scaled_jacobian_min"].get<double>(), 1.0);
+  EXPECT_TRUE(j["hausdorff"].is_null());
+  EXPECT_TRUE(j["rms"].is_null());
+
+  const Mesh quads = makeQuadTorus(16, 8);
+  const Mesh tris = makeTorus(16, 8);
+  const auto jd = nlohmann::json::parse(qualityToJson(qualityOf(quads, &tris)));
+  EXPECT_TRUE(jd["hausdorff"].is_number());
+  EXPECT_TRUE(jd["rms"].is_number());
+}
