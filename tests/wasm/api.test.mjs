@@ -4,7 +4,7 @@ import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import path from 'node:path';
 import { EigenquadError, createEigenquad } from '../../wasm/eigenquad.js';
-import { loadEigenquad, encode, dataDir } from './helpers.mjs';
+import { loadEigenquad, encode, dataDir, expectError } from './helpers.mjs';
 
 const eq = await loadEigenquad();
 
@@ -25,14 +25,6 @@ function expectTetra(mesh) {
   assert.equal(mesh.report.oriented, true);
 }
 
-function expectError(fn, code, fragment) {
-  assert.throws(fn, (e) => {
-    assert.ok(e instanceof EigenquadError, `expected EigenquadError, got ${e}`);
-    assert.equal(e.code, code, e.message);
-    if (fragment) assert.match(e.message, fragment);
-    return true;
-  });
-}
 
 test('version is a string', () => {
   assert.match(eq.version, /^\d+\.\d+\.\d+$/);

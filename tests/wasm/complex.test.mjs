@@ -6,66 +6,14 @@
 import test from 'node:test';
 import assert from 'node:assert/strict';
 import { EigenquadError } from '../../wasm/eigenquad.js';
-import { loadEigenquad, encode } from './helpers.mjs';
+import { icosphere, torus, toOff } from './meshes.mjs';
+import { loadEigenquad, encode, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
 
 const eq = await loadEigenquad();
+const withSession = (off, name, fn) => withSessionOf(eq, off, name, fn);
 
 // ---- meshes ------------------------------------------------------------------------------
 
-/** Unit icosphere: the icosahedron subdivided s times, V = 10*4^s + 2. */
-function icosphere(s) {
-  const t = (1 + Math.sqrt(5)) / 2;
-  const base = [[-1, t, 0], [1, t, 0], [-1, -t, 0], [1, -t, 0], [0, -1, t], [0, 1, t],
-    [0, -1, -t], [0, 1, -t], [t, 0, -1], [t, 0, 1], [-t, 0, -1], [-t, 0, 1]];
-  const positions = [];
-  for (const [x, y, z] of base) { const l = Math.hypot(x, y, z); positions.push(x / l, y / l, z / l); }
-  let faces = [0, 11, 5, 0, 5, 1, 0, 1, 7, 0, 7, 10, 0, 10, 11, 1, 5, 9, 5, 11, 4, 11, 10, 2, 10, 7, 6, 7, 1, 8,
-    3, 9, 4, 3, 4, 2, 3, 2, 6, 3, 6, 8, 3, 8, 9, 4, 9, 5, 2, 4, 11, 6, 2, 10, 8, 6, 7, 9, 8, 1];
-  for (let k = 0; k < s; ++k) {
-    const mids = new Map();
-    const mid = (a, b) => {
-      const key = a < b ? a * 0x200000 + b : b * 0x200000 + a;
-      let v = mids.get(key);
-      if (v === undefined) {
-        const p = [0, 1, 2].map((c) => 0.5 * (positions[3 * a + c] + positions[3 * b + c]));
-        const l = Math.hypot(...p);
-        v = positions.length / 3;
-        positions.push(p[0] / l, p[1] / l, p[2] / l);
-        mids.set(key, v);
-      }
-      return v;
-    };
-    const next = [];
-    for (let f = 0; f < faces.length; f += 3) {
-      const [a, b, c] = [faces[f], faces[f + 1], faces[f + 2]];
-      const ab = mid(a, b), bc = mid(b, c), ca = mid(c, a);
-      next.push(a, ab, ca, b, bc, ab, c, ca, bc, ab, bc, ca);
-    }
-    faces = next;
-  }
-  return { positions, faces };
-}
-
-/** Torus of revolution (R, r) on an nu x nv grid, outward-oriented triangles. */
-function torus(nu, nv, R = 1, r = 0.4) {
-  const positions = [];
-  for (let i = 0; i < nu; ++i) {
-    const u = (2 * Math.PI * i) / nu;
-    for (let j = 0; j < nv; ++j) {
-      const v = (2 * Math.PI * j) / nv;
-      const rho = R + r * Math.cos(v);
-      positions.push(rho * Math.cos(u), rho * Math.sin(u), r * Math.sin(v));
-    }
-  }
-  const id = (i, j) => ((i + nu) % nu) * nv + ((j + nv) % nv);
-  const faces = [];
-  for (let i = 0; i < nu; ++i) {
-    for (let j = 0; j < nv; ++j) faces.push(id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1));
-  }
-  return { positions, faces };
-}
-
-/** A flat n x n grid of the unit square: an open surface (one boundary loop). */
 function grid(n) {
   const positions = [];
   for (let i = 0; i <= n; ++i) for (let j = 0; j <= n; ++j) positions.push(i / n, j / n, 0);
@@ -77,12 +25,6 @@ function grid(n) {
   return { positions, faces };
 }
 
-function toOff({ positions, faces }) {
-  const lines = [`OFF\n${positions.length / 3} ${faces.length / 3} 0`];
-  for (let i = 0; i < positions.length; i += 3) lines.push(`${positions[i]} ${positions[i + 1]} ${positions[i + 2]}`);
-  for (let f = 0; f < faces.length; f += 3) lines.push(`3 ${faces[f]} ${faces[f + 1]} ${faces[f + 2]}`);
-  return encode(lines.join('\n') + '\n');
-}
 
 const sphere = icosphere(3); // 642 vertices, 1280 faces
 const sphereOff = toOff(sphere);
@@ -96,27 +38,8 @@ const meshes = [
   { name: 'sphere', off: sphereOff, file: 'sphere.off', mesh: sphere, chi: 2, params: { k: 40 }, field: 30 },
 ];
 
-function expectError(fn, code, fragment) {
-  assert.throws(fn, (e) => {
-    assert.ok(e instanceof EigenquadError, `expected EigenquadError, got ${e}`);
-    assert.equal(e.code, code, e.message);
-    if (fragment) assert.match(e.message, fragment);
-    return true;
-  });
-}
 
-/** A session with `off` loaded, deleted after `fn`. */
-function withSession(off, name, fn) {
-  const session = eq.createSession();
-  try {
-    if (off) session.load(off, name);
-    return fn(session);
-  } finally {
-    session.delete();
-  }
-}
 
-const stages = (session) => session.log().map((e) => e.stage);
 
 /** Checks one level against the raw complex `c` and the mesh's face count. */
 function checkLevel(c, l, faces, chi, what) {

@@ -7,10 +7,11 @@ import assert from 'node:assert/strict';
 import { readFileSync } from 'node:fs';
 import path from 'node:path';
 import { EigenquadError } from '../../wasm/eigenquad.js';
-import { loadEigenquad, encode, wasmDir } from './helpers.mjs';
+import { loadEigenquad, encode, wasmDir, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
 import { icosphere, torus, concatenate, toOff } from './meshes.mjs';
 
 const eq = await loadEigenquad();
+const withSession = (off, name, fn) => withSessionOf(eq, off, name, fn);
 
 // ---- meshes ------------------------------------------------------------------------------
 
@@ -37,27 +38,8 @@ const sphereV = sphere.positions.length / 3;
 const ring = torus(40, 20); // 800 vertices
 const ringOff = toOff(ring);
 
-function expectError(fn, code, fragment) {
-  assert.throws(fn, (e) => {
-    assert.ok(e instanceof EigenquadError, `expected EigenquadError, got ${e}`);
-    assert.equal(e.code, code, e.message);
-    if (fragment) assert.match(e.message, fragment);
-    return true;
-  });
-}
 
-/** A session with `off` loaded, deleted after `fn`. */
-function withSession(off, name, fn) {
-  const session = eq.createSession();
-  try {
-    if (off) session.load(off, name);
-    return fn(session);
-  } finally {
-    session.delete();
-  }
-}
 
-const stages = (session) => session.log().map((e) => e.stage);
 
 // ---- spectra -----------------------------------------------------------------------------
 
