@@ -15,6 +15,7 @@
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/morse_smale.hpp"
 #include "eigenquad/operators.hpp"
+#include "eigenquad/pipeline.hpp"
 #include "eigenquad/platform.hpp"
 #include "eigenquad/simplify.hpp"
 
@@ -223,20 +224,29 @@ struct ComplexArgs {
   bool byCells = false;
 };
 
-nlohmann::ordered_json complexToJson(const eq::MorseSmaleComplex& c) {
+// The counts both the raw and the simplified complex start with.
+template <class Complex>
+nlohmann::ordered_json countsToJson(const Complex& c) {
   nlohmann::ordered_json j;
   j["minima"] = c.minima;
   j["saddles"] = c.saddles;
   j["maxima"] = c.maxima;
   j["cells"] = c.cells.size();
   j["euler_characteristic"] = c.eulerCharacteristic;
+  return j;
+}
+
+const char* arcKindName(eq::ArcKind kind) { return kind == eq::ArcKind::Descending ? "descending" : "ascending"; }
+
+nlohmann::ordered_json complexToJson(const eq::MorseSmaleComplex& c) {
+  nlohmann::ordered_json j = countsToJson(c);
   nlohmann::ordered_json cps = nlohmann::ordered_json::array();
   for (const auto& p : c.criticalPoints)
     cps.push_back({{"vertex", p.vertex}, {"type", eq::criticalTypeName(p.type)}, {"value", p.value}});
   j["critical_points"] = cps;
   nlohmann::ordered_json arcs = nlohmann::ordered_json::array();
   for (const auto& a : c.arcs)
-    arcs.push_back({{"kind", a.kind == eq::ArcKind::Descending ? "descending" : "ascending"},
+    arcs.push_back({{"kind", arcKindName(a.kind)},
                     {"saddle", a.saddle},
                     {"extremum", a.extremum},
                     {"nodes", a.nodes.size()}});
@@ -253,12 +263,7 @@ nlohmann::ordered_json complexToJson(const eq::MorseSmaleComplex& c) {
 nlohmann::ordered_json simplifiedToJson(const eq::MorseSmaleComplex& raw, const eq::SimplifiedComplex& c) {
   std::vector<int32_t> position(raw.criticalPoints.size(), -1);
   for (std::size_t i = 0; i < c.criticalPoints.size(); ++i) position[c.criticalPoints[i]] = static_cast<int32_t>(i);
-  nlohmann::ordered_json j;
-  j["minima"] = c.minima;
-  j["saddles"] = c.saddles;
-  j["maxima"] = c.maxima;
-  j["cells"] = c.cells.size();
-  j["euler_characteristic"] = c.eulerCharacteristic;
+  nlohmann::ordered_json j = countsToJson(c);
   nlohmann::ordered_json cps = nlohmann::ordered_json::array();
   for (int32_t r : c.criticalPoints) {
     const auto& p = raw.criticalPoints[r];
@@ -268,7 +273,7 @@ nlohmann::ordered_json simplifiedToJson(const eq::MorseSmaleComplex& raw, const 
   nlohmann::ordered_json arcs = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < c.arcs.size(); ++i) {
     const auto& a = c.arcs[i];
-    arcs.push_back({{"kind", a.kind == eq::ArcKind::Descending ? "descending" : "ascending"},
+    arcs.push_back({{"kind", arcKindName(a.kind)},
                     {"saddle", position[a.saddle]},
                     {"extremum", position[a.extremum]},
                     {"segments", a.segmentCount},
@@ -286,7 +291,6 @@ nlohmann::ordered_json simplifiedToJson(const eq::MorseSmaleComplex& raw, const 
 }
 
 int runComplex(const ComplexArgs& a) {
-  const auto t0 = std::chrono::steady_clock::now();
   auto kind = eq::parseLaplacianKind(a.laplacian);
   if (!kind) return fail(kind.error());
   // Level parameters are checked before any work (the same rules as the core's).
@@ -297,26 +301,30 @@ int runComplex(const ComplexArgs& a) {
   auto read = eq::readMeshFile(a.mesh);
   if (!read) return fail(read.error());
   if (a.field < 0) return fail({eq::ErrorCode::InvalidArgument, "--field must be >= 0"});
-  auto op = eq::buildOperators(read->mesh, *kind);
-  if (!op) return fail(op.error());
-  eq::EigenOptions o;
-  o.band = a.field;
-  auto basis = eq::computeEigenbasis(*op, o);
-  if (!basis) return fail(basis.error());
-  const int col = basis->column(a.field);
-  const Eigen::VectorXd x = basis->vectors.col(col);
-  const std::vector<double> field(x.data(), x.data() + x.size());
-  const double solveSeconds = secondsSince(t0);
-  if (!a.fieldOut.empty())
-    if (auto st = writeField(a.fieldOut, field.data(), field.size()); !st) return fail(st.error());
-  const auto t1 = std::chrono::steady_clock::now();
-  auto complex = eq::extractMorseSmaleComplex(read->mesh, field);
+  // The stages as the web app runs them: the pipeline solves band mode around the field,
+  // extracts the complex and records the whole hierarchy.
+  eq::Pipeline pipeline;
+  if (auto st = pipeline.setMesh(std::move(read->mesh)); !st) return fail(st.error());
+  eq::EigenParams params;
+  params.laplacian = *kind;
+  params.band = a.field;
+  auto complex = pipeline.complex(params, a.field);
   if (!complex) return fail(complex.error());
-  const double complexSeconds = secondsSince(t1);
-  const auto t2 = std::chrono::steady_clock::now();
-  auto hierarchy = eq::buildPersistenceHierarchy(*complex);
-  if (!hierarchy) return fail(hierarchy.error());
-  const double hierarchySeconds = secondsSince(t2);
+  auto basis = pipeline.eigenbasis(params);  // cached by complex()
+  if (!basis) return fail(basis.error());
+  const int col = basis.value()->column(a.field);
+  const double eigenvalue = basis.value()->values[col];
+  const std::shared_ptr<const eq::PersistenceHierarchy> hierarchy = pipeline.hierarchy();
+  double solveSeconds = 0, complexSeconds = 0, hierarchySeconds = 0;
+  for (const auto& e : pipeline.log()) {
+    if (e.stage == "operators" || e.stage == "eigenbasis") solveSeconds += e.seconds;
+    if (e.stage == "complex") complexSeconds = e.seconds;
+    if (e.stage == "hierarchy") hierarchySeconds = e.seconds;
+  }
+  if (!a.fieldOut.empty()) {
+    const Eigen::VectorXd x = basis.value()->vectors.col(col);
+    if (auto st = writeField(a.fieldOut, x.data(), static_cast<std::size_t>(x.size())); !st) return fail(st.error());
+  }
   eq::LevelChoice choice;
   const char* rule = "auto";
   if (a.byPersistence) {
@@ -336,14 +344,14 @@ int runComplex(const ComplexArgs& a) {
   auto level = eq::complexAtLevel(*hierarchy, choice.steps);
   if (!level) return fail(level.error());
   const double levelSeconds = secondsSince(t3);
-  if (auto st = eq::validateSimplified(*level, *complex); !st) return fail(st.error());
+  if (auto st = eq::validateSimplified(*level, *complex.value()); !st) return fail(st.error());
 
   nlohmann::ordered_json j;
   j["mesh"] = a.mesh;
   j["field"] = a.field;
-  j["eigenvalue"] = basis->values[col];
-  j["raw"] = complexToJson(*complex);
-  j["simplified"] = simplifiedToJson(*complex, *level);
+  j["eigenvalue"] = eigenvalue;
+  j["raw"] = complexToJson(*complex.value());
+  j["simplified"] = simplifiedToJson(*complex.value(), *level);
   j["level_rule"] = rule;
   j["threshold"] = choice.threshold;
   j["smallest_remaining_persistence"] = choice.smallestRemaining;
@@ -352,8 +360,8 @@ int runComplex(const ComplexArgs& a) {
   nlohmann::ordered_json pairs = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < choice.steps; ++i) {
     const auto& c = hierarchy->cancellations[i];
-    pairs.push_back({{"saddle", complex->criticalPoints[c.saddle].vertex},
-                     {"extremum", complex->criticalPoints[c.extremum].vertex},
+    pairs.push_back({{"saddle", complex.value()->criticalPoints[c.saddle].vertex},
+                     {"extremum", complex.value()->criticalPoints[c.extremum].vertex},
                      {"type", eq::criticalTypeName(c.type)},
                      {"persistence", c.persistence},
                      {"effective_persistence", c.effectivePersistence}});
@@ -366,8 +374,8 @@ int runComplex(const ComplexArgs& a) {
   const bool quiet = a.quiet || a.jsonOut == "-";  // stdout holds the JSON alone
   if (!quiet)
     std::printf("%s field %d (lambda %.6g): %d minima, %d saddles, %d maxima, %zu cells (chi %d); eigenfield %.3f s, complex %.3f s\n",
-                a.mesh.c_str(), a.field, basis->values[col], complex->minima, complex->saddles, complex->maxima, complex->cells.size(),
-                complex->eulerCharacteristic, solveSeconds, complexSeconds);
+                a.mesh.c_str(), a.field, eigenvalue, complex.value()->minima, complex.value()->saddles, complex.value()->maxima,
+                complex.value()->cells.size(), complex.value()->eulerCharacteristic, solveSeconds, complexSeconds);
   if (!quiet)
     std::printf("simplified (%s): %zu of %zu cancellations, threshold %.3g%%, smallest remaining %.3g%%: %d minima, %d saddles, %d maxima, "
                 "%zu cells\n",
