@@ -10,6 +10,8 @@ add_library(eigenquad_core STATIC
   src/simplify.cpp
   src/platform.cpp
   src/quad_quality.cpp
+  src/quad_ops.cpp
+  src/detail/triangle_grid.cpp
 )
 target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)

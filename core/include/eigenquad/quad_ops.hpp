@@ -1,0 +1,73 @@
+// eigenquad/quad_ops.hpp: operations on a finished quad mesh (degree 4): refine it by
+// Catmull-Clark subdivision, and relax it tangentially on the surface it approximates.
+//
+// catmullClark (Catmull & Clark 1978, "Recursively generated B-spline surfaces on arbitrary
+// topological meshes") applies `levels` rounds of subdivision. Each round puts
+//   a face point    at the mean of the face's 4 corners,
+//   an edge point   at (a + b + f1 + f2) / 4 for an interior edge ab with face points f1, f2,
+//                   and at the midpoint (a + b) / 2 for a boundary edge (one incident face),
+//   a vertex point  at (Q + 2R + (n - 3) S) / n for an interior vertex S of valence n, Q the
+//                   mean of its face points, R the mean of its edge midpoints; at
+//                   (1/8) a + (6/8) S + (1/8) b for a boundary vertex with boundary neighbours a
+//                   and b (the cubic B-spline rule along the border, so a straight border stays
+//                   straight and a planar border stays planar); a boundary corner (a boundary
+//                   vertex of valence 2, i.e. one quad) and any boundary vertex without exactly
+//                   two boundary edges stays where it is.
+// and splits every quad (v0 v1 v2 v3) into the 4 quads (vk, e(k,k+1), f, e(k-1,k)), so the
+// winding of every face, and hence the orientation, is kept. Output: vertices
+// [old vertices | edge points | face points] (unreferenced input vertices are copied as they
+// are), degree 4, F * 4^levels faces. levels = 0 returns the (validated) input unchanged.
+// Complexity: one sort of the input's edges (O(F log F)); every round after that is O(F), as
+// the refined connectivity (which edge each corner lies on) is built directly, not searched.
+// Preconditions (else an Error with a sentence): degree 4, at least one face, indices in range,
+// no face repeating a vertex, finite positions, levels in [0, 6], at most 50 million output
+// faces (InvalidArgument, naming the count); no edge shared by more than 2 faces (NonManifold).
+//
+// relaxQuadMesh smooths the quads' shape without leaving the surface: each iteration visits
+// the free vertices in index order (Gauss-Seidel: a vertex sees the neighbours already moved
+// in this iteration) and moves vertex p to
+//     p' = project(p + step * T(c - p))
+// where c is the centroid of its distinct edge neighbours (the uniform "umbrella" Laplacian),
+// T removes the component along the vertex normal (the normalized sum of the vector areas of
+// the incident quads), and project() is the closest point on the reference triangle mesh,
+// found with a uniform grid over the reference triangles built once. The tangential move
+// evens out edge lengths and pulls corner angles towards 90 degrees without shrinking the
+// surface; the projection removes what the tangent-plane approximation adds.
+// A move is rejected (the vertex keeps its position for that iteration) when p' is not
+// finite, when the vertex normal vanishes, or when for any incident quad the smallest
+// scaled-Jacobian corner value (e_next x e_prev) . n / (|e_next| |e_prev|), n the unit average
+// of the quad's corner normals as in measureQuadMesh, would become <= 0 and smaller than it
+// was, or the quad's normal would turn by more than 90 degrees. So relaxation never inverts a
+// quad that was not inverted, and never produces NaN.
+// Fixed vertices (never moved, not even projected): fixed[v] != 0; boundary vertices (on an
+// edge with one face); with opts.fixExtraordinary, vertices whose valence (distinct incident
+// edges) is not 4; and vertices no face references.
+// Complexity: O(iterations * (F + V * k)), k the triangles near a vertex in the grid.
+// Preconditions (else InvalidArgument with a sentence): quads as for catmullClark (an edge
+// shared by more than 2 faces is NonManifold); reference has
+// degree 3, at least one face, indices in range, finite positions; fixed is empty or has
+// one entry per quad-mesh vertex; iterations in [0, 100000]; step finite in (0, 1].
+#pragma once
+
+#include <vector>
+
+#include "eigenquad/mesh.hpp"
+#include "eigenquad/result.hpp"
+
+namespace eigenquad {
+
+// See the header comment. `levels` in [0, 6].
+Result<Mesh> catmullClark(const Mesh& quads, int levels);
+
+struct RelaxOptions {
+  int iterations = 10;
+  bool fixExtraordinary = true;  // also fix every vertex whose valence is not 4
+  double step = 0.5;             // fraction of the tangential umbrella move per iteration
+};
+
+// See the header comment. `fixed` is empty (nothing fixed) or has quads.vertexCount() entries.
+// The result has the connectivity of `quads`; only positions change.
+Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
+                           const RelaxOptions& opts = {});
+
+}  // namespace eigenquad

@@ -1,0 +1,72 @@
+// Closest points on a triangle soup: 3-vectors, the exact point-triangle closest point
+// (Ericson, Real-Time Collision Detection 5.1.5) and a uniform grid over the triangles that
+// answers nearest-triangle queries. Shared by quad_quality.cpp (distances between two
+// surfaces) and quad_ops.cpp (projecting relaxed vertices back onto the reference).
+#pragma once
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <vector>
+
+namespace eigenquad::detail {
+
+using Vec3 = std::array<double, 3>;
+
+inline Vec3 sub(const Vec3& a, const Vec3& b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+inline Vec3 add(const Vec3& a, const Vec3& b) { return {a[0] + b[0], a[1] + b[1], a[2] + b[2]}; }
+inline Vec3 scale(const Vec3& a, double s) { return {a[0] * s, a[1] * s, a[2] * s}; }
+inline double dot(const Vec3& a, const Vec3& b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+inline Vec3 cross(const Vec3& a, const Vec3& b) {
+  return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+}
+inline double norm(const Vec3& a) { return std::sqrt(dot(a, a)); }
+inline double dist2(const Vec3& a, const Vec3& b) { return dot(sub(a, b), sub(a, b)); }
+
+// Closest point to p on the segment ab (a when the segment has zero length).
+Vec3 closestOnSegment(const Vec3& p, const Vec3& a, const Vec3& b);
+
+// Closest point to p on the triangle abc (Ericson 5.1.5, by Voronoi regions of the vertices,
+// edges and face). A degenerate (zero-area) triangle falls back to the nearest of its edges.
+Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+
+// Triangles in a uniform grid: each triangle is listed in every cell its bounding box overlaps
+// (CSR layout). A query searches growing boxes of cells around the sample's cell and stops as
+// soon as the best distance found is no larger than the distance to any cell not yet searched.
+// Cells are about twice a typical triangle, capped at ~4 cells per triangle. Queries are not
+// const (a per-triangle stamp avoids testing a triangle twice) and not thread-safe.
+// Precondition: at least one triangle, finite coordinates.
+class TriangleGrid {
+ public:
+  struct Hit {
+    Vec3 point{};           // closest point on the nearest triangle
+    double distance2 = 0;   // squared distance from the query to `point`
+    std::size_t triangle = 0;
+  };
+
+  explicit TriangleGrid(std::vector<std::array<Vec3, 3>> triangles);
+
+  // The nearest triangle and the closest point on it.
+  Hit closest(const Vec3& p);
+  // Distance from p to the nearest triangle.
+  double distance(const Vec3& p) { return std::sqrt(closest(p).distance2); }
+
+ private:
+  int cellOf(double x, int axis) const;
+  std::size_t cellIndex(int x, int y, int z) const {
+    return (static_cast<std::size_t>(z) * dims_[1] + y) * dims_[0] + x;
+  }
+
+  std::vector<std::array<Vec3, 3>> tris_;
+  Vec3 lo_{};
+  double h_ = 1;
+  std::array<int, 3> dims_{1, 1, 1};
+  std::vector<uint32_t> start_;
+  std::vector<uint32_t> items_;
+  std::vector<uint32_t> stamp_;
+  uint32_t query_ = 0;
+};
+
+}  // namespace eigenquad::detail

@@ -1,0 +1,378 @@
+#include "eigenquad/quad_ops.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "detail/triangle_grid.hpp"
+
+namespace eigenquad {
+namespace {
+
+using detail::add;
+using detail::cross;
+using detail::dot;
+using detail::norm;
+using detail::scale;
+using detail::sub;
+using detail::TriangleGrid;
+using detail::Vec3;
+
+constexpr std::size_t kMaxSubdividedFaces = 50'000'000;
+constexpr int kMaxLevels = 6;
+constexpr int kMaxIterations = 100'000;
+
+// Degree, counts, index range, repeated corners and finite positions; `name` starts messages.
+Status validateMesh(const Mesh& m, const std::string& name, int degree) {
+  if (m.degree != degree)
+    return Status{ErrorCode::InvalidArgument,
+                  name + " must have face degree " + std::to_string(degree) + ", got " + std::to_string(m.degree)};
+  if (m.positions.size() % 3 != 0)
+    return Status{ErrorCode::InvalidArgument,
+                  name + " has " + std::to_string(m.positions.size()) + " coordinates, not a multiple of 3"};
+  if (m.indices.size() % static_cast<std::size_t>(degree) != 0)
+    return Status{ErrorCode::InvalidArgument, name + " has " + std::to_string(m.indices.size()) +
+                                                  " indices, not a multiple of the face degree " + std::to_string(degree)};
+  if (m.faceCount() == 0) return Status{ErrorCode::InvalidArgument, name + " has no faces"};
+  const std::size_t nv = m.vertexCount();
+  if (nv > static_cast<std::size_t>(std::numeric_limits<int32_t>::max()))
+    return Status{ErrorCode::InvalidArgument, name + " has " + std::to_string(nv) + " vertices, more than 32-bit indices allow"};
+  for (std::size_t f = 0; f < m.faceCount(); ++f)
+    for (int k = 0; k < degree; ++k) {
+      const int32_t v = m.corner(f, k);
+      if (v < 0 || static_cast<std::size_t>(v) >= nv)
+        return Status{ErrorCode::InvalidArgument, name + ": face " + std::to_string(f) + " references vertex " +
+                                                      std::to_string(v) + " but the mesh has " + std::to_string(nv) + " vertices"};
+      for (int j = 0; j < k; ++j)
+        if (m.corner(f, j) == v)
+          return Status{ErrorCode::InvalidArgument,
+                        name + ": face " + std::to_string(f) + " uses vertex " + std::to_string(v) + " twice"};
+    }
+  for (std::size_t i = 0; i < m.positions.size(); ++i)
+    if (!std::isfinite(m.positions[i]))
+      return Status{ErrorCode::InvalidArgument, name + ": vertex " + std::to_string(i / 3) + " has a non-finite coordinate"};
+  return Status::success();
+}
+
+// Quad connectivity with edges: cornerEdge[4f + k] is the edge from corner k to corner k+1 of
+// face f; edge e joins ends[2e] < ends[2e+1] and is used by faceCount[e] faces.
+struct QuadEdges {
+  std::vector<uint32_t> cornerEdge;
+  std::vector<int32_t> ends;
+  std::vector<uint8_t> faceCount;
+  std::size_t edgeCount() const { return ends.size() / 2; }
+};
+
+// One sort of the corners by undirected edge. NonManifold when an edge has more than 2 faces.
+Result<QuadEdges> buildEdges(const Mesh& m, const std::string& name) {
+  const std::size_t corners = m.indices.size();
+  std::vector<std::pair<uint64_t, uint32_t>> keyed(corners);
+  for (std::size_t c = 0; c < corners; ++c) {
+    const std::size_t f = c / 4;
+    const int k = static_cast<int>(c % 4);
+    const uint32_t a = static_cast<uint32_t>(m.corner(f, k)), b = static_cast<uint32_t>(m.corner(f, (k + 1) % 4));
+    keyed[c] = {(static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b), static_cast<uint32_t>(c)};
+  }
+  std::sort(keyed.begin(), keyed.end());
+  QuadEdges out;
+  out.cornerEdge.resize(corners);
+  for (std::size_t i = 0; i < corners;) {
+    std::size_t j = i;
+    while (j < corners && keyed[j].first == keyed[i].first) ++j;
+    const int32_t a = static_cast<int32_t>(keyed[i].first >> 32), b = static_cast<int32_t>(keyed[i].first & 0xffffffffu);
+    if (j - i > 2)
+      return Error{ErrorCode::NonManifold, name + ": the edge between vertices " + std::to_string(a) + " and " +
+                                               std::to_string(b) + " is shared by " + std::to_string(j - i) +
+                                               " faces (at most 2 allowed)"};
+    const uint32_t e = static_cast<uint32_t>(out.faceCount.size());
+    for (std::size_t k = i; k < j; ++k) out.cornerEdge[keyed[k].second] = e;
+    out.ends.push_back(a);
+    out.ends.push_back(b);
+    out.faceCount.push_back(static_cast<uint8_t>(j - i));
+    i = j;
+  }
+  return out;
+}
+
+// One round of Catmull-Clark. With `refine`, also returns the refined mesh's edges (built
+// from the structure of the split, not by sorting); on the last round they are not needed.
+void subdivideOnce(Mesh& m, QuadEdges& edges, bool refine) {
+  const std::size_t nv = m.vertexCount(), nf = m.faceCount(), ne = edges.edgeCount();
+  const std::vector<double>& P = m.positions;
+  auto at = [&](std::size_t v) { return Vec3{P[3 * v], P[3 * v + 1], P[3 * v + 2]}; };
+
+  std::vector<Vec3> facePt(nf);
+  for (std::size_t f = 0; f < nf; ++f) {
+    Vec3 c{0, 0, 0};
+    for (int k = 0; k < 4; ++k) c = add(c, at(m.corner(f, k)));
+    facePt[f] = scale(c, 0.25);
+  }
+  std::vector<Vec3> edgeFaceSum(ne, Vec3{0, 0, 0});
+  for (std::size_t c = 0; c < 4 * nf; ++c) {
+    Vec3& s = edgeFaceSum[edges.cornerEdge[c]];
+    s = add(s, facePt[c / 4]);
+  }
+  std::vector<Vec3> edgePt(ne);
+  for (std::size_t e = 0; e < ne; ++e) {
+    const Vec3 ab = add(at(edges.ends[2 * e]), at(edges.ends[2 * e + 1]));
+    edgePt[e] = edges.faceCount[e] == 2 ? scale(add(ab, edgeFaceSum[e]), 0.25) : scale(ab, 0.5);
+  }
+
+  std::vector<Vec3> faceSum(nv, Vec3{0, 0, 0}), midSum(nv, Vec3{0, 0, 0}), borderSum(nv, Vec3{0, 0, 0});
+  std::vector<uint32_t> faces(nv, 0), valence(nv, 0), borderEdges(nv, 0);
+  for (std::size_t c = 0; c < 4 * nf; ++c) {
+    const std::size_t v = static_cast<std::size_t>(m.indices[c]);
+    faceSum[v] = add(faceSum[v], facePt[c / 4]);
+    ++faces[v];
+  }
+  for (std::size_t e = 0; e < ne; ++e) {
+    const std::size_t a = static_cast<std::size_t>(edges.ends[2 * e]), b = static_cast<std::size_t>(edges.ends[2 * e + 1]);
+    const Vec3 mid = scale(add(at(a), at(b)), 0.5);
+    midSum[a] = add(midSum[a], mid);
+    midSum[b] = add(midSum[b], mid);
+    ++valence[a];
+    ++valence[b];
+    if (edges.faceCount[e] == 1) {
+      borderSum[a] = add(borderSum[a], at(b));
+      borderSum[b] = add(borderSum[b], at(a));
+      ++borderEdges[a];
+      ++borderEdges[b];
+    }
+  }
+
+  std::vector<double> out(3 * (nv + ne + nf));
+  auto put = [&](std::size_t i, const Vec3& p) {
+    for (int a = 0; a < 3; ++a) out[3 * i + a] = p[a];
+  };
+  for (std::size_t v = 0; v < nv; ++v) {
+    const Vec3 s = at(v);
+    if (faces[v] == 0) {
+      put(v, s);  // unreferenced: copied as it is
+    } else if (borderEdges[v] > 0) {
+      // The border's cubic B-spline rule; corners and pinched border vertices stay.
+      put(v, borderEdges[v] == 2 && valence[v] != 2 ? scale(add(borderSum[v], scale(s, 6.0)), 0.125) : s);
+    } else {
+      const double n = valence[v];
+      const Vec3 q = scale(faceSum[v], 1.0 / faces[v]), r = scale(midSum[v], 1.0 / n);
+      put(v, scale(add(add(q, scale(r, 2.0)), scale(s, n - 3.0)), 1.0 / n));
+    }
+  }
+  for (std::size_t e = 0; e < ne; ++e) put(nv + e, edgePt[e]);
+  for (std::size_t f = 0; f < nf; ++f) put(nv + ne + f, facePt[f]);
+
+  // Quad (vk, e_k, f, e_{k-1}) keeps the winding of (v0 v1 v2 v3).
+  std::vector<int32_t> quads(16 * nf);
+  const int32_t edgeBase = static_cast<int32_t>(nv), faceBase = static_cast<int32_t>(nv + ne);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 4; ++k) {
+      int32_t* q = &quads[16 * f + 4 * k];
+      q[0] = m.corner(f, k);
+      q[1] = edgeBase + static_cast<int32_t>(edges.cornerEdge[4 * f + k]);
+      q[2] = faceBase + static_cast<int32_t>(f);
+      q[3] = edgeBase + static_cast<int32_t>(edges.cornerEdge[4 * f + (k + 3) % 4]);
+    }
+
+  if (refine) {
+    // New edges: old edge e (a < b) becomes 2e = (a, E_e) and 2e+1 = (E_e, b); face f adds
+    // 2E + 4f + k = (E_{e_k}, F_f). Vertex ids order ends as required: a < nv <= E_e < F_f.
+    QuadEdges next;
+    next.ends.resize(2 * (2 * ne + 4 * nf));
+    next.faceCount.resize(2 * ne + 4 * nf);
+    for (std::size_t e = 0; e < ne; ++e) {
+      const int32_t mid = edgeBase + static_cast<int32_t>(e);
+      next.ends[4 * e] = edges.ends[2 * e];
+      next.ends[4 * e + 1] = mid;
+      next.ends[4 * e + 2] = mid;
+      next.ends[4 * e + 3] = edges.ends[2 * e + 1];
+      next.faceCount[2 * e] = next.faceCount[2 * e + 1] = edges.faceCount[e];
+    }
+    for (std::size_t f = 0; f < nf; ++f)
+      for (int k = 0; k < 4; ++k) {
+        const std::size_t e = 2 * ne + 4 * f + k;
+        next.ends[2 * e] = edgeBase + static_cast<int32_t>(edges.cornerEdge[4 * f + k]);
+        next.ends[2 * e + 1] = faceBase + static_cast<int32_t>(f);
+        next.faceCount[e] = 2;
+      }
+    next.cornerEdge.resize(16 * nf);
+    // The half of old edge e that touches old vertex v.
+    auto half = [&](uint32_t e, int32_t v) { return 2 * e + (edges.ends[2 * e] == v ? 0u : 1u); };
+    for (std::size_t f = 0; f < nf; ++f)
+      for (int k = 0; k < 4; ++k) {
+        const int32_t v = m.corner(f, k);
+        uint32_t* ce = &next.cornerEdge[16 * f + 4 * k];
+        ce[0] = half(edges.cornerEdge[4 * f + k], v);
+        ce[1] = static_cast<uint32_t>(2 * ne + 4 * f + k);
+        ce[2] = static_cast<uint32_t>(2 * ne + 4 * f + (k + 3) % 4);
+        ce[3] = half(edges.cornerEdge[4 * f + (k + 3) % 4], v);
+      }
+    edges = std::move(next);
+  }
+  m.positions = std::move(out);
+  m.indices = std::move(quads);
+}
+
+// Smallest scaled-Jacobian corner value of a quad and its normal (the sum of the unit corner
+// normals), both as measureQuadMesh defines them.
+struct QuadShape {
+  double sjMin = 1;
+  Vec3 normal{0, 0, 0};
+};
+
+QuadShape shapeOf(const std::array<Vec3, 4>& p) {
+  QuadShape s;
+  std::array<Vec3, 4> cornerCross;
+  std::array<double, 4> lenProduct;
+  for (int k = 0; k < 4; ++k) {
+    const Vec3 eNext = sub(p[(k + 1) % 4], p[k]), ePrev = sub(p[(k + 3) % 4], p[k]);
+    cornerCross[k] = cross(eNext, ePrev);
+    lenProduct[k] = norm(eNext) * norm(ePrev);
+    const double c = norm(cornerCross[k]);
+    if (c > 0) s.normal = add(s.normal, scale(cornerCross[k], 1.0 / c));
+  }
+  const double nlen = norm(s.normal);
+  for (int k = 0; k < 4; ++k) {
+    const double sj = (nlen > 0 && lenProduct[k] > 0) ? dot(cornerCross[k], s.normal) / (nlen * lenProduct[k]) : 0.0;
+    s.sjMin = std::min(s.sjMin, sj);
+  }
+  return s;
+}
+
+bool finite(const Vec3& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
+
+}  // namespace
+
+Result<Mesh> catmullClark(const Mesh& quads, int levels) {
+  if (levels < 0 || levels > kMaxLevels)
+    return Error{ErrorCode::InvalidArgument, "Catmull-Clark levels must lie in [0, " + std::to_string(kMaxLevels) +
+                                                 "], not " + std::to_string(levels)};
+  const std::string name = "the quad mesh";
+  if (Status s = validateMesh(quads, name, 4); !s) return s.error();
+  const std::size_t faces = quads.faceCount();
+  if (faces > (kMaxSubdividedFaces >> (2 * levels)))
+    return Error{ErrorCode::InvalidArgument,
+                 std::to_string(levels) + " Catmull-Clark levels of " + std::to_string(faces) + " quads would make " +
+                     std::to_string(static_cast<unsigned long long>(faces) << (2 * levels)) +
+                     " faces, more than the limit of " + std::to_string(kMaxSubdividedFaces)};
+  auto edges = buildEdges(quads, name);
+  if (!edges) return edges.error();
+  Mesh m = quads;
+  QuadEdges e = std::move(edges.value());
+  for (int level = 0; level < levels; ++level) {
+    const std::size_t nextVertices = m.vertexCount() + e.edgeCount() + m.faceCount();
+    if (nextVertices > static_cast<std::size_t>(std::numeric_limits<int32_t>::max()))
+      return Error{ErrorCode::TooLarge, "Catmull-Clark level " + std::to_string(level + 1) + " would make " +
+                                            std::to_string(nextVertices) + " vertices, more than 32-bit indices allow"};
+    subdivideOnce(m, e, level + 1 < levels);
+  }
+  return m;
+}
+
+Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
+                           const RelaxOptions& opts) {
+  const std::string name = "the quad mesh";
+  if (Status s = validateMesh(quads, name, 4); !s) return s.error();
+  if (Status s = validateMesh(reference, "the reference mesh", 3); !s) return s.error();
+  const std::size_t nv = quads.vertexCount(), nf = quads.faceCount();
+  if (!fixed.empty() && fixed.size() != nv)
+    return Error{ErrorCode::InvalidArgument, "the fixed-vertex mask has " + std::to_string(fixed.size()) +
+                                                 " entries but the quad mesh has " + std::to_string(nv) +
+                                                 " vertices (pass one per vertex, or none)"};
+  if (opts.iterations < 0 || opts.iterations > kMaxIterations)
+    return Error{ErrorCode::InvalidArgument, "relaxation iterations must lie in [0, " + std::to_string(kMaxIterations) +
+                                                 "], not " + std::to_string(opts.iterations)};
+  if (!(opts.step > 0 && opts.step <= 1))
+    return Error{ErrorCode::InvalidArgument, "the relaxation step must lie in (0, 1], not " + std::to_string(opts.step)};
+  auto edgesResult = buildEdges(quads, name);
+  if (!edgesResult) return edgesResult.error();
+  const QuadEdges& edges = *edgesResult;
+  const std::size_t ne = edges.edgeCount();
+
+  // Edge neighbours and incident faces per vertex (CSR).
+  std::vector<uint32_t> nbStart(nv + 1, 0), faceStart(nv + 1, 0);
+  std::vector<char> locked(nv, 0);
+  for (std::size_t e = 0; e < ne; ++e) {
+    ++nbStart[edges.ends[2 * e] + 1];
+    ++nbStart[edges.ends[2 * e + 1] + 1];
+    if (edges.faceCount[e] == 1) locked[edges.ends[2 * e]] = locked[edges.ends[2 * e + 1]] = 1;
+  }
+  for (int32_t v : quads.indices) ++faceStart[v + 1];
+  for (std::size_t v = 0; v < nv; ++v) {
+    nbStart[v + 1] += nbStart[v];
+    faceStart[v + 1] += faceStart[v];
+  }
+  std::vector<int32_t> nb(nbStart[nv]);
+  std::vector<uint32_t> vf(faceStart[nv]);
+  {
+    std::vector<uint32_t> fill(nbStart.begin(), nbStart.end() - 1);
+    for (std::size_t e = 0; e < ne; ++e) {
+      const int32_t a = edges.ends[2 * e], b = edges.ends[2 * e + 1];
+      nb[fill[a]++] = b;
+      nb[fill[b]++] = a;
+    }
+    fill.assign(faceStart.begin(), faceStart.end() - 1);
+    for (std::size_t c = 0; c < 4 * nf; ++c) vf[fill[quads.indices[c]]++] = static_cast<uint32_t>(c / 4);
+  }
+  for (std::size_t v = 0; v < nv; ++v) {
+    const uint32_t valence = nbStart[v + 1] - nbStart[v];
+    if (valence == 0) locked[v] = 1;  // no face references it
+    if (opts.fixExtraordinary && valence != 4) locked[v] = 1;
+    if (!fixed.empty() && fixed[v] != 0) locked[v] = 1;
+  }
+
+  std::vector<std::array<Vec3, 3>> tris(reference.faceCount());
+  for (std::size_t t = 0; t < tris.size(); ++t)
+    for (int k = 0; k < 3; ++k) tris[t][k] = reference.position(reference.corner(t, k));
+  TriangleGrid grid(std::move(tris));
+
+  Mesh m = quads;
+  auto at = [&](std::size_t v) { return m.position(v); };
+  auto set = [&](std::size_t v, const Vec3& p) {
+    for (int a = 0; a < 3; ++a) m.positions[3 * v + a] = p[a];
+  };
+  auto quadCorners = [&](uint32_t f, std::size_t moved, const Vec3& to) {
+    std::array<Vec3, 4> p;
+    for (int k = 0; k < 4; ++k) {
+      const std::size_t u = static_cast<std::size_t>(m.corner(f, k));
+      p[k] = u == moved ? to : at(u);
+    }
+    return p;
+  };
+
+  for (int it = 0; it < opts.iterations; ++it) {
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (locked[v]) continue;
+      const Vec3 p = at(v);
+      Vec3 normal{0, 0, 0};
+      for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
+        const std::array<Vec3, 4> q = quadCorners(vf[i], v, p);
+        normal = add(normal, cross(sub(q[2], q[0]), sub(q[3], q[1])));  // twice the vector area
+      }
+      const double nlen = norm(normal);
+      if (!(nlen > 0) || !std::isfinite(nlen)) continue;
+      normal = scale(normal, 1.0 / nlen);
+      Vec3 c{0, 0, 0};
+      for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
+      c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
+      Vec3 move = scale(sub(c, p), opts.step);
+      move = sub(move, scale(normal, dot(move, normal)));
+      const Vec3 target = grid.closest(add(p, move)).point;
+      if (!finite(target)) continue;
+      bool accept = true;
+      for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
+        const QuadShape before = shapeOf(quadCorners(vf[i], v, p));
+        const QuadShape after = shapeOf(quadCorners(vf[i], v, target));
+        if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
+        if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
+      }
+      if (accept) set(v, target);
+    }
+  }
+  return m;
+}
+
+}  // namespace eigenquad

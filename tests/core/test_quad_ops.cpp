@@ -1,0 +1,365 @@
+// catmullClark and relaxQuadMesh on quad meshes of known shape: a cube (closed, genus 0), a
+// flat grid (boundary), a subdivided cube on the unit sphere (curved reference).
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <map>
+#include <utility>
+#include <vector>
+
+#include "eigenquad/generate.hpp"
+#include "eigenquad/quad_ops.hpp"
+#include "eigenquad/quad_quality.hpp"
+
+using namespace eigenquad;
+
+namespace {
+
+using Vec3 = std::array<double, 3>;
+
+QuadQuality qualityOf(const Mesh& m, const Mesh* reference = nullptr) {
+  auto r = measureQuadMesh(m, reference);
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+  return r.ok() ? *r : QuadQuality{};
+}
+
+Mesh subdivided(const Mesh& m, int levels) {
+  auto r = catmullClark(m, levels);
+  EXPECT_TRUE(r.ok()) << (r.ok() ? "" : r.error().message);
+  return r.ok() ? *r : Mesh{};
+}
+
+// The cube [-1,1]^3: vertex x + 2y + 4z at (2x-1, 2y-1, 2z-1), faces counter-clockwise from outside.
+Mesh makeQuadCube() {
+  Mesh m;
+  m.degree = 4;
+  for (int v = 0; v < 8; ++v)
+    m.positions.insert(m.positions.end(), {2.0 * (v & 1) - 1, 2.0 * ((v >> 1) & 1) - 1, 2.0 * ((v >> 2) & 1) - 1});
+  m.indices = {0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5};
+  return m;
+}
+
+// [0,1]^2 in z = 0 as n x n quads, counter-clockwise seen from +z; vertex (i, j) is i * (n+1) + j.
+Mesh makeQuadGrid(int n) {
+  Mesh m;
+  m.degree = 4;
+  for (int i = 0; i <= n; ++i)
+    for (int j = 0; j <= n; ++j) m.positions.insert(m.positions.end(), {double(i) / n, double(j) / n, 0.0});
+  auto id = [&](int i, int j) { return static_cast<int32_t>(i * (n + 1) + j); };
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) m.indices.insert(m.indices.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
+  return m;
+}
+
+double signedVolume(const Mesh& m) {
+  double v = 0;
+  for (std::size_t f = 0; f < m.faceCount(); ++f)
+    for (int k = 1; k + 1 < m.degree; ++k) {
+      const Vec3 a = m.position(m.corner(f, 0)), b = m.position(m.corner(f, k)), c = m.position(m.corner(f, k + 1));
+      v += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6.0;
+    }
+  return v;
+}
+
+// Vertices on an edge used by one face.
+std::vector<bool> boundaryVertices(const Mesh& m) {
+  std::map<std::pair<int32_t, int32_t>, int> uses;
+  for (std::size_t f = 0; f < m.faceCount(); ++f)
+    for (int k = 0; k < 4; ++k) {
+      const int32_t a = m.corner(f, k), b = m.corner(f, (k + 1) % 4);
+      ++uses[{std::min(a, b), std::max(a, b)}];
+    }
+  std::vector<bool> out(m.vertexCount(), false);
+  for (const auto& [e, n] : uses)
+    if (n == 1) out[e.first] = out[e.second] = true;
+  return out;
+}
+
+double norm(const Vec3& p) { return std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]); }
+
+// Deterministic jitter in [-1, 1].
+double jitter(unsigned& state) {
+  state = state * 1664525u + 1013904223u;
+  return (state >> 8) / double(1u << 24) * 2.0 - 1.0;
+}
+
+// n x n grid with every interior vertex moved by up to `amount` grid spacings in x and y.
+Mesh makeJitteredGrid(int n, double amount, unsigned seed) {
+  Mesh m = makeQuadGrid(n);
+  const std::vector<bool> border = boundaryVertices(m);
+  for (std::size_t v = 0; v < m.vertexCount(); ++v)
+    if (!border[v]) {
+      m.positions[3 * v] += amount / n * jitter(seed);
+      m.positions[3 * v + 1] += amount / n * jitter(seed);
+    }
+  return m;
+}
+
+// The cube subdivided `levels` times with every vertex pushed onto the unit sphere.
+Mesh makeQuadSphere(int levels) {
+  Mesh m = subdivided(makeQuadCube(), levels);
+  for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+    const double r = norm(m.position(v));
+    for (int a = 0; a < 3; ++a) m.positions[3 * v + a] /= r;
+  }
+  return m;
+}
+
+}  // namespace
+
+TEST(QuadOpsCatmullClark, CubeLevelOneAndTwoCounts) {
+  const Mesh one = subdivided(makeQuadCube(), 1);
+  EXPECT_EQ(one.degree, 4);
+  EXPECT_EQ(one.faceCount(), 24u);
+  EXPECT_EQ(one.vertexCount(), 26u);
+  const QuadQuality q = qualityOf(one);
+  EXPECT_TRUE(q.pureQuad);
+  EXPECT_TRUE(q.closed);
+  EXPECT_TRUE(q.manifold);
+  EXPECT_TRUE(q.oriented);
+  EXPECT_EQ(q.genus, 0);
+  // 8 valence-3 corners stay extraordinary, the 12 edge and 6 face points are regular.
+  EXPECT_EQ(q.valenceHistogram, (std::map<int, std::size_t>{{3, 8}, {4, 18}}));
+
+  const Mesh two = subdivided(makeQuadCube(), 2);
+  EXPECT_EQ(two.faceCount(), 96u);
+  EXPECT_EQ(two.vertexCount(), 98u);
+  const QuadQuality q2 = qualityOf(two);
+  EXPECT_TRUE(q2.closed && q2.manifold && q2.oriented);
+  EXPECT_EQ(q2.genus, 0);
+  EXPECT_EQ(q2.irregularVertices, 8u);
+}
+
+TEST(QuadOpsCatmullClark, CubeLevelOneKnownPositions) {
+  const Mesh one = subdivided(makeQuadCube(), 1);
+  // Corner (-1,-1,-1): Q = mean of 3 face centres = -1/3, R = mean of 3 edge midpoints = -2/3,
+  // S = -1, n = 3: (Q + 2R + 0 S) / 3 = -5/9 in each coordinate.
+  for (int a = 0; a < 3; ++a) EXPECT_NEAR(one.positions[a], -5.0 / 9.0, 1e-14);
+  // Edge points follow the vertices, in sorted edge order: the first is edge 0-1 from
+  // (-1,-1,-1) to (1,-1,-1) between the face centres (0,0,-1) and (0,-1,0): (0, -3/4, -3/4).
+  const Vec3 e0 = one.position(8);
+  EXPECT_NEAR(e0[0], 0.0, 1e-14);
+  EXPECT_NEAR(e0[1], -0.75, 1e-14);
+  EXPECT_NEAR(e0[2], -0.75, 1e-14);
+  // A face point sits at the face centre; the face z = -1 (face 0) is vertex 8 + 12 + 0.
+  const Vec3 f0 = one.position(8 + 12);
+  EXPECT_NEAR(f0[0], 0.0, 1e-14);
+  EXPECT_NEAR(f0[1], 0.0, 1e-14);
+  EXPECT_NEAR(f0[2], -1.0, 1e-14);
+}
+
+TEST(QuadOpsCatmullClark, ConvergesInsideTheCubeBetweenTwoSpheres) {
+  const Mesh cube = makeQuadCube();
+  std::vector<Mesh> levels;
+  for (int l = 0; l <= 5; ++l) levels.push_back(subdivided(cube, l));
+  const Mesh& m3 = levels[3];
+  double rMin = 1e9, rMax = 0;
+  for (std::size_t v = 0; v < m3.vertexCount(); ++v) {
+    const Vec3 p = m3.position(v);
+    for (int a = 0; a < 3; ++a) EXPECT_LE(std::abs(p[a]), 1.0 + 1e-12);  // convex combinations of the cube
+    rMin = std::min(rMin, norm(p));
+    rMax = std::max(rMax, norm(p));
+  }
+  // Level 3 of this cube lies between radii 0.849 and 0.874 (the limit: 0.8397 to 0.8661).
+  EXPECT_GT(rMin, 0.84);
+  EXPECT_LT(rMax, 0.88);
+  // Vertex i keeps index i from one level to the next; its moves shrink geometrically.
+  double previous = 1e9;
+  for (int l = 1; l + 1 < static_cast<int>(levels.size()); ++l) {
+    double moved = 0;
+    for (std::size_t v = 0; v < levels[l].vertexCount(); ++v) {
+      const Vec3 a = levels[l].position(v), b = levels[l + 1].position(v);
+      moved = std::max(moved, norm({a[0] - b[0], a[1] - b[1], a[2] - b[2]}));
+    }
+    EXPECT_LT(moved, 0.6 * previous) << "level " << l;
+    previous = moved;
+  }
+  EXPECT_LT(previous, 0.01);
+}
+
+TEST(QuadOpsCatmullClark, OrientationAndVolumeSignKept) {
+  Mesh cube = makeQuadCube();
+  const Mesh m = subdivided(cube, 3);
+  EXPECT_TRUE(qualityOf(m).oriented);
+  const double v = signedVolume(m);
+  EXPECT_GT(v, 4.0 / 3.0 * 3.14159 * 0.75 * 0.75 * 0.75);
+  EXPECT_LT(v, 8.0);
+  // Reversed input stays reversed: negative volume.
+  for (std::size_t f = 0; f < cube.faceCount(); ++f) std::swap(cube.indices[4 * f + 1], cube.indices[4 * f + 3]);
+  EXPECT_NEAR(signedVolume(subdivided(cube, 3)), -v, 1e-12);
+}
+
+TEST(QuadOpsCatmullClark, FlatGridKeepsStraightBorderInItsPlane) {
+  Mesh grid = makeQuadGrid(3);
+  const std::vector<bool> inputBorder = boundaryVertices(grid);
+  // Lift the interior so the surface is not planar; the border must not notice.
+  for (std::size_t v = 0; v < grid.vertexCount(); ++v)
+    if (!inputBorder[v]) grid.positions[3 * v + 2] = 0.5;
+  const Mesh m = subdivided(grid, 2);
+  EXPECT_EQ(m.faceCount(), 9u * 16u);
+  const QuadQuality q = qualityOf(m);
+  EXPECT_FALSE(q.closed);
+  EXPECT_TRUE(q.oriented);
+  EXPECT_EQ(q.boundaryVertices, 4u * 3u * 4u);
+  const std::vector<bool> border = boundaryVertices(m);
+  std::size_t borderCount = 0;
+  for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+    if (!border[v]) continue;
+    ++borderCount;
+    const Vec3 p = m.position(v);
+    EXPECT_NEAR(p[2], 0.0, 1e-14) << "vertex " << v;
+    const bool onSide = std::abs(p[0]) < 1e-14 || std::abs(p[0] - 1) < 1e-14 || std::abs(p[1]) < 1e-14 ||
+                        std::abs(p[1] - 1) < 1e-14;
+    EXPECT_TRUE(onSide) << "vertex " << v << " at (" << p[0] << ", " << p[1] << ")";
+  }
+  EXPECT_EQ(borderCount, 48u);
+  // The four corners (valence 2) stay exactly where they were.
+  for (int32_t c : {0, 3, 12, 15}) {
+    EXPECT_EQ(m.position(c), grid.position(c));
+  }
+  // The interior did move up.
+  double zMax = 0;
+  for (std::size_t v = 0; v < m.vertexCount(); ++v) zMax = std::max(zMax, m.positions[3 * v + 2]);
+  EXPECT_GT(zMax, 0.2);
+}
+
+TEST(QuadOpsCatmullClark, LevelZeroIsTheInput) {
+  const Mesh cube = makeQuadCube();
+  const Mesh m = subdivided(cube, 0);
+  EXPECT_EQ(m.positions, cube.positions);
+  EXPECT_EQ(m.indices, cube.indices);
+}
+
+TEST(QuadOpsCatmullClark, Errors) {
+  auto expectError = [](const Result<Mesh>& r, ErrorCode code, const std::string& text) {
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, code);
+    EXPECT_NE(r.error().message.find(text), std::string::npos) << r.error().message;
+  };
+  expectError(catmullClark(makeIcosphere(0), 1), ErrorCode::InvalidArgument, "degree 4, got 3");
+  expectError(catmullClark(makeQuadCube(), 7), ErrorCode::InvalidArgument, "not 7");
+  expectError(catmullClark(makeQuadCube(), -1), ErrorCode::InvalidArgument, "not -1");
+  Mesh bad = makeQuadCube();
+  bad.indices[5] = 8;
+  expectError(catmullClark(bad, 1), ErrorCode::InvalidArgument, "face 1 references vertex 8");
+  Mesh fin = makeQuadGrid(1);  // one quad, then two more on its edge 0-1: three quads share it
+  fin.positions.insert(fin.positions.end(), {0, 0, 1, 0, 1, 1, 0, 0, -1, 0, 1, -1});
+  fin.indices.insert(fin.indices.end(), {0, 1, 5, 4, 1, 0, 6, 7});
+  expectError(catmullClark(fin, 1), ErrorCode::NonManifold, "shared by 3 faces");
+  const Mesh big = makeQuadGrid(111);  // 12321 quads * 4^6 = 50466816 > 50 million
+  expectError(catmullClark(big, 6), ErrorCode::InvalidArgument, "50466816");
+  EXPECT_EQ(subdivided(big, 1).faceCount(), 4u * 12321u);
+}
+
+TEST(QuadOpsRelax, JitteredPlanarGridBecomesMoreRegularAndStaysFlat) {
+  const Mesh grid = makeJitteredGrid(10, 0.3, 7u);
+  const Mesh reference = makeGridDisk(4);
+  const QuadQuality before = qualityOf(grid);
+  ASSERT_GT(*before.scaledJacobianMin, 0.0);
+  auto r = relaxQuadMesh(grid, reference, {}, RelaxOptions{20, true, 0.5});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const QuadQuality after = qualityOf(*r);
+  EXPECT_LT(*after.angleMeanDeviationDeg, 0.5 * *before.angleMeanDeviationDeg);
+  EXPECT_LT(after.edgeLengthVariation, before.edgeLengthVariation);
+  EXPECT_GT(*after.scaledJacobianMin, 0.0);
+  EXPECT_EQ(r->indices, grid.indices);
+  const std::vector<bool> border = boundaryVertices(grid);
+  for (std::size_t v = 0; v < grid.vertexCount(); ++v) {
+    EXPECT_NEAR(r->positions[3 * v + 2], 0.0, 1e-12);
+    for (int a = 0; a < 3; ++a) EXPECT_TRUE(std::isfinite(r->positions[3 * v + a]));
+    if (border[v]) EXPECT_EQ(r->position(v), grid.position(v)) << "boundary vertex " << v << " moved";
+  }
+}
+
+TEST(QuadOpsRelax, FixedVerticesDoNotMove) {
+  const Mesh grid = makeJitteredGrid(8, 0.3, 11u);
+  std::vector<char> fixed(grid.vertexCount(), 0);
+  const std::vector<int> pinned = {10, 20, 30, 40};
+  for (int v : pinned) fixed[v] = 1;
+  auto r = relaxQuadMesh(grid, makeGridDisk(2), fixed, RelaxOptions{15, false, 0.7});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  for (int v : pinned) EXPECT_EQ(r->position(v), grid.position(v)) << "fixed vertex " << v << " moved";
+  // Something else did move.
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < grid.vertexCount(); ++v) moved += r->position(v) != grid.position(v);
+  EXPECT_GT(moved, 20u);
+}
+
+TEST(QuadOpsRelax, SphereStaysOnTheSphereWithoutInvertedQuads) {
+  const Mesh quads = makeQuadSphere(3);
+  const Mesh reference = makeIcosphere(4);
+  const QuadQuality before = qualityOf(quads, &reference);
+  auto r = relaxQuadMesh(quads, reference, {}, RelaxOptions{20, true, 0.5});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const QuadQuality after = qualityOf(*r, &reference);
+  ASSERT_TRUE(after.hausdorff && after.scaledJacobianMin);
+  EXPECT_LT(*after.hausdorff, 0.01);
+  EXPECT_LT(*after.hausdorff, *before.hausdorff * 1.5 + 1e-3);
+  EXPECT_GT(*after.scaledJacobianMin, 0.0);
+  EXPECT_TRUE(after.closed && after.oriented);
+  EXPECT_LE(*after.angleMeanDeviationDeg, *before.angleMeanDeviationDeg + 1e-9);
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {
+    const Vec3 p = r->position(v);
+    EXPECT_GT(norm(p), 0.99);
+    EXPECT_LT(norm(p), 1.0 + 1e-9);
+    moved += p != quads.position(v);
+  }
+  EXPECT_GT(moved, quads.vertexCount() / 2);
+  // fixExtraordinary: the 8 valence-3 cube corners (vertices 0..7) stay.
+  for (std::size_t v = 0; v < 8; ++v) EXPECT_EQ(r->position(v), quads.position(v));
+  // Without it they move too.
+  auto free = relaxQuadMesh(quads, reference, {}, RelaxOptions{5, false, 0.5});
+  ASSERT_TRUE(free.ok()) << free.error().message;
+  EXPECT_GT(*qualityOf(*free).scaledJacobianMin, 0.0);
+}
+
+TEST(QuadOpsRelax, AggressiveStepsNeverInvert) {
+  const Mesh grid = makeJitteredGrid(12, 0.35, 3u);
+  ASSERT_GT(*qualityOf(grid).scaledJacobianMin, 0.0);
+  auto r = relaxQuadMesh(grid, makeGridDisk(3), {}, RelaxOptions{50, false, 1.0});
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_GT(*qualityOf(*r).scaledJacobianMin, 0.0);
+}
+
+TEST(QuadOpsRelax, MoveThatWouldInvertAQuadIsRejected) {
+  // One free vertex v = (0,0) with edge neighbours (1,0), (0,1), (-3,0), (0,-3): their centroid
+  // (-0.5,-0.5) lies outside the kernel of v's star, as the quad (v, (1,0), (3,0.5), (0,1))
+  // would fold at (1,0). A full step (step 1) must be refused; a half step is fine.
+  Mesh m;
+  m.degree = 4;
+  m.positions = {0, 0, 0,  1, 0, 0,  0, 1, 0,  -3, 0, 0,  0, -3, 0,  3, 0.5, 0,  -3, 1, 0,  -3, -3, 0,  1, -3, 0};
+  m.indices = {0, 1, 5, 2,  0, 2, 6, 3,  0, 3, 7, 4,  0, 4, 8, 1};
+  Mesh plane;
+  plane.positions = {-5, -5, 0, 5, -5, 0, 5, 5, 0, -5, 5, 0};
+  plane.indices = {0, 1, 2, 0, 2, 3};
+  ASSERT_GT(*qualityOf(m).scaledJacobianMin, 0.0);
+  auto full = relaxQuadMesh(m, plane, {}, RelaxOptions{1, true, 1.0});
+  ASSERT_TRUE(full.ok()) << full.error().message;
+  EXPECT_EQ(full->position(0), m.position(0));
+  EXPECT_GT(*qualityOf(*full).scaledJacobianMin, 0.0);
+  auto half = relaxQuadMesh(m, plane, {}, RelaxOptions{1, true, 0.5});
+  ASSERT_TRUE(half.ok()) << half.error().message;
+  EXPECT_NEAR(half->position(0)[0], -0.25, 1e-12);
+  EXPECT_NEAR(half->position(0)[1], -0.25, 1e-12);
+  EXPECT_GT(*qualityOf(*half).scaledJacobianMin, 0.0);
+}
+
+TEST(QuadOpsRelax, Errors) {
+  const Mesh grid = makeQuadGrid(3);
+  const Mesh reference = makeGridDisk(2);
+  auto expectError = [](const Result<Mesh>& r, const std::string& text) {
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(r.error().message.find(text), std::string::npos) << r.error().message;
+  };
+  expectError(relaxQuadMesh(grid, reference, std::vector<char>(3, 0), {}), "has 3 entries but the quad mesh has 16");
+  expectError(relaxQuadMesh(grid, grid, {}, {}), "the reference mesh must have face degree 3");
+  expectError(relaxQuadMesh(reference, reference, {}, {}), "the quad mesh must have face degree 4");
+  expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{-1, true, 0.5}), "not -1");
+  expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, 0.0}), "step");
+  expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, std::nan("")}), "step");
+}
