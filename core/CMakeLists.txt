@@ -10,6 +10,8 @@ add_library(eigenquad_core STATIC
   src/simplify.cpp
   src/platform.cpp
   src/quad_quality.cpp
+  src/optimize.cpp
+  src/quadrangulate.cpp
   src/quad_ops.cpp
   src/detail/triangle_grid.cpp
 )

@@ -17,6 +17,8 @@
 #include "eigenquad/operators.hpp"
 #include "eigenquad/pipeline.hpp"
 #include "eigenquad/platform.hpp"
+#include "eigenquad/quad_ops.hpp"
+#include "eigenquad/quad_quality.hpp"
 #include "eigenquad/simplify.hpp"
 
 namespace eq = eigenquad;
@@ -384,6 +386,130 @@ int runComplex(const ComplexArgs& a) {
   return 0;
 }
 
+
+struct RemeshArgs {
+  std::string mesh;
+  std::string out;
+  int field = 10;
+  bool byField = false;
+  long targetQuads = 0;
+  std::string laplacian = "cotan";
+  double persistence = 0;
+  bool byPersistence = false;
+  int d = 8;
+  bool byD = false;
+  int relax = 0;
+  bool fixExtraordinary = false;
+  int subdivide = 0;
+  std::string reportOut;
+  bool quiet = false;
+};
+
+// Picks the simplification level like `complex` does.
+eq::Result<eq::LevelChoice> chooseLevel(const eq::PersistenceHierarchy& h, bool byPersistence, double persistence) {
+  if (byPersistence) return eq::stepsForPersistence(h, persistence);
+  return eq::autoSteps(h);
+}
+
+int runRemesh(const RemeshArgs& a) {
+  auto kind = eq::parseLaplacianKind(a.laplacian);
+  if (!kind) return fail(kind.error());
+  if (a.byPersistence && !(a.persistence >= 0 && a.persistence <= 1))
+    return fail({eq::ErrorCode::InvalidArgument, "--persistence is a fraction of the field's range and must lie in [0, 1], not " +
+                                                     formatNumber(a.persistence)});
+  if (a.d < 1 || a.d > 256) return fail({eq::ErrorCode::InvalidArgument, "--d must lie in [1, 256], not " + std::to_string(a.d)});
+  if (a.field < 1) return fail({eq::ErrorCode::InvalidArgument, "--field must be >= 1 (field 0 is the constant)"});
+  if (a.out.empty()) return fail({eq::ErrorCode::InvalidArgument, "-o OUT is required"});
+  const auto t0 = std::chrono::steady_clock::now();
+  auto read = eq::readMeshFile(a.mesh);
+  if (!read) return fail(read.error());
+  const eq::Mesh input = read->mesh;
+  const double readSeconds = secondsSince(t0);
+  auto progress = [&](const char* stage, double seconds, const std::string& detail) {
+    if (!a.quiet) std::fprintf(stderr, "eigenquad: %-13s %8.3f s  %s\n", stage, seconds, detail.c_str());
+  };
+  progress("read", readSeconds, std::to_string(input.vertexCount()) + " vertices");
+  eq::Pipeline pipeline;
+  if (auto st = pipeline.setMesh(read->mesh); !st) return fail(st.error());
+  if (auto st = eq::checkSurface(*pipeline.report(), eq::SurfaceRequirements{}); !st) return fail(st.error());
+  eq::EigenParams params;
+  params.laplacian = *kind;
+  params.band = a.field;
+  std::size_t logged = 0;
+  auto flushLog = [&]() {
+    for (; logged < pipeline.log().size(); ++logged) {
+      const auto& e = pipeline.log()[logged];
+      progress(e.stage.c_str(), e.seconds, e.detail);
+    }
+  };
+  auto complex = pipeline.complex(params, a.field);
+  flushLog();
+  if (!complex) return fail(complex.error());
+  auto choice = chooseLevel(*pipeline.hierarchy(), a.byPersistence, a.persistence);
+  if (!choice) return fail(choice.error());
+  auto quads = pipeline.quadMesh(choice->steps, a.d);
+  flushLog();
+  if (!quads) return fail(quads.error());
+  const eq::QuadMesh& q = *quads.value();
+  eq::Mesh result = q.mesh;
+  double relaxSeconds = 0, subdivideSeconds = 0;
+  if (a.relax > 0) {
+    const auto tr = std::chrono::steady_clock::now();
+    eq::RelaxOptions ro;
+    ro.iterations = a.relax;
+    ro.fixExtraordinary = a.fixExtraordinary;
+    auto relaxed = eq::relaxQuadMesh(result, input, {}, ro);
+    if (!relaxed) return fail(relaxed.error());
+    result = std::move(relaxed.value());
+    relaxSeconds = secondsSince(tr);
+    progress("relax", relaxSeconds, std::to_string(a.relax) + " iterations");
+  }
+  if (a.subdivide > 0) {
+    const auto ts = std::chrono::steady_clock::now();
+    auto sub = eq::catmullClark(result, a.subdivide);
+    if (!sub) return fail(sub.error());
+    result = std::move(sub.value());
+    subdivideSeconds = secondsSince(ts);
+    progress("subdivide", subdivideSeconds, std::to_string(a.subdivide) + " Catmull-Clark levels");
+  }
+  const auto tq = std::chrono::steady_clock::now();
+  auto quality = eq::measureQuadMesh(result, &input);
+  if (!quality) return fail(quality.error());
+  progress("quality", secondsSince(tq), std::to_string(result.faceCount()) + " quads");
+  if (auto st = eq::writeMeshFile(result, a.out); !st) return fail(st.error());
+
+  if (!a.reportOut.empty()) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(eq::qualityToJson(*quality));
+    const auto& o = *pipeline.optimized(choice->steps).value();
+    j["mesh"] = a.mesh;
+    j["field"] = a.field;
+    j["d"] = a.d;
+    j["relax"] = a.relax;
+    j["subdivide"] = a.subdivide;
+    j["collapsed_doublets"] = q.collapsedDoublets;
+    j["threshold"] = choice->threshold;
+    j["cells"] = o.cells.size();
+    j["critical_points"] = {{"minima", o.minima}, {"saddles", o.saddles}, {"maxima", o.maxima}};
+    j["optimize"] = {{"cleanup_cancellations", o.stats.cleanupCancellations}, {"passes", o.stats.passes},
+                     {"moved_arcs", o.stats.movedArcs}, {"rejected_moves", o.stats.rejectedMoves},
+                     {"split_edges", o.stats.splitEdges}, {"refined_extrema", o.stats.refinedNodes},
+                     {"arc_length_before", o.stats.lengthBefore}, {"arc_length_after", o.stats.lengthAfter}};
+    nlohmann::ordered_json t;
+    t["read"] = readSeconds;
+    for (const auto& e : pipeline.log()) t[e.stage] = t.contains(e.stage) ? t[e.stage].get<double>() + e.seconds : e.seconds;
+    if (a.relax > 0) t["relax"] = relaxSeconds;
+    if (a.subdivide > 0) t["subdivide"] = subdivideSeconds;
+    j["timings"] = t;
+    if (auto st = eq::writeFileAtomically(a.reportOut, j.dump(2) + "\n"); !st) return fail(st.error());
+  }
+  if (!a.quiet)
+    std::printf("%s: field %d, %zu cells, d = %d: %zu quads, %zu irregular vertices, mean |angle - 90| %.2f deg, min scaled Jacobian %.3f, hausdorff %.4f%%; wrote %s\n",
+                a.mesh.c_str(), a.field, pipeline.optimized(choice->steps).value()->cells.size(), a.d, quality->faces,
+                quality->irregularVertices, quality->angleMeanDeviationDeg.value_or(0), quality->scaledJacobianMin.value_or(0),
+                100 * quality->hausdorff.value_or(0), a.out.c_str());
+  return 0;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -435,7 +561,25 @@ int main(int argc, char** argv) {
   persistenceOpt->excludes(cellsOpt)->excludes(autoOpt);
   cellsOpt->excludes(autoOpt);
 
+  RemeshArgs rm;
+  auto* remeshCmd = app.add_subcommand("remesh", "Quadrangulate: eigenfield -> Morse-Smale complex -> base complex -> d x d quads per cell");
+  remeshCmd->add_option("MESH", rm.mesh, "closed triangle mesh")->required();
+  remeshCmd->add_option("-o,--output", rm.out, "output quad mesh (.obj .off .ply)")->required()->type_name("OUT");
+  remeshCmd->add_option("--field", rm.field, "eigenfield index")->capture_default_str();
+  remeshCmd->add_option("--laplacian", rm.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
+  auto* rmPersistence = remeshCmd->add_option("--persistence", rm.persistence, "cancel pairs of persistence <= P (0..1)")->type_name("P");
+  auto* rmAuto = remeshCmd->add_flag("--auto", "simplify at the largest gap in log persistence (the default)");
+  rmPersistence->excludes(rmAuto);
+  remeshCmd->add_option("--d", rm.d, "grid resolution: d x d quads per cell")->capture_default_str();
+  remeshCmd->add_option("--relax", rm.relax, "tangential relaxation iterations, projected onto the input (0: off)")->capture_default_str();
+  remeshCmd->add_flag("--fix-extraordinary", rm.fixExtraordinary, "relaxation keeps vertices of valence != 4 in place");
+  remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();
+  remeshCmd->add_option("--report", rm.reportOut, "write the quality report and timings as JSON")->type_name("OUT.json");
+  remeshCmd->add_flag("--quiet", rm.quiet, "no progress on stderr, no summary");
+
   CLI11_PARSE(app, argc, argv);
+  rm.byPersistence = rmPersistence->count() > 0;
+  if (*remeshCmd) return runRemesh(rm);
   cx.byPersistence = persistenceOpt->count() > 0;
   cx.byCells = cellsOpt->count() > 0;
   if (*complexCmd) return runComplex(cx);

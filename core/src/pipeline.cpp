@@ -21,6 +21,7 @@ Status Pipeline::setMesh(Mesh mesh) {
   eigenbasis_.reset();
   complex_.reset();
   hierarchy_.reset();
+  resetRemesh();
   log_.push_back({"mesh", since(t0), std::to_string(mesh_->vertexCount()) + " vertices, " + std::to_string(mesh_->faceCount()) + " faces"});
   return Status::success();
 }
@@ -35,6 +36,7 @@ Result<std::shared_ptr<const Operators>> Pipeline::operators(LaplacianKind kind)
   eigenbasis_.reset();
   complex_.reset();
   hierarchy_.reset();
+  resetRemesh();
   log_.push_back({"operators", since(t0), laplacianName(kind)});
   return operators_;
 }
@@ -56,6 +58,7 @@ Result<std::shared_ptr<const Eigenbasis>> Pipeline::eigenbasis(const EigenParams
   eigenParams_ = params;
   complex_.reset();
   hierarchy_.reset();
+  resetRemesh();
   log_.push_back({"eigenbasis", since(t0),
                   params.band >= 0 ? "band around " + std::to_string(params.band) : "k = " + std::to_string(params.k)});
   return eigenbasis_;
@@ -79,6 +82,7 @@ Result<std::shared_ptr<const MorseSmaleComplex>> Pipeline::complex(const EigenPa
   const auto t1 = Clock::now();
   auto h = buildPersistenceHierarchy(*c);
   if (!h) return h.error();
+  resetRemesh();
   complex_ = std::make_shared<const MorseSmaleComplex>(std::move(c.value()));
   hierarchy_ = std::make_shared<const PersistenceHierarchy>(std::move(h.value()));
   complexParams_ = params;
@@ -95,6 +99,49 @@ Result<SimplifiedComplex> Pipeline::level(std::size_t steps) {
   if (!l) return l.error();
   log_.push_back({"level", since(t0), std::to_string(steps) + " cancellations"});
   return l;
+}
+
+Result<std::shared_ptr<const OptimizedComplex>> Pipeline::optimized(std::size_t steps, const OptimizeOptions& options) {
+  if (!hierarchy_ || !complex_) return Error{ErrorCode::InvalidArgument, "no complex has been computed yet"};
+  if (optimized_ && optimizedSteps_ == steps && optimizeOptions_.maxPasses == options.maxPasses &&
+      optimizeOptions_.straighten == options.straighten && optimizeOptions_.minExtremumValence == options.minExtremumValence)
+    return optimized_;
+  auto l = level(steps);
+  if (!l) return l.error();
+  const auto t0 = Clock::now();
+  auto o = optimizeComplex(*complex_, *l, options);
+  if (!o) return o.error();
+  resetRemesh();
+  optimized_ = std::make_shared<const OptimizedComplex>(std::move(o.value()));
+  optimizedSteps_ = steps;
+  optimizeOptions_ = options;
+  log_.push_back({"optimize", since(t0), std::to_string(optimized_->cells.size()) + " cells, " + std::to_string(optimized_->stats.passes) + " passes"});
+  return optimized_;
+}
+
+Result<std::shared_ptr<const CellParameterization>> Pipeline::parameterization(std::size_t steps, const OptimizeOptions& options) {
+  auto o = optimized(steps, options);
+  if (!o) return o.error();
+  if (parameterization_) return parameterization_;
+  const auto t0 = Clock::now();
+  auto p = parameterizeCells(*o.value());
+  if (!p) return p.error();
+  parameterization_ = std::make_shared<const CellParameterization>(std::move(p.value()));
+  log_.push_back({"parameterize", since(t0), std::to_string(parameterization_->patches.size()) + " cells"});
+  return parameterization_;
+}
+
+Result<std::shared_ptr<const QuadMesh>> Pipeline::quadMesh(std::size_t steps, int d, const OptimizeOptions& options) {
+  auto p = parameterization(steps, options);
+  if (!p) return p.error();
+  if (quadMesh_ && quadD_ == d) return quadMesh_;
+  const auto t0 = Clock::now();
+  auto q = resampleCells(*optimized_, *p.value(), d);
+  if (!q) return q.error();
+  quadMesh_ = std::make_shared<const QuadMesh>(std::move(q.value()));
+  quadD_ = d;
+  log_.push_back({"resample", since(t0), "d = " + std::to_string(d) + ", " + std::to_string(quadMesh_->mesh.faceCount()) + " quads"});
+  return quadMesh_;
 }
 
 }  // namespace eigenquad

@@ -1,8 +1,9 @@
 // eigenquad/pipeline.hpp: the stages of the method as a cache of immutable results.
 //
 // Data flows one way: mesh -> Operators -> Eigenbasis -> eigenfield j -> Morse-Smale complex
-// and its persistence hierarchy -> a level of the hierarchy (-> later: the quad mesh). Each stage is a pure function of the stage before it and
-// its own parameters; the pipeline keeps the last result of each stage with the parameters
+// and its persistence hierarchy -> a level of the hierarchy -> the optimized base complex ->
+// the cells' parameterization -> the d x d quad mesh. Each stage is a pure function of the
+// stage before it and its own parameters; the pipeline keeps the last result of each stage with the parameters
 // that made it, and recomputes a stage only when its parameters or an upstream result
 // changed. Results are shared_ptr<const T>: callers may keep them; nothing mutates them.
 // Every computation is appended to a log (stage name, seconds), which the CLI prints and the
@@ -18,6 +19,8 @@
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/morse_smale.hpp"
 #include "eigenquad/operators.hpp"
+#include "eigenquad/optimize.hpp"
+#include "eigenquad/quadrangulate.hpp"
 #include "eigenquad/result.hpp"
 #include "eigenquad/simplify.hpp"
 
@@ -67,6 +70,14 @@ class Pipeline {
   // it costs milliseconds).
   Result<SimplifiedComplex> level(std::size_t steps);
 
+  // The base complex of level `steps` (valence cleanup, separated and straightened arcs),
+  // cached by (steps, options) for the current complex.
+  Result<std::shared_ptr<const OptimizedComplex>> optimized(std::size_t steps, const OptimizeOptions& options = {});
+  // Its cells on the unit square (cached with it).
+  Result<std::shared_ptr<const CellParameterization>> parameterization(std::size_t steps, const OptimizeOptions& options = {});
+  // The d x d resampling: a new d re-runs only this stage.
+  Result<std::shared_ptr<const QuadMesh>> quadMesh(std::size_t steps, int d, const OptimizeOptions& options = {});
+
   const std::vector<StageLogEntry>& log() const { return log_; }
   void clearLog() { log_.clear(); }
 
@@ -80,6 +91,17 @@ class Pipeline {
   std::shared_ptr<const PersistenceHierarchy> hierarchy_;
   EigenParams complexParams_;
   int complexField_ = -1;
+  std::shared_ptr<const OptimizedComplex> optimized_;
+  std::size_t optimizedSteps_ = 0;
+  OptimizeOptions optimizeOptions_;
+  std::shared_ptr<const CellParameterization> parameterization_;
+  std::shared_ptr<const QuadMesh> quadMesh_;
+  int quadD_ = 0;
+  void resetRemesh() {
+    optimized_.reset();
+    parameterization_.reset();
+    quadMesh_.reset();
+  }
   std::vector<StageLogEntry> log_;
 };
 

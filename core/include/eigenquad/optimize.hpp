@@ -1,0 +1,118 @@
+// eigenquad/optimize.hpp: from a simplified Morse-Smale complex to a base complex whose cells
+// can be parameterized (paper Sec. 5.2): valence cleanup, arc separation, straightening.
+//
+// Why. The arcs of a discrete Morse-Smale complex may merge (two descending paths that reach
+// one vertex follow one path from there), and a cancellation reroutes every arc of the removed
+// extremum along one shared detour. A cell between two merged arcs then has no area along the
+// shared part: its corner at the extremum is a point of zero width, and a grid laid into it is
+// degenerate. And an extremum reached by one or two arcs becomes a vertex of valence 1 or 2 in
+// the quad mesh (a slit, a doublet). This stage removes both, then makes the arcs short.
+//
+// Steps (all on the barycentric subdivision the complex lives on; see morse_smale.hpp):
+//  1. Valence cleanup. While an extremum x is reached by fewer than `minExtremumValence` arcs
+//     (default 2: a slit, whose cell wraps around x), cancel it with the
+//     saddle s of one of its arcs whose other arc of that kind ends elsewhere (a legal
+//     cancellation, Sec. 5.1; the pair of least persistence |f(s) - f(x)| first); the other
+//     arcs of x are extended by reverse(s -> x) + (s -> x'), backtracking removed. Persistence
+//     order is not required here: this removes structures the quad mesh cannot hold. When no
+//     saddle is left (a field too simple: one minimum, one maximum) the stage fails, naming the
+//     field's counts.
+//  2. Cells are recomputed as the connected sets of sub-triangles between arcs (flood fill);
+//     2 x saddles of them or an Internal error.
+//  3. Rerouting. Each arc a, with cells L and R on its two sides, is replaced by the shortest
+//     path (Dijkstra, Euclidean edge lengths of the subdivision) from its saddle to its
+//     extremum through nodes strictly inside L u R: no node of another arc, no critical node,
+//     every incident sub-triangle in L or R, every edge with both sides in L or R. L and R are
+//     then relabelled as the two sides of the new path. A move is kept only when both new cells
+//     are disks (cut along the arcs: one boundary loop, Euler characteristic 1) and at least as
+//     many of them as before are quad disks (4 corners: min, saddle, max, saddle in order);
+//     otherwise it is undone. Merged arcs cannot share nodes after their move, so a pass over
+//     all arcs separates them; further passes straighten (Gauss-Seidel: each arc shortest
+//     given its neighbours). Passes stop when no arc got shorter by a relative 1e-4, or after
+//     `maxPasses`. Arcs that still share nodes have no room between them at this resolution
+//     (an extremum reached by more arcs than its star has free edges): every sub-triangle
+//     around their extremum and their shared nodes is split in 3 at its centroid (the work
+//     mesh stays conforming), and the passes run again, up to 3 times.
+//  4. Every arc must then share no node with another arc but its ends, and every cell must be
+//     a quad disk: otherwise Unsupported, naming the arc or cell and the likely cause (the mesh
+//     is too coarse for this many cells near that extremum).
+// Sliver merging (two nearby saddles joined to far extrema, Sec. 5.2) is not done yet.
+//
+// Cost: step 1 O(A^2) for A arcs (thousands at most); each pass O(S log S) for the S
+// sub-triangles (every sub-triangle lies in the two cells of about 4 arcs).
+// Preconditions: `raw` from extractMorseSmaleComplex, `level` from complexAtLevel of its
+// hierarchy (validateSimplified holds).
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "eigenquad/morse_smale.hpp"
+#include "eigenquad/result.hpp"
+#include "eigenquad/simplify.hpp"
+
+namespace eigenquad {
+
+struct OptimizeOptions {
+  int maxPasses = 8;         // rerouting passes (the first separates merged arcs)
+  bool straighten = true;    // false: one pass, only the arcs that share nodes are moved
+  // Step 1 cancels extrema reached by fewer arcs than this. 2 (the default) removes slits
+  // only; valence-2 extrema stay (quadrangulate.hpp collapses their doublets): cancelling
+  // them too (3) also removes salient tips such as a bunny's ears, which the grid then misses.
+  int minExtremumValence = 1;
+};
+
+struct BaseCriticalPoint {
+  CriticalType type;
+  int32_t node;    // subdivision node
+  int32_t raw;     // index into MorseSmaleComplex::criticalPoints
+  double value;
+  int32_t valence; // arcs ending here (4 for a saddle)
+};
+
+struct BaseArc {
+  ArcKind kind;
+  int32_t saddle, extremum;    // indices into OptimizedComplex::criticalPoints
+  std::vector<int32_t> nodes;  // subdivision nodes, saddle first, extremum last
+  double length = 0;           // 3D length of the polyline
+};
+
+struct BaseCell {
+  int32_t minimum, maximum;  // OptimizedComplex::criticalPoints indices
+  int32_t saddleA, saddleB;  // counter-clockwise corner order min, saddleA, max, saddleB
+  // The arcs along the 4 sides (indices into arcs): min-saddleA, saddleA-max, max-saddleB,
+  // saddleB-min. A side runs from its saddle when the arc does, see quadrangulate.hpp.
+  int32_t sideArc[4];
+  int32_t triangles = 0;     // sub-triangles
+};
+
+struct OptimizeStats {
+  int cleanupCancellations = 0;  // step 1
+  int passes = 0;
+  int movedArcs = 0;             // accepted moves over all passes
+  int rejectedMoves = 0;
+  int refinedNodes = 0;          // extrema whose star was split to make room (see step 3)
+  int splitEdges = 0;            // bridges split (see step 3)
+  double lengthBefore = 0;       // total arc length after step 1 (merged parts counted per arc)
+  double lengthAfter = 0;
+};
+
+// The base complex: the subdivision (copied, so the result stands alone), its critical points,
+// arcs and cells. Every arc is a simple path; two arcs share only end nodes.
+struct OptimizedComplex {
+  std::vector<double> positions;      // subdivision nodes * 3
+  std::vector<int32_t> triangles;     // sub-triangles * 3, oriented like the mesh
+  std::vector<int32_t> adjacency;     // sub-triangles * 3: across edge (v[i], v[i+1]), -1 if none
+  std::vector<BaseCriticalPoint> criticalPoints;  // minima, saddles, maxima
+  std::vector<BaseArc> arcs;          // 4 per saddle: descending 0, 1, ascending 0, 1
+  std::vector<BaseCell> cells;
+  std::vector<int32_t> cellOfTriangle;  // per sub-triangle
+  std::vector<int32_t> arcEdge;         // sub-triangles * 3: arcs along edge (v[i], v[i+1]) (0 or 1)
+  int minima = 0, saddles = 0, maxima = 0;
+  OptimizeStats stats;
+};
+
+Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const SimplifiedComplex& level,
+                                         const OptimizeOptions& options = {});
+
+}  // namespace eigenquad

@@ -1,0 +1,638 @@
+#include "eigenquad/optimize.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <queue>
+#include <string>
+
+#include "detail/cell_disk.hpp"
+
+namespace eigenquad {
+namespace {
+
+constexpr int32_t kNone = -1;
+constexpr int kRefineRounds = 3;  // local refinements when arcs cannot be separated
+
+std::string str(long v) { return std::to_string(v); }
+
+// Appends node n to a path, dropping a repeat and an immediate back-track (a -> b -> a).
+void pushReduced(std::vector<int32_t>& path, int32_t n) {
+  if (!path.empty() && path.back() == n) return;
+  if (path.size() >= 2 && path[path.size() - 2] == n) path.pop_back();
+  else path.push_back(n);
+}
+
+// Step 1 on plain arrays: critical points and 4 arcs per saddle, cancelled in place.
+struct Combinatorial {
+  std::vector<BaseCriticalPoint> cps;
+  std::vector<char> alive;
+  std::vector<BaseArc> arcs;  // 4 per saddle slot, in the order of the level's saddles
+  std::vector<int32_t> saddleOfSlot;
+  std::vector<char> arcAlive;
+};
+
+// Cancels extrema of valence < minValence. Returns the number of cancellations.
+int cleanupValence(Combinatorial& c, int minValence) {
+  int done = 0;
+  const std::size_t n = c.cps.size();
+  auto valence = [&](std::vector<int32_t>& val) {
+    val.assign(n, 0);
+    for (std::size_t a = 0; a < c.arcs.size(); ++a)
+      if (c.arcAlive[a]) ++val[c.arcs[a].extremum];
+  };
+  std::vector<int32_t> val;
+  for (;;) {
+    valence(val);
+    int liveMin = 0, liveMax = 0;
+    for (std::size_t p = 0; p < n; ++p)
+      if (c.alive[p]) {
+        if (c.cps[p].type == CriticalType::Minimum) ++liveMin;
+        if (c.cps[p].type == CriticalType::Maximum) ++liveMax;
+      }
+    // The best legal cancellation of any low-valence extremum: least persistence first.
+    double best = std::numeric_limits<double>::infinity();
+    std::size_t bestSlot = 0;
+    int bestKind = 0;
+    for (std::size_t slot = 0; slot < c.saddleOfSlot.size(); ++slot) {
+      if (!c.arcAlive[4 * slot]) continue;
+      const int32_t s = c.saddleOfSlot[slot];
+      for (int kind = 0; kind < 2; ++kind) {
+        const int32_t x0 = c.arcs[4 * slot + 2 * kind].extremum, x1 = c.arcs[4 * slot + 2 * kind + 1].extremum;
+        if (x0 == x1) continue;  // a strangulation in this direction
+        if ((kind == 0 ? liveMin : liveMax) < 2) continue;
+        for (int32_t x : {x0, x1}) {
+          if (val[x] >= minValence) continue;
+          const double p = std::abs(c.cps[s].value - c.cps[x].value);
+          if (p < best) {
+            best = p;
+            bestSlot = slot;
+            bestKind = kind;
+          }
+        }
+      }
+    }
+    if (!std::isfinite(best)) return done;
+    // Cancel (s, x) with survivor y: arcs of x get reverse(s -> x) + (s -> y).
+    const std::size_t base = 4 * bestSlot + 2 * bestKind;
+    const int32_t s = c.saddleOfSlot[bestSlot];
+    const int32_t x0 = c.arcs[base].extremum, x1 = c.arcs[base + 1].extremum;
+    const double p0 = val[x0] < minValence ? std::abs(c.cps[s].value - c.cps[x0].value) : std::numeric_limits<double>::infinity();
+    const double p1 = val[x1] < minValence ? std::abs(c.cps[s].value - c.cps[x1].value) : std::numeric_limits<double>::infinity();
+    const std::size_t toX = p0 <= p1 ? base : base + 1, toY = toX == base ? base + 1 : base;
+    const int32_t x = c.arcs[toX].extremum, y = c.arcs[toY].extremum;
+    const std::vector<int32_t> sx = c.arcs[toX].nodes, sy = c.arcs[toY].nodes;
+    for (int k = 0; k < 4; ++k) c.arcAlive[4 * bestSlot + k] = 0;
+    for (std::size_t a = 0; a < c.arcs.size(); ++a) {
+      if (!c.arcAlive[a] || c.arcs[a].extremum != x) continue;
+      std::vector<int32_t>& path = c.arcs[a].nodes;
+      for (auto it = sx.rbegin() + 1; it != sx.rend(); ++it) pushReduced(path, *it);
+      for (std::size_t i = 1; i < sy.size(); ++i) pushReduced(path, sy[i]);
+      c.arcs[a].extremum = y;
+    }
+    c.alive[s] = c.alive[x] = 0;
+    ++done;
+  }
+}
+
+class Optimizer {
+ public:
+  Optimizer(OptimizedComplex& out) : o_(out) {
+    rebuild();
+    arcEdge_.assign(o_.triangles.size(), 0);
+    std::fill(nodeUse_.begin(), nodeUse_.end(), 0);
+    for (const BaseArc& a : o_.arcs) mark(a.nodes, +1);
+  }
+
+  // Node stars and per-node scratch, after the work mesh changed.
+  void rebuild() {
+    const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
+    starStart_.assign(nodes + 1, 0);
+    for (int32_t v : o_.triangles) ++starStart_[v + 1];
+    for (std::size_t i = 0; i < nodes; ++i) starStart_[i + 1] += starStart_[i];
+    star_.resize(o_.triangles.size());
+    std::vector<int32_t> fill(starStart_.begin(), starStart_.end() - 1);
+    for (std::size_t t = 0; t < tris; ++t)
+      for (int i = 0; i < 3; ++i) star_[fill[o_.triangles[3 * t + i]]++] = static_cast<int32_t>(t);
+    nodeUse_.assign(nodes, 0);
+    for (const BaseArc& a : o_.arcs)
+      for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) ++nodeUse_[a.nodes[i]];
+    critical_.assign(nodes, kNone);
+    for (std::size_t p = 0; p < o_.criticalPoints.size(); ++p) critical_[o_.criticalPoints[p].node] = static_cast<int32_t>(p);
+    scratch_.assign(tris, -1);
+    stamp_.assign(tris, 0);
+    nodeStamp_.assign(nodes, 0);
+    dist_.assign(nodes, 0);
+    prev_.assign(nodes, kNone);
+    allowed_.assign(nodes, 0);
+    epoch_ = 0;
+  }
+
+  // Splits, in every sub-triangle around `node`, the edge opposite the node at its midpoint
+  // (with the triangle across it, so the work mesh stays conforming): the node gets twice
+  // the edges, each new midpoint is joined to the node and to the triangle beyond, so arcs
+  // that crowd into one wedge find room side by side. Edges on an arc are not split; labels
+  // and arc marks are inherited; arcs keep their paths.
+  void refineAround(int32_t node) {
+    std::vector<int32_t> around(star_.begin() + starStart_[node], star_.begin() + starStart_[node + 1]);
+    for (int32_t t : around)
+      for (int i = 0; i < 3; ++i)
+        if (o_.triangles[3 * t + (i + 2) % 3] == node && arcEdge_[3 * t + i] == 0) {
+          splitEdge(t, i);
+          break;
+        }
+    rebuild();
+  }
+
+  // Splits every edge that is on no arc but joins two nodes on arcs (or critical points): in
+  // a strip one triangle wide between two arcs every node lies on one of them, so no path
+  // could run between them; the midpoints of these "bridges" are inside the strip and are
+  // joined to each other, so after the split every strip has a free path through it.
+  // Returns the number of edges split.
+  int splitBridges() {
+    int total = 0;
+    for (int sweep = 0; sweep < 6; ++sweep) {
+      const std::size_t tris = o_.triangles.size() / 3;
+      std::vector<char> touched(tris, 0);
+      int splits = 0;
+      auto onArc = [&](int32_t n) { return nodeUse_[n] > 0 || critical_[n] != kNone; };
+      for (std::size_t t = 0; t < tris; ++t)
+        for (int i = 0; i < 3 && !touched[t]; ++i) {
+          const int32_t n = o_.adjacency[3 * t + i];
+          if (n < 0 || static_cast<std::size_t>(n) >= tris || touched[n] || arcEdge_[3 * t + i] > 0) continue;
+          if (!onArc(o_.triangles[3 * t + i]) || !onArc(o_.triangles[3 * t + (i + 1) % 3])) continue;
+          splitEdge(static_cast<int32_t>(t), i);
+          touched[t] = touched[n] = 1;
+          ++splits;
+        }
+      if (splits == 0) break;
+      total += splits;
+      rebuild();
+    }
+    return total;
+  }
+
+  // Splits edge i (v[i] -> v[i+1]) of triangle t and the same edge of its neighbour.
+  void splitEdge(int32_t t, int i) {
+    const int32_t n = o_.adjacency[3 * t + i];
+    if (n < 0) return;
+    int j = 0;
+    while (j < 3 && o_.adjacency[3 * n + j] != t) ++j;
+    if (j == 3) return;
+    const int32_t p = o_.triangles[3 * t + i], q = o_.triangles[3 * t + (i + 1) % 3], r = o_.triangles[3 * t + (i + 2) % 3];
+    const int32_t s = o_.triangles[3 * n + (j + 2) % 3];
+    if (o_.triangles[3 * n + j] != q || o_.triangles[3 * n + (j + 1) % 3] != p) return;
+    const auto m = static_cast<int32_t>(o_.positions.size() / 3);
+    for (int k = 0; k < 3; ++k) o_.positions.push_back(0.5 * (o_.positions[3 * p + k] + o_.positions[3 * q + k]));
+    const int32_t tq = o_.adjacency[3 * t + (i + 1) % 3], tr = o_.adjacency[3 * t + (i + 2) % 3];
+    const int32_t np = o_.adjacency[3 * n + (j + 1) % 3], ns = o_.adjacency[3 * n + (j + 2) % 3];
+    const int32_t mq = arcEdge_[3 * t + (i + 1) % 3], mr = arcEdge_[3 * t + (i + 2) % 3];
+    const int32_t mp = arcEdge_[3 * n + (j + 1) % 3], ms = arcEdge_[3 * n + (j + 2) % 3];
+    const auto t2 = static_cast<int32_t>(o_.triangles.size() / 3), n2 = t2 + 1;
+    o_.triangles.resize(o_.triangles.size() + 6);
+    o_.adjacency.resize(o_.adjacency.size() + 6);
+    arcEdge_.resize(arcEdge_.size() + 6);
+    o_.cellOfTriangle.push_back(o_.cellOfTriangle[t]);
+    o_.cellOfTriangle.push_back(o_.cellOfTriangle[n]);
+    auto set = [&](int32_t x, int32_t a, int32_t b, int32_t c, int32_t ab, int32_t bc, int32_t ca, int32_t mab, int32_t mbc, int32_t mca) {
+      const int32_t v[3] = {a, b, c}, adj[3] = {ab, bc, ca}, mk[3] = {mab, mbc, mca};
+      for (int k = 0; k < 3; ++k) {
+        o_.triangles[3 * x + k] = v[k];
+        o_.adjacency[3 * x + k] = adj[k];
+        arcEdge_[3 * x + k] = mk[k];
+      }
+    };
+    set(t, p, m, r, n2, t2, tr, 0, 0, mr);
+    set(t2, m, q, r, n, tq, t, 0, mq, 0);
+    set(n, q, m, s, t2, n2, ns, 0, 0, ms);
+    set(n2, m, p, s, t, np, n, 0, mp, 0);
+    auto redirect = [&](int32_t x, int32_t from, int32_t to) {
+      if (x < 0) return;
+      for (int k = 0; k < 3; ++k)
+        if (o_.adjacency[3 * x + k] == from) o_.adjacency[3 * x + k] = to;
+    };
+    redirect(tq, t, t2);
+    redirect(np, n, n2);
+    cellSize_[o_.cellOfTriangle[t]] += 1;
+    cellSize_[o_.cellOfTriangle[n]] += 1;
+  }
+
+  double length(const std::vector<int32_t>& p) const {
+    double l = 0;
+    for (std::size_t i = 1; i < p.size(); ++i) l += dist(p[i - 1], p[i]);
+    return l;
+  }
+
+  // Cells = components between arcs; each checked for being a quad disk.
+  Status labelCells() {
+    const std::size_t tris = o_.triangles.size() / 3;
+    o_.cellOfTriangle.assign(tris, kNone);
+    cellSize_.clear();
+    std::vector<int32_t> queue;
+    for (std::size_t t0 = 0; t0 < tris; ++t0) {
+      if (o_.cellOfTriangle[t0] != kNone) continue;
+      const auto id = static_cast<int32_t>(cellSize_.size());
+      queue.assign(1, static_cast<int32_t>(t0));
+      o_.cellOfTriangle[t0] = id;
+      for (std::size_t q = 0; q < queue.size(); ++q) {
+        const int32_t t = queue[q];
+        for (int i = 0; i < 3; ++i) {
+          const int32_t nb = o_.adjacency[3 * t + i];
+          if (nb < 0 || arcEdge_[3 * t + i] > 0 || o_.cellOfTriangle[nb] != kNone) continue;
+          o_.cellOfTriangle[nb] = id;
+          queue.push_back(nb);
+        }
+      }
+      cellSize_.push_back(static_cast<int32_t>(queue.size()));
+    }
+    if (cellSize_.size() != 2 * static_cast<std::size_t>(o_.saddles))
+      return Error{ErrorCode::Internal, "check failed: the arcs cut the surface into " + str(static_cast<long>(cellSize_.size())) +
+                                            " cells for " + str(o_.saddles) + " saddles"};
+    isQuad_.assign(cellSize_.size(), 0);
+    std::vector<std::vector<int32_t>> members(cellSize_.size());
+    for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
+    for (std::size_t c = 0; c < members.size(); ++c) isQuad_[c] = quadDisk(disk(members[c]));
+    return Status::success();
+  }
+
+  // One rerouting of arc a. Returns whether it moved.
+  bool reroute(std::size_t ai) {
+    BaseArc& a = o_.arcs[ai];
+    if (a.nodes.size() < 2) return false;
+    const int32_t S = a.nodes.front(), X = a.nodes.back();
+    const int32_t lt = leftTriangle(a.nodes[0], a.nodes[1]), rt = leftTriangle(a.nodes[1], a.nodes[0]);
+    if (lt < 0 || rt < 0) return false;
+    const int32_t L = o_.cellOfTriangle[lt], R = o_.cellOfTriangle[rt];
+    if (L == R) return false;  // a slit: nothing to move into
+    mark(a.nodes, -1);
+    std::vector<int32_t> path = shortestPath(S, X, L, R);
+    if (path.empty() || path == a.nodes) {
+      mark(a.nodes, +1);
+      return false;
+    }
+    mark(path, +1);
+    // Relabel L u R as the two sides of the new path.
+    ++epoch_;
+    std::vector<int32_t> left = component(leftTriangle(path[0], path[1]), L, R);
+    std::vector<int32_t> right = component(leftTriangle(path[1], path[0]), L, R);
+    bool ok = !left.empty() && !right.empty() && left.size() + right.size() == static_cast<std::size_t>(cellSize_[L] + cellSize_[R]);
+    int quadBefore = isQuad_[L] + isQuad_[R], quadAfter = 0;
+    char leftQuad = 0, rightQuad = 0;
+    if (ok) {
+      const detail::CellDisk dl = disk(left), dr = disk(right);
+      ok = dl.disk && dr.disk;
+      leftQuad = quadDisk(dl);
+      rightQuad = quadDisk(dr);
+      quadAfter = leftQuad + rightQuad;
+    }
+    if (!ok || quadAfter < quadBefore) {
+      mark(path, -1);
+      mark(a.nodes, +1);
+      ++o_.stats.rejectedMoves;
+      return false;
+    }
+    for (int32_t t : left) o_.cellOfTriangle[t] = L;
+    for (int32_t t : right) o_.cellOfTriangle[t] = R;
+    cellSize_[L] = static_cast<int32_t>(left.size());
+    cellSize_[R] = static_cast<int32_t>(right.size());
+    isQuad_[L] = leftQuad;
+    isQuad_[R] = rightQuad;
+    a.nodes = std::move(path);
+    ++o_.stats.movedArcs;
+    return true;
+  }
+
+  bool isShared(int32_t n) const { return nodeUse_[n] > 1 || (nodeUse_[n] == 1 && critical_[n] != kNone); }
+
+  // An interior node of an arc that another arc or a critical point also uses, or -1.
+  int32_t sharedNode(const BaseArc& a) const {
+    for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i)
+      if (nodeUse_[a.nodes[i]] != 1 || critical_[a.nodes[i]] != kNone) return a.nodes[i];
+    return kNone;
+  }
+
+  // Final cells: corners in order, side arcs, checked against the arcs' paths.
+  Status assembleCells() {
+    const std::size_t tris = o_.triangles.size() / 3;
+    std::vector<std::vector<int32_t>> members(cellSize_.size());
+    for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
+    o_.cells.clear();
+    for (std::size_t c = 0; c < members.size(); ++c) {
+      const detail::CellDisk d = disk(members[c]);
+      if (!quadDisk(d))
+        return Error{ErrorCode::Unsupported, "cell " + str(static_cast<long>(c)) + " of the base complex is not a quadrilateral disk (" +
+                                                 str(static_cast<long>(d.cornerAt.size())) +
+                                                 " corners): the mesh is too coarse for this many cells there; choose a lower field or a larger persistence"};
+      const std::size_t m = d.loop.size();
+      std::size_t c0 = 0;
+      while (o_.criticalPoints[critical_[d.localNode[d.loop[d.cornerAt[c0]]]]].type != CriticalType::Minimum) ++c0;
+      std::size_t at[4];
+      for (int k = 0; k < 4; ++k) at[k] = static_cast<std::size_t>(d.cornerAt[(c0 + k) % 4]);
+      auto nodeAt = [&](std::size_t pos) { return d.localNode[d.loop[pos % m]]; };
+      auto cpAt = [&](int k) { return critical_[nodeAt(at[k])]; };
+      BaseCell cell{cpAt(0), cpAt(2), cpAt(1), cpAt(3), {kNone, kNone, kNone, kNone}, static_cast<int32_t>(members[c].size())};
+      // Side k runs from corner k to corner k + 1; sides 0 and 2 end at their saddle.
+      for (int k = 0; k < 4; ++k) {
+        const bool endsAtSaddle = k % 2 == 0;
+        const int32_t saddle = endsAtSaddle ? cpAt(k + 1) : cpAt(k);
+        const std::size_t from = at[k], to = at[(k + 1) % 4] < at[k] ? at[(k + 1) % 4] + m : at[(k + 1) % 4];
+        std::vector<int32_t> side;
+        for (std::size_t pos = from; pos <= to; ++pos) side.push_back(nodeAt(pos));
+        if (endsAtSaddle) std::reverse(side.begin(), side.end());
+        const std::size_t slot = 4 * static_cast<std::size_t>(saddle - o_.minima);
+        const ArcKind kind = k == 0 || k == 3 ? ArcKind::Descending : ArcKind::Ascending;
+        for (std::size_t j = 0; j < 4; ++j) {
+          const BaseArc& arc = o_.arcs[slot + j];
+          if (arc.kind == kind && arc.nodes == side) cell.sideArc[k] = static_cast<int32_t>(slot + j);
+        }
+        if (cell.sideArc[k] == kNone)
+          return Error{ErrorCode::Internal, "check failed: side " + str(k) + " of cell " + str(static_cast<long>(c)) +
+                                                " follows no arc of its saddle"};
+      }
+      o_.cells.push_back(cell);
+    }
+    return Status::success();
+  }
+
+ const std::vector<int32_t>& arcEdges() const { return arcEdge_; }
+ private:
+  double dist(int32_t u, int32_t v) const {
+    const double* p = &o_.positions[3 * static_cast<std::size_t>(u)];
+    const double* q = &o_.positions[3 * static_cast<std::size_t>(v)];
+    return std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2]));
+  }
+
+  int32_t leftTriangle(int32_t u, int32_t v) const {
+    for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
+      const int32_t t = star_[k];
+      for (int i = 0; i < 3; ++i)
+        if (o_.triangles[3 * t + i] == u && o_.triangles[3 * t + (i + 1) % 3] == v) return t;
+    }
+    return kNone;
+  }
+
+  void mark(const std::vector<int32_t>& p, int delta) {
+    for (std::size_t i = 1; i + 1 < p.size(); ++i) nodeUse_[p[i]] += delta;
+    for (std::size_t i = 1; i < p.size(); ++i) {
+      const int32_t u = p[i - 1], v = p[i];
+      for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
+        const int32_t t = star_[k];
+        for (int j = 0; j < 3; ++j) {
+          const int32_t a = o_.triangles[3 * t + j], b = o_.triangles[3 * t + (j + 1) % 3];
+          if ((a == u && b == v) || (a == v && b == u)) arcEdge_[3 * t + j] += delta;
+        }
+      }
+    }
+  }
+
+  detail::CellDisk disk(const std::vector<int32_t>& tris) {
+    return detail::buildCellDisk(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), scratch_,
+                                 [&](int32_t n) { return critical_[n] != kNone; });
+  }
+
+  char quadDisk(const detail::CellDisk& d) const {
+    if (!d.disk || d.cornerAt.size() != 4) return 0;
+    int mins = 0, maxs = 0, alternate = 1;
+    for (int k = 0; k < 4; ++k) {
+      const CriticalType t = o_.criticalPoints[critical_[d.localNode[d.loop[d.cornerAt[k]]]]].type;
+      const CriticalType u = o_.criticalPoints[critical_[d.localNode[d.loop[d.cornerAt[(k + 1) % 4]]]]].type;
+      mins += t == CriticalType::Minimum;
+      maxs += t == CriticalType::Maximum;
+      if ((t == CriticalType::Saddle) == (u == CriticalType::Saddle)) alternate = 0;
+    }
+    return mins == 1 && maxs == 1 && alternate ? 1 : 0;
+  }
+
+  // Triangles labelled L or R reachable from `seed` without crossing an arc, not yet stamped.
+  std::vector<int32_t> component(int32_t seed, int32_t L, int32_t R) {
+    std::vector<int32_t> out;
+    if (seed < 0) return out;
+    const int32_t ls = o_.cellOfTriangle[seed];
+    if ((ls != L && ls != R) || stamp_[seed] == epoch_) return out;
+    stamp_[seed] = epoch_;
+    out.push_back(seed);
+    for (std::size_t q = 0; q < out.size(); ++q) {
+      const int32_t t = out[q];
+      for (int i = 0; i < 3; ++i) {
+        const int32_t nb = o_.adjacency[3 * t + i];
+        if (nb < 0 || arcEdge_[3 * t + i] > 0 || stamp_[nb] == epoch_) continue;
+        const int32_t l = o_.cellOfTriangle[nb];
+        if (l != L && l != R) continue;
+        stamp_[nb] = epoch_;
+        out.push_back(nb);
+      }
+    }
+    return out;
+  }
+
+  // Whether node n may carry the new path of an arc between cells L and R.
+  bool allowedNode(int32_t n, int32_t L, int32_t R) {
+    if (nodeStamp_[n] == epoch_ && allowed_[n] != 0) return allowed_[n] > 0;
+    char ok = nodeUse_[n] == 0 && critical_[n] == kNone;
+    for (int32_t k = starStart_[n]; ok && k < starStart_[n + 1]; ++k) {
+      const int32_t l = o_.cellOfTriangle[star_[k]];
+      if (l != L && l != R) ok = 0;
+    }
+    if (nodeStamp_[n] != epoch_) {
+      nodeStamp_[n] = epoch_;
+      dist_[n] = std::numeric_limits<double>::infinity();
+      prev_[n] = kNone;
+    }
+    allowed_[n] = ok ? 1 : -1;
+    return ok;
+  }
+
+  bool edgeInside(int32_t u, int32_t v, int32_t L, int32_t R) const {
+    for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
+      const int32_t t = star_[k];
+      bool hasV = false;
+      for (int j = 0; j < 3; ++j) hasV = hasV || o_.triangles[3 * t + j] == v;
+      const int32_t l = o_.cellOfTriangle[t];
+      if (hasV && l != L && l != R) return false;
+    }
+    return true;
+  }
+
+  void touch(int32_t n) {
+    if (nodeStamp_[n] != epoch_) {
+      nodeStamp_[n] = epoch_;
+      dist_[n] = std::numeric_limits<double>::infinity();
+      prev_[n] = kNone;
+      allowed_[n] = 0;
+    }
+  }
+
+  std::vector<int32_t> shortestPath(int32_t S, int32_t X, int32_t L, int32_t R) {
+    ++epoch_;
+    using Item = std::pair<double, int32_t>;
+    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
+    touch(S);
+    dist_[S] = 0;
+    heap.push({0.0, S});
+    while (!heap.empty()) {
+      const auto [d, u] = heap.top();
+      heap.pop();
+      if (d > dist_[u]) continue;
+      if (u == X) break;
+      for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
+        const int32_t t = star_[k];
+        for (int j = 0; j < 3; ++j) {
+          const int32_t v = o_.triangles[3 * t + j];
+          if (v == u || v == S) continue;
+          touch(v);
+          if (v != X && !allowedNode(v, L, R)) continue;
+          if ((u == S || u == X) && v == X && !edgeInside(u, v, L, R)) continue;
+          const double nd = d + dist(u, v);
+          if (nd < dist_[v]) {
+            dist_[v] = nd;
+            prev_[v] = u;
+            heap.push({nd, v});
+          }
+        }
+      }
+    }
+    std::vector<int32_t> path;
+    if (nodeStamp_[X] != epoch_ || !std::isfinite(dist_[X])) return path;
+    for (int32_t v = X; v != kNone; v = prev_[v]) path.push_back(v);
+    std::reverse(path.begin(), path.end());
+    return path.front() == S ? path : std::vector<int32_t>{};
+  }
+
+  OptimizedComplex& o_;
+  std::vector<int32_t> starStart_, star_, arcEdge_, nodeUse_, critical_, scratch_, cellSize_, prev_;
+  std::vector<char> isQuad_, allowed_;
+  std::vector<uint32_t> stamp_, nodeStamp_;
+  std::vector<double> dist_;
+  uint32_t epoch_ = 0;
+};
+
+}  // namespace
+
+Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const SimplifiedComplex& level, const OptimizeOptions& options) {
+  const Subdivision& sd = raw.subdivision;
+  if (level.cellOfTriangle.size() != sd.triangles.size() / 3 || level.arcs.size() != 4 * static_cast<std::size_t>(level.saddles))
+    return Error{ErrorCode::InvalidArgument, "the simplified complex does not belong to this Morse-Smale complex"};
+  if (options.minExtremumValence < 1 || options.minExtremumValence > 3)
+    return Error{ErrorCode::InvalidArgument, "the minimum extremum valence must be 1, 2 or 3, not " + str(options.minExtremumValence)};
+  if (options.maxPasses < 1 || options.maxPasses > 1000)
+    return Error{ErrorCode::InvalidArgument, "optimize passes must lie in [1, 1000], not " + str(options.maxPasses)};
+
+  // Step 1: critical points and arcs of the level, then valence cleanup.
+  Combinatorial c;
+  std::vector<int32_t> mine(raw.criticalPoints.size(), kNone);
+  for (int32_t r : level.criticalPoints) {
+    mine[r] = static_cast<int32_t>(c.cps.size());
+    const CriticalPoint& p = raw.criticalPoints[r];
+    c.cps.push_back({p.type, p.node, r, p.value, 0});
+  }
+  c.alive.assign(c.cps.size(), 1);
+  for (std::size_t a = 0; a < level.arcs.size(); ++a) {
+    const SimplifiedArc& sa = level.arcs[a];
+    if (a % 4 == 0) c.saddleOfSlot.push_back(mine[sa.saddle]);
+    c.arcs.push_back({sa.kind, mine[sa.saddle], mine[sa.extremum], arcNodes(raw, level, a), 0});
+  }
+  c.arcAlive.assign(c.arcs.size(), 1);
+  const int cleanup = cleanupValence(c, options.minExtremumValence);
+
+  OptimizedComplex out;
+  out.stats.cleanupCancellations = cleanup;
+  std::vector<int32_t> renumber(c.cps.size(), kNone);
+  for (int pass = 0; pass < 3; ++pass)  // minima, saddles, maxima keep their order
+    for (std::size_t p = 0; p < c.cps.size(); ++p)
+      if (c.alive[p] && static_cast<int>(c.cps[p].type) == pass) {
+        renumber[p] = static_cast<int32_t>(out.criticalPoints.size());
+        out.criticalPoints.push_back(c.cps[p]);
+      }
+  for (const BaseCriticalPoint& p : out.criticalPoints) {
+    out.minima += p.type == CriticalType::Minimum;
+    out.saddles += p.type == CriticalType::Saddle;
+    out.maxima += p.type == CriticalType::Maximum;
+  }
+  if (out.saddles == 0)
+    return Error{ErrorCode::Unsupported, "the complex has no saddle left once extrema reached by fewer than 3 arcs are removed (" +
+                                             str(level.minima) + " minima, " + str(level.saddles) + " saddles, " + str(level.maxima) +
+                                             " maxima before): it has no quadrilateral cells; choose a higher eigenfield or a smaller persistence"};
+  // Arcs in the order of the surviving saddles (4 each).
+  for (int32_t s = out.minima; s < out.minima + out.saddles; ++s) {
+    std::size_t slot = 0;
+    while (renumber[c.saddleOfSlot[slot]] != s) ++slot;
+    for (int k = 0; k < 4; ++k) {
+      BaseArc a = c.arcs[4 * slot + k];
+      a.saddle = s;
+      a.extremum = renumber[a.extremum];
+      out.arcs.push_back(std::move(a));
+    }
+  }
+  for (BaseArc& a : out.arcs) {
+    if (a.extremum == kNone) return Error{ErrorCode::Internal, "check failed: an arc ends at a cancelled extremum"};
+    ++out.criticalPoints[a.extremum].valence;
+  }
+  for (int32_t s = out.minima; s < out.minima + out.saddles; ++s) out.criticalPoints[s].valence = 4;
+  for (const BaseCriticalPoint& p : out.criticalPoints)
+    if (p.type != CriticalType::Saddle && p.valence < options.minExtremumValence)
+      return Error{ErrorCode::Unsupported, std::string("the ") + criticalTypeName(p.type) + " at subdivision node " + str(p.node) +
+                                               " is reached by " + str(p.valence) +
+                                               " arcs and cannot be cancelled (both arcs come from one saddle); it would be a vertex of valence " +
+                                               str(p.valence)};
+
+  // The work mesh: the subdivision with adjacency in local edge order.
+  out.positions = sd.positions;
+  out.triangles = sd.triangles;
+  const std::size_t tris = sd.triangles.size() / 3;
+  out.adjacency.resize(3 * tris);
+  for (std::size_t t = 0; t < tris; ++t) {
+    const auto sub = static_cast<int32_t>(t);
+    const bool firstHalf = t % 2 == 0;  // (a, mid, centre) or (mid, b, centre)
+    out.adjacency[3 * t + 0] = sd.neighbour(sub, 0);
+    out.adjacency[3 * t + 1] = sd.neighbour(sub, firstHalf ? 1 : 2);
+    out.adjacency[3 * t + 2] = sd.neighbour(sub, firstHalf ? 2 : 1);
+  }
+
+  Optimizer opt(out);
+  if (auto st = opt.labelCells(); !st) return st.error();
+  out.stats.splitEdges += opt.splitBridges();
+  for (BaseArc& a : out.arcs) out.stats.lengthBefore += opt.length(a.nodes);
+  double total = out.stats.lengthBefore;
+  const int passes = options.straighten ? options.maxPasses : 1;
+  for (int round = 0; round <= kRefineRounds; ++round) {
+    for (int pass = 0; pass < passes; ++pass) {
+      ++out.stats.passes;
+      for (std::size_t a = 0; a < out.arcs.size(); ++a)
+        if (options.straighten || opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a);
+      double now = 0;
+      bool shared = false;
+      for (BaseArc& a : out.arcs) {
+        now += opt.length(a.nodes);
+        shared = shared || opt.sharedNode(a) != kNone;
+      }
+      const bool converged = total - now <= 1e-4 * total;
+      total = now;
+      if (!shared && converged) break;
+    }
+    // Arcs still sharing nodes: no room between them at this resolution. Split the bridges
+    // of the strips between arcs and refine around the crowded extrema, then try again.
+    std::vector<int32_t> refine;
+    for (const BaseArc& a : out.arcs)
+      if (opt.sharedNode(a) != kNone) refine.push_back(a.nodes.back());
+    if (refine.empty() || round == kRefineRounds) break;
+    std::sort(refine.begin(), refine.end());
+    refine.erase(std::unique(refine.begin(), refine.end()), refine.end());
+    for (int32_t n : refine) opt.refineAround(n);
+    out.stats.splitEdges += opt.splitBridges();
+    out.stats.refinedNodes += static_cast<int>(refine.size());
+  }
+  for (std::size_t a = 0; a < out.arcs.size(); ++a) {
+    BaseArc& arc = out.arcs[a];
+    arc.length = opt.length(arc.nodes);
+    out.stats.lengthAfter += arc.length;
+    if (const int32_t n = opt.sharedNode(arc); n != kNone) {
+      return Error{ErrorCode::Unsupported, "arc " + str(static_cast<long>(a)) + " cannot be separated from another arc at subdivision node " +
+                                               str(n) + ": the mesh is too coarse there for this many cells; choose a lower field or a larger persistence"};
+    }
+  }
+  if (auto st = opt.assembleCells(); !st) return st.error();
+  out.arcEdge = opt.arcEdges();
+  return out;
+}
+
+}  // namespace eigenquad
