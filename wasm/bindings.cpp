@@ -10,12 +10,17 @@
 //                              computed and a parameter change recomputes only what it makes
 //                              stale. Only what JS asks for (one eigenfield, the eigenvalues)
 //                              is copied out. complex() and level() add the Morse-Smale
-//                              complex of one eigenfield and the levels of its hierarchy.
+//                              complex of one eigenfield and the levels of its hierarchy;
+//                              quadMesh() the d x d quad mesh of a level (optimize ->
+//                              parameterize -> resample, then relax / subdivide / quality).
 #include <emscripten/bind.h>
 #include <emscripten/val.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <algorithm>
+#include <utility>
 #include <exception>
 #include <memory>
 #include <new>
@@ -28,7 +33,11 @@
 #include "eigenquad/morse_smale.hpp"
 #include "eigenquad/operators.hpp"
 #include "eigenquad/pipeline.hpp"
+#include "eigenquad/quad_ops.hpp"
+#include "eigenquad/quad_quality.hpp"
 #include "eigenquad/simplify.hpp"
+
+#include <nlohmann/json.hpp>
 
 using emscripten::val;
 namespace eq = eigenquad;
@@ -200,13 +209,21 @@ class Session {
   // The reply is the same as loadMesh's. A failed load keeps the previous mesh and results.
   val load(const std::string& bytes, const std::string& fileName) {
     return guarded("reading " + fileName, [&] {
+      const auto t0 = std::chrono::steady_clock::now();
       auto read = readBytes(bytes, fileName);
       if (!read) return errorValue(read.error());
+      const double readSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const eq::ReadInfo info = read->info;
+      const std::size_t logBefore = pipeline_.log().size();
       if (auto st = pipeline_.setMesh(std::move(read.value().mesh)); !st) return errorValue(st.error());
       current_.reset();
       complex_.reset();
       hierarchy_.reset();
+      field_ = -1;
+      meshName_ = fileName;
+      timings_.clear();
+      timings_.emplace_back("read", readSeconds);
+      recordTimings(logBefore);
       return meshValue(*pipeline_.mesh(), *pipeline_.report(), info);
     });
   }
@@ -227,6 +244,7 @@ class Session {
       if (!op) return errorValue(op.error());
       bool solved = false;
       for (std::size_t i = logBefore; i < pipeline_.log().size(); ++i) solved |= pipeline_.log()[i].stage == "eigenbasis";
+      recordTimings(logBefore);
       current_ = basis.value();
       return basisValue(*current_, *op.value(), *p, !solved);
     });
@@ -280,9 +298,11 @@ class Session {
       if (!h) return errorValue(eq::ErrorCode::Internal, "the pipeline returned a complex without its hierarchy");
       bool computed = false;
       for (std::size_t i = logBefore; i < pipeline_.log().size(); ++i) computed |= pipeline_.log()[i].stage == "complex";
+      recordTimings(logBefore);
       current_ = basis.value();
       complex_ = c.value();
       hierarchy_ = h;
+      field_ = j;
       return complexValue(*complex_, *h, *current_, j, !computed);
     });
   }
@@ -296,9 +316,113 @@ class Session {
         return errorValue(eq::ErrorCode::InvalidArgument, "no Morse-Smale complex is current: call complex() before level()");
       auto choice = levelChoiceFrom(spec, *hierarchy_);
       if (!choice) return errorValue(choice.error());
+      const std::size_t logBefore = pipeline_.log().size();
       auto l = pipeline_.level(choice->steps);
       if (!l) return errorValue(l.error());
+      recordTimings(logBefore);
       return levelValue(*complex_, *l, *choice);
+    });
+  }
+
+  // The quad mesh of level spec.level of the current complex: Pipeline::quadMesh (optimize,
+  // parameterize and resample, cached: a new d re-runs only "resample"), then spec.relax
+  // iterations of tangential relaxation onto the input mesh and spec.subdivide Catmull-Clark
+  // levels (neither cached: milliseconds), and the quality report of the result against the
+  // input. spec: {level (steps, integer in 0..hierarchy length; absent: the auto level),
+  // d (integer 1..256), relax (0..100000, default 0), subdivide (0..6, default 0),
+  // fixExtraordinary (boolean, default false)}.
+  val quadMesh(const val& spec) {
+    return guarded("computing the quad mesh", [&] {
+      if (!complex_ || !hierarchy_ || pipeline_.hierarchy() != hierarchy_)
+        return errorValue(eq::ErrorCode::InvalidArgument, "no Morse-Smale complex is current: call complex() before quadMesh()");
+      auto s = quadSpecFrom(spec, *hierarchy_);
+      if (!s) return errorValue(s.error());
+      const std::size_t logBefore = pipeline_.log().size();
+      auto quads = pipeline_.quadMesh(s->steps, s->d);
+      recordTimings(logBefore);
+      if (!quads) return errorValue(quads.error());
+      auto optimized = pipeline_.optimized(s->steps);  // cached: quadMesh() just used it
+      if (!optimized) return errorValue(optimized.error());
+      const eq::QuadMesh& q = *quads.value();
+      const eq::Mesh& input = *pipeline_.mesh();
+      eq::Mesh result = q.mesh;
+      using Clock = std::chrono::steady_clock;
+      auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+      nlohmann::ordered_json t;
+      for (const auto& [stage, seconds] : timings_) t[stage] = seconds;
+      if (s->relax > 0) {
+        const auto tr = Clock::now();
+        eq::RelaxOptions ro;
+        ro.iterations = s->relax;
+        ro.fixExtraordinary = s->fixExtraordinary;
+        auto relaxed = eq::relaxQuadMesh(result, input, {}, ro);
+        if (!relaxed) return errorValue(relaxed.error());
+        result = std::move(relaxed.value());
+        t["relax"] = since(tr);
+      }
+      if (s->subdivide > 0) {
+        const auto ts = Clock::now();
+        auto sub = eq::catmullClark(result, s->subdivide);
+        if (!sub) return errorValue(sub.error());
+        result = std::move(sub.value());
+        t["subdivide"] = since(ts);
+      }
+      const auto tq = Clock::now();
+      auto quality = eq::measureQuadMesh(result, &input);
+      if (!quality) return errorValue(quality.error());
+      t["quality"] = since(tq);
+
+      const eq::OptimizedComplex& o = *optimized.value();
+      nlohmann::ordered_json j = nlohmann::ordered_json::parse(eq::qualityToJson(*quality));
+      j["mesh"] = meshName_;
+      j["field"] = field_;
+      j["level"] = s->steps;
+      j["d"] = s->d;
+      j["relax"] = s->relax;
+      j["subdivide"] = s->subdivide;
+      j["collapsed_doublets"] = q.collapsedDoublets;
+      j["threshold"] = s->steps > 0 ? hierarchy_->cancellations[s->steps - 1].effectivePersistence : 0.0;
+      j["cells"] = o.cells.size();
+      j["critical_points"] = {{"minima", o.minima}, {"saddles", o.saddles}, {"maxima", o.maxima}};
+      j["optimize"] = {{"cleanup_cancellations", o.stats.cleanupCancellations}, {"passes", o.stats.passes},
+                       {"moved_arcs", o.stats.movedArcs}, {"rejected_moves", o.stats.rejectedMoves},
+                       {"split_edges", o.stats.splitEdges}, {"refined_extrema", o.stats.refinedNodes},
+                       {"arc_length_before", o.stats.lengthBefore}, {"arc_length_after", o.stats.lengthAfter}};
+      j["timings"] = t;
+
+      // Per-vertex kinds and per-face cells of the result: Catmull-Clark keeps the old vertices'
+      // ids and puts the 4 children of face f at 4f..4f+3, so both carry over; vertices it adds
+      // are kind -1.
+      const std::size_t nv = result.vertexCount(), nf = result.faceCount();
+      std::vector<int8_t> kind(nv, -1);
+      for (std::size_t v = 0; v < q.vertexKind.size() && v < nv; ++v) kind[v] = static_cast<int8_t>(q.vertexKind[v]);
+      std::vector<int32_t> faceCell(nf);
+      for (std::size_t f = 0; f < nf; ++f) faceCell[f] = q.faceCell[f >> (2 * s->subdivide)];
+
+      val out = okValue();
+      out.set("positions", copyOut(result.positions));
+      out.set("quads", copyOut(result.indices));
+      out.set("vertexKind", copyOut(kind));
+      out.set("faceCell", copyOut(faceCell));
+      out.set("report", j.dump(2));
+
+      // The base complex's arcs (optimized), as polylines over its subdivision nodes.
+      const std::size_t a = o.arcs.size();
+      std::vector<int8_t> arcKind(a);
+      std::vector<int32_t> offsets(a + 1, 0);
+      std::vector<float> points;
+      for (std::size_t i = 0; i < a; ++i) {
+        arcKind[i] = static_cast<int8_t>(o.arcs[i].kind);
+        for (int32_t nd : o.arcs[i].nodes)
+          for (int k = 0; k < 3; ++k) points.push_back(static_cast<float>(o.positions[3 * static_cast<std::size_t>(nd) + k]));
+        offsets[i + 1] = static_cast<int32_t>(points.size() / 3);
+      }
+      val arcs = val::object();
+      arcs.set("kind", copyOut(arcKind));
+      arcs.set("offsets", copyOut(offsets));
+      arcs.set("points", copyOut(points));
+      out.set("arcs", arcs);
+      return out;
     });
   }
 
@@ -320,6 +444,84 @@ class Session {
   void clearLog() { pipeline_.clearLog(); }
 
  private:
+  // Seconds of the stages that made the current results (for the quad report's timings):
+  // entries logged by one call add up; a later computation of a stage replaces its time.
+  void recordTimings(std::size_t logBefore) {
+    std::vector<std::pair<std::string, double>> fresh;  // in the order first logged
+    const auto& log = pipeline_.log();
+    for (std::size_t i = logBefore; i < log.size(); ++i) {
+      auto it = std::find_if(fresh.begin(), fresh.end(), [&](const auto& e) { return e.first == log[i].stage; });
+      if (it != fresh.end()) it->second += log[i].seconds;
+      else fresh.emplace_back(log[i].stage, log[i].seconds);
+    }
+    for (const auto& entry : fresh) {
+      auto it = std::find_if(timings_.begin(), timings_.end(), [&](const auto& e) { return e.first == entry.first; });
+      if (it != timings_.end()) it->second = entry.second;
+      else timings_.push_back(entry);
+    }
+  }
+
+  struct QuadSpec {
+    std::size_t steps = 0;
+    int d = 0;
+    int relax = 0;
+    int subdivide = 0;
+    bool fixExtraordinary = false;
+  };
+
+  // An integer key of the quad spec in [lo, hi], or `fallback` when absent.
+  static eq::Result<int> quadInt(const val& spec, const char* key, double lo, double hi, const int* fallback) {
+    const val v = spec[key];
+    if (v.isUndefined()) {
+      if (fallback) return *fallback;
+      return eq::Error{eq::ErrorCode::InvalidArgument, std::string("quad mesh parameter '") + key + "' is required"};
+    }
+    if (!v.isNumber())
+      return eq::Error{eq::ErrorCode::InvalidArgument, std::string("quad mesh parameter '") + key + "' must be a number, got " + typeName(v)};
+    const double d = v.as<double>();
+    if (!std::isfinite(d) || d != std::floor(d) || d < lo || d > hi)
+      return eq::Error{eq::ErrorCode::InvalidArgument, std::string("quad mesh parameter '") + key + "' must be an integer in " +
+                                                           val(lo).call<std::string>("toString") + ".." + val(hi).call<std::string>("toString") +
+                                                           ", got " + val(d).call<std::string>("toString")};
+    return static_cast<int>(d);
+  }
+
+  static eq::Result<QuadSpec> quadSpecFrom(const val& spec, const eq::PersistenceHierarchy& h) {
+    if (spec.isUndefined() || spec.isNull() || spec.typeOf().as<std::string>() != "object" || spec.isArray())
+      return eq::Error{eq::ErrorCode::InvalidArgument, "quad mesh parameters must be an object such as {d: 12}, got " + typeName(spec)};
+    const val keys = val::global("Object").call<val>("keys", spec);
+    const int count = keys["length"].as<int>();
+    for (int i = 0; i < count; ++i) {
+      const std::string key = keys[i].as<std::string>();
+      if (key != "level" && key != "d" && key != "relax" && key != "subdivide" && key != "fixExtraordinary")
+        return eq::Error{eq::ErrorCode::InvalidArgument,
+                         "unknown quad mesh parameter '" + key + "' (known: level, d, relax, subdivide, fixExtraordinary)"};
+    }
+    QuadSpec q;
+    const std::size_t m = h.cancellations.size();
+    const int autoLevel = static_cast<int>(eq::autoSteps(h).steps);
+    auto level = quadInt(spec, "level", 0, static_cast<double>(m), &autoLevel);
+    if (!level) return level.error();
+    auto d = quadInt(spec, "d", 1, 256, nullptr);
+    if (!d) return d.error();
+    const int zero = 0;
+    auto relax = quadInt(spec, "relax", 0, 100000, &zero);
+    if (!relax) return relax.error();
+    auto subdivide = quadInt(spec, "subdivide", 0, 6, &zero);
+    if (!subdivide) return subdivide.error();
+    const val fix = spec["fixExtraordinary"];
+    if (!fix.isUndefined()) {
+      if (!fix.isTrue() && !fix.isFalse())
+        return eq::Error{eq::ErrorCode::InvalidArgument, "quad mesh parameter 'fixExtraordinary' must be a boolean, got " + typeName(fix)};
+      q.fixExtraordinary = fix.isTrue();
+    }
+    q.steps = static_cast<std::size_t>(*level);
+    q.d = *d;
+    q.relax = *relax;
+    q.subdivide = *subdivide;
+    return q;
+  }
+
   static val complexValue(const eq::MorseSmaleComplex& c, const eq::PersistenceHierarchy& h, const eq::Eigenbasis& b, int field,
                           bool cached) {
     val out = okValue();
@@ -533,6 +735,9 @@ class Session {
   // The last complex returned and its hierarchy, for level(); stale once the pipeline's differs.
   std::shared_ptr<const eq::MorseSmaleComplex> complex_;
   std::shared_ptr<const eq::PersistenceHierarchy> hierarchy_;
+  int field_ = -1;                         // the eigenfield of complex_
+  std::string meshName_;                   // the file name of the loaded mesh
+  std::vector<std::pair<std::string, double>> timings_;  // see recordTimings; pipeline order
 };
 
 std::string version() { return "0.1.0"; }
@@ -549,6 +754,7 @@ EMSCRIPTEN_BINDINGS(eigenquad) {
       .function("eigenfield", &Session::eigenfield)
       .function("complex", &Session::complex)
       .function("level", &Session::level)
+      .function("quadMesh", &Session::quadMesh)
       .function("log", &Session::log)
       .function("clearLog", &Session::clearLog);
 }

@@ -16,6 +16,7 @@
  *   const { field } = session.eigenfield(12);               // #V values of eigenfield 12
  *   const msc = session.complex({ k: 60 }, 12);             // Morse-Smale complex + hierarchy
  *   const lvl = session.level({ auto: true });              // or {steps}, {persistence}, {cells}
+ *   const quads = session.quadMesh({ level: lvl.steps, d: 12, relax: 10 }); // a new d: only 'resample'
  *   session.delete();                                       // frees the C++ object
  */
 
@@ -203,6 +204,62 @@ export class EigenquadError extends Error {
  */
 
 /**
+ * @typedef {object} QuadMeshSpec  the quad mesh of one level of the current complex
+ * @property {number} [level]      cancellations applied (0 .. ComplexResult.steps); absent: the auto level
+ * @property {number} d            grid resolution, d x d quads per base cell; integer in 1..256
+ * @property {number} [relax]      tangential relaxation iterations onto the input mesh, 0..100000 (default 0)
+ * @property {number} [subdivide]  Catmull-Clark levels applied after relaxing, 0..6 (default 0)
+ * @property {boolean} [fixExtraordinary]  relaxation keeps vertices of valence != 4 in place (default false)
+ */
+
+/**
+ * @typedef {object} QuadReport  the CLI's `remesh --report` keys (core/include/eigenquad/quad_quality.hpp)
+ * @property {number} faces
+ * @property {boolean} pure_quad
+ * @property {boolean} closed
+ * @property {boolean} manifold
+ * @property {boolean} oriented
+ * @property {number} genus
+ * @property {Record<string, number>} valence_histogram  valence -> vertices
+ * @property {number} irregular_vertices
+ * @property {number} valence2_vertices
+ * @property {number | null} angle_mean_deviation_deg
+ * @property {number | null} angle_min_deg
+ * @property {number | null} angle_max_deg
+ * @property {number | null} scaled_jacobian_min
+ * @property {number | null} scaled_jacobian_below_0_3
+ * @property {number} edge_length_variation
+ * @property {number | null} hausdorff   fraction of the input's bounding-box diagonal
+ * @property {number | null} rms
+ * @property {string} mesh               the loaded file's name
+ * @property {number} field
+ * @property {number} level
+ * @property {number} d
+ * @property {number} relax
+ * @property {number} subdivide
+ * @property {number} collapsed_doublets
+ * @property {number} threshold          persistence fraction of the level
+ * @property {number} cells              base complex cells
+ * @property {{minima: number, saddles: number, maxima: number}} critical_points  of the base complex
+ * @property {Record<string, number>} optimize  the base-complex optimization's statistics
+ * @property {Record<string, number>} timings   seconds of each stage behind the result (read, mesh,
+ *   operators, eigenbasis, complex, hierarchy, level, optimize, parameterize, resample, relax,
+ *   subdivide, quality)
+ */
+
+/**
+ * @typedef {object} QuadMeshResult
+ * @property {Float64Array} positions  #V*3
+ * @property {Int32Array} quads        #F*4 corners, counter-clockwise (the input's orientation)
+ * @property {Int8Array} vertexKind    per vertex: 0 interior, 1 arc, 2 saddle, 3 minimum,
+ *                                     4 maximum, -1 added by subdivision
+ * @property {Int32Array} faceCell     per quad: the base cell it lies in
+ * @property {QuadReport} report
+ * @property {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs  the optimized
+ *   base complex's arcs (kind 0 descending, 1 ascending): arc i is points[3*offsets[i] .. 3*offsets[i+1])
+ */
+
+/**
  * @typedef {object} StageLogEntry
  * @property {string} stage    "mesh", "operators", "eigenbasis", ...
  * @property {number} seconds
@@ -338,6 +395,40 @@ function checkLevelSpec(spec) {
   return /** @type {LevelSpec} */ ({ [key]: value });
 }
 
+const QUAD_KEYS = ['level', 'd', 'relax', 'subdivide', 'fixExtraordinary'];
+
+/**
+ * Checks a quad mesh spec (level <= the hierarchy's length is the core's to check).
+ * @param {unknown} spec @returns {QuadMeshSpec}
+ */
+function checkQuadSpec(spec) {
+  if (spec === null || typeof spec !== 'object' || Array.isArray(spec)) {
+    throw new TypeError(`quadMesh: spec must be an object such as {d: 12}, got ${spec === null ? 'null' : Array.isArray(spec) ? 'an array' : typeof spec}`);
+  }
+  const s = /** @type {Record<string, unknown>} */ (spec);
+  for (const key of Object.keys(s)) {
+    if (!QUAD_KEYS.includes(key)) throw new EigenquadError('invalidArgument', `unknown quad mesh parameter '${key}' (known: ${QUAD_KEYS.join(', ')})`);
+  }
+  /** @type {Record<string, number>} */
+  const ranges = { level: INT32_MAX, d: 256, relax: 100000, subdivide: 6 };
+  /** @type {Record<string, unknown>} */
+  const out = {};
+  if (s.d === undefined) throw new EigenquadError('invalidArgument', "quad mesh parameter 'd' is required (an integer in 1..256)");
+  for (const [key, max] of Object.entries(ranges)) {
+    const value = s[key];
+    if (value === undefined) continue;
+    const min = key === 'd' ? 1 : 0;
+    if (typeof value !== 'number') throw new TypeError(`quadMesh: '${key}' must be a number, got ${typeof value}`);
+    if (!Number.isInteger(value) || value < min || value > max) throw new EigenquadError('invalidArgument', `quad mesh parameter '${key}' must be an integer in ${min}..${max}, got ${value}`);
+    out[key] = value;
+  }
+  if (s.fixExtraordinary !== undefined) {
+    if (typeof s.fixExtraordinary !== 'boolean') throw new TypeError(`quadMesh: 'fixExtraordinary' must be a boolean, got ${typeof s.fixExtraordinary}`);
+    out.fixExtraordinary = s.fixExtraordinary;
+  }
+  return /** @type {QuadMeshSpec} */ (out);
+}
+
 /**
  * Wraps a progress callback so that an exception thrown by it cancels the solve instead of
  * unwinding through the wasm frames; `rethrow()` then throws it.
@@ -417,6 +508,14 @@ function wrapSession(native) {
       check('level');
       const r = unwrap(native.level(checkLevelSpec(spec)));
       delete r.ok;
+      return r;
+    },
+
+    quadMesh(spec) {
+      check('quadMesh');
+      const r = unwrap(native.quadMesh(checkQuadSpec(spec)));
+      delete r.ok;
+      r.report = JSON.parse(r.report);
       return r;
     },
 

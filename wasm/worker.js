@@ -43,12 +43,22 @@
  * @property {'level'} type
  * @property {import('./eigenquad.js').LevelSpec} spec  exactly one of {steps}, {persistence}, {cells}, {auto: true}
  *
+ * @typedef {object} QuadMeshRequest  The quad mesh of a level of the last complex's hierarchy
+ *   (optimize -> parameterize -> resample, cached: the same level with a new d logs only
+ *   'resample'; relax, subdivide and the quality report run every time). Before any 'complex'
+ *   reply, or after a 'load' or an 'eigenbasis' with new params: 'invalidArgument'. An
+ *   optimization that fails on this complex ("cannot be separated", ...) is an 'error' reply
+ *   with the core's code; the session and its complex stay usable.
+ * @property {number} id
+ * @property {'quadMesh'} type
+ * @property {import('./eigenquad.js').QuadMeshSpec} spec  {level, d, relax, subdivide, fixExtraordinary}; d is required
+ *
  * @typedef {object} LogRequest  The session's stage log (what was computed, how long it took).
  * @property {number} id
  * @property {'log'} type
  * @property {boolean} [clear]       empty the log after reading it
  *
- * @typedef {LoadRequest | EigenbasisRequest | EigenfieldRequest | ComplexRequest | LevelRequest | LogRequest} WorkerRequest
+ * @typedef {LoadRequest | EigenbasisRequest | EigenfieldRequest | ComplexRequest | LevelRequest | QuadMeshRequest | LogRequest} WorkerRequest
  *
  * @typedef {object} ReadyMessage
  * @property {'ready'} type
@@ -141,6 +151,19 @@
  * @property {Int32Array} cellOfTriangle  per sub-triangle (all -1 when there is no saddle)
  * @property {number} ms
  *
+ * @typedef {object} QuadMeshReply  the session's QuadMeshResult (see wasm/eigenquad.js) plus ms; buffers transferred
+ * @property {number} id
+ * @property {'quadMesh'} type
+ * @property {Float64Array} positions  #V*3
+ * @property {Int32Array} quads        #F*4 quad corners, counter-clockwise
+ * @property {Int8Array} vertexKind    0 interior, 1 arc, 2 saddle, 3 min, 4 max, -1 added by subdivision
+ * @property {Int32Array} faceCell     per quad: its base cell
+ * @property {object} report           the quality report: the CLI's `remesh --report` keys (faces,
+ *                                     pure_quad, closed, manifold, oriented, genus, irregular_vertices,
+ *                                     ..., hausdorff, cells, d, field, timings)
+ * @property {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs  the optimized base complex's arcs
+ * @property {number} ms
+ *
  * @typedef {object} LogReply
  * @property {number} id
  * @property {'log'} type
@@ -153,7 +176,7 @@
  *                             "invalidRequest", "unknownRequest", "wasmUnavailable", "internal"
  * @property {string} message  one sentence for a person
  *
- * @typedef {ReadyMessage | FatalMessage | MeshReply | ProgressMessage | EigenbasisReply | EigenfieldReply | ComplexReply | LevelReply | LogReply | ErrorReply} WorkerMessage
+ * @typedef {ReadyMessage | FatalMessage | MeshReply | ProgressMessage | EigenbasisReply | EigenfieldReply | ComplexReply | LevelReply | QuadMeshReply | LogReply | ErrorReply} WorkerMessage
  */
 import createModule from 'eigenquad-wasm/eigenquad.mjs';
 import wasmUrl from 'eigenquad-wasm/eigenquad.wasm?url';
@@ -357,6 +380,25 @@ async function handleLevel(request) {
   post(/** @type {LevelReply} */ ({ ...body, id, type: 'level', ms }), transfer);
 }
 
+/** @param {QuadMeshRequest} request */
+async function handleQuadMesh(request) {
+  const { id, spec } = request;
+  if (spec === null || typeof spec !== 'object') {
+    invalidRequest(id, "A 'quadMesh' request needs a spec such as {level: 2, d: 12, relax: 10}.");
+    return;
+  }
+  const ctx = await ready(id);
+  if (!ctx) return;
+  const start = performance.now();
+  const result = ctx.session.quadMesh(spec);
+  const ms = performance.now() - start;
+  /** @type {Transferable[]} */
+  const transfer = [];
+  const { report, ...arrays } = result;
+  const body = ownAll(arrays, transfer);
+  post(/** @type {QuadMeshReply} */ ({ ...body, report, id, type: 'quadMesh', ms }), transfer);
+}
+
 /** @param {LogRequest} request */
 async function handleLog(request) {
   const { id, clear } = request;
@@ -387,6 +429,9 @@ async function handleMessage(event) {
         break;
       case 'level':
         await handleLevel(request);
+        break;
+      case 'quadMesh':
+        await handleQuadMesh(request);
         break;
       case 'log':
         await handleLog(request);

@@ -1,6 +1,8 @@
 // End-to-end test of the built web app (web/dist) in headless Chromium: the page starts the
-// worker, the worker loads the wasm core, the default bunny is read by the core and drawn;
-// a broken file shows the core's error and the page keeps working.
+// worker, the worker loads the wasm core, the default bunny is read by the core and drawn,
+// its Morse-Smale complex and then its quad mesh are made ('done' = the quad mesh is shown,
+// data-testid=report = its quality report); a broken file shows the core's error and the
+// page keeps working.
 //
 // Needs build/wasm/eigenquad.{mjs,wasm} (or $EIGENQUAD_WASM_DIR) and web/dist (`make web`), and /usr/bin/chromium.
 // Screenshots go to test-output/screenshots/.
@@ -14,6 +16,7 @@ import { fileURLToPath } from 'node:url';
 import { chromium } from 'playwright-core';
 import bunny from 'bunny';
 import { startServer } from '../../scripts/serve.mjs';
+import { torus, toOff } from '../wasm/meshes.mjs';
 
 const repoRoot = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
 const distDir = path.join(repoRoot, 'web/dist');
@@ -94,8 +97,34 @@ async function waitForStage(page, stage) {
   return (await status.textContent()).trim();
 }
 
+/** The quad mesh's quality report (the CLI's `remesh --report` keys). */
 async function readReport(page) {
   return JSON.parse(await page.locator('[data-testid=report]').textContent());
+}
+
+/** The input mesh's report. */
+async function readMeshReport(page) {
+  return JSON.parse(await page.locator('[data-testid=mesh-report]').textContent());
+}
+
+/** Waits for two frames, so that what was just changed is on screen. */
+async function frames(page) {
+  await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+}
+
+/** Asserts a quality report of a good quad mesh of a closed surface of genus `genus`. */
+function checkQuadReport(report, genus, what) {
+  for (const key of ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'genus', 'irregular_vertices', 'valence2_vertices',
+    'angle_mean_deviation_deg', 'scaled_jacobian_min', 'hausdorff', 'rms', 'cells', 'd', 'field', 'relax', 'timings']) {
+    assert.ok(key in report, `${what}: the report has ${key}`);
+  }
+  assert.equal(report.pure_quad, true, `${what}: pure_quad`);
+  assert.ok(report.faces > 0, `${what}: faces ${report.faces}`);
+  assert.equal(report.closed, true, `${what}: closed`);
+  assert.equal(report.manifold, true, `${what}: manifold`);
+  assert.equal(report.oriented, true, `${what}: oriented`);
+  assert.equal(report.genus, genus, `${what}: genus`);
+  for (const key of ['optimize', 'parameterize', 'resample', 'quality']) assert.equal(typeof report.timings[key], 'number', `${what}: timings.${key}`);
 }
 
 /** Fraction of the canvas's pixels that differ clearly from its corner (background) pixel. */
@@ -115,7 +144,7 @@ test('the default bunny is read by the wasm core and drawn', async () => {
   const { page, problems } = await openPage();
   try {
     const text = await waitForStage(page, 'done');
-    const report = await readReport(page);
+    const report = await readMeshReport(page);
 
     assert.equal(report.vertices, bunny.positions.length, 'report.vertices');
     assert.equal(report.faces, bunny.cells.length, 'report.faces');
@@ -131,6 +160,9 @@ test('the default bunny is read by the wasm core and drawn', async () => {
     // The table shows the same numbers, and the mesh really was drawn.
     const table = await page.locator('#report-table').textContent();
     assert.ok(table.includes(report.vertices.toLocaleString('en-US')), `table shows the vertex count: ${table}`);
+    // The input mesh itself, in the eigenfield view.
+    await page.locator('[data-testid=view-mode]').selectOption('eigenfield');
+    await frames(page);
     const triangles = Number(await page.locator('#viewport').getAttribute('data-triangles'));
     assert.ok(triangles >= report.faces, `rendered ${triangles} triangles for ${report.faces} faces`);
     const covered = await coveredFraction(page);
@@ -138,7 +170,7 @@ test('the default bunny is read by the wasm core and drawn', async () => {
 
     await page.screenshot({ path: path.join(screenshotDir, 'default-mesh.png') });
     await page.locator('[data-testid=wireframe-toggle]').check();
-    await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));
+    await frames(page);
     await page.screenshot({ path: path.join(screenshotDir, 'default-mesh-wireframe.png') });
     assert.deepEqual(problems, [], 'no console errors');
   } finally {
@@ -168,19 +200,33 @@ test('a broken file shows the core\'s error, and the page still loads the next f
       'f 1 3 2', 'f 1 2 4', 'f 1 4 3', 'f 2 3 4', '',
     ].join('\n');
     await input.setInputFiles({ name: 'tetra.obj', mimeType: 'text/plain', buffer: Buffer.from(tetraObj) });
-    await waitForStage(page, 'done');
-    const report = await readReport(page);
+    // Too small for eigenfield 12: the plain mesh and its report, a note saying why, and no
+    // quad mesh: the pipeline stops with an error status (not 'done', which means quads).
+    const why = await waitForStage(page, 'error');
+    assert.match(why, /tetra\.obj/);
+    assert.match(why, /vertices/);
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-code'), 'noComplex');
+    const report = await readMeshReport(page);
     assert.equal(report.vertices, 4);
     assert.equal(report.faces, 4);
     assert.equal(report.edges, 6);
     assert.equal(report.euler_characteristic, 2);
     assert.equal(report.genus, 0);
-    // Too small for eigenfield 12: the plain mesh, a note saying why, and still 'done'.
+    assert.equal((await page.locator('[data-testid=report]').textContent()).trim(), '', 'no quality report without quads');
     const note = page.locator('[data-testid=complex-note]');
     assert.equal(await note.isVisible(), true, 'a note says why there is no complex');
     assert.match(await note.textContent(), /vertices/);
-    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'done');
     await page.screenshot({ path: path.join(screenshotDir, 'after-error-tetra.png') });
+
+    // A torus through the file input: the whole pipeline again, a quad mesh of genus 1.
+    await input.setInputFiles({ name: 'torus.off', mimeType: 'text/plain', buffer: Buffer.from(toOff(torus(40, 20))) });
+    const text = await waitForStage(page, 'done');
+    assert.match(text, /torus\.off/);
+    const quality = await readReport(page);
+    checkQuadReport(quality, 1, 'torus');
+    assert.equal(quality.mesh, 'torus.off');
+    assert.equal((await readMeshReport(page)).genus, 1);
+    await page.screenshot({ path: path.join(screenshotDir, 'upload-torus-quads.png') });
 
     assert.deepEqual(problems, [], 'no console errors');
   } finally {
@@ -228,6 +274,8 @@ test('the bunny\'s Morse-Smale complex is drawn, and the persistence slider only
     const max = Number(await slider.getAttribute('max'));
     assert.ok(max >= 1, `the hierarchy has steps: ${max}`);
     assert.equal(Number(await slider.inputValue()), auto.steps, 'the slider starts at the auto level');
+    await page.locator('[data-testid=view-mode]').selectOption('eigenfield');
+    await frames(page);
     await page.screenshot({ path: path.join(screenshotDir, 'complex.png') });
 
     const raw = await moveSlider(page, 0);
@@ -266,12 +314,107 @@ test('the bunny\'s Morse-Smale complex is drawn, and the persistence slider only
   }
 });
 
+test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (only resample), exports, a failing field', async () => {
+  const { page, problems } = await openPage();
+  try {
+    const text = await waitForStage(page, 'done');
+    assert.match(text, /quads/, `the status names the quad mesh: "${text}"`);
+    const report = await readReport(page);
+    checkQuadReport(report, 0, 'bunny');
+    assert.equal(report.field, 12);
+    assert.equal(report.d, 12);
+    assert.equal(report.relax, 10);
+    assert.ok(report.faces >= 1500 && report.faces <= 4000, `about 2000 quads: ${report.faces}`);
+    console.log(`bunny quad mesh: ${report.faces} quads, ${report.cells} cells; timings (s): ${JSON.stringify(report.timings)}`);
+
+    // What is drawn: the quad view, with one line per quad edge (E = 2F on a closed quad
+    // mesh; a triangle wireframe would have 3F) and the irregular vertices as points.
+    const viewport = page.locator('#viewport');
+    assert.equal(await viewport.getAttribute('data-view'), 'quads');
+    assert.equal(Number(await viewport.getAttribute('data-quads')), report.faces);
+    assert.equal(Number(await viewport.getAttribute('data-quad-edges')), 2 * report.faces, 'quad edges, not triangle edges');
+    assert.equal(Number(await viewport.getAttribute('data-extraordinary')), report.irregular_vertices);
+    const covered = await coveredFraction(page);
+    assert.ok(covered > 0.08 && covered < 0.9, `the quad mesh covers ${(covered * 100).toFixed(1)} % of the view`);
+    await page.screenshot({ path: path.join(screenshotDir, 'quad-mesh.png') });
+    await page.locator('#viewport canvas').screenshot({ path: path.join(screenshotDir, 'quad-mesh-view.png') });
+    const quads = await page.locator('#viewport canvas').screenshot();
+
+    // The toggle: the eigenfield view and back.
+    await page.locator('[data-testid=view-mode]').selectOption('eigenfield');
+    await frames(page);
+    assert.equal(await viewport.getAttribute('data-view'), 'eigenfield');
+    const field = await page.locator('#viewport canvas').screenshot();
+    assert.ok(!field.equals(quads), 'the eigenfield view differs from the quad view');
+    await page.locator('[data-testid=view-mode]').selectOption('quads');
+    await frames(page);
+
+    // The d slider: a new resampling of the same base complex, nothing else recomputed.
+    await page.locator('[data-testid=d-slider]').evaluate((slider) => {
+      slider.value = '8';
+      slider.dispatchEvent(new Event('input', { bubbles: true }));
+    });
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      const report = document.querySelector('[data-testid=report]').textContent;
+      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).d === 8;
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    const eight = await readReport(page);
+    checkQuadReport(eight, 0, 'd = 8');
+    assert.equal(eight.cells, report.cells);
+    assert.ok(eight.faces < report.faces, `fewer quads at d = 8 (${eight.faces}) than at 12 (${report.faces})`);
+    const log = JSON.parse(await page.locator('[data-testid=quad-log]').textContent());
+    assert.deepEqual(log.map((e) => e.stage), ['resample'], `a new d only resamples: ${JSON.stringify(log)}`);
+    await page.screenshot({ path: path.join(screenshotDir, 'quad-mesh-d8.png') });
+
+    // Exports: quads stay quads.
+    const [objDownload] = await Promise.all([page.waitForEvent('download'), page.locator('[data-testid=export-obj]').click()]);
+    const obj = fs.readFileSync(await objDownload.path(), 'utf8');
+    const faceLines = obj.split('\n').filter((l) => l.startsWith('f '));
+    assert.equal(faceLines.length, eight.faces, 'one f line per quad');
+    assert.ok(faceLines.every((l) => l.trim().split(/\s+/).length === 5), 'f lines with 4 indices');
+    assert.match(objDownload.suggestedFilename(), /\.obj$/);
+    const [plyDownload] = await Promise.all([page.waitForEvent('download'), page.locator('[data-testid=export-ply]').click()]);
+    const ply = fs.readFileSync(await plyDownload.path(), 'utf8');
+    assert.match(ply, new RegExp(`element face ${eight.faces}\\n`));
+    assert.ok(ply.trimEnd().split('\n').slice(-eight.faces).every((l) => l.startsWith('4 ')), 'PLY faces with 4 indices');
+
+    // Eigenfield 10 of the bunny cannot be optimized: an error status with the core's
+    // message, and the page still works (eigenfield 12 again gives a quad mesh).
+    const fieldInput = page.locator('[data-testid=field-input]');
+    await fieldInput.evaluate((input) => {
+      input.value = '10';
+      input.dispatchEvent(new Event('change', { bubbles: true }));
+    });
+    const failure = await waitForStage(page, 'error');
+    assert.match(failure, /cannot be separated/, `the core's sentence: "${failure}"`);
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-code'), 'unsupported');
+    assert.equal(await page.locator('[data-testid=quad-note]').isVisible(), true);
+    assert.equal((await page.locator('[data-testid=report]').textContent()).trim(), '');
+    await page.screenshot({ path: path.join(screenshotDir, 'quad-error-field10.png') });
+    await fieldInput.evaluate((input) => {
+      input.value = '12';
+      input.dispatchEvent(new Event('change', { bubbles: true }));
+    });
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      return status.dataset.stage === 'done' && /eigenfield 12\b/.test(status.textContent);
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    checkQuadReport(await readReport(page), 0, 'field 12 again');
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
 test('colour by cells: the subdivision is drawn with one colour per cell, and follows the slider', async () => {
   const { page, problems } = await openPage();
   try {
     await waitForStage(page, 'done');
     const mode = page.locator('[data-testid=colour-mode]');
     assert.equal(await mode.inputValue(), 'eigenfield', 'eigenfield colours by default');
+    await page.locator('[data-testid=view-mode]').selectOption('eigenfield');
+    await frames(page);
     const before = await page.locator('#viewport canvas').screenshot();
     await mode.selectOption('cells');
     await page.evaluate(() => new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(resolve))));

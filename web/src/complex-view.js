@@ -85,6 +85,32 @@ export class ComplexView {
     this.cellsMesh = null;
     /** @type {Int32Array | null} the shown level's cell of each sub-triangle */
     this.cellOfTriangle = null;
+    /** true while another view (the quad mesh) takes the surface's place */
+    this.hidden = false;
+  }
+
+  /**
+   * Hides the surface, the cells, the critical points and the arcs (another view is shown
+   * instead), or shows them again as the colour mode asks.
+   * @param {boolean} hidden
+   */
+  setHidden(hidden) {
+    this.hidden = hidden;
+    this.updateCells();
+    this.viewer.requestRender();
+  }
+
+  /** Applies `hidden` to everything this view draws (after updateCells chose mesh or cells). */
+  applyHidden() {
+    if (!this.hidden) {
+      if (this.glyphs) this.glyphs.visible = true;
+      if (this.arcs) this.arcs.visible = true;
+      return;
+    }
+    if (this.viewer.mesh) this.viewer.mesh.visible = false;
+    if (this.cellsMesh) this.cellsMesh.visible = false;
+    if (this.glyphs) this.glyphs.visible = false;
+    if (this.arcs) this.arcs.visible = false;
   }
 
   /**
@@ -105,13 +131,16 @@ export class ComplexView {
     if (!want) {
       if (this.cellsMesh) this.cellsMesh.visible = false;
       if (mesh) mesh.visible = true;
+      this.applyHidden();
       return;
     }
     if (!this.cellsMesh) this.buildCellsMesh();
-    if (!this.cellsMesh) return;
-    this.colourCells();
-    this.cellsMesh.visible = true;
-    mesh.visible = false;
+    if (this.cellsMesh) {
+      this.colourCells();
+      this.cellsMesh.visible = true;
+      mesh.visible = false;
+    }
+    this.applyHidden();
   }
 
   /** The subdivision as a non-indexed geometry (smooth normals), positions shifted to the surface's frame. */
@@ -177,7 +206,7 @@ export class ComplexView {
       this.cellsMesh = null;
     }
     this.cellOfTriangle = null;
-    if (this.viewer.mesh) this.viewer.mesh.visible = true;
+    if (this.viewer.mesh) this.viewer.mesh.visible = !this.hidden;
   }
 
   /** The surface mesh's local offset (its group's position) and bounding-box diagonal. */
@@ -284,6 +313,7 @@ export class ComplexView {
       this.arcs.name = 'arcs';
       group.add(this.arcs);
     }
+    this.applyHidden();
     this.viewer.requestRender();
   }
 

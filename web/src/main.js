@@ -1,14 +1,17 @@
 // The app: wires the worker, the viewer and the panels together.
 //
 // Every mesh, the built-in bunny included, goes the same way: file bytes -> worker (the
-// wasm core reads and analyses them) -> viewer + report panel. The page itself never
-// parses mesh files.
+// wasm core reads and analyses them) -> viewer + report panel -> the Morse-Smale complex of
+// the chosen eigenfield at its auto level -> the quad mesh of that level (status 'done' once
+// it is shown). The page itself never parses mesh files.
 import './style.css';
 import { Viewer } from './viewer.js';
 import { ReportPanel } from './report-panel.js';
 import { ComplexView } from './complex-view.js';
 import { ComplexPanel } from './complex-panel.js';
 import { StatusLine } from './status-line.js';
+import { QuadView, quadsToObj, quadsToPly } from './quad-view.js';
+import { QuadPanel } from './quad-panel.js';
 import { WorkerClient } from './worker-client.js';
 import { meshToObj } from './mesh-text.js';
 
@@ -28,10 +31,11 @@ const ui = {
   fileInput: /** @type {HTMLInputElement} */ ($('[data-testid="mesh-input"]')),
   wireframe: /** @type {HTMLInputElement} */ ($('[data-testid="wireframe-toggle"]')),
   colourMode: /** @type {HTMLSelectElement} */ ($('[data-testid="colour-mode"]')),
+  viewMode: /** @type {HTMLSelectElement} */ ($('[data-testid="view-mode"]')),
   report: new ReportPanel({
     title: $('#report-title'),
     table: $('#report-table tbody'),
-    json: $('[data-testid="report"]'),
+    json: $('[data-testid="mesh-report"]'),
   }),
 };
 const viewer = new Viewer(ui.viewport);
@@ -48,6 +52,26 @@ const complexPanel = new ComplexPanel(
     log: $('[data-testid="stage-log"]'),
   },
   { onField: (field) => recomputeComplex(field), onSteps: (steps) => requestLevel(steps) },
+);
+const quadView = new QuadView(viewer);
+const quadPanel = new QuadPanel(
+  {
+    d: /** @type {HTMLInputElement} */ ($('[data-testid="d-slider"]')),
+    dValue: $('[data-testid="d-value"]'),
+    relax: /** @type {HTMLInputElement} */ ($('[data-testid="relax-input"]')),
+    remesh: /** @type {HTMLButtonElement} */ ($('[data-testid="remesh-button"]')),
+    exportObj: /** @type {HTMLButtonElement} */ ($('[data-testid="export-obj"]')),
+    exportPly: /** @type {HTMLButtonElement} */ ($('[data-testid="export-ply"]')),
+    table: $('#quad-table tbody'),
+    note: $('[data-testid="quad-note"]'),
+    report: $('[data-testid="report"]'),
+    log: $('[data-testid="quad-log"]'),
+  },
+  {
+    onD: () => requestQuads({ level: quadLevel }),
+    onRemesh: () => requestQuads({ level: Number(complexPanel.el.slider.value) }),
+    onExport: (format) => exportQuads(format),
+  },
 );
 
 // ---- the worker -------------------------------------------------------------------------
@@ -104,6 +128,7 @@ async function loadFile(name, bytes) {
     complexSeq += 1; // a complex still on its way belongs to the previous mesh
     complexView.clear();
     complexPanel.reset();
+    clearQuads();
     await viewer.showMesh(reply);
     if (seq !== loadSeq) return;
     hasMesh = true;
@@ -140,9 +165,18 @@ function whyNoComplex(report, field) {
   return '';
 }
 
-/** Ends a complex computation: the mesh (and its complex, if any) is on screen. */
+/** The quad mesh is on screen: the end of the pipeline. */
 function done(extra = '') {
   if (current) ui.status.set('done', current.summary + extra);
+}
+
+/**
+ * The pipeline stopped before a quad mesh: the mesh (and its complex, if any) stays on screen
+ * and usable, the status says why.
+ * @param {string} message @param {string} code
+ */
+function stopped(message, code) {
+  ui.status.error(current ? `${current.name}: ${message}` : message, code);
 }
 
 /**
@@ -155,11 +189,13 @@ async function showComplex(field) {
   const seq = ++complexSeq;
   complexView.clear();
   complexPanel.reset();
+  clearQuads();
   const reason = whyNoComplex(current.report, field);
   if (reason) {
     complexPanel.note(reason);
+    quadPanel.note('No quad mesh without a Morse–Smale complex (see above).');
     await refreshLog(seq);
-    if (seq === complexSeq) done();
+    if (seq === complexSeq) stopped(reason, 'noComplex');
     return;
   }
   complexPanel.setBusy(true);
@@ -183,18 +219,128 @@ async function showComplex(field) {
     complexPanel.setLog(log.entries);
     await viewer.present();
     if (seq !== complexSeq) return;
-    done(` · Morse–Smale complex of eigenfield ${field}`);
+    currentField = field;
+    quadLevel = level.steps;
+    quadPanel.setControls(true);
   } catch (error) {
     if (seq !== complexSeq) return;
     complexView.clear();
     complexPanel.reset();
+    complexPanel.setBusy(false);
     if (client.dead) return; // handleWorkerDeath shows it
     complexPanel.note(`No Morse–Smale complex: ${error.message}`);
+    quadPanel.note(`No quad mesh: the Morse–Smale complex failed (${error.message})`);
     await refreshLog(seq);
-    done();
+    if (seq === complexSeq) stopped(`No Morse–Smale complex: ${error.message}`, error.code);
+    return;
   } finally {
     if (seq === complexSeq) complexPanel.setBusy(false);
   }
+  await requestQuads({ level: quadLevel });
+}
+
+// ---- the quad mesh ------------------------------------------------------------------------
+
+/** The eigenfield of the shown complex, and the level the quad mesh is (to be) made of. */
+let currentField = 0;
+let quadLevel = 0;
+/** The shown quad mesh's arrays and report (for the exports), or null. */
+let shownQuads = null;
+
+function clearQuads() {
+  wantedQuads = null;
+  shownQuads = null;
+  quadView.clear();
+  quadPanel.reset();
+  for (const key of ['quads', 'quadEdges', 'extraordinary']) delete ui.viewport.dataset[key];
+  applyViewMode();
+}
+
+/** Quad mesh or eigenfield view, as the 'Show' select says (the eigenfield until quads exist). */
+function applyViewMode() {
+  const quads = ui.viewMode.value === 'quads' && quadView.shown;
+  quadView.setVisible(quads);
+  complexView.setHidden(quads);
+  if (viewer.wireframe) viewer.wireframe.visible = !quads;
+  ui.viewport.dataset.view = quads ? 'quads' : 'eigenfield';
+  viewer.present().catch(() => {}); // draws now (and updates data-triangles)
+}
+
+// d slider moves and remesh clicks: at most one 'quadMesh' request in flight; the latest wins.
+let wantedQuads = null;
+let quadsRunning = false;
+
+/**
+ * Makes (or re-resamples) the quad mesh of `level` with the panel's d and relax, and shows it.
+ * Resolves when no request is left to run.
+ * @param {{level: number}} target
+ */
+async function requestQuads({ level }) {
+  if (!current) return;
+  wantedQuads = { level };
+  if (quadsRunning) return;
+  quadsRunning = true;
+  try {
+    while (wantedQuads !== null) {
+      const { level: steps } = wantedQuads;
+      wantedQuads = null;
+      const seq = complexSeq;
+      const spec = { level: steps, d: quadPanel.d, relax: quadPanel.relax };
+      quadPanel.pending();
+      ui.status.set('remesh', `Eigenfield ${currentField}: quad mesh of level ${steps}, d = ${spec.d}…`);
+      let reply;
+      let log;
+      try {
+        await client.request('log', { clear: true }); // the log then holds this request only
+        reply = await client.request('quadMesh', { spec });
+        log = await client.request('log', { clear: true });
+      } catch (error) {
+        if (seq !== complexSeq) continue; // a new mesh or complex: its own request follows
+        if (client.dead) return; // handleWorkerDeath shows it
+        if (wantedQuads !== null) continue; // a newer request replaces this one
+        shownQuads = null;
+        quadView.clear();
+        applyViewMode();
+        quadPanel.setExports(false);
+        quadPanel.note(`No quad mesh of level ${steps}: ${error.message}`);
+        stopped(`No quad mesh of level ${steps} at d = ${spec.d}: ${error.message}`, error.code);
+        continue;
+      }
+      if (seq !== complexSeq) continue; // a new mesh or complex: its own request follows
+      if (wantedQuads !== null) continue; // the user moved on: show only the latest
+      quadLevel = steps;
+      shownQuads = reply;
+      quadView.show(reply);
+      ui.viewport.dataset.quads = String(quadView.stats.quads);
+      ui.viewport.dataset.quadEdges = String(quadView.stats.edges);
+      ui.viewport.dataset.extraordinary = String(quadView.stats.extraordinary);
+      applyViewMode();
+      quadPanel.show(reply.report, log.entries);
+      await viewer.present();
+      if (seq !== complexSeq) continue; // a new mesh or complex: its own request follows
+      if (wantedQuads !== null) continue;
+      const r = reply.report;
+      done(` · eigenfield ${currentField}, ${r.cells} cells, d = ${r.d}: ${r.faces.toLocaleString('en-US')} quads, ${r.irregular_vertices} irregular vertices`);
+    }
+  } finally {
+    quadsRunning = false;
+  }
+}
+
+/** Saves the shown quad mesh as OBJ (`f a b c d` lines) or ASCII PLY. @param {'obj' | 'ply'} format */
+function exportQuads(format) {
+  if (!shownQuads || !current) return;
+  const { positions, quads, report } = shownQuads;
+  const comment = `eigenquad quad mesh of ${current.name}: eigenfield ${report.field}, level ${report.level}, d = ${report.d}, relax ${report.relax}`;
+  const text = format === 'obj' ? quadsToObj(positions, quads, comment) : quadsToPly(positions, quads, comment);
+  const base = current.name.replace(/\.[^.]*$/, '') || 'mesh';
+  const link = document.createElement('a');
+  link.href = URL.createObjectURL(new Blob([text], { type: 'text/plain' }));
+  link.download = `${base}-quads.${format}`;
+  document.body.append(link);
+  link.click();
+  link.remove();
+  setTimeout(() => URL.revokeObjectURL(link.href), 10_000);
 }
 
 /** Puts the worker's stage log (since the last read) in the panel. @param {number} seq */
@@ -291,10 +437,25 @@ ui.viewport.addEventListener('drop', (event) => {
   openFile(event.dataTransfer.files[0]);
 });
 
-ui.wireframe.addEventListener('change', () => viewer.setWireframe(ui.wireframe.checked));
+ui.wireframe.addEventListener('change', () => {
+  viewer.setWireframe(ui.wireframe.checked);
+  applyViewMode();
+});
 viewer.setWireframe(ui.wireframe.checked);
+ui.viewMode.addEventListener('change', () => applyViewMode());
 
-ui.colourMode.addEventListener('change', () => complexView.setColourMode(/** @type {any} */ (ui.colourMode.value)));
+ui.colourMode.addEventListener('change', () => {
+  complexView.setColourMode(/** @type {any} */ (ui.colourMode.value));
+  showComplexView(); // the colours are the complex view's
+});
+// Moving the persistence slider shows the complex: that is what it changes.
+complexPanel.el.slider.addEventListener('input', () => showComplexView());
+
+function showComplexView() {
+  if (ui.viewMode.value === 'eigenfield') return;
+  ui.viewMode.value = 'eigenfield';
+  applyViewMode();
+}
 complexView.setColourMode(/** @type {any} */ (ui.colourMode.value));
 
 boot().catch((error) => {

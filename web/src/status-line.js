@@ -1,6 +1,6 @@
 // The one line that says what the app is doing. Its data-stage attribute is the machine-
-// readable state (tests wait on it): loading-wasm, reading, eigenfield,
-// complex, done, error.
+// readable state (tests wait on it): loading-wasm, reading, eigenfield, complex, remesh
+// (the quad mesh is being made), done (the quad mesh is ready), error.
 
 export class StatusLine {
   /** @param {HTMLElement} element */
@@ -8,7 +8,7 @@ export class StatusLine {
     this.element = element;
   }
 
-  /** @param {'loading-wasm' | 'reading' | 'eigenfield' | 'complex' | 'done'} stage @param {string} text */
+  /** @param {'loading-wasm' | 'reading' | 'eigenfield' | 'complex' | 'remesh' | 'done'} stage @param {string} text */
   set(stage, text) {
     this.element.dataset.stage = stage;
     delete this.element.dataset.code;

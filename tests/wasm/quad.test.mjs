@@ -1,0 +1,201 @@
+// The quad mesh stage through a Session of the real WASM build: Session.quadMesh on generated
+// meshes (a torus and an icosphere) and on the bunny: a pure, closed, manifold, oriented quad
+// mesh of the input's genus, consistent arrays, the CLI's report keys, the cache (a new d
+// re-runs only 'resample'), relax / subdivide, and every error path.
+import test from 'node:test';
+import assert from 'node:assert/strict';
+import bunny from 'bunny';
+import { icosphere, torus, toOff } from './meshes.mjs';
+import { loadEigenquad, encode, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
+
+const eq = await loadEigenquad();
+const withSession = (off, name, fn) => withSessionOf(eq, off, name, fn);
+
+const bunnyObj = encode(
+  [...bunny.positions.map((p) => `v ${p.join(' ')}`), ...bunny.cells.map((c) => `f ${c.map((i) => i + 1).join(' ')}`), ''].join('\n'),
+);
+
+const meshes = [
+  { name: 'torus', off: toOff(torus(40, 20)), file: 'torus.off', genus: 1 },
+  { name: 'sphere', off: toOff(icosphere(3)), file: 'sphere.off', genus: 0 },
+];
+
+// The keys of `eigenquad remesh --report` (core/cli/main.cpp, runRemesh), plus 'level'.
+const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'genus', 'valence_histogram', 'irregular_vertices',
+  'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
+  'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'mesh', 'field', 'd', 'relax', 'subdivide',
+  'collapsed_doublets', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
+
+/** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
+function complexOf(session, field = 12) {
+  session.complex({ laplacian: 'cotan', band: field }, field);
+  return session.level({ auto: true });
+}
+
+/** Structural checks of a quad mesh reply; returns V, E, F counted from the arrays. */
+function checkArrays(q, what) {
+  const { positions, quads, vertexKind, faceCell, report } = q;
+  assert.ok(positions instanceof Float64Array, `${what}: positions`);
+  assert.ok(quads instanceof Int32Array, `${what}: quads`);
+  assert.ok(vertexKind instanceof Int8Array, `${what}: vertexKind`);
+  assert.ok(faceCell instanceof Int32Array, `${what}: faceCell`);
+  const V = positions.length / 3;
+  const F = quads.length / 4;
+  assert.ok(Number.isInteger(V) && Number.isInteger(F), `${what}: array lengths`);
+  assert.equal(F, report.faces, `${what}: faces`);
+  assert.equal(vertexKind.length, V, `${what}: one kind per vertex`);
+  assert.equal(faceCell.length, F, `${what}: one cell per quad`);
+  assert.ok(positions.every(Number.isFinite), `${what}: finite positions`);
+  const edges = new Set();
+  for (let f = 0; f < F; ++f) {
+    const corners = new Set();
+    for (let k = 0; k < 4; ++k) {
+      const a = quads[4 * f + k];
+      const b = quads[4 * f + ((k + 1) % 4)];
+      assert.ok(a >= 0 && a < V, `${what}: index in range`);
+      corners.add(a);
+      edges.add(Math.min(a, b) * V + Math.max(a, b));
+    }
+    assert.equal(corners.size, 4, `${what}: quad ${f} has 4 distinct corners`);
+    assert.ok(faceCell[f] >= 0 && faceCell[f] < report.cells, `${what}: faceCell in range`);
+  }
+  return { V, E: edges.size, F };
+}
+
+for (const m of meshes) {
+  test(`${m.name}: the quad mesh is pure quad, closed, manifold, oriented, of genus ${m.genus}`, () => {
+    withSession(m.off, m.file, (session) => {
+      const level = complexOf(session);
+      const q = session.quadMesh({ level: level.steps, d: 6, relax: 5 });
+      const r = q.report;
+      assert.deepEqual(Object.keys(r).filter((k) => k !== 'level').sort(), [...REPORT_KEYS].sort(), 'the CLI report keys');
+      assert.equal(r.pure_quad, true);
+      assert.equal(r.closed, true);
+      assert.equal(r.manifold, true);
+      assert.equal(r.oriented, true);
+      assert.equal(r.genus, m.genus, 'genus preserved');
+      assert.equal(r.d, 6);
+      assert.equal(r.relax, 5);
+      assert.equal(r.field, 12);
+      assert.equal(r.level, level.steps);
+      assert.equal(r.mesh, m.file);
+      assert.equal(r.cells, 2 * r.critical_points.saddles, 'cells = 2 x saddles');
+      assert.ok(r.faces > 0 && r.faces <= r.cells * 36, `faces ${r.faces} for ${r.cells} cells at d = 6`);
+      assert.ok(r.hausdorff > 0 && r.hausdorff < 0.2, `hausdorff ${r.hausdorff}`);
+      for (const key of ['read', 'mesh', 'operators', 'eigenbasis', 'complex', 'optimize', 'parameterize', 'resample', 'relax', 'quality']) {
+        assert.equal(typeof r.timings[key], 'number', `timings.${key}`);
+      }
+      const { V, E, F } = checkArrays(q, m.name);
+      assert.equal(V - E + F, 2 - 2 * m.genus, 'Euler characteristic of the quads');
+      assert.equal(E, 2 * F, 'closed quad mesh: every edge has two quads');
+      // Vertex kinds: saddles are kept, extrema too except the collapsed doublets.
+      const count = (kind) => q.vertexKind.filter((k) => k === kind).length;
+      assert.equal(count(2), r.critical_points.saddles, 'saddle vertices');
+      assert.equal(count(3) + count(4), r.critical_points.minima + r.critical_points.maxima - r.collapsed_doublets, 'extremum vertices');
+      assert.ok(q.vertexKind.every((k) => k >= 0 && k <= 4), 'kinds 0..4 without subdivision');
+      // Base complex arcs: 4 per saddle, polylines of at least 2 points.
+      assert.equal(q.arcs.kind.length, 4 * r.critical_points.saddles);
+      assert.equal(q.arcs.offsets.length, q.arcs.kind.length + 1);
+      for (let a = 0; a < q.arcs.kind.length; ++a) assert.ok(q.arcs.offsets[a + 1] - q.arcs.offsets[a] >= 2, `arc ${a}`);
+      assert.equal(q.arcs.points.length, 3 * q.arcs.offsets[q.arcs.kind.length]);
+    });
+  });
+}
+
+test('a new d re-runs only resample; the same spec again computes nothing; a new level re-optimizes', () => {
+  withSession(meshes[0].off, meshes[0].file, (session) => {
+    const level = complexOf(session);
+    session.clearLog();
+    const a = session.quadMesh({ level: level.steps, d: 4 });
+    assert.deepEqual(stages(session), ['level', 'optimize', 'parameterize', 'resample']);
+    session.clearLog();
+    const b = session.quadMesh({ level: level.steps, d: 7 });
+    assert.deepEqual(stages(session), ['resample'], 'a new d: only resample');
+    assert.ok(b.report.faces > a.report.faces, `more quads at d = 7 (${b.report.faces}) than at 4 (${a.report.faces})`);
+    assert.equal(b.report.cells, a.report.cells);
+    session.clearLog();
+    const c = session.quadMesh({ level: level.steps, d: 7, relax: 3 });
+    assert.deepEqual(stages(session), [], 'relax is not a pipeline stage: nothing recomputed');
+    assert.deepEqual(c.quads, b.quads, 'relaxing keeps the connectivity');
+    assert.notDeepEqual(c.positions, b.positions, 'relaxing moves vertices');
+    assert.ok(c.report.timings.resample > 0, 'the cached stages keep their timings');
+    // The auto level is the default.
+    session.clearLog();
+    const d = session.quadMesh({ d: 7 });
+    assert.equal(d.report.level, level.steps);
+    assert.deepEqual(stages(session), []);
+    if (level.steps > 0) {
+      session.clearLog();
+      session.quadMesh({ level: 0, d: 7 });
+      assert.deepEqual(stages(session), ['level', 'optimize', 'parameterize', 'resample'], 'a new level: the base complex again');
+    }
+  });
+});
+
+test('subdivide: 4^levels quads per quad, kinds and cells carried over', () => {
+  withSession(meshes[1].off, meshes[1].file, (session) => {
+    const level = complexOf(session);
+    const base = session.quadMesh({ level: level.steps, d: 3 });
+    const sub = session.quadMesh({ level: level.steps, d: 3, subdivide: 1 });
+    assert.equal(sub.report.faces, 4 * base.report.faces);
+    assert.equal(sub.report.subdivide, 1);
+    assert.equal(sub.report.pure_quad, true);
+    assert.equal(sub.report.closed, true);
+    assert.equal(sub.report.genus, 0);
+    const V = base.positions.length / 3;
+    assert.deepEqual(sub.vertexKind.subarray(0, V), base.vertexKind, 'old vertices keep their kind');
+    assert.ok(sub.vertexKind.subarray(V).every((k) => k === -1), 'new vertices are kind -1');
+    for (let f = 0; f < sub.faceCell.length; ++f) assert.equal(sub.faceCell[f], base.faceCell[f >> 2]);
+    assert.equal(typeof sub.report.timings.subdivide, 'number');
+    checkArrays(sub, 'subdivided');
+  });
+});
+
+test('the bunny: field 12 (the page default) at d = 12 gives about 2000 quads; field 10 fails in optimize and the session stays usable', () => {
+  withSession(bunnyObj, 'bunny.obj', (session) => {
+    const level = complexOf(session, 12);
+    const q = session.quadMesh({ level: level.steps, d: 12, relax: 10 });
+    assert.equal(q.report.pure_quad, true);
+    assert.equal(q.report.closed, true);
+    assert.equal(q.report.manifold, true);
+    assert.equal(q.report.genus, 0);
+    assert.ok(q.report.faces >= 1500 && q.report.faces <= 4000, `faces ${q.report.faces}`);
+    checkArrays(q, 'bunny');
+
+    const ten = complexOf(session, 10);
+    expectError(() => session.quadMesh({ level: ten.steps, d: 12 }), 'unsupported', /cannot be separated/);
+    // The complex is still current: another level or field works.
+    const again = complexOf(session, 12);
+    assert.equal(session.quadMesh({ level: again.steps, d: 8 }).report.pure_quad, true);
+  });
+});
+
+test('quadMesh errors: bad d, level, relax, subdivide, keys, and no complex', () => {
+  withSession(meshes[1].off, meshes[1].file, (session) => {
+    expectError(() => session.quadMesh({ d: 4 }), 'invalidArgument', /call complex\(\) before quadMesh\(\)/);
+    const level = complexOf(session);
+    const steps = session.complex({ laplacian: 'cotan', band: 12 }, 12).steps;
+    expectError(() => session.quadMesh({ level: level.steps }), 'invalidArgument', /'d' is required/);
+    expectError(() => session.quadMesh({ d: 0 }), 'invalidArgument', /'d' must be an integer in 1\.\.256, got 0/);
+    expectError(() => session.quadMesh({ d: 257 }), 'invalidArgument', /'d'.*257/);
+    expectError(() => session.quadMesh({ d: 2.5 }), 'invalidArgument', /'d'.*2\.5/);
+    expectError(() => session.quadMesh({ d: NaN }), 'invalidArgument', /'d'/);
+    assert.throws(() => session.quadMesh({ d: '4' }), TypeError);
+    assert.throws(() => session.quadMesh(null), TypeError);
+    assert.throws(() => session.quadMesh([4]), TypeError);
+    expectError(() => session.quadMesh({ d: 4, level: -1 }), 'invalidArgument', /'level'/);
+    expectError(() => session.quadMesh({ d: 4, level: steps + 1 }), 'invalidArgument', new RegExp(`'level' must be an integer in 0\\.\\.${steps}, got ${steps + 1}`));
+    expectError(() => session.quadMesh({ d: 4, relax: -1 }), 'invalidArgument', /'relax'/);
+    expectError(() => session.quadMesh({ d: 4, subdivide: 7 }), 'invalidArgument', /'subdivide'.*0\.\.6/);
+    expectError(() => session.quadMesh({ d: 4, steps: 1 }), 'invalidArgument', /unknown quad mesh parameter 'steps'/);
+    assert.throws(() => session.quadMesh({ d: 4, fixExtraordinary: 'yes' }), TypeError);
+    // After the errors the session still works, and fixExtraordinary is accepted.
+    assert.equal(session.quadMesh({ d: 4, relax: 2, fixExtraordinary: true }).report.pure_quad, true);
+    // A new mesh: the complex is gone.
+    session.load(meshes[0].off, meshes[0].file);
+    expectError(() => session.quadMesh({ d: 4 }), 'invalidArgument', /call complex\(\) before quadMesh\(\)/);
+  });
+  const session = eq.createSession();
+  session.delete();
+  expectError(() => session.quadMesh({ d: 4 }), 'invalidArgument', /deleted/);
+});

@@ -1,0 +1,184 @@
+// The three.js objects of the quad mesh, drawn in the viewer's surface group: the quads filled
+// (each split into two triangles for the GPU only), the real quad edges as line segments (each
+// undirected edge once; no triangle diagonals), and the extraordinary vertices (valence != 4)
+// as screen-sized points: valence 3 cyan, valence 5 and more magenta, others yellow.
+//
+// Positions from the worker are in the file's coordinates; they are shifted into the
+// surface group's local frame (see viewer.js) like everything else drawn on the surface.
+import * as THREE from 'three';
+
+const QUAD_COLOR = 0xd9c7ab;
+const EDGE_COLOR = 0x15181c;
+const VALENCE_COLORS = { low: new THREE.Color(0x2fd3e0), high: new THREE.Color(0xff3bd5), other: new THREE.Color(0xffe14d) };
+const POINT_SIZE_PX = 9;
+
+/**
+ * Distinct undirected edges of a quad mesh, as pairs of vertex indices (a < b), and the valence
+ * (distinct incident edges) of every vertex.
+ * @param {Int32Array} quads #F*4 @param {number} vertexCount
+ * @returns {{edges: Uint32Array, valence: Int32Array}}
+ */
+export function quadEdges(quads, vertexCount) {
+  const seen = new Set();
+  const edges = [];
+  const valence = new Int32Array(vertexCount);
+  for (let f = 0; f < quads.length; f += 4) {
+    for (let k = 0; k < 4; k++) {
+      const u = quads[f + k];
+      const v = quads[f + ((k + 1) % 4)];
+      const a = Math.min(u, v);
+      const b = Math.max(u, v);
+      const key = a * vertexCount + b;
+      if (seen.has(key)) continue;
+      seen.add(key);
+      edges.push(a, b);
+      valence[a] += 1;
+      valence[b] += 1;
+    }
+  }
+  return { edges: Uint32Array.from(edges), valence };
+}
+
+export class QuadView {
+  /** @param {import('./viewer.js').Viewer} viewer */
+  constructor(viewer) {
+    this.viewer = viewer;
+    this.surfaceMaterial = new THREE.MeshStandardMaterial({
+      color: QUAD_COLOR,
+      roughness: 0.6,
+      metalness: 0.0,
+      side: THREE.DoubleSide,
+      // The edges lie exactly on the faces: push the faces back so the lines win.
+      polygonOffset: true,
+      polygonOffsetFactor: 1.5,
+      polygonOffsetUnits: 1.5,
+    });
+    this.edgeMaterial = new THREE.LineBasicMaterial({ color: EDGE_COLOR });
+    this.pointMaterial = new THREE.PointsMaterial({ size: POINT_SIZE_PX, sizeAttenuation: false, vertexColors: true, depthTest: true });
+    /** @type {THREE.Group | null} */
+    this.group = null;
+    this.visible = true;
+    /** counts of what is drawn, for the page (and tests) */
+    this.stats = { quads: 0, edges: 0, extraordinary: 0 };
+  }
+
+  /**
+   * Replaces the drawn quad mesh.
+   * @param {{positions: Float64Array, quads: Int32Array}} quadMesh
+   */
+  show({ positions, quads }) {
+    this.clear();
+    const origin = this.viewer.surface.position;
+    const n = positions.length / 3;
+    const local = new Float32Array(positions.length);
+    for (let i = 0; i < positions.length; i += 3) {
+      local[i] = positions[i] - origin.x;
+      local[i + 1] = positions[i + 1] - origin.y;
+      local[i + 2] = positions[i + 2] - origin.z;
+    }
+    const position = new THREE.BufferAttribute(local, 3);
+    const group = new THREE.Group();
+    group.name = 'quad-mesh';
+
+    // Faces: two triangles per quad (0 1 2, 0 2 3), for shading only.
+    const triangles = new Uint32Array((quads.length / 4) * 6);
+    for (let f = 0, w = 0; f < quads.length; f += 4) {
+      triangles[w++] = quads[f]; triangles[w++] = quads[f + 1]; triangles[w++] = quads[f + 2];
+      triangles[w++] = quads[f]; triangles[w++] = quads[f + 2]; triangles[w++] = quads[f + 3];
+    }
+    const faces = new THREE.BufferGeometry();
+    faces.setAttribute('position', position);
+    faces.setIndex(new THREE.BufferAttribute(triangles, 1));
+    faces.computeVertexNormals();
+    faces.computeBoundingSphere();
+    group.add(new THREE.Mesh(faces, this.surfaceMaterial));
+
+    // The quad edges.
+    const { edges, valence } = quadEdges(quads, n);
+    const lines = new THREE.BufferGeometry();
+    lines.setAttribute('position', position);
+    lines.setIndex(new THREE.BufferAttribute(edges, 1));
+    lines.computeBoundingSphere();
+    const wire = new THREE.LineSegments(lines, this.edgeMaterial);
+    wire.name = 'quad-edges';
+    group.add(wire);
+
+    // Extraordinary vertices.
+    const xyz = [];
+    const rgb = [];
+    for (let v = 0; v < n; v++) {
+      if (valence[v] === 0 || valence[v] === 4) continue;
+      xyz.push(local[3 * v], local[3 * v + 1], local[3 * v + 2]);
+      const c = valence[v] === 3 ? VALENCE_COLORS.low : valence[v] >= 5 ? VALENCE_COLORS.high : VALENCE_COLORS.other;
+      rgb.push(c.r, c.g, c.b);
+    }
+    if (xyz.length > 0) {
+      const points = new THREE.BufferGeometry();
+      points.setAttribute('position', new THREE.BufferAttribute(new Float32Array(xyz), 3));
+      points.setAttribute('color', new THREE.BufferAttribute(new Float32Array(rgb), 3));
+      points.computeBoundingSphere();
+      const glyphs = new THREE.Points(points, this.pointMaterial);
+      glyphs.name = 'extraordinary-vertices';
+      glyphs.renderOrder = 1;
+      group.add(glyphs);
+    }
+
+    group.visible = this.visible;
+    this.viewer.surface.add(group);
+    this.group = group;
+    this.stats = { quads: quads.length / 4, edges: edges.length / 2, extraordinary: xyz.length / 3 };
+    this.viewer.requestRender();
+  }
+
+  /** @param {boolean} on */
+  setVisible(on) {
+    this.visible = on;
+    if (this.group) this.group.visible = on;
+    this.viewer.requestRender();
+  }
+
+  get shown() {
+    return this.group !== null;
+  }
+
+  clear() {
+    if (this.group) {
+      this.viewer.surface.remove(this.group);
+      this.group.traverse((o) => {
+        if (/** @type {any} */ (o).geometry) /** @type {any} */ (o).geometry.dispose();
+      });
+      this.group = null;
+    }
+    this.stats = { quads: 0, edges: 0, extraordinary: 0 };
+    this.viewer.requestRender();
+  }
+}
+
+/**
+ * Wavefront OBJ text of a quad mesh: `v x y z` lines, then one `f a b c d` line per quad
+ * (1-based), so quads stay quads.
+ * @param {Float64Array} positions @param {Int32Array} quads @param {string} [comment]
+ */
+export function quadsToObj(positions, quads, comment) {
+  const lines = [];
+  if (comment) lines.push(`# ${comment}`);
+  for (let i = 0; i < positions.length; i += 3) lines.push(`v ${positions[i]} ${positions[i + 1]} ${positions[i + 2]}`);
+  for (let f = 0; f < quads.length; f += 4) lines.push(`f ${quads[f] + 1} ${quads[f + 1] + 1} ${quads[f + 2] + 1} ${quads[f + 3] + 1}`);
+  lines.push('');
+  return lines.join('\n');
+}
+
+/**
+ * ASCII PLY text of a quad mesh (double coordinates, one 4-vertex face per quad).
+ * @param {Float64Array} positions @param {Int32Array} quads @param {string} [comment]
+ */
+export function quadsToPly(positions, quads, comment) {
+  const lines = ['ply', 'format ascii 1.0'];
+  if (comment) lines.push(`comment ${comment}`);
+  lines.push(`element vertex ${positions.length / 3}`, 'property double x', 'property double y', 'property double z',
+    `element face ${quads.length / 4}`, 'property list uchar int vertex_indices', 'end_header');
+  for (let i = 0; i < positions.length; i += 3) lines.push(`${positions[i]} ${positions[i + 1]} ${positions[i + 2]}`);
+  for (let f = 0; f < quads.length; f += 4) lines.push(`4 ${quads[f]} ${quads[f + 1]} ${quads[f + 2]} ${quads[f + 3]}`);
+  lines.push('');
+  return lines.join('\n');
+}
