@@ -13,6 +13,7 @@ add_executable(eigenquad_tests
   core/test_morse_smale.cpp
   core/test_simplify.cpp
   core/test_quad_quality.cpp
+  core/test_remesh.cpp
   core/test_quad_ops.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)

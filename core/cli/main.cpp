@@ -19,6 +19,7 @@
 #include "eigenquad/platform.hpp"
 #include "eigenquad/quad_ops.hpp"
 #include "eigenquad/quad_quality.hpp"
+#include "eigenquad/remesh.hpp"
 #include "eigenquad/simplify.hpp"
 
 namespace eq = eigenquad;
@@ -393,23 +394,18 @@ struct RemeshArgs {
   int field = 10;
   bool byField = false;
   long targetQuads = 0;
+  bool byTarget = false;
   std::string laplacian = "cotan";
   double persistence = 0;
   bool byPersistence = false;
   int d = 8;
-  bool byD = false;
-  int relax = 0;
+  int relax = 10;
   bool fixExtraordinary = false;
   int subdivide = 0;
+  long minVertices = 3000;
   std::string reportOut;
   bool quiet = false;
 };
-
-// Picks the simplification level like `complex` does.
-eq::Result<eq::LevelChoice> chooseLevel(const eq::PersistenceHierarchy& h, bool byPersistence, double persistence) {
-  if (byPersistence) return eq::stepsForPersistence(h, persistence);
-  return eq::autoSteps(h);
-}
 
 int runRemesh(const RemeshArgs& a) {
   auto kind = eq::parseLaplacianKind(a.laplacian);
@@ -419,94 +415,100 @@ int runRemesh(const RemeshArgs& a) {
                                                      formatNumber(a.persistence)});
   if (a.d < 1 || a.d > 256) return fail({eq::ErrorCode::InvalidArgument, "--d must lie in [1, 256], not " + std::to_string(a.d)});
   if (a.field < 1) return fail({eq::ErrorCode::InvalidArgument, "--field must be >= 1 (field 0 is the constant)"});
-  if (a.out.empty()) return fail({eq::ErrorCode::InvalidArgument, "-o OUT is required"});
+  if (a.byTarget && a.targetQuads < 1) return fail({eq::ErrorCode::InvalidArgument, "--target-quads must be >= 1"});
   const auto t0 = std::chrono::steady_clock::now();
   auto read = eq::readMeshFile(a.mesh);
   if (!read) return fail(read.error());
-  const eq::Mesh input = read->mesh;
   const double readSeconds = secondsSince(t0);
-  auto progress = [&](const char* stage, double seconds, const std::string& detail) {
-    if (!a.quiet) std::fprintf(stderr, "eigenquad: %-13s %8.3f s  %s\n", stage, seconds, detail.c_str());
+  auto progress = [&](const std::string& stage, double seconds, const std::string& detail) {
+    if (!a.quiet) std::fprintf(stderr, "eigenquad: %-13s %8.3f s  %s\n", stage.c_str(), seconds, detail.c_str());
   };
-  progress("read", readSeconds, std::to_string(input.vertexCount()) + " vertices");
+  progress("read", readSeconds, std::to_string(read->mesh.vertexCount()) + " vertices");
   eq::Pipeline pipeline;
   if (auto st = pipeline.setMesh(read->mesh); !st) return fail(st.error());
-  if (auto st = eq::checkSurface(*pipeline.report(), eq::SurfaceRequirements{}); !st) return fail(st.error());
-  eq::EigenParams params;
-  params.laplacian = *kind;
-  params.band = a.field;
-  std::size_t logged = 0;
-  auto flushLog = [&]() {
-    for (; logged < pipeline.log().size(); ++logged) {
-      const auto& e = pipeline.log()[logged];
-      progress(e.stage.c_str(), e.seconds, e.detail);
-    }
-  };
-  auto complex = pipeline.complex(params, a.field);
-  flushLog();
-  if (!complex) return fail(complex.error());
-  auto choice = chooseLevel(*pipeline.hierarchy(), a.byPersistence, a.persistence);
-  if (!choice) return fail(choice.error());
-  auto quads = pipeline.quadMesh(choice->steps, a.d);
-  flushLog();
-  if (!quads) return fail(quads.error());
-  const eq::QuadMesh& q = *quads.value();
-  eq::Mesh result = q.mesh;
-  double relaxSeconds = 0, subdivideSeconds = 0;
-  if (a.relax > 0) {
-    const auto tr = std::chrono::steady_clock::now();
-    eq::RelaxOptions ro;
-    ro.iterations = a.relax;
-    ro.fixExtraordinary = a.fixExtraordinary;
-    auto relaxed = eq::relaxQuadMesh(result, input, {}, ro);
-    if (!relaxed) return fail(relaxed.error());
-    result = std::move(relaxed.value());
-    relaxSeconds = secondsSince(tr);
-    progress("relax", relaxSeconds, std::to_string(a.relax) + " iterations");
+  eq::SurfaceRequirements req;
+  req.singleComponent = true;
+  if (auto st = eq::checkSurface(*pipeline.report(), req); !st) return fail(st.error());
+  // A coarse input has few eigenfields and no room for the arcs: refine it by midpoint
+  // subdivision (the surface is unchanged) until it has a.minVertices vertices.
+  if (static_cast<long>(read->mesh.vertexCount()) < a.minVertices) {
+    int levels = 0;
+    eq::Mesh fine = eq::refineCoarseMesh(read->mesh, a.minVertices, levels);
+    progress("refine", 0, std::to_string(levels) + " midpoint subdivisions: " + std::to_string(fine.vertexCount()) + " vertices");
+    if (auto st = pipeline.setMesh(std::move(fine)); !st) return fail(st.error());
   }
-  if (a.subdivide > 0) {
-    const auto ts = std::chrono::steady_clock::now();
-    auto sub = eq::catmullClark(result, a.subdivide);
-    if (!sub) return fail(sub.error());
-    result = std::move(sub.value());
-    subdivideSeconds = secondsSince(ts);
-    progress("subdivide", subdivideSeconds, std::to_string(a.subdivide) + " Catmull-Clark levels");
+  eq::RemeshParams params;
+  params.field = a.field;
+  params.autoLevel = !a.byPersistence;
+  params.persistence = a.persistence;
+  params.d = a.d;
+  params.relax = a.relax;
+  params.fixExtraordinary = a.fixExtraordinary;
+  params.subdivide = a.subdivide;
+  params.eigen.laplacian = *kind;
+  eq::RemeshResult r;
+  nlohmann::ordered_json tried = nlohmann::ordered_json::array();
+  if (a.byTarget) {
+    eq::TargetOptions target;
+    target.targetQuads = a.targetQuads;
+    auto t = eq::remeshToTarget(pipeline, target, params);
+    for (const auto& e : pipeline.log()) progress(e.stage, e.seconds, e.detail);
+    if (!t) return fail(t.error());
+    for (const auto& x : t->tried)
+      if (x.remeshed || x.error.empty() || x.cells > 0)
+        tried.push_back({{"field", x.field}, {"cells", x.cells}, {"d", x.d}, {"remeshed", x.remeshed}, {"valid", x.valid},
+                         {"angle_mean_deviation_deg", x.angleMeanDeviationDeg}, {"scaled_jacobian_min", x.scaledJacobianMin},
+                         {"skipped", x.error}});
+    r = std::move(t.value().best);
+    for (const auto& e : r.timings)
+      if (e.stage == "relax" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
+  } else {
+    auto one = eq::remesh(pipeline, params);
+    for (const auto& e : pipeline.log()) progress(e.stage, e.seconds, e.detail);
+    if (!one) return fail(one.error());
+    r = std::move(one.value());
+    for (const auto& e : r.timings)
+      if (e.stage == "relax" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   }
-  const auto tq = std::chrono::steady_clock::now();
-  auto quality = eq::measureQuadMesh(result, &input);
-  if (!quality) return fail(quality.error());
-  progress("quality", secondsSince(tq), std::to_string(result.faceCount()) + " quads");
-  if (auto st = eq::writeMeshFile(result, a.out); !st) return fail(st.error());
+  if (auto st = eq::writeMeshFile(r.mesh, a.out); !st) return fail(st.error());
 
   if (!a.reportOut.empty()) {
-    nlohmann::ordered_json j = nlohmann::ordered_json::parse(eq::qualityToJson(*quality));
-    const auto& o = *pipeline.optimized(choice->steps).value();
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(eq::qualityToJson(r.quality));
+    j["valid"] = r.valid;
     j["mesh"] = a.mesh;
-    j["field"] = a.field;
-    j["d"] = a.d;
+    j["field"] = r.field;
+    j["d"] = r.d;
     j["relax"] = a.relax;
     j["subdivide"] = a.subdivide;
-    j["collapsed_doublets"] = q.collapsedDoublets;
-    j["threshold"] = choice->threshold;
-    j["cells"] = o.cells.size();
-    j["critical_points"] = {{"minima", o.minima}, {"saddles", o.saddles}, {"maxima", o.maxima}};
-    j["optimize"] = {{"cleanup_cancellations", o.stats.cleanupCancellations}, {"passes", o.stats.passes},
-                     {"moved_arcs", o.stats.movedArcs}, {"rejected_moves", o.stats.rejectedMoves},
-                     {"split_edges", o.stats.splitEdges}, {"refined_extrema", o.stats.refinedNodes},
-                     {"arc_length_before", o.stats.lengthBefore}, {"arc_length_after", o.stats.lengthAfter}};
+    j["threshold"] = r.threshold;
+    j["cells"] = r.cells;
+    j["collapsed_doublets"] = r.collapsedDoublets;
+    if (const auto o = pipeline.optimized(r.steps); o) {
+      const eq::OptimizedComplex& b = *o.value();
+      j["critical_points"] = {{"minima", b.minima}, {"saddles", b.saddles}, {"maxima", b.maxima}};
+      j["optimize"] = {{"cleanup_cancellations", b.stats.cleanupCancellations}, {"passes", b.stats.passes},
+                       {"moved_arcs", b.stats.movedArcs}, {"rejected_moves", b.stats.rejectedMoves},
+                       {"split_edges", b.stats.splitEdges}, {"refined_extrema", b.stats.refinedNodes},
+                       {"arc_length_before", b.stats.lengthBefore}, {"arc_length_after", b.stats.lengthAfter}};
+    }
+    if (a.byTarget) j["target"] = {{"quads", a.targetQuads}, {"fields", tried}};
+    // Seconds per stage for the result (with --target-quads: of the winning field's run; the
+    // search's total is under "total").
     nlohmann::ordered_json t;
     t["read"] = readSeconds;
-    for (const auto& e : pipeline.log()) t[e.stage] = t.contains(e.stage) ? t[e.stage].get<double>() + e.seconds : e.seconds;
-    if (a.relax > 0) t["relax"] = relaxSeconds;
-    if (a.subdivide > 0) t["subdivide"] = subdivideSeconds;
+    for (const auto& e : r.timings) t[e.stage] = t.contains(e.stage) ? t[e.stage].get<double>() + e.seconds : e.seconds;
+    double eigen = 0;
+    for (const auto& e : pipeline.log())
+      if (e.stage == "operators" || e.stage == "eigenbasis") eigen += e.seconds;
+    t["eigenfield"] = eigen;
+    t["total"] = secondsSince(t0);
     j["timings"] = t;
     if (auto st = eq::writeFileAtomically(a.reportOut, j.dump(2) + "\n"); !st) return fail(st.error());
   }
   if (!a.quiet)
-    std::printf("%s: field %d, %zu cells, d = %d: %zu quads, %zu irregular vertices, mean |angle - 90| %.2f deg, min scaled Jacobian %.3f, hausdorff %.4f%%; wrote %s\n",
-                a.mesh.c_str(), a.field, pipeline.optimized(choice->steps).value()->cells.size(), a.d, quality->faces,
-                quality->irregularVertices, quality->angleMeanDeviationDeg.value_or(0), quality->scaledJacobianMin.value_or(0),
-                100 * quality->hausdorff.value_or(0), a.out.c_str());
+    std::printf("%s: field %d, %zu cells, d = %d: %zu quads, %zu irregular vertices, mean |angle - 90| %.2f deg, min scaled Jacobian %.3f, hausdorff %.3f%%%s; wrote %s\n",
+                a.mesh.c_str(), r.field, r.cells, r.d, r.quality.faces, r.quality.irregularVertices, r.quality.angleMeanDeviationDeg.value_or(0),
+                r.quality.scaledJacobianMin.value_or(0), 100 * r.quality.hausdorff.value_or(0), r.valid ? "" : " (NOT valid: inverted quads)", a.out.c_str());
   return 0;
 }
 
@@ -565,20 +567,24 @@ int main(int argc, char** argv) {
   auto* remeshCmd = app.add_subcommand("remesh", "Quadrangulate: eigenfield -> Morse-Smale complex -> base complex -> d x d quads per cell");
   remeshCmd->add_option("MESH", rm.mesh, "closed triangle mesh")->required();
   remeshCmd->add_option("-o,--output", rm.out, "output quad mesh (.obj .off .ply)")->required()->type_name("OUT");
-  remeshCmd->add_option("--field", rm.field, "eigenfield index")->capture_default_str();
+  auto* rmField = remeshCmd->add_option("--field", rm.field, "eigenfield index")->capture_default_str();
+  auto* rmTarget = remeshCmd->add_option("--target-quads", rm.targetQuads, "choose the eigenfield and d to land near N quads (best valid mesh of a few candidates)")->type_name("N");
+  rmField->excludes(rmTarget);
   remeshCmd->add_option("--laplacian", rm.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
   auto* rmPersistence = remeshCmd->add_option("--persistence", rm.persistence, "cancel pairs of persistence <= P (0..1)")->type_name("P");
   auto* rmAuto = remeshCmd->add_flag("--auto", "simplify at the largest gap in log persistence (the default)");
   rmPersistence->excludes(rmAuto);
   remeshCmd->add_option("--d", rm.d, "grid resolution: d x d quads per cell")->capture_default_str();
-  remeshCmd->add_option("--relax", rm.relax, "tangential relaxation iterations, projected onto the input (0: off)")->capture_default_str();
+  remeshCmd->add_option("--relax", rm.relax, "tangential relaxation iterations, projected onto the input (0: off, the paper's plain resampling)")->capture_default_str();
   remeshCmd->add_flag("--fix-extraordinary", rm.fixExtraordinary, "relaxation keeps vertices of valence != 4 in place");
   remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();
+  remeshCmd->add_option("--min-vertices", rm.minVertices, "refine coarser inputs by midpoint subdivision (same surface) to this many vertices first")->capture_default_str();
   remeshCmd->add_option("--report", rm.reportOut, "write the quality report and timings as JSON")->type_name("OUT.json");
   remeshCmd->add_flag("--quiet", rm.quiet, "no progress on stderr, no summary");
 
   CLI11_PARSE(app, argc, argv);
   rm.byPersistence = rmPersistence->count() > 0;
+  rm.byTarget = rmTarget->count() > 0;
   if (*remeshCmd) return runRemesh(rm);
   cx.byPersistence = persistenceOpt->count() > 0;
   cx.byCells = cellsOpt->count() > 0;

@@ -126,6 +126,7 @@ class Optimizer {
     prev_.assign(nodes, kNone);
     allowed_.assign(nodes, 0);
     epoch_ = 0;
+    ++meshVersion_;
   }
 
   // Splits, in every sub-triangle around `node`, the edge opposite the node at its midpoint
@@ -245,6 +246,8 @@ class Optimizer {
       }
       cellSize_.push_back(static_cast<int32_t>(queue.size()));
     }
+    cellVersion_.assign(cellSize_.size(), 0);
+    ++meshVersion_;
     if (cellSize_.size() != 2 * static_cast<std::size_t>(o_.saddles))
       return Error{ErrorCode::Internal, "check failed: the arcs cut the surface into " + str(static_cast<long>(cellSize_.size())) +
                                             " cells for " + str(o_.saddles) + " saddles"};
@@ -264,6 +267,19 @@ class Optimizer {
     if (lt < 0 || rt < 0) return false;
     const int32_t L = o_.cellOfTriangle[lt], R = o_.cellOfTriangle[rt];
     if (L == R) return false;  // a slit: nothing to move into
+    // Nothing around the arc changed since its last attempt: the same search, the same answer.
+    if (tried_.size() < o_.arcs.size()) tried_.resize(o_.arcs.size(), Attempt{});
+    Attempt& last = tried_[ai];
+    if (last.L == L && last.R == R && last.versionL == cellVersion_[L] && last.versionR == cellVersion_[R] && last.mesh == meshVersion_)
+      return false;
+    const bool moved = rerouteIn(ai, L, R);
+    last = Attempt{L, R, cellVersion_[L], cellVersion_[R], meshVersion_};
+    return moved;
+  }
+
+  bool rerouteIn(std::size_t ai, int32_t L, int32_t R) {
+    BaseArc& a = o_.arcs[ai];
+    const int32_t S = a.nodes.front(), X = a.nodes.back();
     mark(a.nodes, -1);
     std::vector<int32_t> path = shortestPath(S, X, L, R);
     if (path.empty() || path == a.nodes) {
@@ -297,6 +313,8 @@ class Optimizer {
     cellSize_[R] = static_cast<int32_t>(right.size());
     isQuad_[L] = leftQuad;
     isQuad_[R] = rightQuad;
+    ++cellVersion_[L];
+    ++cellVersion_[R];
     a.nodes = std::move(path);
     ++o_.stats.movedArcs;
     return true;
@@ -462,17 +480,20 @@ class Optimizer {
     }
   }
 
+  // A* over the allowed nodes: Euclidean edge lengths, the straight distance to X as the
+  // (consistent) heuristic, so the search stays near the line from S to X.
   std::vector<int32_t> shortestPath(int32_t S, int32_t X, int32_t L, int32_t R) {
     ++epoch_;
     using Item = std::pair<double, int32_t>;
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
     touch(S);
     dist_[S] = 0;
-    heap.push({0.0, S});
+    heap.push({dist(S, X), S});
     while (!heap.empty()) {
-      const auto [d, u] = heap.top();
+      const auto [f, u] = heap.top();
       heap.pop();
-      if (d > dist_[u]) continue;
+      const double d = dist_[u];
+      if (f > d + dist(u, X) * (1 + 1e-12) + 1e-300) continue;  // stale entry
       if (u == X) break;
       for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
         const int32_t t = star_[k];
@@ -486,7 +507,7 @@ class Optimizer {
           if (nd < dist_[v]) {
             dist_[v] = nd;
             prev_[v] = u;
-            heap.push({nd, v});
+            heap.push({nd + dist(v, X), v});
           }
         }
       }
@@ -498,6 +519,13 @@ class Optimizer {
     return path.front() == S ? path : std::vector<int32_t>{};
   }
 
+  struct Attempt {
+    int32_t L = kNone, R = kNone;
+    uint32_t versionL = 0, versionR = 0, mesh = 0;
+  };
+  std::vector<Attempt> tried_;
+  std::vector<uint32_t> cellVersion_;
+  uint32_t meshVersion_ = 0;
   OptimizedComplex& o_;
   std::vector<int32_t> starStart_, star_, arcEdge_, nodeUse_, critical_, scratch_, cellSize_, prev_;
   std::vector<char> isQuad_, allowed_;

@@ -337,15 +337,41 @@ TEST(QuadOpsRelax, MoveThatWouldInvertAQuadIsRejected) {
   plane.positions = {-5, -5, 0, 5, -5, 0, 5, 5, 0, -5, 5, 0};
   plane.indices = {0, 1, 2, 0, 2, 3};
   ASSERT_GT(*qualityOf(m).scaledJacobianMin, 0.0);
-  auto full = relaxQuadMesh(m, plane, {}, RelaxOptions{1, true, 1.0});
+  RelaxOptions exact{1, true, 1.0};
+  exact.untangle = false;  // the repair pass would move v: this test is about the guard
+  auto full = relaxQuadMesh(m, plane, {}, exact);
   ASSERT_TRUE(full.ok()) << full.error().message;
   EXPECT_EQ(full->position(0), m.position(0));
   EXPECT_GT(*qualityOf(*full).scaledJacobianMin, 0.0);
-  auto half = relaxQuadMesh(m, plane, {}, RelaxOptions{1, true, 0.5});
+  exact.step = 0.5;
+  auto half = relaxQuadMesh(m, plane, {}, exact);
   ASSERT_TRUE(half.ok()) << half.error().message;
   EXPECT_NEAR(half->position(0)[0], -0.25, 1e-12);
   EXPECT_NEAR(half->position(0)[1], -0.25, 1e-12);
   EXPECT_GT(*qualityOf(*half).scaledJacobianMin, 0.0);
+}
+
+// The repair pass: the same star with v pushed outside its kernel (a folded quad) is untangled,
+// and without the pass the fold stays.
+TEST(QuadOpsRelax, UntangleRepairsAFoldedQuad) {
+  Mesh m;
+  m.degree = 4;
+  m.positions = {2.5, 0.8, 0,  1, 0, 0,  0, 1, 0,  -3, 0, 0,  0, -3, 0,  3, 0.5, 0,  -3, 1, 0,  -3, -3, 0,  1, -3, 0};
+  m.indices = {0, 1, 5, 2,  0, 2, 6, 3,  0, 3, 7, 4,  0, 4, 8, 1};
+  Mesh plane;
+  plane.positions = {-5, -5, 0, 5, -5, 0, 5, 5, 0, -5, 5, 0};
+  plane.indices = {0, 1, 2, 0, 2, 3};
+  ASSERT_LE(*qualityOf(m).scaledJacobianMin, 0.0);
+  RelaxOptions none{0, false, 0.5};
+  none.untangle = false;
+  auto kept = relaxQuadMesh(m, plane, {}, none);
+  ASSERT_TRUE(kept.ok());
+  EXPECT_LE(*qualityOf(*kept).scaledJacobianMin, 0.0);
+  RelaxOptions repair{0, false, 0.5};
+  auto fixedMesh = relaxQuadMesh(m, plane, {}, repair);
+  ASSERT_TRUE(fixedMesh.ok());
+  EXPECT_GT(*qualityOf(*fixedMesh).scaledJacobianMin, 0.0);
+  EXPECT_DOUBLE_EQ(fixedMesh->position(0)[2], 0.0);  // still on the plane
 }
 
 TEST(QuadOpsRelax, Errors) {

@@ -63,6 +63,15 @@ struct RelaxOptions {
   int iterations = 10;
   bool fixExtraordinary = true;  // also fix every vertex whose valence is not 4
   double step = 0.5;             // fraction of the tangential umbrella move per iteration
+  // After the iterations: local max-min repair of quads whose smallest corner scaled
+  // Jacobian is <= untangleThreshold (inverted or nearly so): each of their free vertices
+  // takes the best of its neighbours' centroid and 24 points on rings of 0.5, 0.25 and 0.1
+  // times its mean edge length in its tangent plane, projected onto the reference, when that
+  // raises the smallest corner value of its quads without flipping one. Sweeps stop when no
+  // such quad remains or nothing moved.
+  bool untangle = true;
+  double untangleThreshold = 0.2;
+  int untangleSweeps = 50;
 };
 
 // See the header comment. `fixed` is empty (nothing fixed) or has quads.vertexCount() entries.

@@ -1,0 +1,177 @@
+#include "eigenquad/remesh.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+
+#include "eigenquad/generate.hpp"
+#include "eigenquad/quad_ops.hpp"
+
+namespace eigenquad {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+bool isValid(const QuadQuality& q) {
+  return q.pureQuad && q.closed && q.manifold && q.oriented && q.valence2Vertices == 0 && q.scaledJacobianMin.value_or(-1) > 0;
+}
+
+}  // namespace
+
+Mesh refineCoarseMesh(const Mesh& mesh, long minVertices, int& levels) {
+  Mesh fine = mesh;
+  levels = 0;
+  while (static_cast<long>(fine.vertexCount()) < minVertices && levels < 8 && fine.faceCount() < 20000000) {
+    fine = subdivideMidpoint(fine);
+    ++levels;
+  }
+  return fine;
+}
+
+Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
+  if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
+  if (params.field < 1) return Error{ErrorCode::InvalidArgument, "the eigenfield index must be >= 1 (field 0 is the constant)"};
+  if (params.relax < 0 || params.relax > 10000)
+    return Error{ErrorCode::InvalidArgument, "relax must lie in [0, 10000], not " + std::to_string(params.relax)};
+  if (params.subdivide < 0 || params.subdivide > 6)
+    return Error{ErrorCode::InvalidArgument, "subdivide must lie in [0, 6], not " + std::to_string(params.subdivide)};
+  if (!params.autoLevel && !(params.persistence >= 0 && params.persistence <= 1))
+    return Error{ErrorCode::InvalidArgument, "the persistence threshold is a fraction of the field's range and must lie in [0, 1]"};
+  const std::size_t logStart = pipeline.log().size();
+  EigenParams eigen = params.eigen;
+  if (!(eigen.band < 0 && eigen.k > params.field) && eigen.band != params.field) {
+    eigen.band = params.field;
+  }
+  auto complex = pipeline.complex(eigen, params.field);
+  if (!complex) return complex.error();
+  LevelChoice choice;
+  if (params.autoLevel) {
+    choice = autoSteps(*pipeline.hierarchy());
+  } else {
+    auto c = stepsForPersistence(*pipeline.hierarchy(), params.persistence);
+    if (!c) return c.error();
+    choice = *c;
+  }
+  auto quads = pipeline.quadMesh(choice.steps, params.d);
+  if (!quads) return quads.error();
+  RemeshResult out;
+  out.field = params.field;
+  out.d = params.d;
+  out.steps = choice.steps;
+  out.threshold = choice.threshold;
+  out.cells = pipeline.optimized(choice.steps).value()->cells.size();
+  out.collapsedDoublets = quads.value()->collapsedDoublets;
+  out.mesh = quads.value()->mesh;
+  out.timings.assign(pipeline.log().begin() + static_cast<std::ptrdiff_t>(logStart), pipeline.log().end());
+  const Mesh& input = *pipeline.mesh();
+  if (params.relax > 0) {
+    const auto t0 = Clock::now();
+    RelaxOptions ro;
+    ro.iterations = params.relax;
+    ro.fixExtraordinary = params.fixExtraordinary;
+    auto relaxed = relaxQuadMesh(out.mesh, input, {}, ro);
+    if (!relaxed) return relaxed.error();
+    out.mesh = std::move(relaxed.value());
+    out.timings.push_back({"relax", since(t0), std::to_string(params.relax) + " iterations"});
+  }
+  if (params.subdivide > 0) {
+    const auto t0 = Clock::now();
+    auto sub = catmullClark(out.mesh, params.subdivide);
+    if (!sub) return sub.error();
+    out.mesh = std::move(sub.value());
+    out.timings.push_back({"subdivide", since(t0), std::to_string(params.subdivide) + " Catmull-Clark levels"});
+  }
+  const auto t0 = Clock::now();
+  auto quality = measureQuadMesh(out.mesh, &input);
+  if (!quality) return quality.error();
+  out.quality = std::move(quality.value());
+  out.valid = isValid(out.quality);
+  out.timings.push_back({"quality", since(t0), std::to_string(out.quality.faces) + " quads"});
+  return out;
+}
+
+Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& target, const RemeshParams& base) {
+  if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
+  if (target.targetQuads < 1 || target.targetQuads > 50000000)
+    return Error{ErrorCode::InvalidArgument, "the target quad count must lie in [1, 50000000], not " + std::to_string(target.targetQuads)};
+  if (target.firstField < 1 || target.lastField < target.firstField || target.candidates < 1 || target.minD < 1)
+    return Error{ErrorCode::InvalidArgument, "the field range, candidate count and minimum d of the target search must be positive"};
+  const long n = static_cast<long>(pipeline.mesh()->vertexCount());
+  const int lastField = static_cast<int>(std::min<long>(target.lastField, n - 2));
+  if (lastField < target.firstField)
+    return Error{ErrorCode::InvalidArgument, "the mesh has " + std::to_string(n) + " vertices: too few eigenfields to choose from"};
+  EigenParams eigen = base.eigen;
+  eigen.band = -1;
+  eigen.k = lastField + 1;
+  TargetResult out;
+  struct Option {
+    int field;
+    std::size_t cells;
+    int d;
+    double distance;
+  };
+  std::vector<Option> options;
+  for (int j = target.firstField; j <= lastField; ++j) {
+    auto complex = pipeline.complex(eigen, j);
+    if (!complex) {
+      if (complex.error().code == ErrorCode::Cancelled) return complex.error();
+      out.tried.push_back({j, 0, 0, false, false, 0, 0, complex.error().message});
+      continue;
+    }
+    const LevelChoice choice = base.autoLevel ? autoSteps(*pipeline.hierarchy()) : stepsForPersistence(*pipeline.hierarchy(), base.persistence).value();
+    const std::size_t cells = cellsAtLevel(*pipeline.hierarchy(), choice.steps);
+    if (cells == 0) {
+      out.tried.push_back({j, 0, 0, false, false, 0, 0, "no cells at its level"});
+      continue;
+    }
+    const int d = std::clamp(static_cast<int>(std::lround(std::sqrt(static_cast<double>(target.targetQuads) / cells))), target.minD, 64);
+    const double quads = static_cast<double>(cells) * d * d;
+    const double distance = std::abs(quads - target.targetQuads) / target.targetQuads;
+    out.tried.push_back({j, cells, d, false, false, 0, 0, distance <= target.tolerance ? "" : "quad count too far from the target"});
+    if (distance <= target.tolerance) options.push_back({j, cells, d, distance});
+  }
+  std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.distance < b.distance; });
+  bool have = false;
+  int remeshed = 0;
+  for (const Option& o : options) {
+    if (remeshed >= target.candidates) break;
+    RemeshParams p = base;
+    p.field = o.field;
+    p.d = o.d;
+    p.eigen = eigen;
+    auto r = remesh(pipeline, p);
+    auto& t = *std::find_if(out.tried.begin(), out.tried.end(), [&](const TargetResult::Tried& x) { return x.field == o.field; });
+    if (!r) {
+      if (r.error().code == ErrorCode::Cancelled) return r.error();
+      t.error = r.error().message;
+      continue;
+    }
+    ++remeshed;
+    t.remeshed = true;
+    t.valid = r->valid;
+    t.angleMeanDeviationDeg = r->quality.angleMeanDeviationDeg.value_or(0);
+    t.scaledJacobianMin = r->quality.scaledJacobianMin.value_or(-1);
+    const bool better = !have || (r->valid && !out.best.valid) ||
+                        (r->valid == out.best.valid &&
+                         (r->valid ? t.angleMeanDeviationDeg < out.best.quality.angleMeanDeviationDeg.value_or(0)
+                                   : t.scaledJacobianMin > out.best.quality.scaledJacobianMin.value_or(-1)));
+    if (better) {
+      out.best = std::move(r.value());
+      have = true;
+    }
+  }
+  if (!have) {
+    std::string why;
+    for (const auto& t : out.tried)
+      if (!t.error.empty() && t.cells > 0) {
+        why = " (field " + std::to_string(t.field) + ": " + t.error + ")";
+        break;
+      }
+    return Error{ErrorCode::Unsupported, "no eigenfield in " + std::to_string(target.firstField) + ".." + std::to_string(lastField) +
+                                             " gives a quad mesh near " + std::to_string(target.targetQuads) + " quads" + why};
+  }
+  return out;
+}
+
+}  // namespace eigenquad

@@ -1,0 +1,275 @@
+// The remeshing stages (optimize, parameterize, resample) and the whole method: on generated
+// closed surfaces of genus 0-3 the output is a pure-quad, closed, manifold, consistently
+// oriented mesh of the input's genus with no valence-2 vertex; with the default relaxation and
+// the target search, no quad is inverted. Plus the base complex's invariants, the caching of
+// the stages, orientation and the error paths.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <filesystem>
+#include <set>
+
+#include "eigenquad/generate.hpp"
+#include "eigenquad/mesh_io.hpp"
+#include "eigenquad/mesh_report.hpp"
+#include "eigenquad/optimize.hpp"
+#include "eigenquad/pipeline.hpp"
+#include "eigenquad/quad_quality.hpp"
+#include "eigenquad/quadrangulate.hpp"
+#include "eigenquad/remesh.hpp"
+
+using namespace eigenquad;
+
+namespace {
+
+struct Surface {
+  const char* name;
+  Mesh mesh;
+};
+
+std::vector<Surface> surfaces() {
+  return {{"torus", makeTorus(60, 30)},
+          {"genus1", makeGenusSurface(1, 6, 2)},
+          {"genus2", makeGenusSurface(2, 6, 2)},
+          {"genus3", makeGenusSurface(3, 6, 2)},
+          {"sphere", makeIcosphere(4)}};
+}
+
+long genusOf(const Mesh& m) { return analyzeMesh(m).value().genus; }
+
+// Signed volume (divergence theorem); quads split along their 0-2 diagonal.
+double signedVolume(const Mesh& m) {
+  double v = 0;
+  auto tri = [&](int32_t a, int32_t b, int32_t c) {
+    const auto p = m.position(a), q = m.position(b), r = m.position(c);
+    v += (p[0] * (q[1] * r[2] - q[2] * r[1]) - p[1] * (q[0] * r[2] - q[2] * r[0]) + p[2] * (q[0] * r[1] - q[1] * r[0])) / 6;
+  };
+  for (std::size_t f = 0; f < m.faceCount(); ++f) {
+    tri(m.corner(f, 0), m.corner(f, 1), m.corner(f, 2));
+    if (m.degree == 4) tri(m.corner(f, 0), m.corner(f, 2), m.corner(f, 3));
+  }
+  return v;
+}
+
+void expectQuadSurface(const QuadQuality& q, long genus, const std::string& what) {
+  EXPECT_TRUE(q.pureQuad) << what;
+  EXPECT_TRUE(q.closed) << what;
+  EXPECT_TRUE(q.manifold) << what;
+  EXPECT_TRUE(q.oriented) << what;
+  EXPECT_EQ(q.genus, genus) << what;
+  EXPECT_EQ(q.valence2Vertices, 0u) << what;
+  EXPECT_GT(q.faces, 0u) << what;
+}
+
+}  // namespace
+
+// Every eigenfield whose base complex can be built gives a valid quad surface (no relaxation:
+// the plain d x d resampling of the paper), and most fields can be built.
+TEST(Remesh, EveryFieldGivesAClosedQuadSurfaceOfTheRightGenus) {
+  for (const Surface& s : surfaces()) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    const long genus = genusOf(s.mesh);
+    int built = 0, tried = 0;
+    for (int field = 4; field <= 24; field += 2) {
+      EigenParams ep;
+      ep.k = 25;
+      auto c = p.complex(ep, field);
+      ASSERT_TRUE(c.ok()) << c.error().message;
+      const LevelChoice choice = autoSteps(*p.hierarchy());
+      ++tried;
+      auto q = p.quadMesh(choice.steps, 4);
+      if (!q) {
+        EXPECT_EQ(q.error().code, ErrorCode::Unsupported) << s.name << " field " << field << ": " << q.error().message;
+        continue;
+      }
+      ++built;
+      const std::string what = std::string(s.name) + " field " + std::to_string(field);
+      auto quality = measureQuadMesh(q.value()->mesh, &s.mesh);
+      ASSERT_TRUE(quality.ok());
+      expectQuadSurface(*quality, genus, what);
+      const std::size_t cells = p.optimized(choice.steps).value()->cells.size();
+      // d^2 quads per cell, minus one per collapsed doublet or slit tip.
+      EXPECT_LE(quality->faces, cells * 16) << what;
+      EXPECT_GE(quality->faces + static_cast<std::size_t>(q.value()->collapsedDoublets) + cells, cells * 16) << what;
+      // The input's orientation: the signed volume keeps its sign.
+      EXPECT_GT(signedVolume(q.value()->mesh) * signedVolume(s.mesh), 0) << what;
+      // Every vertex the grid put on the surface is close to it (the interior points are
+      // interpolated on the subdivision's flat triangles).
+      EXPECT_LT(*quality->hausdorff, 0.2) << what;
+    }
+    EXPECT_GE(built * 10, tried * 7) << s.name << ": only " << built << " of " << tried << " fields built";
+  }
+}
+
+// The product path: choose the field and d for a target, relax; the winner has no inverted quad.
+TEST(Remesh, TargetSearchGivesAValidMeshNearTheTarget) {
+  for (const Surface& s : surfaces()) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    TargetOptions t;
+    t.targetQuads = 800;
+    t.lastField = 30;
+    auto r = remeshToTarget(p, t, RemeshParams{});
+    ASSERT_TRUE(r.ok()) << s.name << ": " << r.error().message;
+    const RemeshResult& best = r->best;
+    expectQuadSurface(best.quality, genusOf(s.mesh), s.name);
+    EXPECT_TRUE(best.valid) << s.name;
+    EXPECT_GT(best.quality.scaledJacobianMin.value_or(-1), 0) << s.name;
+    EXPECT_NEAR(static_cast<double>(best.quality.faces), 800.0, 0.45 * 800) << s.name;
+    EXPECT_LT(*best.quality.hausdorff, 0.1) << s.name;
+    bool listed = false;
+    for (const auto& x : r->tried) listed = listed || (x.field == best.field && x.remeshed);
+    EXPECT_TRUE(listed) << s.name;
+  }
+}
+
+// The base complex: arcs share no node but their ends, every cell's four sides are its arcs,
+// straightening never lengthens the arcs, 2 cells per saddle.
+TEST(Remesh, BaseComplexArcsAreDisjointAndShorter) {
+  const Mesh m = makeGenusSurface(2, 6, 2);
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(m).ok());
+  EigenParams ep;
+  ep.band = 14;
+  ASSERT_TRUE(p.complex(ep, 14).ok());
+  const LevelChoice choice = autoSteps(*p.hierarchy());
+  auto o = p.optimized(choice.steps);
+  ASSERT_TRUE(o.ok()) << o.error().message;
+  const OptimizedComplex& b = *o.value();
+  EXPECT_EQ(b.cells.size(), 2u * static_cast<std::size_t>(b.saddles));
+  EXPECT_EQ(b.minima - b.saddles + b.maxima, 2 - 2 * 2);
+  std::set<int32_t> critical;
+  for (const auto& cp : b.criticalPoints) critical.insert(cp.node);
+  std::vector<int> use(b.positions.size() / 3, 0);
+  for (const BaseArc& a : b.arcs) {
+    ASSERT_GE(a.nodes.size(), 2u);
+    EXPECT_EQ(a.nodes.front(), b.criticalPoints[a.saddle].node);
+    EXPECT_EQ(a.nodes.back(), b.criticalPoints[a.extremum].node);
+    EXPECT_EQ(b.criticalPoints[a.extremum].type, a.kind == ArcKind::Descending ? CriticalType::Minimum : CriticalType::Maximum);
+    for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) {
+      EXPECT_EQ(critical.count(a.nodes[i]), 0u);
+      ++use[a.nodes[i]];
+    }
+  }
+  EXPECT_EQ(*std::max_element(use.begin(), use.end()), 1);
+  EXPECT_LE(b.stats.lengthAfter, b.stats.lengthBefore * (1 + 1e-12));
+  EXPECT_GT(b.stats.movedArcs, 0);
+  for (const BaseCell& c : b.cells) {
+    EXPECT_EQ(b.arcs[c.sideArc[0]].saddle, c.saddleA);
+    EXPECT_EQ(b.arcs[c.sideArc[1]].saddle, c.saddleA);
+    EXPECT_EQ(b.arcs[c.sideArc[2]].saddle, c.saddleB);
+    EXPECT_EQ(b.arcs[c.sideArc[3]].saddle, c.saddleB);
+    EXPECT_EQ(b.arcs[c.sideArc[0]].extremum, c.minimum);
+    EXPECT_EQ(b.arcs[c.sideArc[1]].extremum, c.maximum);
+  }
+  // The parameterization puts every patch in the unit square with the corners at its corners.
+  auto par = p.parameterization(choice.steps);
+  ASSERT_TRUE(par.ok());
+  ASSERT_EQ(par.value()->patches.size(), b.cells.size());
+  for (std::size_t c = 0; c < b.cells.size(); ++c) {
+    const CellPatch& patch = par.value()->patches[c];
+    for (double x : patch.uv) {
+      EXPECT_GE(x, 0.0);
+      EXPECT_LE(x, 1.0);
+    }
+    for (std::size_t v = 0; v < patch.nodes.size(); ++v)
+      if (patch.nodes[v] == b.criticalPoints[b.cells[c].maximum].node) {
+        EXPECT_DOUBLE_EQ(patch.uv[2 * v], 1.0);
+        EXPECT_DOUBLE_EQ(patch.uv[2 * v + 1], 1.0);
+      }
+  }
+}
+
+// A new d re-runs only the resampling; a new level re-runs optimize and parameterize, not the
+// eigensolve or the extraction.
+TEST(Remesh, StagesAreCachedByTheirParameters) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeTorus(60, 30)).ok());
+  EigenParams ep;
+  ep.band = 14;
+  ASSERT_TRUE(p.complex(ep, 14).ok());
+  ASSERT_TRUE(p.quadMesh(0, 4).ok());
+  p.clearLog();
+  ASSERT_TRUE(p.quadMesh(0, 6).ok());
+  std::vector<std::string> stages;
+  for (const auto& e : p.log()) stages.push_back(e.stage);
+  EXPECT_EQ(stages, std::vector<std::string>{"resample"});
+  p.clearLog();
+  ASSERT_TRUE(p.quadMesh(0, 6).ok());
+  EXPECT_TRUE(p.log().empty());
+  ASSERT_GT(p.hierarchy()->cancellations.size(), 0u);
+  p.clearLog();
+  (void)p.quadMesh(1, 6);  // may be Unsupported; what it ran is the point
+  ASSERT_FALSE(p.log().empty());
+  EXPECT_EQ(p.log().front().stage, "level");
+  for (const auto& e : p.log()) {
+    EXPECT_NE(e.stage, "eigenbasis");
+    EXPECT_NE(e.stage, "complex");
+  }
+}
+
+TEST(Remesh, BadParametersAreErrors) {
+  Pipeline p;
+  EXPECT_EQ(remesh(p, RemeshParams{}).error().code, ErrorCode::InvalidArgument);  // no mesh
+  ASSERT_TRUE(p.setMesh(makeTorus(40, 20)).ok());
+  RemeshParams r;
+  r.field = 0;
+  EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
+  r = RemeshParams{};
+  r.relax = -1;
+  EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
+  r = RemeshParams{};
+  r.subdivide = 7;
+  EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
+  r = RemeshParams{};
+  r.autoLevel = false;
+  r.persistence = 2;
+  EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
+  EigenParams ep;
+  ep.band = 8;
+  ASSERT_TRUE(p.complex(ep, 8).ok());
+  auto q = p.quadMesh(0, 0);
+  ASSERT_FALSE(q.ok());
+  EXPECT_EQ(q.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(q.error().message.find("[1, 256]"), std::string::npos) << q.error().message;
+  auto level = p.quadMesh(p.hierarchy()->cancellations.size() + 5, 4);
+  ASSERT_FALSE(level.ok());
+  EXPECT_EQ(level.error().code, ErrorCode::InvalidArgument);
+  TargetOptions t;
+  t.targetQuads = 0;
+  EXPECT_EQ(remeshToTarget(p, t, RemeshParams{}).error().code, ErrorCode::InvalidArgument);
+}
+
+// A sphere's first fields leave one minimum and one maximum once slits are removed: a clear
+// Unsupported error, not an empty mesh.
+TEST(Remesh, AFieldWithoutCellsIsAClearError) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeIcosphere(3)).ok());
+  RemeshParams r;
+  r.field = 1;  // a linear function on the sphere: one minimum, one maximum
+  auto out = remesh(p, r);
+  ASSERT_FALSE(out.ok());
+  EXPECT_EQ(out.error().code, ErrorCode::Unsupported);
+  EXPECT_NE(out.error().message.find("saddle"), std::string::npos) << out.error().message;
+}
+
+// The real meshes (skipped when ../shared is absent): every closed one-component mesh gives a
+// closed quad surface of its genus near 2000 quads.
+TEST(Remesh, SharedClosedMeshes) {
+  const std::filesystem::path dir = EQ_SHARED_MESHES;
+  if (!std::filesystem::exists(dir / "fandisk.off")) GTEST_SKIP() << "no shared meshes at " << dir;
+  for (const char* name : {"fandisk.off", "eight.off", "knot1.off", "sphere966.off", "cow.off", "elephant.off"}) {
+    auto read = readMeshFile((dir / name).string());
+    ASSERT_TRUE(read.ok()) << name;
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(read->mesh).ok());
+    TargetOptions t;
+    t.targetQuads = 2000;
+    auto r = remeshToTarget(p, t, RemeshParams{});
+    ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
+    expectQuadSurface(r->best.quality, genusOf(read->mesh), name);
+    EXPECT_TRUE(r->best.valid) << name << ": min scaled Jacobian " << r->best.quality.scaledJacobianMin.value_or(-1);
+  }
+}
