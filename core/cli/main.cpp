@@ -399,7 +399,7 @@ struct RemeshArgs {
   double persistence = 0;
   bool byPersistence = false;
   int d = 8;
-  int relax = 10;
+  int relax = 30;
   bool fixExtraordinary = false;
   int subdivide = 0;
   long minVertices = 3000;

@@ -356,8 +356,10 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       if (!(nlen > 0) || !std::isfinite(nlen)) continue;
       normal = scale(normal, 1.0 / nlen);
       Vec3 c{0, 0, 0};
-      for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
-      c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
+      {
+        for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
+        c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
+      }
       Vec3 move = scale(sub(c, p), opts.step);
       move = sub(move, scale(normal, dot(move, normal)));
       const Vec3 target = grid.closest(add(p, move)).point;

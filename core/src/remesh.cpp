@@ -70,6 +70,7 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     RelaxOptions ro;
     ro.iterations = params.relax;
     ro.fixExtraordinary = params.fixExtraordinary;
+    ro.step = params.relaxStep;
     auto relaxed = relaxQuadMesh(out.mesh, input, {}, ro);
     if (!relaxed) return relaxed.error();
     out.mesh = std::move(relaxed.value());
