@@ -35,6 +35,7 @@
 #include "eigenquad/pipeline.hpp"
 #include "eigenquad/quad_ops.hpp"
 #include "eigenquad/quad_quality.hpp"
+#include "eigenquad/remesh.hpp"
 #include "eigenquad/simplify.hpp"
 
 #include <nlohmann/json.hpp>
@@ -382,12 +383,7 @@ class Session {
       j["subdivide"] = s->subdivide;
       j["collapsed_doublets"] = q.collapsedDoublets;
       j["threshold"] = s->steps > 0 ? hierarchy_->cancellations[s->steps - 1].effectivePersistence : 0.0;
-      j["cells"] = o.cells.size();
-      j["critical_points"] = {{"minima", o.minima}, {"saddles", o.saddles}, {"maxima", o.maxima}};
-      j["optimize"] = {{"cleanup_cancellations", o.stats.cleanupCancellations}, {"passes", o.stats.passes},
-                       {"moved_arcs", o.stats.movedArcs}, {"rejected_moves", o.stats.rejectedMoves},
-                       {"split_edges", o.stats.splitEdges}, {"refined_extrema", o.stats.refinedNodes},
-                       {"arc_length_before", o.stats.lengthBefore}, {"arc_length_after", o.stats.lengthAfter}};
+      j.update(nlohmann::ordered_json::parse(eq::baseComplexJson(o)));
       j["timings"] = t;
 
       // Per-vertex kinds and per-face cells of the result: Catmull-Clark keeps the old vertices'

@@ -402,6 +402,7 @@ struct RemeshArgs {
   int relax = 30;
   bool fixExtraordinary = false;
   int subdivide = 0;
+  double sliverRatio = eq::OptimizeOptions{}.sliverRatio;
   long minVertices = 3000;
   std::string reportOut;
   bool quiet = false;
@@ -445,6 +446,7 @@ int runRemesh(const RemeshArgs& a) {
   params.relax = a.relax;
   params.fixExtraordinary = a.fixExtraordinary;
   params.subdivide = a.subdivide;
+  params.optimize.sliverRatio = a.sliverRatio;
   params.eigen.laplacian = *kind;
   eq::RemeshResult r;
   nlohmann::ordered_json tried = nlohmann::ordered_json::array();
@@ -481,16 +483,9 @@ int runRemesh(const RemeshArgs& a) {
     j["relax"] = a.relax;
     j["subdivide"] = a.subdivide;
     j["threshold"] = r.threshold;
-    j["cells"] = r.cells;
+    j["sliver_ratio"] = a.sliverRatio;
     j["collapsed_doublets"] = r.collapsedDoublets;
-    if (const auto o = pipeline.optimized(r.steps); o) {
-      const eq::OptimizedComplex& b = *o.value();
-      j["critical_points"] = {{"minima", b.minima}, {"saddles", b.saddles}, {"maxima", b.maxima}};
-      j["optimize"] = {{"cleanup_cancellations", b.stats.cleanupCancellations}, {"passes", b.stats.passes},
-                       {"moved_arcs", b.stats.movedArcs}, {"rejected_moves", b.stats.rejectedMoves},
-                       {"split_edges", b.stats.splitEdges}, {"refined_extrema", b.stats.refinedNodes},
-                       {"arc_length_before", b.stats.lengthBefore}, {"arc_length_after", b.stats.lengthAfter}};
-    }
+    if (r.base) j.update(nlohmann::ordered_json::parse(eq::baseComplexJson(*r.base)));
     if (a.byTarget) j["target"] = {{"quads", a.targetQuads}, {"fields", tried}};
     // Seconds per stage for the result (with --target-quads: of the winning field's run; the
     // search's total is under "total").
@@ -576,6 +571,10 @@ int main(int argc, char** argv) {
   rmPersistence->excludes(rmAuto);
   remeshCmd->add_option("--d", rm.d, "grid resolution: d x d quads per cell")->capture_default_str();
   remeshCmd->add_option("--relax", rm.relax, "tangential relaxation iterations, projected onto the input (0: off, the paper's plain resampling)")->capture_default_str();
+  remeshCmd->add_option("--sliver-ratio", rm.sliverRatio,
+                         "merge the saddles of cells whose saddle diagonal is shorter than this fraction of their extremum diagonal (0: off)")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   remeshCmd->add_flag("--fix-extraordinary", rm.fixExtraordinary, "relaxation keeps vertices of valence != 4 in place");
   remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();
   remeshCmd->add_option("--min-vertices", rm.minVertices, "refine coarser inputs by midpoint subdivision (same surface) to this many vertices first")->capture_default_str();

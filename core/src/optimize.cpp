@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <limits>
 #include <queue>
 #include <string>
@@ -22,6 +23,20 @@ void pushReduced(std::vector<int32_t>& path, int32_t n) {
   if (path.size() >= 2 && path[path.size() - 2] == n) path.pop_back();
   else path.push_back(n);
 }
+
+// A set of at most four cell labels: the cells a path search or a flood fill may enter.
+struct Labels {
+  int32_t id[4] = {-1, -1, -1, -1};
+  int n = 0;
+  Labels(std::initializer_list<int32_t> ids) {
+    for (int32_t x : ids) id[n++] = x;
+  }
+  bool has(int32_t x) const {
+    for (int i = 0; i < n; ++i)
+      if (id[i] == x) return true;
+    return false;
+  }
+};
 
 // Step 1 on plain arrays: critical points and 4 arcs per saddle, cancelled in place.
 struct Combinatorial {
@@ -248,9 +263,13 @@ class Optimizer {
     }
     cellVersion_.assign(cellSize_.size(), 0);
     ++meshVersion_;
-    if (cellSize_.size() != 2 * static_cast<std::size_t>(o_.saddles))
+    // Every cell has two saddle corners and every saddle of valence v is a corner of v cells.
+    std::size_t corners = 0;
+    for (const BaseCriticalPoint& p : o_.criticalPoints)
+      if (p.type == CriticalType::Saddle) corners += static_cast<std::size_t>(p.valence);
+    if (2 * cellSize_.size() != corners)
       return Error{ErrorCode::Internal, "check failed: the arcs cut the surface into " + str(static_cast<long>(cellSize_.size())) +
-                                            " cells for " + str(o_.saddles) + " saddles"};
+                                            " cells for " + str(o_.saddles) + " saddles with " + str(static_cast<long>(corners)) + " arcs"};
     isQuad_.assign(cellSize_.size(), 0);
     std::vector<std::vector<int32_t>> members(cellSize_.size());
     for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
@@ -262,7 +281,6 @@ class Optimizer {
   bool reroute(std::size_t ai) {
     BaseArc& a = o_.arcs[ai];
     if (a.nodes.size() < 2) return false;
-    const int32_t S = a.nodes.front(), X = a.nodes.back();
     const int32_t lt = leftTriangle(a.nodes[0], a.nodes[1]), rt = leftTriangle(a.nodes[1], a.nodes[0]);
     if (lt < 0 || rt < 0) return false;
     const int32_t L = o_.cellOfTriangle[lt], R = o_.cellOfTriangle[rt];
@@ -281,7 +299,7 @@ class Optimizer {
     BaseArc& a = o_.arcs[ai];
     const int32_t S = a.nodes.front(), X = a.nodes.back();
     mark(a.nodes, -1);
-    std::vector<int32_t> path = shortestPath(S, X, L, R);
+    std::vector<int32_t> path = shortestPath(S, X, Labels{L, R});
     if (path.empty() || path == a.nodes) {
       mark(a.nodes, +1);
       return false;
@@ -289,8 +307,8 @@ class Optimizer {
     mark(path, +1);
     // Relabel L u R as the two sides of the new path.
     ++epoch_;
-    std::vector<int32_t> left = component(leftTriangle(path[0], path[1]), L, R);
-    std::vector<int32_t> right = component(leftTriangle(path[1], path[0]), L, R);
+    std::vector<int32_t> left = component(leftTriangle(path[0], path[1]), Labels{L, R});
+    std::vector<int32_t> right = component(leftTriangle(path[1], path[0]), Labels{L, R});
     bool ok = !left.empty() && !right.empty() && left.size() + right.size() == static_cast<std::size_t>(cellSize_[L] + cellSize_[R]);
     int quadBefore = isQuad_[L] + isQuad_[R], quadAfter = 0;
     char leftQuad = 0, rightQuad = 0;
@@ -334,6 +352,8 @@ class Optimizer {
     const std::size_t tris = o_.triangles.size() / 3;
     std::vector<std::vector<int32_t>> members(cellSize_.size());
     for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
+    std::vector<std::vector<int32_t>> arcsOf(o_.criticalPoints.size());
+    for (std::size_t a = 0; a < o_.arcs.size(); ++a) arcsOf[o_.arcs[a].saddle].push_back(static_cast<int32_t>(a));
     o_.cells.clear();
     for (std::size_t c = 0; c < members.size(); ++c) {
       const detail::CellDisk d = disk(members[c]);
@@ -357,11 +377,10 @@ class Optimizer {
         std::vector<int32_t> side;
         for (std::size_t pos = from; pos <= to; ++pos) side.push_back(nodeAt(pos));
         if (endsAtSaddle) std::reverse(side.begin(), side.end());
-        const std::size_t slot = 4 * static_cast<std::size_t>(saddle - o_.minima);
         const ArcKind kind = k == 0 || k == 3 ? ArcKind::Descending : ArcKind::Ascending;
-        for (std::size_t j = 0; j < 4; ++j) {
-          const BaseArc& arc = o_.arcs[slot + j];
-          if (arc.kind == kind && arc.nodes == side) cell.sideArc[k] = static_cast<int32_t>(slot + j);
+        for (int32_t j : arcsOf[saddle]) {
+          const BaseArc& arc = o_.arcs[j];
+          if (arc.kind == kind && arc.nodes == side) cell.sideArc[k] = j;
         }
         if (cell.sideArc[k] == kNone)
           return Error{ErrorCode::Internal, "check failed: side " + str(k) + " of cell " + str(static_cast<long>(c)) +
@@ -370,6 +389,74 @@ class Optimizer {
       o_.cells.push_back(cell);
     }
     return Status::success();
+  }
+
+  // Sliver merging (paper Sec. 5.2), on assembled cells. A cell (min, sA, max, sB) is a
+  // sliver when its saddle diagonal is short against its extremum diagonal:
+  // |sA - sB| < maxRatio * |min - max| (Euclidean). sB is merged into sA: its two arcs into
+  // the cell are removed, its two other arcs are rerouted from sA through the cell (P1 inside
+  // the cell and the neighbour E1 across max-sB, then P2 around the far side of sB) to their
+  // second node, so the sliver's triangles go to its three neighbours at sB and sA becomes a
+  // saddle of valence 6 (a monkey saddle, index 2 in the Morse relation). A merge is kept only
+  // when the three new cells are quad disks; slivers are taken thinnest first, each saddle
+  // merged at most once. Returns the number of merges; cells must be reassembled after it.
+  int mergeSlivers(double maxRatio, double& smallestRatio) {
+    struct Candidate {
+      double ratio;
+      int32_t cell;
+    };
+    std::vector<Candidate> slivers;
+    smallestRatio = std::numeric_limits<double>::infinity();
+    for (std::size_t c = 0; c < o_.cells.size(); ++c) {
+      const BaseCell& cell = o_.cells[c];
+      if (cell.saddleA == cell.saddleB) continue;
+      const double diagonal = dist(o_.criticalPoints[cell.minimum].node, o_.criticalPoints[cell.maximum].node);
+      if (!(diagonal > 0)) continue;
+      const double ratio = dist(o_.criticalPoints[cell.saddleA].node, o_.criticalPoints[cell.saddleB].node) / diagonal;
+      smallestRatio = std::min(smallestRatio, ratio);
+      if (ratio < maxRatio) slivers.push_back({ratio, static_cast<int32_t>(c)});
+    }
+    std::sort(slivers.begin(), slivers.end(), [](const Candidate& a, const Candidate& b) { return a.ratio < b.ratio; });
+    std::vector<char> touched(o_.criticalPoints.size(), 0), arcDead(o_.arcs.size(), 0), cpDead(o_.criticalPoints.size(), 0);
+    int merged = 0;
+    for (const Candidate& cand : slivers) {
+      const BaseCell& cell = o_.cells[cand.cell];
+      const int32_t sA = cell.saddleA, sB = cell.saddleB;
+      if (touched[sA] || touched[sB] || o_.criticalPoints[sA].valence != 4 || o_.criticalPoints[sB].valence != 4) continue;
+      if (mergeInto(cell, cand.cell, arcDead)) {
+        touched[sA] = touched[sB] = 1;
+        cpDead[sB] = 1;
+        o_.criticalPoints[sA].valence = 6;
+        ++merged;
+      }
+    }
+    if (merged == 0) return 0;
+    // Compact: drop the merged saddles and the removed arcs; arcs grouped by saddle again.
+    std::vector<int32_t> renumber(o_.criticalPoints.size(), kNone);
+    std::vector<BaseCriticalPoint> cps;
+    for (std::size_t p = 0; p < o_.criticalPoints.size(); ++p)
+      if (!cpDead[p]) {
+        renumber[p] = static_cast<int32_t>(cps.size());
+        cps.push_back(o_.criticalPoints[p]);
+      }
+    std::vector<BaseArc> arcs;
+    for (std::size_t a = 0; a < o_.arcs.size(); ++a)
+      if (!arcDead[a]) {
+        BaseArc arc = std::move(o_.arcs[a]);
+        arc.saddle = renumber[arc.saddle];
+        arc.extremum = renumber[arc.extremum];
+        arcs.push_back(std::move(arc));
+      }
+    std::stable_sort(arcs.begin(), arcs.end(), [](const BaseArc& a, const BaseArc& b) {
+      return a.saddle != b.saddle ? a.saddle < b.saddle : a.kind == ArcKind::Descending && b.kind != ArcKind::Descending;
+    });
+    o_.criticalPoints = std::move(cps);
+    o_.arcs = std::move(arcs);
+    o_.saddles -= merged;
+    o_.cells.clear();
+    tried_.clear();
+    rebuild();
+    return merged;
   }
 
  const std::vector<int32_t>& arcEdges() const { return arcEdge_; }
@@ -422,11 +509,10 @@ class Optimizer {
   }
 
   // Triangles labelled L or R reachable from `seed` without crossing an arc, not yet stamped.
-  std::vector<int32_t> component(int32_t seed, int32_t L, int32_t R) {
+  std::vector<int32_t> component(int32_t seed, const Labels& cells) {
     std::vector<int32_t> out;
     if (seed < 0) return out;
-    const int32_t ls = o_.cellOfTriangle[seed];
-    if ((ls != L && ls != R) || stamp_[seed] == epoch_) return out;
+    if (!cells.has(o_.cellOfTriangle[seed]) || stamp_[seed] == epoch_) return out;
     stamp_[seed] = epoch_;
     out.push_back(seed);
     for (std::size_t q = 0; q < out.size(); ++q) {
@@ -434,8 +520,7 @@ class Optimizer {
       for (int i = 0; i < 3; ++i) {
         const int32_t nb = o_.adjacency[3 * t + i];
         if (nb < 0 || arcEdge_[3 * t + i] > 0 || stamp_[nb] == epoch_) continue;
-        const int32_t l = o_.cellOfTriangle[nb];
-        if (l != L && l != R) continue;
+        if (!cells.has(o_.cellOfTriangle[nb])) continue;
         stamp_[nb] = epoch_;
         out.push_back(nb);
       }
@@ -444,13 +529,11 @@ class Optimizer {
   }
 
   // Whether node n may carry the new path of an arc between cells L and R.
-  bool allowedNode(int32_t n, int32_t L, int32_t R) {
+  bool allowedNode(int32_t n, const Labels& cells) {
     if (nodeStamp_[n] == epoch_ && allowed_[n] != 0) return allowed_[n] > 0;
     char ok = nodeUse_[n] == 0 && critical_[n] == kNone;
-    for (int32_t k = starStart_[n]; ok && k < starStart_[n + 1]; ++k) {
-      const int32_t l = o_.cellOfTriangle[star_[k]];
-      if (l != L && l != R) ok = 0;
-    }
+    for (int32_t k = starStart_[n]; ok && k < starStart_[n + 1]; ++k)
+      if (!cells.has(o_.cellOfTriangle[star_[k]])) ok = 0;
     if (nodeStamp_[n] != epoch_) {
       nodeStamp_[n] = epoch_;
       dist_[n] = std::numeric_limits<double>::infinity();
@@ -460,13 +543,12 @@ class Optimizer {
     return ok;
   }
 
-  bool edgeInside(int32_t u, int32_t v, int32_t L, int32_t R) const {
+  bool edgeInside(int32_t u, int32_t v, const Labels& cells) const {
     for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
       const int32_t t = star_[k];
       bool hasV = false;
       for (int j = 0; j < 3; ++j) hasV = hasV || o_.triangles[3 * t + j] == v;
-      const int32_t l = o_.cellOfTriangle[t];
-      if (hasV && l != L && l != R) return false;
+      if (hasV && !cells.has(o_.cellOfTriangle[t])) return false;
     }
     return true;
   }
@@ -482,7 +564,7 @@ class Optimizer {
 
   // A* over the allowed nodes: Euclidean edge lengths, the straight distance to X as the
   // (consistent) heuristic, so the search stays near the line from S to X.
-  std::vector<int32_t> shortestPath(int32_t S, int32_t X, int32_t L, int32_t R) {
+  std::vector<int32_t> shortestPath(int32_t S, int32_t X, const Labels& cells) {
     ++epoch_;
     using Item = std::pair<double, int32_t>;
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
@@ -501,8 +583,8 @@ class Optimizer {
           const int32_t v = o_.triangles[3 * t + j];
           if (v == u || v == S) continue;
           touch(v);
-          if (v != X && !allowedNode(v, L, R)) continue;
-          if ((u == S || u == X) && v == X && !edgeInside(u, v, L, R)) continue;
+          if (v != X && !allowedNode(v, cells)) continue;
+          if ((u == S || u == X) && v == X && !edgeInside(u, v, cells)) continue;
           const double nd = d + dist(u, v);
           if (nd < dist_[v]) {
             dist_[v] = nd;
@@ -517,6 +599,94 @@ class Optimizer {
     for (int32_t v = X; v != kNone; v = prev_[v]) path.push_back(v);
     std::reverse(path.begin(), path.end());
     return path.front() == S ? path : std::vector<int32_t>{};
+  }
+
+  // One sliver merge (see mergeSlivers); false, with nothing changed, when it does not fit.
+  bool mergeInto(const BaseCell& cell, int32_t C, std::vector<char>& arcDead) {
+    const int32_t sA = cell.saddleA, sB = cell.saddleB;
+    const int32_t a3 = cell.sideArc[2], a4 = cell.sideArc[3];  // max-sB, sB-min
+    if (a3 < 0 || a4 < 0 || arcDead[a3] || arcDead[a4]) return false;
+    int32_t bd = kNone, ba = kNone;  // sB's other arcs
+    for (std::size_t a = 0; a < o_.arcs.size(); ++a) {
+      if (arcDead[a] || o_.arcs[a].saddle != sB || static_cast<int32_t>(a) == a3 || static_cast<int32_t>(a) == a4) continue;
+      (o_.arcs[a].kind == ArcKind::Descending ? bd : ba) = static_cast<int32_t>(a);
+    }
+    if (bd == kNone || ba == kNone) return false;
+    BaseArc &arc3 = o_.arcs[a3], &arc4 = o_.arcs[a4], &arcD = o_.arcs[bd], &arcA = o_.arcs[ba];
+    if (arcD.extremum == cell.minimum || arcA.extremum == cell.maximum) return false;
+    // The four cells at sB: C (the sliver), E1 across max-sB, E3 across sB-min, E2 between the others.
+    auto sides = [&](const BaseArc& a, int32_t& l, int32_t& r) {
+      const int32_t lt = leftTriangle(a.nodes[0], a.nodes[1]), rt = leftTriangle(a.nodes[1], a.nodes[0]);
+      l = lt < 0 ? kNone : o_.cellOfTriangle[lt];
+      r = rt < 0 ? kNone : o_.cellOfTriangle[rt];
+    };
+    int32_t l3, r3, l4, r4, lD, rD, lA, rA;
+    sides(arc3, l3, r3);
+    sides(arc4, l4, r4);
+    sides(arcD, lD, rD);
+    sides(arcA, lA, rA);
+        const int32_t E1 = l3 == C ? r3 : l3, E3 = l4 == C ? r4 : l4;
+    const int32_t E2 = lD == E1 ? rD : lD;
+    if (C == kNone || E1 == kNone || E2 == kNone || E3 == kNone) return false;
+    if (!((lD == E1 || rD == E1) && (lA == E2 || rA == E2) && (lA == E3 || rA == E3))) return false;
+    if (C == E1 || C == E2 || C == E3 || E1 == E2 || E1 == E3 || E2 == E3) return false;
+    const std::size_t total = static_cast<std::size_t>(cellSize_[C]) + cellSize_[E1] + cellSize_[E2] + cellSize_[E3];
+    // Free sB's arcs into the sliver and the first edges of its other two.
+    const std::vector<int32_t> headD{arcD.nodes[0], arcD.nodes[1]}, headA{arcA.nodes[0], arcA.nodes[1]};
+    mark(arc3.nodes, -1);
+    mark(arc4.nodes, -1);
+    mark(headD, -1);
+    mark(headA, -1);
+    std::vector<int32_t> p1, p2;
+    auto undo = [&]() {
+      if (!p2.empty()) mark(p2, -1);
+      if (!p1.empty()) mark(p1, -1);
+      mark(arc3.nodes, +1);
+      mark(arc4.nodes, +1);
+      mark(headD, +1);
+      mark(headA, +1);
+      critical_[o_.criticalPoints[sB].node] = sB;
+      return false;
+    };
+    p1 = shortestPath(o_.criticalPoints[sA].node, arcD.nodes[1], Labels{C, E1});
+    if (p1.empty()) return undo();
+    mark(p1, +1);
+    p2 = shortestPath(o_.criticalPoints[sA].node, arcA.nodes[1], Labels{C, E1, E2, E3});
+    if (p2.empty()) return undo();
+    mark(p2, +1);
+    critical_[o_.criticalPoints[sB].node] = kNone;
+    // The union must now fall into exactly three quad disks.
+    ++epoch_;
+    const Labels four{C, E1, E2, E3};
+    std::vector<std::vector<int32_t>> parts;
+    for (const auto& [u, v] : {std::pair{p1[0], p1[1]}, std::pair{p1[1], p1[0]}, std::pair{p2[0], p2[1]}, std::pair{p2[1], p2[0]}}) {
+      std::vector<int32_t> part = component(leftTriangle(u, v), four);
+      if (!part.empty()) parts.push_back(std::move(part));
+    }
+    std::size_t covered = 0;
+    for (const auto& part : parts) covered += part.size();
+    bool ok = parts.size() == 3 && covered == total;
+    for (std::size_t i = 0; ok && i < parts.size(); ++i) ok = quadDisk(disk(parts[i])) != 0;
+    if (!ok) return undo();
+    const int32_t ids[3] = {E1, E2, E3};
+    for (int i = 0; i < 3; ++i) {
+      for (int32_t t : parts[i]) o_.cellOfTriangle[t] = ids[i];
+      cellSize_[ids[i]] = static_cast<int32_t>(parts[i].size());
+      isQuad_[ids[i]] = 1;
+    }
+    cellSize_[C] = 0;
+    isQuad_[C] = 0;
+    for (int32_t id : {C, E1, E2, E3}) ++cellVersion_[id];
+    std::vector<int32_t> nd(p1);
+    nd.insert(nd.end(), arcD.nodes.begin() + 2, arcD.nodes.end());
+    arcD.nodes = std::move(nd);
+    arcD.saddle = sA;
+    std::vector<int32_t> na(p2);
+    na.insert(na.end(), arcA.nodes.begin() + 2, arcA.nodes.end());
+    arcA.nodes = std::move(na);
+    arcA.saddle = sA;
+    arcDead[a3] = arcDead[a4] = 1;
+    return true;
   }
 
   struct Attempt {
@@ -648,6 +818,22 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     for (int32_t n : refine) opt.refineAround(n);
     out.stats.splitEdges += opt.splitBridges();
     out.stats.refinedNodes += static_cast<int>(refine.size());
+  }
+  // Sliver merging, once the complex is valid; then the merged arcs are straightened.
+  if (options.sliverRatio > 0 && opt.assembleCells()) {
+    out.stats.mergedSlivers = opt.mergeSlivers(options.sliverRatio, out.stats.smallestSliverRatio);
+    if (out.stats.mergedSlivers > 0) {
+      if (auto st = opt.labelCells(); !st) return st.error();
+      for (int pass = 0; pass < passes; ++pass) {
+        ++out.stats.passes;
+        for (std::size_t a = 0; a < out.arcs.size(); ++a) opt.reroute(a);
+        double now = 0;
+        for (BaseArc& a : out.arcs) now += opt.length(a.nodes);
+        const bool converged = total - now <= 1e-4 * total;
+        total = now;
+        if (converged) break;
+      }
+    }
   }
   for (std::size_t a = 0; a < out.arcs.size(); ++a) {
     BaseArc& arc = out.arcs[a];

@@ -104,7 +104,8 @@ Result<SimplifiedComplex> Pipeline::level(std::size_t steps) {
 Result<std::shared_ptr<const OptimizedComplex>> Pipeline::optimized(std::size_t steps, const OptimizeOptions& options) {
   if (!hierarchy_ || !complex_) return Error{ErrorCode::InvalidArgument, "no complex has been computed yet"};
   if (optimized_ && optimizedSteps_ == steps && optimizeOptions_.maxPasses == options.maxPasses &&
-      optimizeOptions_.straighten == options.straighten && optimizeOptions_.minExtremumValence == options.minExtremumValence)
+      optimizeOptions_.straighten == options.straighten && optimizeOptions_.minExtremumValence == options.minExtremumValence &&
+      optimizeOptions_.sliverRatio == options.sliverRatio)
     return optimized_;
   auto l = level(steps);
   if (!l) return l.error();

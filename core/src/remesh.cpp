@@ -4,6 +4,8 @@
 #include <chrono>
 #include <cmath>
 
+#include <nlohmann/json.hpp>
+
 #include "eigenquad/generate.hpp"
 #include "eigenquad/quad_ops.hpp"
 
@@ -53,14 +55,15 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     if (!c) return c.error();
     choice = *c;
   }
-  auto quads = pipeline.quadMesh(choice.steps, params.d);
+  auto quads = pipeline.quadMesh(choice.steps, params.d, params.optimize);
   if (!quads) return quads.error();
   RemeshResult out;
   out.field = params.field;
   out.d = params.d;
   out.steps = choice.steps;
   out.threshold = choice.threshold;
-  out.cells = pipeline.optimized(choice.steps).value()->cells.size();
+  out.base = pipeline.optimized(choice.steps, params.optimize).value();
+  out.cells = out.base->cells.size();
   out.collapsedDoublets = quads.value()->collapsedDoublets;
   out.mesh = quads.value()->mesh;
   out.timings.assign(pipeline.log().begin() + static_cast<std::ptrdiff_t>(logStart), pipeline.log().end());
@@ -173,6 +176,22 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
                                              " gives a quad mesh near " + std::to_string(target.targetQuads) + " quads" + why};
   }
   return out;
+}
+
+std::string baseComplexJson(const OptimizedComplex& b) {
+  int merged = 0;
+  for (const BaseCriticalPoint& p : b.criticalPoints) merged += p.type == CriticalType::Saddle && p.valence > 4;
+  const OptimizeStats& s = b.stats;
+  nlohmann::ordered_json j;
+  j["cells"] = b.cells.size();
+  j["critical_points"] = {{"minima", b.minima}, {"saddles", b.saddles}, {"maxima", b.maxima}, {"merged_saddles", merged}};
+  j["optimize"] = {{"cleanup_cancellations", s.cleanupCancellations}, {"passes", s.passes},
+                   {"moved_arcs", s.movedArcs}, {"rejected_moves", s.rejectedMoves},
+                   {"split_edges", s.splitEdges}, {"refined_extrema", s.refinedNodes},
+                   {"merged_slivers", s.mergedSlivers},
+                   {"smallest_sliver_ratio", std::isfinite(s.smallestSliverRatio) ? nlohmann::ordered_json(s.smallestSliverRatio) : nullptr},
+                   {"arc_length_before", s.lengthBefore}, {"arc_length_after", s.lengthAfter}};
+  return j.dump();
 }
 
 }  // namespace eigenquad

@@ -62,6 +62,47 @@ void expectQuadSurface(const QuadQuality& q, long genus, const std::string& what
   EXPECT_GT(q.faces, 0u) << what;
 }
 
+// The base complex's invariants, merged saddles included: arcs are simple, end at their
+// critical points and share no node but their ends; every saddle of valence v is a corner of
+// v cells (cells = sum of valences / 2); the Morse relation counts a saddle of valence v as
+// v / 2 - 1 simple saddles; each cell's sides are arcs of its corners.
+void expectValidBase(const OptimizedComplex& b, long chi, const std::string& what) {
+  long saddleIndex = 0, corners = 0;
+  for (const auto& cp : b.criticalPoints)
+    if (cp.type == CriticalType::Saddle) {
+      EXPECT_TRUE(cp.valence == 4 || cp.valence == 6) << what;
+      saddleIndex += cp.valence / 2 - 1;
+      corners += cp.valence;
+    }
+  EXPECT_EQ(static_cast<long>(b.cells.size()) * 2, corners) << what;
+  EXPECT_EQ(b.minima - saddleIndex + b.maxima, chi) << what;
+  std::set<int32_t> critical;
+  for (const auto& cp : b.criticalPoints) critical.insert(cp.node);
+  std::vector<int> use(b.positions.size() / 3, 0), arcsAt(b.criticalPoints.size(), 0);
+  for (const BaseArc& a : b.arcs) {
+    ASSERT_GE(a.nodes.size(), 2u) << what;
+    EXPECT_EQ(a.nodes.front(), b.criticalPoints[a.saddle].node) << what;
+    EXPECT_EQ(a.nodes.back(), b.criticalPoints[a.extremum].node) << what;
+    EXPECT_EQ(b.criticalPoints[a.extremum].type, a.kind == ArcKind::Descending ? CriticalType::Minimum : CriticalType::Maximum) << what;
+    ++arcsAt[a.saddle];
+    for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) {
+      EXPECT_EQ(critical.count(a.nodes[i]), 0u) << what;
+      ++use[a.nodes[i]];
+    }
+  }
+  if (!use.empty()) EXPECT_LE(*std::max_element(use.begin(), use.end()), 1) << what;
+  for (std::size_t s = 0; s < b.criticalPoints.size(); ++s)
+    if (b.criticalPoints[s].type == CriticalType::Saddle) EXPECT_EQ(arcsAt[s], b.criticalPoints[s].valence) << what;
+  for (const BaseCell& c : b.cells) {
+    EXPECT_EQ(b.arcs[c.sideArc[0]].saddle, c.saddleA) << what;
+    EXPECT_EQ(b.arcs[c.sideArc[1]].saddle, c.saddleA) << what;
+    EXPECT_EQ(b.arcs[c.sideArc[2]].saddle, c.saddleB) << what;
+    EXPECT_EQ(b.arcs[c.sideArc[3]].saddle, c.saddleB) << what;
+    EXPECT_EQ(b.arcs[c.sideArc[0]].extremum, c.minimum) << what;
+    EXPECT_EQ(b.arcs[c.sideArc[1]].extremum, c.maximum) << what;
+  }
+}
+
 }  // namespace
 
 // Every eigenfield whose base complex can be built gives a valid quad surface (no relaxation:
@@ -138,32 +179,9 @@ TEST(Remesh, BaseComplexArcsAreDisjointAndShorter) {
   auto o = p.optimized(choice.steps);
   ASSERT_TRUE(o.ok()) << o.error().message;
   const OptimizedComplex& b = *o.value();
-  EXPECT_EQ(b.cells.size(), 2u * static_cast<std::size_t>(b.saddles));
-  EXPECT_EQ(b.minima - b.saddles + b.maxima, 2 - 2 * 2);
-  std::set<int32_t> critical;
-  for (const auto& cp : b.criticalPoints) critical.insert(cp.node);
-  std::vector<int> use(b.positions.size() / 3, 0);
-  for (const BaseArc& a : b.arcs) {
-    ASSERT_GE(a.nodes.size(), 2u);
-    EXPECT_EQ(a.nodes.front(), b.criticalPoints[a.saddle].node);
-    EXPECT_EQ(a.nodes.back(), b.criticalPoints[a.extremum].node);
-    EXPECT_EQ(b.criticalPoints[a.extremum].type, a.kind == ArcKind::Descending ? CriticalType::Minimum : CriticalType::Maximum);
-    for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) {
-      EXPECT_EQ(critical.count(a.nodes[i]), 0u);
-      ++use[a.nodes[i]];
-    }
-  }
-  EXPECT_EQ(*std::max_element(use.begin(), use.end()), 1);
+  expectValidBase(b, 2 - 2 * 2, "genus2 field 14");
   EXPECT_LE(b.stats.lengthAfter, b.stats.lengthBefore * (1 + 1e-12));
   EXPECT_GT(b.stats.movedArcs, 0);
-  for (const BaseCell& c : b.cells) {
-    EXPECT_EQ(b.arcs[c.sideArc[0]].saddle, c.saddleA);
-    EXPECT_EQ(b.arcs[c.sideArc[1]].saddle, c.saddleA);
-    EXPECT_EQ(b.arcs[c.sideArc[2]].saddle, c.saddleB);
-    EXPECT_EQ(b.arcs[c.sideArc[3]].saddle, c.saddleB);
-    EXPECT_EQ(b.arcs[c.sideArc[0]].extremum, c.minimum);
-    EXPECT_EQ(b.arcs[c.sideArc[1]].extremum, c.maximum);
-  }
   // The parameterization puts every patch in the unit square with the corners at its corners.
   auto par = p.parameterization(choice.steps);
   ASSERT_TRUE(par.ok());
@@ -180,6 +198,58 @@ TEST(Remesh, BaseComplexArcsAreDisjointAndShorter) {
         EXPECT_DOUBLE_EQ(patch.uv[2 * v + 1], 1.0);
       }
   }
+}
+
+// Sliver merging (Sec. 5.2) forced with a ratio of 1 (every cell whose saddle diagonal is
+// shorter than its extremum diagonal): merges happen, each leaves a valid base complex with a
+// saddle of valence 6 and a valid quad surface with a valence-6 vertex there; ratio 0 merges
+// nothing and the thinnest cell's ratio is reported either way.
+TEST(Remesh, SliverMergingGivesValenceSixSaddlesAndValidMeshes) {
+  int merges = 0;
+  for (const Surface& s : surfaces()) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    const long chi = analyzeMesh(s.mesh).value().eulerCharacteristic;
+    for (int field = 6; field <= 24; field += 3) {
+      EigenParams ep;
+      ep.k = 25;
+      ASSERT_TRUE(p.complex(ep, field).ok());
+      const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+      const std::string what = std::string(s.name) + " field " + std::to_string(field);
+      OptimizeOptions off;
+      off.sliverRatio = 0;
+      auto plain = p.optimized(steps, off);
+      if (!plain) continue;  // too coarse for this field: not what this test is about
+      EXPECT_EQ(plain.value()->stats.mergedSlivers, 0) << what;
+      const std::size_t plainCells = plain.value()->cells.size();
+      OptimizeOptions all;
+      all.sliverRatio = 1.0;
+      auto o = p.optimized(steps, all);
+      ASSERT_TRUE(o.ok()) << what << ": " << o.error().message;
+      const OptimizedComplex& b = *o.value();
+      expectValidBase(b, chi, what);
+      EXPECT_GT(b.stats.smallestSliverRatio, 0) << what;
+      EXPECT_EQ(b.cells.size() + static_cast<std::size_t>(b.stats.mergedSlivers), plainCells) << what;
+      if (b.stats.mergedSlivers == 0) continue;
+      merges += b.stats.mergedSlivers;
+      auto q = p.quadMesh(steps, 4, all);
+      ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
+      auto quality = measureQuadMesh(q.value()->mesh, &s.mesh);
+      ASSERT_TRUE(quality.ok());
+      expectQuadSurface(*quality, genusOf(s.mesh), what);
+      const Mesh& m = q.value()->mesh;
+      std::vector<int> valence(m.vertexCount(), 0);
+      for (std::size_t f = 0; f < m.faceCount(); ++f)
+        for (int k = 0; k < 4; ++k) ++valence[m.corner(f, k)];
+      for (std::size_t c = 0; c < b.criticalPoints.size(); ++c)
+        if (b.criticalPoints[c].type == CriticalType::Saddle) {
+          const int32_t v = q.value()->criticalVertex[c];
+          ASSERT_GE(v, 0) << what;
+          EXPECT_EQ(valence[v], b.criticalPoints[c].valence) << what << ", saddle " << c;
+        }
+    }
+  }
+  EXPECT_GT(merges, 0) << "no sliver was merged on any surface at ratio 1";
 }
 
 // A new d re-runs only the resampling; a new level re-runs optimize and parameterize, not the

@@ -36,7 +36,15 @@
 //  4. Every arc must then share no node with another arc but its ends, and every cell must be
 //     a quad disk: otherwise Unsupported, naming the arc or cell and the likely cause (the mesh
 //     is too coarse for this many cells near that extremum).
-// Sliver merging (two nearby saddles joined to far extrema, Sec. 5.2) is not done yet.
+//  5. Sliver merging (Sec. 5.2): two nearby saddles joined to far-away extrema make a long thin
+//     cell (min, sA, max, sB). Criterion: |sA - sB| < sliverRatio * |min - max| (Euclidean
+//     distances of the corner nodes; a square cell has ratio 1, a diamond of width w and length
+//     l has w / l). sB is merged into sA, which becomes a saddle of valence 6 (multiplicity 2 in
+//     the Morse relation): sB's two arcs into the sliver are removed, its other two arcs are
+//     rerouted from sA through the sliver to where they were, and the sliver's triangles go to
+//     its three neighbours at sB. Thinnest first; a merge is kept only when the three new
+//     cells are quad disks; each saddle is merged at most once. The arcs are then straightened
+//     again (step 3's passes). Cells = (sum of saddle valences) / 2.
 //
 // Cost: step 1 O(A^2) for A arcs (thousands at most); each pass O(S log S) for the S
 // sub-triangles (every sub-triangle lies in the two cells of about 4 arcs).
@@ -60,6 +68,10 @@ struct OptimizeOptions {
   // only; valence-2 extrema stay (quadrangulate.hpp collapses their doublets): cancelling
   // them too (3) also removes salient tips such as a bunny's ears, which the grid then misses.
   int minExtremumValence = 1;
+  // Step 5: a cell (min, sA, max, sB) whose saddle diagonal |sA - sB| is shorter than
+  // sliverRatio x its extremum diagonal |min - max| is a sliver; its saddles are merged into
+  // one of valence 6. 0 disables merging.
+  double sliverRatio = 0.25;
 };
 
 struct BaseCriticalPoint {
@@ -67,7 +79,7 @@ struct BaseCriticalPoint {
   int32_t node;    // subdivision node
   int32_t raw;     // index into MorseSmaleComplex::criticalPoints
   double value;
-  int32_t valence; // arcs ending here (4 for a saddle)
+  int32_t valence; // arcs ending here (4 for a saddle, 6 for two merged saddles)
 };
 
 struct BaseArc {
@@ -95,6 +107,8 @@ struct OptimizeStats {
   int splitEdges = 0;            // bridges split (see step 3)
   double lengthBefore = 0;       // total arc length after step 1 (merged parts counted per arc)
   double lengthAfter = 0;
+  int mergedSlivers = 0;              // step 5
+  double smallestSliverRatio = 0;     // least |sA - sB| / |min - max| over the cells before step 5 (inf: none)
 };
 
 // The base complex: the subdivision (copied, so the result stands alone), its critical points,
@@ -104,7 +118,7 @@ struct OptimizedComplex {
   std::vector<int32_t> triangles;     // sub-triangles * 3, oriented like the mesh
   std::vector<int32_t> adjacency;     // sub-triangles * 3: across edge (v[i], v[i+1]), -1 if none
   std::vector<BaseCriticalPoint> criticalPoints;  // minima, saddles, maxima
-  std::vector<BaseArc> arcs;          // 4 per saddle: descending 0, 1, ascending 0, 1
+  std::vector<BaseArc> arcs;          // grouped by saddle, descending first: 4 per saddle, 6 for a merged one
   std::vector<BaseCell> cells;
   std::vector<int32_t> cellOfTriangle;  // per sub-triangle
   std::vector<int32_t> arcEdge;         // sub-triangles * 3: arcs along edge (v[i], v[i+1]) (0 or 1)

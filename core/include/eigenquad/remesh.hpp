@@ -18,6 +18,7 @@
 #pragma once
 
 #include <cstddef>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -38,6 +39,7 @@ struct RemeshParams {
                              // 10k quads, 50 iterations: 11.8 deg mean angle deviation vs 15.6 at 0.5)
   bool fixExtraordinary = false;
   int subdivide = 0;         // Catmull-Clark levels
+  OptimizeOptions optimize;  // base complex: straightening passes, sliver merging
   EigenParams eigen;         // its band/k are set from `field` unless k covers it
 };
 
@@ -50,11 +52,17 @@ struct RemeshResult {
   double threshold = 0;
   std::size_t cells = 0;
   int collapsedDoublets = 0;
+  std::shared_ptr<const OptimizedComplex> base;  // the base complex the mesh was laid on
   bool valid = false;        // pure quad, closed, manifold, oriented, no valence 2, scaled Jacobian > 0
   std::vector<StageLogEntry> timings;  // the stages this call ran (pipeline log + relax, subdivide, quality)
 };
 
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params);
+
+// The base complex's counts and optimizer statistics as JSON text (an object with `cells`,
+// `critical_points` {minima, saddles, maxima, merged_saddles} and `optimize` {...}), the part
+// of the remesh report that the CLI and the WASM module share.
+std::string baseComplexJson(const OptimizedComplex& base);
 
 // A coarse input has few eigenfields and no room between arcs: midpoint subdivision (the
 // surface is unchanged, only its sampling) until it has `minVertices` vertices; `levels`
