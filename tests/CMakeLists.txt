@@ -19,6 +19,10 @@ add_executable(eigenquad_tests
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(eigenquad_tests PRIVATE
   EQ_SHARED_MESHES="${EQ_SHARED_MESHES}" EQ_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
+if(EIGENQUAD_SANITIZE)
+  # The sanitizer run skips the slowest regression sweeps (2k and 10k quads on the shared meshes).
+  target_compile_definitions(eigenquad_tests PRIVATE EQ_SANITIZED=1)
+endif()
 gtest_discover_tests(eigenquad_tests DISCOVERY_TIMEOUT 60)
 
 # CLI contract: exit status and message for good and bad files.

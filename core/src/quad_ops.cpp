@@ -441,9 +441,9 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
           }
         };
         consider(c);
-        for (double r : {0.5, 0.25, 0.1})
-          for (int k = 0; k < 8; ++k) {
-            const double a = 2 * 3.14159265358979323846 * k / 8;
+        for (double r : {1.0, 0.5, 0.25, 0.1, 0.03})
+          for (int k = 0; k < 16; ++k) {
+            const double a = 2 * 3.14159265358979323846 * k / 16;
             consider(add(p, add(scale(t1, r * h * std::cos(a)), scale(t2, r * h * std::sin(a)))));
           }
         if (bestP[0] != p[0] || bestP[1] != p[1] || bestP[2] != p[2]) {

@@ -139,7 +139,8 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
   bool have = false;
   int remeshed = 0;
   for (const Option& o : options) {
-    if (remeshed >= target.candidates) break;
+    // The first `candidates`; more (up to 3x) only while none of them is valid.
+    if (remeshed >= target.candidates && (out.best.valid || remeshed >= 3 * target.candidates)) break;
     RemeshParams p = base;
     p.field = o.field;
     p.d = o.d;

@@ -326,20 +326,39 @@ TEST(Remesh, AFieldWithoutCellsIsAClearError) {
 }
 
 // The real meshes (skipped when ../shared is absent): every closed one-component mesh gives a
-// closed quad surface of its genus near 2000 quads.
-TEST(Remesh, SharedClosedMeshes) {
+// valid quad surface of its genus near 2000 and near 10000 quads (meshes under 3000 vertices
+// are midpoint-refined first, as the CLI does). Skipped by the sanitizer build.
+class SharedClosedMeshes : public ::testing::TestWithParam<long> {};
+
+TEST_P(SharedClosedMeshes, ValidQuadSurfaceNearTheTarget) {
+  const long targetQuads = GetParam();
+#ifdef EQ_SANITIZED
+  GTEST_SKIP() << "the shared-mesh sweeps (2.5 min natively) are skipped under the sanitizers";
+#endif
   const std::filesystem::path dir = EQ_SHARED_MESHES;
   if (!std::filesystem::exists(dir / "fandisk.off")) GTEST_SKIP() << "no shared meshes at " << dir;
-  for (const char* name : {"fandisk.off", "eight.off", "knot1.off", "sphere966.off", "cow.off", "elephant.off"}) {
-    auto read = readMeshFile((dir / name).string());
-    ASSERT_TRUE(read.ok()) << name;
+  int checked = 0;
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    auto read = readMeshFile(entry.path().string());
+    if (!read) continue;
+    const MeshReport report = analyzeMesh(read->mesh).value();
+    if (!report.closed() || !report.manifold() || report.components != 1) continue;  // open and multi-part meshes: issue 7
+    const std::string name = entry.path().filename().string() + " at " + std::to_string(targetQuads) + " quads";
+    int levels = 0;
     Pipeline p;
-    ASSERT_TRUE(p.setMesh(read->mesh).ok());
+    ASSERT_TRUE(p.setMesh(refineCoarseMesh(read->mesh, 3000, levels)).ok()) << name;
     TargetOptions t;
-    t.targetQuads = 2000;
+    t.targetQuads = targetQuads;
     auto r = remeshToTarget(p, t, RemeshParams{});
     ASSERT_TRUE(r.ok()) << name << ": " << r.error().message;
-    expectQuadSurface(r->best.quality, genusOf(read->mesh), name);
-    EXPECT_TRUE(r->best.valid) << name << ": min scaled Jacobian " << r->best.quality.scaledJacobianMin.value_or(-1);
+    const QuadQuality& q = r->best.quality;
+    expectQuadSurface(q, report.genus, name);
+    EXPECT_TRUE(r->best.valid) << name << ": min scaled Jacobian " << q.scaledJacobianMin.value_or(-1);
+    EXPECT_GT(q.scaledJacobianMin.value_or(-1), 0) << name;
+    EXPECT_NEAR(static_cast<double>(q.faces), static_cast<double>(targetQuads), 0.4 * static_cast<double>(targetQuads)) << name;
+    ++checked;
   }
+  EXPECT_GE(checked, 8) << "expected the 8 closed one-component meshes of the shared set";
 }
+
+INSTANTIATE_TEST_SUITE_P(Targets, SharedClosedMeshes, ::testing::Values(2000L, 10000L));

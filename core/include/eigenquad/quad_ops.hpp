@@ -65,8 +65,9 @@ struct RelaxOptions {
   double step = 0.5;             // fraction of the tangential umbrella move per iteration
   // After the iterations: local max-min repair of quads whose smallest corner scaled
   // Jacobian is <= untangleThreshold (inverted or nearly so): each of their free vertices
-  // takes the best of its neighbours' centroid and 24 points on rings of 0.5, 0.25 and 0.1
-  // times its mean edge length in its tangent plane, projected onto the reference, when that
+  // takes the best of its neighbours' centroid and 80 points (16 directions) on rings of 1,
+  // 0.5, 0.25, 0.1 and 0.03 times its mean edge length in its tangent plane, projected onto
+  // the reference (the finer rings untangle darts at the creases of CAD meshes), when that
   // raises the smallest corner value of its quads without flipping one. Sweeps stop when no
   // such quad remains or nothing moved.
   bool untangle = true;

@@ -10,7 +10,8 @@
 // field j in [firstField, lastField] the complex and its automatic level are computed (cheap:
 // no new eigensolve, one extraction each) and d_j = round(sqrt(N / cells_j)), clamped to
 // [minD, 64]; fields whose quad count cells_j * d_j^2 is within `tolerance` of N are ranked by
-// that distance and the first `candidates` of them are remeshed. The winner is the valid mesh
+// that distance and the first `candidates` of them are remeshed (up to 3 x `candidates` while
+// none of them is valid). The winner is the valid mesh
 // (no inverted quad: scaled Jacobian > 0 everywhere, no valence-2 vertex) with the smallest
 // mean |angle - 90|; when no candidate is valid, the one with the largest minimum scaled
 // Jacobian, flagged valid = false. Fields whose base complex fails (too coarse a mesh for

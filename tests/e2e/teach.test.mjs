@@ -1,0 +1,440 @@
+// End-to-end tests of the page's teaching and control features in headless Chromium: Cancel
+// during a long eigensolve (the worker is terminated, a new one gets the mesh again, the page
+// keeps working), the spectrum strip (clicking an eigenvalue picks that field), the
+// persistence diagram (linked to the slider both ways, no eigensolve), the stage stepper (an
+// explanation per stage), and measurements on a ~50k-vertex mesh (printed as one JSON line and
+// written to test-output/e2e-timings.json; reported, never asserted against time targets).
+//
+// Needs web/dist (`make web`) and /usr/bin/chromium; screenshots go to test-output/screenshots/.
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { torus, toOff } from '../wasm/meshes.mjs';
+import {
+  useBrowser, openPage, waitForStage, readReport, readMeshReport, readCounts, moveSlider, frames,
+  screenshotDir, repoRoot, STAGE_TIMEOUT_MS,
+} from './helpers.mjs';
+
+useBrowser();
+
+/**
+ * A torus (R = 1, r = 0.4) on an nu x nv grid with smooth bumps along the normal, so that its
+ * eigenvalues are simple and its eigenfields generic; OBJ text. V = nu * nv, genus 1.
+ */
+function bumpyTorusObj(nu, nv) {
+  const R = 1;
+  const r = 0.4;
+  const lines = [`# bumpy torus ${nu} x ${nv}`];
+  for (let i = 0; i < nu; ++i) {
+    const u = (2 * Math.PI * i) / nu;
+    for (let j = 0; j < nv; ++j) {
+      const v = (2 * Math.PI * j) / nv;
+      const bump = r * (0.07 * Math.sin(3 * u + 1) * Math.sin(2 * v) + 0.05 * Math.cos(5 * u) * Math.cos(3 * v + 0.5) + 0.03 * Math.sin(7 * u + 2 * v));
+      const rr = r + bump;
+      const rho = R + rr * Math.cos(v);
+      lines.push(`v ${(rho * Math.cos(u)).toFixed(6)} ${(rho * Math.sin(u)).toFixed(6)} ${(rr * Math.sin(v)).toFixed(6)}`);
+    }
+  }
+  const id = (i, j) => ((i + nu) % nu) * nv + ((j + nv) % nv) + 1;
+  for (let i = 0; i < nu; ++i) {
+    for (let j = 0; j < nv; ++j) {
+      lines.push(`f ${id(i, j)} ${id(i + 1, j)} ${id(i + 1, j + 1)}`, `f ${id(i, j)} ${id(i + 1, j + 1)} ${id(i, j + 1)}`);
+    }
+  }
+  lines.push('');
+  return lines.join('\n');
+}
+
+/**
+ * Starts counting requestAnimationFrame callbacks in the page and records every change of the
+ * status line's stage with the frame count and time at that moment (window.__probe).
+ */
+async function installProbe(page) {
+  await page.evaluate(() => {
+    const probe = { frames: 0, maxGapMs: 0, last: 0, stages: [], changeAt: null };
+    const tick = (t) => {
+      if (probe.last) probe.maxGapMs = Math.max(probe.maxGapMs, t - probe.last);
+      probe.last = t;
+      probe.frames += 1;
+      requestAnimationFrame(tick);
+    };
+    requestAnimationFrame(tick);
+    const status = document.querySelector('[data-testid=status]');
+    new MutationObserver(() => {
+      const stage = status.dataset.stage;
+      const lastStage = probe.stages.at(-1)?.stage;
+      if (stage !== lastStage) probe.stages.push({ stage, t: performance.now(), frames: probe.frames });
+    }).observe(status, { attributes: true, attributeFilter: ['data-stage'] });
+    document.querySelector('[data-testid=mesh-input]').addEventListener('change', () => {
+      probe.changeAt = performance.now();
+    }, { capture: true });
+    window.__probe = probe;
+  });
+}
+
+async function readProbe(page) {
+  return page.evaluate(() => JSON.parse(JSON.stringify(window.__probe)));
+}
+
+/** Sets the eigenfield input as a person would (a 'change' event). */
+async function setField(page, field) {
+  await page.locator('[data-testid=field-input]').evaluate((input, value) => {
+    input.value = String(value);
+    input.dispatchEvent(new Event('change', { bubbles: true }));
+  }, field);
+}
+
+/** Waits until the status has left the running stages for eigenfield `field` (done or error). */
+async function waitForFieldSettled(page, field) {
+  await page.waitForFunction((want) => {
+    const status = document.querySelector('[data-testid=status]');
+    const strip = document.querySelector('[data-testid=spectrum-strip]');
+    return ['done', 'error'].includes(status.dataset.stage) && strip.dataset.field === String(want);
+  }, field, { timeout: STAGE_TIMEOUT_MS });
+}
+
+test('Cancel stops a long eigensolve, the worker is replaced, and the page keeps working', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const cancel = page.locator('[data-testid=cancel-button]');
+    assert.equal(await cancel.isDisabled(), true, 'Cancel is disabled while nothing runs');
+    await installProbe(page);
+
+    // ~200k vertices: a band solve of several seconds in the worker.
+    const big = bumpyTorusObj(640, 320);
+    const input = page.locator('[data-testid=mesh-input]');
+    await input.setInputFiles({ name: 'big-torus.obj', mimeType: 'text/plain', buffer: Buffer.from(big) });
+    await waitForStage(page, 'eigenfield');
+    assert.equal(await cancel.isEnabled(), true, 'Cancel is enabled while a stage runs');
+    assert.equal((await readMeshReport(page)).vertices, 640 * 320, 'the big mesh is loaded and shown');
+    // The solve runs in the worker: the page keeps drawing frames meanwhile.
+    const before = await readProbe(page);
+    await page.waitForTimeout(1000);
+    const after = await readProbe(page);
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'eigenfield',
+      'still solving after a second (else the mesh is too small for this test)');
+    const framesDuringSolve = after.frames - before.frames;
+    console.log(`requestAnimationFrame callbacks in 1 s of solving: ${framesDuringSolve}, longest gap ${after.maxGapMs.toFixed(0)} ms`);
+    assert.ok(framesDuringSolve >= 10, `the page keeps animating during the solve: ${framesDuringSolve} frames in 1 s`);
+    await page.screenshot({ path: path.join(screenshotDir, 'cancel-solving.png') });
+
+    await cancel.click();
+    const text = await waitForStage(page, 'cancelled');
+    assert.match(text, /^Cancelled during eigenfield \(\d+\.\d s\)/, `the status says what was cancelled: "${text}"`);
+    assert.match(text, /big-torus\.obj is still loaded/);
+    assert.equal(await cancel.isDisabled(), true, 'Cancel is disabled again');
+    assert.match(await page.locator('[data-testid=complex-note]').textContent(), /Cancelled during eigenfield/);
+    assert.equal(await page.locator('[data-testid=field-input]').isEnabled(), true, 'the field input works again');
+    // The new worker got the mesh back (Compute is enabled once it has read it).
+    await page.locator('[data-testid=compute-button]:enabled').waitFor({ timeout: STAGE_TIMEOUT_MS });
+    await page.screenshot({ path: path.join(screenshotDir, 'cancel-cancelled.png') });
+
+    // Compute on the reloaded mesh starts the solve again in the new worker; cancel it again.
+    await page.locator('[data-testid=compute-button]').click();
+    await waitForStage(page, 'eigenfield');
+    await cancel.click();
+    assert.match(await waitForStage(page, 'cancelled'), /^Cancelled during eigenfield/);
+
+    // Another mesh: the whole pipeline in the new worker.
+    await input.setInputFiles({ name: 'torus.off', mimeType: 'text/plain', buffer: Buffer.from(toOff(torus(40, 20))) });
+    assert.match(await waitForStage(page, 'done'), /torus\.off/);
+    assert.equal((await readReport(page)).genus, 1);
+    // And another field of it: the new worker holds the mesh's session.
+    await setField(page, 6);
+    await waitForFieldSettled(page, 6);
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'done');
+    assert.equal(await cancel.isDisabled(), true);
+    await page.screenshot({ path: path.join(screenshotDir, 'cancel-after.png') });
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+test('the spectrum strip plots the computed eigenvalues against Weyl\'s law; clicking one picks that field', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const strip = page.locator('[data-testid=spectrum-strip]');
+    assert.equal(await strip.getAttribute('data-field'), '12');
+    const points = await strip.locator('circle[data-index]').evaluateAll((cs) => cs.map((c) => ({
+      index: Number(c.dataset.index), value: Number(c.dataset.value), chosen: c.classList.contains('chosen'), pickable: c.classList.contains('pickable'),
+    })));
+    assert.ok(points.length >= 8, `a band of eigenvalues: ${points.length}`);
+    assert.equal(Number(await strip.getAttribute('data-count')), points.length);
+    const indices = points.map((p) => p.index);
+    assert.ok(indices.includes(12), `the band holds field 12: ${indices}`);
+    for (let i = 1; i < points.length; i++) {
+      assert.equal(points[i].index, points[i - 1].index + 1, 'consecutive indices');
+      assert.ok(points[i].value >= points[i - 1].value, `eigenvalues ascend: ${JSON.stringify(points)}`);
+    }
+    assert.deepEqual(points.filter((p) => p.chosen).map((p) => p.index), [12], 'field 12 is highlighted');
+    assert.equal(await strip.locator('line.weyl').count(), 1, "Weyl's line is drawn");
+    // Weyl's law is an estimate: for the bunny the eigenvalues are within a factor 2 of it.
+    const area = (await readMeshReport(page)).surface_area;
+    const lambda12 = points.find((p) => p.index === 12).value;
+    const weyl12 = (4 * Math.PI * 12) / area;
+    assert.ok(lambda12 > weyl12 / 2 && lambda12 < weyl12 * 2, `λ12 = ${lambda12}, Weyl ${weyl12}`);
+    const caption = await page.locator('[data-testid=spectrum-counts]').textContent();
+    const counts = await readCounts(page);
+    assert.match(caption, /λ12 = /);
+    assert.ok(caption.includes(`level ${counts.steps}: ${counts.minima} · ${counts.saddles} · ${counts.maxima}`), `counts next to the strip: "${caption}"`);
+    await strip.screenshot({ path: path.join(screenshotDir, 'spectrum-strip.png') });
+
+    // Click another point: the field input, the complex and the quad mesh follow.
+    const target = [6, 8, 14, 9, 13].find((j) => indices.includes(j)) ?? indices.find((j) => j >= 1 && j !== 12 && j !== 10);
+    await strip.locator(`circle[data-index="${target}"]`).click();
+    await waitForFieldSettled(page, target);
+    assert.equal(await page.locator('[data-testid=field-input]').inputValue(), String(target));
+    assert.match(await page.locator('[data-testid=eigenvalue]').textContent(), /^λ/);
+    const log = JSON.parse(await page.locator('[data-testid=stage-log]').textContent());
+    assert.ok(log.some((e) => e.stage === 'complex'), `a new complex was computed: ${JSON.stringify(log)}`);
+    assert.equal(await strip.locator('circle.chosen').getAttribute('data-index'), String(target));
+    assert.ok(Number(await strip.getAttribute('data-count')) >= points.length, 'the strip keeps what it knew');
+    await page.screenshot({ path: path.join(screenshotDir, 'spectrum-picked.png') });
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+/** The marker's x and level, and the diagram's plot box in page pixels. */
+async function readMarker(page) {
+  return page.locator('[data-testid=persistence-diagram]').evaluate((svg) => {
+    const marker = svg.querySelector('[data-testid=persistence-marker]');
+    return { steps: Number(svg.dataset.steps), markerSteps: Number(marker.dataset.steps), x: Number(marker.getAttribute('x1')) };
+  });
+}
+
+test('the persistence diagram shows the cancellations, follows the slider and sets the level without an eigensolve', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const diagram = page.locator('[data-testid=persistence-diagram]');
+    const slider = page.locator('[data-testid=persistence-slider]');
+    const max = Number(await slider.getAttribute('max'));
+    assert.ok(max >= 4, `the bunny's hierarchy has steps: ${max}`);
+    assert.equal(Number(await diagram.getAttribute('data-pairs')), max, 'one point per cancellation');
+    assert.equal(await diagram.locator('circle.pair').count(), max);
+    assert.ok(await diagram.locator('circle.pair.min').count() > 0 && await diagram.locator('circle.pair.max').count() > 0, 'both kinds of pairs');
+    const auto = await readCounts(page);
+    assert.equal((await readMarker(page)).markerSteps, auto.steps, 'the marker starts at the auto level');
+    await diagram.screenshot({ path: path.join(screenshotDir, 'persistence-diagram.png') });
+
+    // Slider -> marker.
+    await moveSlider(page, 0);
+    const left = await readMarker(page);
+    assert.equal(left.markerSteps, 0);
+    await moveSlider(page, max);
+    const right = await readMarker(page);
+    assert.equal(right.markerSteps, max);
+    assert.ok(right.x > left.x + 100, `the marker moves across: ${left.x} -> ${right.x}`);
+    const mid = Math.floor(max / 2);
+    await moveSlider(page, mid);
+    const middle = await readMarker(page);
+    assert.ok(middle.x > left.x && middle.x < right.x, 'the marker sits in between');
+
+    // Diagram -> slider: a click at a quarter of the plot's width (viewBox units 40..292 of 300).
+    const box = await diagram.boundingBox();
+    const xAt = (fraction) => box.x + ((40 + fraction * (300 - 40 - 8)) / 300) * box.width;
+    const yMid = box.y + box.height / 2;
+    const want = Math.round(0.25 * max);
+    await page.mouse.click(xAt(0.25), yMid);
+    await page.waitForFunction((w) => {
+      const counts = document.querySelector('[data-testid=complex-counts]').textContent;
+      const log = document.querySelector('[data-testid=stage-log]').textContent;
+      return counts !== '' && JSON.parse(counts).steps === w && log !== '';
+    }, want, { timeout: STAGE_TIMEOUT_MS });
+    assert.equal(Number(await slider.inputValue()), want, 'the click moved the slider');
+    assert.equal((await readMarker(page)).markerSteps, want);
+    const log = JSON.parse(await page.locator('[data-testid=stage-log]').textContent());
+    assert.deepEqual([...new Set(log.map((e) => e.stage))], ['level'], `a diagram click only re-levels: ${JSON.stringify(log)}`);
+    const counts = await readCounts(page);
+    assert.equal(counts.euler, 2);
+
+    // Drag from a quarter to three quarters.
+    const want2 = Math.round(0.75 * max);
+    await page.mouse.move(xAt(0.25), yMid);
+    await page.mouse.down();
+    for (const f of [0.4, 0.55, 0.7, 0.75]) await page.mouse.move(xAt(f), yMid);
+    await page.mouse.up();
+    await page.waitForFunction((w) => {
+      const counts = document.querySelector('[data-testid=complex-counts]').textContent;
+      const log = document.querySelector('[data-testid=stage-log]').textContent;
+      return counts !== '' && JSON.parse(counts).steps === w && log !== '';
+    }, want2, { timeout: STAGE_TIMEOUT_MS });
+    assert.equal(Number(await slider.inputValue()), want2, 'the drag moved the slider');
+    const dragLog = JSON.parse(await page.locator('[data-testid=stage-log]').textContent());
+    assert.deepEqual([...new Set(dragLog.map((e) => e.stage))], ['level'], `a drag only re-levels: ${JSON.stringify(dragLog)}`);
+    await frames(page);
+    await page.screenshot({ path: path.join(screenshotDir, 'persistence-dragged.png') });
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'done');
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+test('the stage stepper walks from the raw complex to Catmull-Clark, explaining each step', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const stepper = page.locator('[data-testid=stage-stepper]');
+    const explanation = page.locator('[data-testid=stage-explanation]');
+    const numbers = page.locator('[data-testid=stage-numbers]');
+    const viewport = page.locator('#viewport');
+    assert.equal(await stepper.locator('button').count(), 6);
+    assert.equal(await stepper.getAttribute('data-step'), 'quads', 'the quad mesh is the step shown at the end of the pipeline');
+    const base = await readReport(page);
+    const slider = page.locator('[data-testid=persistence-slider]');
+    const auto = Number(await slider.inputValue());
+
+    const step = async (id) => {
+      await stepper.locator(`button[data-step=${id}]`).click();
+      assert.equal(await stepper.locator(`button[data-step=${id}]`).getAttribute('aria-pressed'), 'true');
+    };
+    /** Waits for the quad report of the step's variant and 'done'. */
+    const quadsWith = async (pred) => {
+      await page.waitForFunction((src) => {
+        const r = document.querySelector('[data-testid=report]').textContent;
+        const stage = document.querySelector('[data-testid=status]').dataset.stage;
+        // eslint-disable-next-line no-new-func
+        return stage === 'done' && r !== '' && new Function('r', `return ${src}`)(JSON.parse(r));
+      }, pred, { timeout: STAGE_TIMEOUT_MS });
+      return readReport(page);
+    };
+
+    await step('raw');
+    await page.waitForFunction(() => JSON.parse(document.querySelector('[data-testid=complex-counts]').textContent || '{}').steps === 0);
+    assert.match(await explanation.textContent(), /Morse–Smale complex/);
+    assert.match(await explanation.textContent(), /level 0/);
+    assert.equal(await viewport.getAttribute('data-view'), 'eigenfield');
+    const raw = await readCounts(page);
+    assert.match(await numbers.textContent(), new RegExp(`${raw.saddles.toLocaleString('en-US')} saddles`));
+    await frames(page);
+    await page.screenshot({ path: path.join(screenshotDir, 'step-1-raw.png') });
+
+    await step('simplified');
+    await page.waitForFunction((a) => JSON.parse(document.querySelector('[data-testid=complex-counts]').textContent || '{}').steps === a, auto);
+    assert.match(await explanation.textContent(), /persistence/);
+    assert.match(await explanation.textContent(), /cells = 2 × saddles/);
+    assert.match(await numbers.textContent(), new RegExp(`^Level ${auto} of`));
+    await frames(page);
+    await page.screenshot({ path: path.join(screenshotDir, 'step-2-simplified.png') });
+
+    await step('base');
+    assert.equal(await viewport.getAttribute('data-view'), 'base');
+    assert.match(await explanation.textContent(), /straightened/);
+    assert.match(await numbers.textContent(), new RegExp(`${base.cells} base cells`));
+    await frames(page);
+    await page.screenshot({ path: path.join(screenshotDir, 'step-3-base.png') });
+
+    await step('parameterized');
+    const param = await quadsWith('r.relax === 0 && r.subdivide === 0');
+    assert.match(await explanation.textContent(), /unit square/);
+    assert.match(await explanation.textContent(), /d × d/);
+    assert.match(await explanation.textContent(), /cannot show the parameterization itself/, 'says honestly what is shown');
+    assert.equal(param.faces, base.faces, 'the same grid, unrelaxed');
+    assert.equal(await viewport.getAttribute('data-view'), 'quads');
+    await frames(page);
+    await page.screenshot({ path: path.join(screenshotDir, 'step-4-parameterized.png') });
+
+    await step('quads');
+    const quads = await quadsWith('r.relax === 10 && r.subdivide === 0');
+    assert.equal(quads.faces, base.faces);
+    assert.match(await explanation.textContent(), /relaxation/);
+    assert.match(await numbers.textContent(), new RegExp(`${quads.faces.toLocaleString('en-US')} quads`));
+
+    await step('subdivided');
+    const cc = await quadsWith('r.subdivide === 1');
+    assert.equal(cc.faces, 4 * quads.faces, 'Catmull-Clark: four quads per quad');
+    assert.equal(cc.pure_quad, true);
+    assert.match(await explanation.textContent(), /Catmull–Clark/);
+    assert.equal(Number(await viewport.getAttribute('data-quads')), cc.faces);
+    await frames(page);
+    await page.screenshot({ path: path.join(screenshotDir, 'step-6-catmull-clark.png') });
+    // The variant sticks for the d slider until another step is chosen.
+    const log = JSON.parse(await page.locator('[data-testid=quad-log]').textContent());
+    assert.ok(!log.some((e) => e.stage === 'eigenbasis' || e.stage === 'complex'), `no solve for a step: ${JSON.stringify(log)}`);
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frames during the solve (reported)', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    await installProbe(page);
+    const nu = 320;
+    const nv = 160;
+    const obj = bumpyTorusObj(nu, nv);
+    const t0 = Date.now();
+    await page.locator('[data-testid=mesh-input]').setInputFiles({ name: 'torus-50k.obj', mimeType: 'text/plain', buffer: Buffer.from(obj) });
+    const status = await waitForStage(page, 'done');
+    const wallMs = Date.now() - t0;
+    const probe = await readProbe(page);
+    const report = await readReport(page);
+    const mesh = await readMeshReport(page);
+    assert.equal(mesh.vertices, nu * nv);
+    assert.equal(report.genus, 1, status);
+    const at = (stage) => probe.stages.find((s) => s.stage === stage);
+    const doneAt = at('done');
+    assert.ok(probe.changeAt !== null && doneAt, `stages: ${JSON.stringify(probe.stages)}`);
+    const stageMs = {};
+    for (let i = 0; i + 1 < probe.stages.length; i++) stageMs[probe.stages[i].stage] = Math.round(probe.stages[i + 1].t - probe.stages[i].t);
+    const solve = at('eigenfield');
+    const afterSolve = probe.stages[probe.stages.indexOf(solve) + 1];
+    const solveFrames = afterSolve.frames - solve.frames;
+    const solveMs = afterSolve.t - solve.t;
+
+    // Slider moves: input event to the counts updated, several times.
+    const slider = page.locator('[data-testid=persistence-slider]');
+    const max = Number(await slider.getAttribute('max'));
+    const targets = [0, max, Math.floor(max / 2), Math.floor(max / 4), Math.floor((3 * max) / 4), 1, max - 1].filter((s) => s >= 0 && s <= max);
+    const sliderMs = [];
+    for (const target of targets) {
+      const ms = await page.evaluate((value) => new Promise((resolve) => {
+        const counts = document.querySelector('[data-testid=complex-counts]');
+        const s = document.querySelector('[data-testid=persistence-slider]');
+        const start = performance.now();
+        const check = () => {
+          const text = counts.textContent;
+          if (text !== '' && JSON.parse(text).steps === value) {
+            observer.disconnect();
+            resolve(performance.now() - start);
+          }
+        };
+        const observer = new MutationObserver(check);
+        observer.observe(counts, { childList: true, characterData: true, subtree: true });
+        s.value = String(value);
+        s.dispatchEvent(new Event('input', { bubbles: true }));
+        check();
+      }), target);
+      sliderMs.push(Math.round(ms * 10) / 10);
+    }
+    const sorted = [...sliderMs].sort((a, b) => a - b);
+    const timings = {
+      mesh: { name: 'bumpy torus', vertices: mesh.vertices, faces: mesh.faces },
+      file_to_done_ms: Math.round(doneAt.t - probe.changeAt),
+      file_to_done_wall_ms: wallMs,
+      stage_ms: stageMs,
+      quad_mesh: { faces: report.faces, cells: report.cells, d: report.d, field: report.field, core_timings_s: report.timings },
+      slider: { moves: sliderMs.length, median_ms: sorted[Math.floor(sorted.length / 2)], max_ms: sorted.at(-1), all_ms: sliderMs, hierarchy_steps: max },
+      raf_during_solve: { frames: solveFrames, solve_ms: Math.round(solveMs), fps: Math.round((1000 * solveFrames) / Math.max(1, solveMs)), longest_gap_ms_overall: Math.round(probe.maxGapMs) },
+      targets: { file_to_quads_ms: 5000, slider_ms: 50 },
+      when: new Date().toISOString(),
+    };
+    console.log(JSON.stringify(timings));
+    fs.mkdirSync(path.join(repoRoot, 'test-output'), { recursive: true });
+    fs.writeFileSync(path.join(repoRoot, 'test-output/e2e-timings.json'), `${JSON.stringify(timings, null, 2)}\n`);
+    assert.ok(solveFrames > 0, 'frames were drawn during the solve');
+    await page.screenshot({ path: path.join(screenshotDir, 'torus-50k.png') });
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
