@@ -60,8 +60,13 @@ fuzz: fuzz-build
 test-fuzz:
 	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=30
 
+SHARED_MESHES ?= ../shared/meshes
 bench: native
 	build/native/bench/eq_bench_io
+	build/native/bench/eq_bench_complex --runs 3
+	@if [ -d $(SHARED_MESHES) ]; then build/native/bench/eq_bench_remesh --runs 5 \
+	  $(SHARED_MESHES)/bunny00.off $(SHARED_MESHES)/fandisk.off $(SHARED_MESHES)/elephant.off; \
+	  else echo "bench: no $(SHARED_MESHES), eq_bench_remesh skipped"; fi
 
 # ---- WebAssembly ---------------------------------------------------------------------
 deps-wasm:
