@@ -406,7 +406,53 @@ struct RemeshArgs {
   long minVertices = 3000;
   std::string reportOut;
   bool quiet = false;
+  bool keepGoing = false;
 };
+
+// Several components: each one remeshed on its own (remeshComponents), the quads concatenated.
+int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::RemeshParams& params, double readSeconds) {
+  const auto t0 = std::chrono::steady_clock::now();
+  eq::ComponentsOptions options;
+  options.byTarget = a.byTarget;
+  options.target.targetQuads = a.byTarget ? a.targetQuads : options.target.targetQuads;
+  options.params = params;
+  options.minVertices = a.minVertices;
+  options.keepGoing = a.keepGoing;
+  if (!a.quiet) std::fprintf(stderr, "eigenquad: the mesh has several components: each is remeshed on its own\n");
+  auto r = eq::remeshComponents(mesh, options);
+  if (!r) return fail(r.error());
+  if (!a.quiet)
+    for (const auto& c : r->components)
+      std::fprintf(stderr, "eigenquad: component %-4zu %6zu vertices  %s\n", c.index, c.vertices,
+                   c.ok ? ("field " + std::to_string(c.field) + ", d " + std::to_string(c.d) + ": " + std::to_string(c.quads) + " quads").c_str()
+                        : ("FAILED: " + c.error).c_str());
+  if (auto st = eq::writeMeshFile(r->mesh, a.out); !st) return fail(st.error());
+  std::size_t failed = 0;
+  for (const auto& c : r->components) failed += !c.ok;
+  if (!a.reportOut.empty()) {
+    nlohmann::ordered_json j = nlohmann::ordered_json::parse(eq::qualityToJson(r->quality));
+    j["valid"] = r->valid;
+    j["mesh"] = a.mesh;
+    j["relax"] = a.relax;
+    j["subdivide"] = a.subdivide;
+    j["sliver_ratio"] = a.sliverRatio;
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
+    for (const auto& c : r->components)
+      list.push_back({{"index", c.index}, {"vertices", c.vertices}, {"faces", c.faces}, {"area", c.area},
+                      {"refine_levels", c.refineLevels}, {"ok", c.ok}, {"error", c.error}, {"field", c.field},
+                      {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}});
+    j["components"] = list;
+    j["failed_components"] = failed;
+    j["timings"] = {{"read", readSeconds}, {"total", readSeconds + secondsSince(t0)}};
+    if (auto st = eq::writeFileAtomically(a.reportOut, j.dump(2) + "\n"); !st) return fail(st.error());
+  }
+  if (!a.quiet)
+    std::printf("%s: %zu components (%zu failed): %zu quads, %zu irregular vertices, mean |angle - 90| %.2f deg, min scaled Jacobian %.3f, hausdorff %.3f%%%s; wrote %s\n",
+                a.mesh.c_str(), r->components.size(), failed, r->quality.faces, r->quality.irregularVertices,
+                r->quality.angleMeanDeviationDeg.value_or(0), r->quality.scaledJacobianMin.value_or(0),
+                100 * r->quality.hausdorff.value_or(0), r->valid ? "" : " (NOT valid)", a.out.c_str());
+  return 0;
+}
 
 int runRemesh(const RemeshArgs& a) {
   auto kind = eq::parseLaplacianKind(a.laplacian);
@@ -425,8 +471,19 @@ int runRemesh(const RemeshArgs& a) {
     if (!a.quiet) std::fprintf(stderr, "eigenquad: %-13s %8.3f s  %s\n", stage.c_str(), seconds, detail.c_str());
   };
   progress("read", readSeconds, std::to_string(read->mesh.vertexCount()) + " vertices");
+  eq::RemeshParams params;
+  params.field = a.field;
+  params.autoLevel = !a.byPersistence;
+  params.persistence = a.persistence;
+  params.d = a.d;
+  params.relax = a.relax;
+  params.fixExtraordinary = a.fixExtraordinary;
+  params.subdivide = a.subdivide;
+  params.optimize.sliverRatio = a.sliverRatio;
+  params.eigen.laplacian = *kind;
   eq::Pipeline pipeline;
   if (auto st = pipeline.setMesh(read->mesh); !st) return fail(st.error());
+  if (pipeline.report()->components > 1) return runRemeshComponents(a, read->mesh, params, readSeconds);
   eq::SurfaceRequirements req;
   req.singleComponent = true;
   if (auto st = eq::checkSurface(*pipeline.report(), req); !st) return fail(st.error());
@@ -438,16 +495,6 @@ int runRemesh(const RemeshArgs& a) {
     progress("refine", 0, std::to_string(levels) + " midpoint subdivisions: " + std::to_string(fine.vertexCount()) + " vertices");
     if (auto st = pipeline.setMesh(std::move(fine)); !st) return fail(st.error());
   }
-  eq::RemeshParams params;
-  params.field = a.field;
-  params.autoLevel = !a.byPersistence;
-  params.persistence = a.persistence;
-  params.d = a.d;
-  params.relax = a.relax;
-  params.fixExtraordinary = a.fixExtraordinary;
-  params.subdivide = a.subdivide;
-  params.optimize.sliverRatio = a.sliverRatio;
-  params.eigen.laplacian = *kind;
   eq::RemeshResult r;
   nlohmann::ordered_json tried = nlohmann::ordered_json::array();
   if (a.byTarget) {
@@ -579,6 +626,7 @@ int main(int argc, char** argv) {
   remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();
   remeshCmd->add_option("--min-vertices", rm.minVertices, "refine coarser inputs by midpoint subdivision (same surface) to this many vertices first")->capture_default_str();
   remeshCmd->add_option("--report", rm.reportOut, "write the quality report and timings as JSON")->type_name("OUT.json");
+  remeshCmd->add_flag("--keep-going", rm.keepGoing, "with several components: write the ones that work and list the others (default: fail naming them)");
   remeshCmd->add_flag("--quiet", rm.quiet, "no progress on stderr, no summary");
 
   CLI11_PARSE(app, argc, argv);

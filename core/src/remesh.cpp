@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "eigenquad/generate.hpp"
+#include "eigenquad/mesh_report.hpp"
 #include "eigenquad/quad_ops.hpp"
 
 namespace eigenquad {
@@ -176,6 +177,118 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     return Error{ErrorCode::Unsupported, "no eigenfield in " + std::to_string(target.firstField) + ".." + std::to_string(lastField) +
                                              " gives a quad mesh near " + std::to_string(target.targetQuads) + " quads" + why};
   }
+  return out;
+}
+
+std::vector<Mesh> splitComponents(const Mesh& mesh) {
+  const std::size_t nv = mesh.vertexCount(), nf = mesh.faceCount();
+  const int deg = mesh.degree;
+  // Union-find over vertices, joined through faces.
+  std::vector<int32_t> parent(nv);
+  for (std::size_t v = 0; v < nv; ++v) parent[v] = static_cast<int32_t>(v);
+  auto find = [&](int32_t v) {
+    while (parent[v] != v) v = parent[v] = parent[parent[v]];
+    return v;
+  };
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 1; k < deg; ++k) {
+      const int32_t a = find(mesh.corner(f, 0)), b = find(mesh.corner(f, k));
+      if (a != b) parent[std::max(a, b)] = std::min(a, b);
+    }
+  std::vector<int32_t> componentOfRoot(nv, -1), local(nv, -1);
+  std::vector<Mesh> out;
+  for (std::size_t f = 0; f < nf; ++f) {
+    const int32_t root = find(mesh.corner(f, 0));
+    if (componentOfRoot[root] < 0) {
+      componentOfRoot[root] = static_cast<int32_t>(out.size());
+      out.emplace_back();
+      out.back().degree = deg;
+    }
+    Mesh& m = out[componentOfRoot[root]];
+    for (int k = 0; k < deg; ++k) {
+      const int32_t v = mesh.corner(f, k);
+      if (local[v] < 0) {
+        local[v] = static_cast<int32_t>(m.vertexCount());
+        for (int a = 0; a < 3; ++a) m.positions.push_back(mesh.positions[3 * static_cast<std::size_t>(v) + a]);
+      }
+      m.indices.push_back(local[v]);
+    }
+  }
+  return out;
+}
+
+Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOptions& options) {
+  if (input.degree != 3) return Error{ErrorCode::InvalidArgument, "remeshing needs a triangle mesh"};
+  const std::vector<Mesh> parts = splitComponents(input);
+  if (parts.empty()) return Error{ErrorCode::Empty, "the mesh has no faces"};
+  std::vector<double> areas(parts.size(), 0);
+  double total = 0;
+  for (std::size_t c = 0; c < parts.size(); ++c) {
+    auto report = analyzeMesh(parts[c]);
+    if (report) areas[c] = report->surfaceArea;
+    total += areas[c];
+  }
+  ComponentsResult out;
+  out.mesh.degree = 4;
+  std::string firstError;
+  const std::size_t n = parts.size();
+  for (std::size_t c = 0; c < n; ++c) {
+    const Mesh& part = parts[c];
+    ComponentOutcome o;
+    o.index = c;
+    o.vertices = part.vertexCount();
+    o.faces = part.faceCount();
+    o.area = areas[c];
+    auto fail = [&](const std::string& why) {
+      o.error = why;
+      if (firstError.empty())
+        firstError = "component " + std::to_string(c) + " of " + std::to_string(n) + " (" + std::to_string(o.vertices) + " vertices, " +
+                     std::to_string(o.faces) + " faces): " + why;
+    };
+    auto report = analyzeMesh(part);
+    SurfaceRequirements req;
+    req.singleComponent = true;
+    Status surface = report ? checkSurface(*report, req) : Status(report.error());
+    if (!surface) {
+      fail(surface.error().message);
+    } else {
+      Pipeline p;
+      Status set = p.setMesh(refineCoarseMesh(part, options.minVertices, o.refineLevels));
+      Result<RemeshResult> r = Error{ErrorCode::Internal, "not run"};
+      if (!set) {
+        r = set.error();
+      } else if (options.byTarget) {
+        TargetOptions t = options.target;
+        const double share = total > 0 ? areas[c] / total : 1.0 / static_cast<double>(n);
+        t.targetQuads = std::max(options.minQuadsPerComponent, std::lround(share * static_cast<double>(options.target.targetQuads)));
+        auto best = remeshToTarget(p, t, options.params);
+        if (best) r = std::move(best->best);
+        else r = best.error();
+      } else {
+        r = remesh(p, options.params);
+      }
+      if (!r) {
+        if (r.error().code == ErrorCode::Cancelled) return r.error();
+        fail(r.error().message);
+      } else {
+        o.ok = true;
+        o.field = r->field;
+        o.d = r->d;
+        o.quads = r->mesh.faceCount();
+        o.valid = r->valid;
+        const auto offset = static_cast<int32_t>(out.mesh.vertexCount());
+        out.mesh.positions.insert(out.mesh.positions.end(), r->mesh.positions.begin(), r->mesh.positions.end());
+        for (int32_t v : r->mesh.indices) out.mesh.indices.push_back(v + offset);
+      }
+    }
+    if (!o.ok && !options.keepGoing) return Error{ErrorCode::Unsupported, firstError};
+    out.components.push_back(std::move(o));
+  }
+  if (out.mesh.faceCount() == 0) return Error{ErrorCode::Unsupported, "no component could be quadrangulated; " + firstError};
+  auto quality = measureQuadMesh(out.mesh, &input);
+  if (!quality) return quality.error();
+  out.quality = std::move(quality.value());
+  out.valid = isValid(out.quality);
   return out;
 }
 

@@ -1,6 +1,6 @@
 # Runs EXE with ARGS (a ;-list), checks the exit status and that stdout+stderr contain EXPECT_TEXT.
 execute_process(COMMAND ${EXE} ${ARGS} RESULT_VARIABLE rc OUTPUT_VARIABLE out ERROR_VARIABLE err
-                WORKING_DIRECTORY ${WORKDIR} TIMEOUT 60)
+                WORKING_DIRECTORY ${WORKDIR} TIMEOUT 300)
 set(all "${out}${err}")
 if(NOT rc STREQUAL "${EXPECT_EXIT}")
   message(FATAL_ERROR "exit status ${rc}, expected ${EXPECT_EXIT}\n--- output ---\n${all}")

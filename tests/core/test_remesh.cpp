@@ -362,3 +362,62 @@ TEST_P(SharedClosedMeshes, ValidQuadSurfaceNearTheTarget) {
 }
 
 INSTANTIATE_TEST_SUITE_P(Targets, SharedClosedMeshes, ::testing::Values(2000L, 10000L));
+
+// Several components (issue 7): split by shared vertices, each remeshed on its own, merged;
+// the output has as many components as the input, each of its genus.
+TEST(RemeshComponents, SplitKeepsEveryFaceOnce) {
+  const Mesh a = makeTorus(30, 15), b = makeIcosphere(2);
+  const Mesh both = concatenate(a, b);
+  const std::vector<Mesh> parts = splitComponents(both);
+  ASSERT_EQ(parts.size(), 2u);
+  EXPECT_EQ(parts[0].faceCount(), a.faceCount());
+  EXPECT_EQ(parts[1].faceCount(), b.faceCount());
+  EXPECT_EQ(parts[0].vertexCount(), a.vertexCount());
+  EXPECT_EQ(parts[1].vertexCount(), b.vertexCount());
+  EXPECT_EQ(parts[1].positions[0], b.positions[0] + 3.0);  // the second one's shift is kept
+  EXPECT_EQ(analyzeMesh(parts[0]).value().genus, 1);
+  EXPECT_EQ(splitComponents(Mesh{}).size(), 0u);
+}
+
+TEST(RemeshComponents, TwoClosedPiecesGiveTwoQuadPiecesOfTheirGenus) {
+  const Mesh both = concatenate(makeTorus(60, 30), makeGenusSurface(2, 6, 2), 4.0);
+  ComponentsOptions o;
+  o.target.targetQuads = 1600;
+  o.target.lastField = 30;
+  auto r = remeshComponents(both, o);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->components.size(), 2u);
+  for (const auto& c : r->components) {
+    EXPECT_TRUE(c.ok) << c.error;
+    EXPECT_TRUE(c.valid) << "component " << c.index;
+    EXPECT_GE(c.quads, 200u);
+  }
+  EXPECT_TRUE(r->valid);
+  expectQuadSurface(r->quality, 1 + 2, "torus + genus 2");
+  const MeshReport out = analyzeMesh(r->mesh).value();
+  EXPECT_EQ(out.components, 2u);
+  EXPECT_EQ(out.perComponent.size(), 2u);
+  EXPECT_NEAR(static_cast<double>(r->mesh.faceCount()), 1600.0, 0.5 * 1600);
+}
+
+TEST(RemeshComponents, AFailingComponentIsNamedOrSkippedWithKeepGoing) {
+  // Component 1 is an open disk: not quadrangulated yet (open meshes), so it is named.
+  const Mesh both = concatenate(makeTorus(60, 30), makeGridDisk(8));
+  ComponentsOptions o;
+  o.target.targetQuads = 800;
+  o.target.lastField = 30;
+  auto r = remeshComponents(both, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::Unsupported);
+  EXPECT_NE(r.error().message.find("component 1 of 2"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("not closed"), std::string::npos) << r.error().message;
+  o.keepGoing = true;
+  auto kept = remeshComponents(both, o);
+  ASSERT_TRUE(kept.ok()) << kept.error().message;
+  ASSERT_EQ(kept->components.size(), 2u);
+  EXPECT_TRUE(kept->components[0].ok);
+  EXPECT_FALSE(kept->components[1].ok);
+  EXPECT_FALSE(kept->components[1].error.empty());
+  EXPECT_EQ(analyzeMesh(kept->mesh).value().components, 1u);
+  EXPECT_EQ(kept->quality.genus, 1);
+}

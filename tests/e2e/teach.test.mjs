@@ -68,6 +68,8 @@ async function installProbe(page) {
     }).observe(status, { attributes: true, attributeFilter: ['data-stage'] });
     document.querySelector('[data-testid=mesh-input]').addEventListener('change', () => {
       probe.changeAt = performance.now();
+      probe.maxGapMs = 0; // from here on: the page's own gaps (not the test's file injection)
+      probe.last = 0;
     }, { capture: true });
     window.__probe = probe;
   });
@@ -94,9 +96,16 @@ async function waitForFieldSettled(page, field) {
   }, field, { timeout: STAGE_TIMEOUT_MS });
 }
 
+// The timing tests use a smaller window: Chromium here renders WebGL in software (SwiftShader,
+// no GPU), where one frame of a 100k-triangle mesh on the 1280 x 800 page's canvas takes about
+// 0.75 s of the main thread (measured while orbiting, with the worker idle); at 800 x 600 it
+// takes one vsync (17 ms). The timings would otherwise measure the software rasteriser.
+const TIMING_VIEWPORT = { width: 800, height: 600 };
+
 test('Cancel stops a long eigensolve, the worker is replaced, and the page keeps working', async () => {
   const { page, problems } = await openPage();
   try {
+    await page.setViewportSize(TIMING_VIEWPORT);
     await waitForStage(page, 'done');
     const cancel = page.locator('[data-testid=cancel-button]');
     assert.equal(await cancel.isDisabled(), true, 'Cancel is disabled while nothing runs');
@@ -139,7 +148,10 @@ test('Cancel stops a long eigensolve, the worker is replaced, and the page keeps
 
     // Another mesh: the whole pipeline in the new worker.
     await input.setInputFiles({ name: 'torus.off', mimeType: 'text/plain', buffer: Buffer.from(toOff(torus(40, 20))) });
-    assert.match(await waitForStage(page, 'done'), /torus\.off/);
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      return status.dataset.stage === 'done' && /torus\.off/.test(status.textContent);
+    }, null, { timeout: STAGE_TIMEOUT_MS });
     assert.equal((await readReport(page)).genus, 1);
     // And another field of it: the new worker holds the mesh's session.
     await setField(page, 6);
@@ -367,6 +379,7 @@ test('the stage stepper walks from the raw complex to Catmull-Clark, explaining 
 test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frames during the solve (reported)', async () => {
   const { page, problems } = await openPage();
   try {
+    await page.setViewportSize(TIMING_VIEWPORT);
     await waitForStage(page, 'done');
     await installProbe(page);
     const nu = 320;
@@ -374,7 +387,11 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
     const obj = bumpyTorusObj(nu, nv);
     const t0 = Date.now();
     await page.locator('[data-testid=mesh-input]').setInputFiles({ name: 'torus-50k.obj', mimeType: 'text/plain', buffer: Buffer.from(obj) });
-    const status = await waitForStage(page, 'done');
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      return status.dataset.stage === 'done' && /torus-50k\.obj/.test(status.textContent);
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    const status = await page.locator('[data-testid=status]').textContent();
     const wallMs = Date.now() - t0;
     const probe = await readProbe(page);
     const report = await readReport(page);
@@ -394,7 +411,10 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
     // Slider moves: input event to the counts updated, several times.
     const slider = page.locator('[data-testid=persistence-slider]');
     const max = Number(await slider.getAttribute('max'));
-    const targets = [0, max, Math.floor(max / 2), Math.floor(max / 4), Math.floor((3 * max) / 4), 1, max - 1].filter((s) => s >= 0 && s <= max);
+    // The first move also switches the view from the quad mesh to the eigenfield and its complex
+    // (its first draw compiles shaders): timed, but reported apart from the others.
+    const targets = [0, max, Math.floor(max / 2), 0, max, Math.floor(max / 4), Math.floor((3 * max) / 4), 1, max - 1, 0, max]
+      .filter((s, i, all) => s >= 0 && s <= max && (i === 0 || s !== all[i - 1]));
     const sliderMs = [];
     for (const target of targets) {
       const ms = await page.evaluate((value) => new Promise((resolve) => {
@@ -416,15 +436,25 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
       }), target);
       sliderMs.push(Math.round(ms * 10) / 10);
     }
+    const firstMoveMs = sliderMs.shift();
     const sorted = [...sliderMs].sort((a, b) => a - b);
     const timings = {
       mesh: { name: 'bumpy torus', vertices: mesh.vertices, faces: mesh.faces },
+      viewport: TIMING_VIEWPORT,
       file_to_done_ms: Math.round(doneAt.t - probe.changeAt),
       file_to_done_wall_ms: wallMs,
       stage_ms: stageMs,
       quad_mesh: { faces: report.faces, cells: report.cells, d: report.d, field: report.field, core_timings_s: report.timings },
-      slider: { moves: sliderMs.length, median_ms: sorted[Math.floor(sorted.length / 2)], max_ms: sorted.at(-1), all_ms: sliderMs, hierarchy_steps: max },
-      raf_during_solve: { frames: solveFrames, solve_ms: Math.round(solveMs), fps: Math.round((1000 * solveFrames) / Math.max(1, solveMs)), longest_gap_ms_overall: Math.round(probe.maxGapMs) },
+      slider: {
+        first_move_with_view_switch_ms: firstMoveMs,
+        moves: sliderMs.length,
+        median_ms: sorted[Math.floor(sorted.length / 2)],
+        max_ms: sorted.at(-1),
+        all_ms: sliderMs,
+        hierarchy_steps: max,
+      },
+      raf_during_eigenfield_stage: { frames: solveFrames, stage_ms: Math.round(solveMs), fps: Math.round((1000 * solveFrames) / Math.max(1, solveMs)) },
+      longest_frame_gap_ms_file_to_done: Math.round(probe.maxGapMs),
       targets: { file_to_quads_ms: 5000, slider_ms: 50 },
       when: new Date().toISOString(),
     };
@@ -432,6 +462,7 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
     fs.mkdirSync(path.join(repoRoot, 'test-output'), { recursive: true });
     fs.writeFileSync(path.join(repoRoot, 'test-output/e2e-timings.json'), `${JSON.stringify(timings, null, 2)}\n`);
     assert.ok(solveFrames > 0, 'frames were drawn during the solve');
+    assert.ok(sliderMs.length >= 3, 'several slider moves were timed');
     await page.screenshot({ path: path.join(screenshotDir, 'torus-50k.png') });
     assert.deepEqual(problems, [], 'no console errors');
   } finally {

@@ -96,4 +96,45 @@ struct TargetResult {
 // `base` supplies the relax/subdivide/laplacian settings; field and d are chosen.
 Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& target, const RemeshParams& base);
 
+// ---- Several components (issue 7) ---------------------------------------------------------
+// A mesh of several pieces has one zero eigenvalue per piece and no single Morse-Smale
+// complex: each component (faces joined through shared vertices, as in mesh_report.hpp) is
+// remeshed on its own, in its own Pipeline, and the quad meshes are concatenated.
+
+// The components, each with its vertices renumbered (in order of first use), in the order of
+// their first face; unreferenced vertices are dropped.
+std::vector<Mesh> splitComponents(const Mesh& mesh);
+
+struct ComponentsOptions {
+  bool byTarget = true;      // target.targetQuads is shared by area (at least minQuadsPerComponent each)
+  TargetOptions target;
+  RemeshParams params;       // field and d when !byTarget; relax, subdivide, ... always
+  long minVertices = 3000;   // components with fewer vertices are midpoint-refined (refineCoarseMesh)
+  long minQuadsPerComponent = 200;
+  bool keepGoing = false;    // false: any failed component fails the whole call, naming it
+};
+
+struct ComponentOutcome {
+  std::size_t index = 0;     // in splitComponents order
+  std::size_t vertices = 0, faces = 0;
+  double area = 0;
+  int refineLevels = 0;
+  bool ok = false;
+  std::string error;         // why it failed (ok = false)
+  int field = 0, d = 0;
+  std::size_t quads = 0;
+  bool valid = false;        // its own quad mesh, as RemeshResult::valid
+};
+
+struct ComponentsResult {
+  Mesh mesh;                 // all successful components' quads
+  QuadQuality quality;       // against the whole input
+  bool valid = false;
+  std::vector<ComponentOutcome> components;
+};
+
+// Errors: Unsupported naming the first failed component ("component 3 of 26 (80 vertices,
+// 156 faces): ..."), unless keepGoing (then only when every component failed).
+Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOptions& options);
+
 }  // namespace eigenquad
