@@ -356,6 +356,7 @@ class Session {
         eq::RelaxOptions ro;
         ro.iterations = s->relax;
         ro.fixExtraordinary = s->fixExtraordinary;
+        ro.step = eq::RemeshParams{}.relaxStep;  // the CLI's default
         auto relaxed = eq::relaxQuadMesh(result, input, {}, ro);
         if (!relaxed) return errorValue(relaxed.error());
         result = std::move(relaxed.value());

@@ -399,7 +399,8 @@ struct RemeshArgs {
   double persistence = 0;
   bool byPersistence = false;
   int d = 8;
-  int relax = 30;
+  int relax = eq::RemeshParams{}.relax;
+  double relaxStep = eq::RemeshParams{}.relaxStep;
   bool fixExtraordinary = false;
   int subdivide = 0;
   double sliverRatio = eq::OptimizeOptions{}.sliverRatio;
@@ -477,6 +478,7 @@ int runRemesh(const RemeshArgs& a) {
   params.persistence = a.persistence;
   params.d = a.d;
   params.relax = a.relax;
+  params.relaxStep = a.relaxStep;
   params.fixExtraordinary = a.fixExtraordinary;
   params.subdivide = a.subdivide;
   params.optimize.sliverRatio = a.sliverRatio;
@@ -618,6 +620,9 @@ int main(int argc, char** argv) {
   rmPersistence->excludes(rmAuto);
   remeshCmd->add_option("--d", rm.d, "grid resolution: d x d quads per cell")->capture_default_str();
   remeshCmd->add_option("--relax", rm.relax, "tangential relaxation iterations, projected onto the input (0: off, the paper's plain resampling)")->capture_default_str();
+  remeshCmd->add_option("--relax-step", rm.relaxStep, "relaxation step: fraction of the umbrella move (over 1: over-relaxation, faster convergence)")
+      ->check(CLI::Range(0.01, 1.99))
+      ->capture_default_str();
   remeshCmd->add_option("--sliver-ratio", rm.sliverRatio,
                          "merge the saddles of cells whose saddle diagonal is shorter than this fraction of their extremum diagonal (0: off)")
       ->check(CLI::Range(0.0, 1.0))

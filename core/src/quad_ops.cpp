@@ -285,8 +285,8 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   if (opts.iterations < 0 || opts.iterations > kMaxIterations)
     return Error{ErrorCode::InvalidArgument, "relaxation iterations must lie in [0, " + std::to_string(kMaxIterations) +
                                                  "], not " + std::to_string(opts.iterations)};
-  if (!(opts.step > 0 && opts.step <= 1))
-    return Error{ErrorCode::InvalidArgument, "the relaxation step must lie in (0, 1], not " + std::to_string(opts.step)};
+  if (!(opts.step > 0 && opts.step < 2))
+    return Error{ErrorCode::InvalidArgument, "the relaxation step must lie in (0, 2), not " + std::to_string(opts.step)};
   auto edgesResult = buildEdges(quads, name);
   if (!edgesResult) return edgesResult.error();
   const QuadEdges& edges = *edgesResult;

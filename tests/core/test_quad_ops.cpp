@@ -388,4 +388,5 @@ TEST(QuadOpsRelax, Errors) {
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{-1, true, 0.5}), "not -1");
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, 0.0}), "step");
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, std::nan("")}), "step");
+  expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, 2.0}), "step");
 }

@@ -146,6 +146,14 @@ test('Cancel stops a long eigensolve, the worker is replaced, and the page keeps
     await cancel.click();
     assert.match(await waitForStage(page, 'cancelled'), /^Cancelled during eigenfield/);
 
+    // The quad mesh stage of a 50k-vertex mesh takes seconds too: cancel that.
+    await input.setInputFiles({ name: 'torus-50k.obj', mimeType: 'text/plain', buffer: Buffer.from(bumpyTorusObj(320, 160)) });
+    await waitForStage(page, 'remesh');
+    await cancel.click();
+    assert.match(await waitForStage(page, 'cancelled'), /^Cancelled during remesh \(\d+\.\d s\): torus-50k\.obj is still loaded/);
+    assert.equal((await page.locator('[data-testid=report]').textContent()).trim(), '', 'no quad mesh after a cancelled remesh');
+    assert.equal(await page.locator('[data-testid=persistence-slider]').isDisabled(), true, 'no complex in the new worker: the slider is off');
+
     // Another mesh: the whole pipeline in the new worker.
     await input.setInputFiles({ name: 'torus.off', mimeType: 'text/plain', buffer: Buffer.from(toOff(torus(40, 20))) });
     await page.waitForFunction(() => {
@@ -160,6 +168,41 @@ test('Cancel stops a long eigensolve, the worker is replaced, and the page keeps
     assert.equal(await cancel.isDisabled(), true);
     await page.screenshot({ path: path.join(screenshotDir, 'cancel-after.png') });
     assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
+test('an error in the worker is shown in the page, the worker is recreated with the mesh, and Compute works again', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    assert.equal(page.workers().length, 1, 'one worker so far');
+    const first = page.workers()[0];
+    // An uncaught exception in the worker: its 'error' event reaches the page.
+    await first.evaluate(() => {
+      setTimeout(() => {
+        throw new Error('simulated worker crash');
+      }, 0);
+    });
+    const message = await waitForStage(page, 'error');
+    assert.match(message, /simulated worker crash/, `the page says what happened: "${message}"`);
+    assert.match(message, /restarting the worker/);
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-code'), 'workerDied');
+    // A new worker gets the bunny again; the pipeline is not re-run by itself.
+    await page.waitForFunction(() => /restarted/.test(document.querySelector('[data-testid=complex-note]').textContent), null, { timeout: STAGE_TIMEOUT_MS });
+    await page.locator('[data-testid=compute-button]:enabled').waitFor({ timeout: STAGE_TIMEOUT_MS });
+    assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'error', 'the error stays shown until the next run');
+    assert.equal(await page.locator('[data-testid=persistence-slider]').isDisabled(), true, 'no complex in the new worker');
+    await page.screenshot({ path: path.join(screenshotDir, 'worker-restarted.png') });
+    await page.locator('[data-testid=compute-button]').click();
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      return status.dataset.stage === 'done' && /bunny\.obj/.test(status.textContent);
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    assert.equal((await readReport(page)).field, 12);
+    // The only console errors are the simulated crash's own.
+    assert.deepEqual(problems.filter((p) => !/simulated worker crash/.test(p)), [], 'no other console errors');
   } finally {
     await page.close();
   }
@@ -192,7 +235,8 @@ test('the spectrum strip plots the computed eigenvalues against Weyl\'s law; cli
     const caption = await page.locator('[data-testid=spectrum-counts]').textContent();
     const counts = await readCounts(page);
     assert.match(caption, /λ12 = /);
-    assert.ok(caption.includes(`level ${counts.steps}: ${counts.minima} · ${counts.saddles} · ${counts.maxima}`), `counts next to the strip: "${caption}"`);
+    assert.ok(caption.includes(`Level ${counts.steps}: ${counts.minima} min · ${counts.saddles} saddles · ${counts.maxima} max`), `counts next to the strip: "${caption}"`);
+    assert.match(caption, /Field 12, raw: \d+ min · \d+ saddles · \d+ max/);
     await strip.screenshot({ path: path.join(screenshotDir, 'spectrum-strip.png') });
 
     // Click another point: the field input, the complex and the quad mesh follow.
@@ -282,6 +326,7 @@ test('the persistence diagram shows the cancellations, follows the slider and se
     assert.deepEqual([...new Set(dragLog.map((e) => e.stage))], ['level'], `a drag only re-levels: ${JSON.stringify(dragLog)}`);
     await frames(page);
     await page.screenshot({ path: path.join(screenshotDir, 'persistence-dragged.png') });
+    await page.locator('section.complex').screenshot({ path: path.join(screenshotDir, 'complex-panel.png') });
     assert.equal(await page.locator('[data-testid=status]').getAttribute('data-stage'), 'done');
     assert.deepEqual(problems, [], 'no console errors');
   } finally {

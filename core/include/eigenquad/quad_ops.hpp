@@ -62,7 +62,8 @@ Result<Mesh> catmullClark(const Mesh& quads, int levels);
 struct RelaxOptions {
   int iterations = 10;
   bool fixExtraordinary = true;  // also fix every vertex whose valence is not 4
-  double step = 0.5;             // fraction of the tangential umbrella move per iteration
+  double step = 0.5;             // fraction of the tangential umbrella move per iteration, in (0, 2):
+                                 // over 1 is successive over-relaxation (Gauss-Seidel order)
   // After the iterations: local max-min repair of quads whose smallest corner scaled
   // Jacobian is <= untangleThreshold (inverted or nearly so): each of their free vertices
   // takes the best of its neighbours' centroid and 80 points (16 directions) on rings of 1,

@@ -35,9 +35,10 @@ struct RemeshParams {
   bool autoLevel = true;     // the largest gap in log persistence
   double persistence = 0;    // used when !autoLevel
   int d = 8;
-  int relax = 30;            // relaxation iterations (0: off)
-  double relaxStep = 1.0;    // full umbrella steps: the inversion guard keeps them safe (bunny00 at
-                             // 10k quads, 50 iterations: 11.8 deg mean angle deviation vs 15.6 at 0.5)
+  int relax = 60;            // relaxation iterations (0: off)
+  double relaxStep = 1.8;    // over-relaxed umbrella steps (SOR; the inversion guard keeps them safe):
+                             // bunny00 at 10k quads, mean |angle - 90|: 13.7 deg at 30 x 1.0,
+                             // 6.9 at 30 x 1.8, 5.2 at 60 x 1.8, 4.4 at 400 x 1.0 (see README)
   bool fixExtraordinary = false;
   int subdivide = 0;         // Catmull-Clark levels
   OptimizeOptions optimize;  // base complex: straightening passes, sliver merging

@@ -103,6 +103,12 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles) : tris_(s
     }
   }
   stamp_.assign(t, 0);
+  sphere_.resize(t);
+  for (std::size_t i = 0; i < t; ++i) {
+    const Vec3 c = scale(add(add(tris_[i][0], tris_[i][1]), tris_[i][2]), 1.0 / 3.0);
+    const double r2 = std::max({dist2(c, tris_[i][0]), dist2(c, tris_[i][1]), dist2(c, tris_[i][2])});
+    sphere_[i] = {c[0], c[1], c[2], std::sqrt(r2) * (1 + 1e-12)};
+  }
 }
 
 TriangleGrid::Hit TriangleGrid::closest(const Vec3& p) {
@@ -137,6 +143,9 @@ TriangleGrid::Hit TriangleGrid::closest(const Vec3& p) {
         const uint32_t i = items_[k];
         if (stamp_[i] == query_) continue;
         stamp_[i] = query_;
+        const auto& s = sphere_[i];
+        const double dc = std::sqrt((p[0] - s[0]) * (p[0] - s[0]) + (p[1] - s[1]) * (p[1] - s[1]) + (p[2] - s[2]) * (p[2] - s[2]));
+        if (dc > s[3] && (dc - s[3]) * (dc - s[3]) > best.distance2) continue;  // cannot beat the best
         const Vec3 q = closestOnTriangle(p, tris_[i][0], tris_[i][1], tris_[i][2]);
         const double d2 = dist2(p, q);
         if (d2 < best.distance2) best = Hit{q, d2, i};

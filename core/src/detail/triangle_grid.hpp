@@ -35,7 +35,8 @@ Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& 
 // Triangles in a uniform grid: each triangle is listed in every cell its bounding box overlaps
 // (CSR layout). A query searches growing boxes of cells around the sample's cell and stops as
 // soon as the best distance found is no larger than the distance to any cell not yet searched.
-// Cells are about twice a typical triangle, capped at ~4 cells per triangle. Queries are not
+// Cells are about twice a typical triangle, capped at ~4 cells per triangle; a triangle whose
+// bounding sphere is farther than the best hit so far is skipped. Queries are not
 // const (a per-triangle stamp avoids testing a triangle twice) and not thread-safe.
 // Precondition: at least one triangle, finite coordinates.
 class TriangleGrid {
@@ -66,6 +67,7 @@ class TriangleGrid {
   std::vector<uint32_t> start_;
   std::vector<uint32_t> items_;
   std::vector<uint32_t> stamp_;
+  std::vector<std::array<double, 4>> sphere_;  // per triangle: centroid and bounding radius
   uint32_t query_ = 0;
 };
 
