@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 #include <nlohmann/json.hpp>
 
@@ -121,27 +122,28 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     auto complex = pipeline.complex(eigen, j);
     if (!complex) {
       if (complex.error().code == ErrorCode::Cancelled) return complex.error();
-      out.tried.push_back({j, 0, 0, false, false, 0, 0, complex.error().message});
+      out.tried.push_back({j, 0, 0, false, false, 0, 0, 0, complex.error().message});
       continue;
     }
     const LevelChoice choice = base.autoLevel ? autoSteps(*pipeline.hierarchy()) : stepsForPersistence(*pipeline.hierarchy(), base.persistence).value();
     const std::size_t cells = cellsAtLevel(*pipeline.hierarchy(), choice.steps);
     if (cells == 0) {
-      out.tried.push_back({j, 0, 0, false, false, 0, 0, "no cells at its level"});
+      out.tried.push_back({j, 0, 0, false, false, 0, 0, 0, "no cells at its level"});
       continue;
     }
     const int d = std::clamp(static_cast<int>(std::lround(std::sqrt(static_cast<double>(target.targetQuads) / cells))), target.minD, 64);
     const double quads = static_cast<double>(cells) * d * d;
     const double distance = std::abs(quads - target.targetQuads) / target.targetQuads;
-    out.tried.push_back({j, cells, d, false, false, 0, 0, distance <= target.tolerance ? "" : "quad count too far from the target"});
+    out.tried.push_back({j, cells, d, false, false, 0, 0, 0, distance <= target.tolerance ? "" : "quad count too far from the target"});
     if (distance <= target.tolerance) options.push_back({j, cells, d, distance});
   }
   std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.distance < b.distance; });
-  bool have = false;
+  bool have = false, anyValid = false;
+  std::vector<RemeshResult> results;
   int remeshed = 0;
   for (const Option& o : options) {
     // The first `candidates`; more (up to 3x) only while none of them is valid.
-    if (remeshed >= target.candidates && (out.best.valid || remeshed >= 3 * target.candidates)) break;
+    if (remeshed >= target.candidates && (anyValid || remeshed >= 3 * target.candidates)) break;
     RemeshParams p = base;
     p.field = o.field;
     p.d = o.d;
@@ -158,14 +160,30 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     t.valid = r->valid;
     t.angleMeanDeviationDeg = r->quality.angleMeanDeviationDeg.value_or(0);
     t.scaledJacobianMin = r->quality.scaledJacobianMin.value_or(-1);
-    const bool better = !have || (r->valid && !out.best.valid) ||
-                        (r->valid == out.best.valid &&
-                         (r->valid ? t.angleMeanDeviationDeg < out.best.quality.angleMeanDeviationDeg.value_or(0)
-                                   : t.scaledJacobianMin > out.best.quality.scaledJacobianMin.value_or(-1)));
-    if (better) {
-      out.best = std::move(r.value());
-      have = true;
+    t.hausdorff = r->quality.hausdorff.value_or(1);
+    anyValid = anyValid || r->valid;
+    results.push_back(std::move(r.value()));
+    have = true;
+  }
+  if (have) {
+    // Valid meshes close to the input (Hausdorff within 1.25 x the closest one's, or under
+    // 0.5 % of the diagonal) compete on angles; without a valid one, the least inverted wins.
+    double closest = std::numeric_limits<double>::infinity();
+    for (const RemeshResult& r : results)
+      if (r.valid) closest = std::min(closest, r.quality.hausdorff.value_or(1));
+    const double near = std::max(1.25 * closest, 0.005);
+    std::size_t pick = results.size();
+    for (std::size_t i = 0; i < results.size(); ++i) {
+      const QuadQuality& q = results[i].quality;
+      if (anyValid) {
+        if (!results[i].valid || q.hausdorff.value_or(1) > near) continue;
+        if (pick == results.size() || q.angleMeanDeviationDeg.value_or(180) < results[pick].quality.angleMeanDeviationDeg.value_or(180))
+          pick = i;
+      } else if (pick == results.size() || q.scaledJacobianMin.value_or(-1) > results[pick].quality.scaledJacobianMin.value_or(-1)) {
+        pick = i;
+      }
     }
+    out.best = std::move(results[pick]);
   }
   if (!have) {
     std::string why;

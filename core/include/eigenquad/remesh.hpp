@@ -11,9 +11,10 @@
 // no new eigensolve, one extraction each) and d_j = round(sqrt(N / cells_j)), clamped to
 // [minD, 64]; fields whose quad count cells_j * d_j^2 is within `tolerance` of N are ranked by
 // that distance and the first `candidates` of them are remeshed (up to 3 x `candidates` while
-// none of them is valid). The winner is the valid mesh
-// (no inverted quad: scaled Jacobian > 0 everywhere, no valence-2 vertex) with the smallest
-// mean |angle - 90|; when no candidate is valid, the one with the largest minimum scaled
+// none of them is valid). The winner is, among the valid meshes (no inverted quad: scaled
+// Jacobian > 0 everywhere, no valence-2 vertex) that are close to the input (Hausdorff
+// distance within 1.25 x the closest candidate's, or under 0.5 % of the diagonal), the one with
+// the smallest mean |angle - 90|; when no candidate is valid, the one with the largest minimum scaled
 // Jacobian, flagged valid = false. Fields whose base complex fails (too coarse a mesh for
 // their cells, no saddle left) are skipped with their error kept in `tried`.
 #pragma once
@@ -89,6 +90,7 @@ struct TargetResult {
     bool valid;
     double angleMeanDeviationDeg;
     double scaledJacobianMin;
+    double hausdorff = 0;    // of the remeshed candidate, fraction of the bbox diagonal
     std::string error;       // why the field was skipped, if it was
   };
   std::vector<Tried> tried;
