@@ -7,6 +7,16 @@
  * the module cannot be loaded; requests then get 'error' replies with code 'wasmUnavailable').
  * Array buffers are transferred, never copied: the sender's copy is detached.
  *
+ * Cancelling. Every request runs synchronously in the wasm core, so no message can interrupt
+ * it: to cancel, the page terminates this worker (web/src/worker-client.js, cancel()), which
+ * rejects its pending requests with code 'cancelled'. It then starts a new worker and sends it
+ * a 'load' with the current mesh's bytes again (the page keeps a copy of every file it loads,
+ * since 'load' transfers them); the new worker's session holds only that mesh: no eigenbasis,
+ * complex or quad mesh, so 'level' and 'quadMesh' answer 'invalidArgument' until a 'complex'
+ * request. The page does not re-run the pipeline by itself (that could be the very solve just
+ * cancelled): the user presses Compute or picks another eigenfield. A worker that dies (an
+ * 'error' event, or 'fatal') is replaced the same way, and the page shows why.
+ *
  * @typedef {object} LoadRequest  Read and analyse a mesh file; the format comes from `name`'s extension.
  * @property {number} id
  * @property {'load'} type
@@ -17,7 +27,8 @@
  *   (see wasm/eigenquad.js): the same params again are answered from it (cached: true), a new k
  *   re-solves without rebuilding the operators. While solving, 'progress' messages with this
  *   request's id come before the reply. The worker is busy until the solve ends: a page that
- *   wants to stop it early terminates the worker.
+ *   wants to stop it early terminates the worker (the page's Cancel button does: see
+ *   'Cancelling' above).
  * @property {number} id
  * @property {'eigenbasis'} type
  * @property {import('./eigenquad.js').EigenParams} [params]  {laplacian, k, band, bandWidth, tolerance}, all optional

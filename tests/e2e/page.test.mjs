@@ -184,7 +184,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     checkQuadReport(report, 0, 'bunny');
     assert.equal(report.field, 12);
     assert.equal(report.d, 12);
-    assert.equal(report.relax, 10);
+    assert.equal(report.relax, 60);
     assert.ok(report.faces >= 1500 && report.faces <= 4000, `about 2000 quads: ${report.faces}`);
     console.log(`bunny quad mesh: ${report.faces} quads, ${report.cells} cells; timings (s): ${JSON.stringify(report.timings)}`);
 

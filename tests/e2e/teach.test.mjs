@@ -399,7 +399,7 @@ test('the stage stepper walks from the raw complex to Catmull-Clark, explaining 
     await page.screenshot({ path: path.join(screenshotDir, 'step-4-parameterized.png') });
 
     await step('quads');
-    const quads = await quadsWith('r.relax === 10 && r.subdivide === 0');
+    const quads = await quadsWith('r.relax === 60 && r.subdivide === 0');
     assert.equal(quads.faces, base.faces);
     assert.match(await explanation.textContent(), /relaxation/);
     assert.match(await numbers.textContent(), new RegExp(`${quads.faces.toLocaleString('en-US')} quads`));

@@ -4,6 +4,12 @@
 // wasm core reads and analyses them) -> viewer + report panel -> the Morse-Smale complex of
 // the chosen eigenfield at its auto level -> the quad mesh of that level (status 'done' once
 // it is shown). The page itself never parses mesh files.
+//
+// Cancel: the wasm core runs synchronously in the worker, so Cancel terminates the worker,
+// starts a new one and sends it the current mesh's bytes again (kept here for that; a death
+// of the worker does the same). The page then shows the plain mesh: nothing is recomputed
+// automatically (that could be the long solve just cancelled); Compute or another eigenfield
+// starts the pipeline again.
 import './style.css';
 import { Viewer } from './viewer.js';
 import { ReportPanel } from './report-panel.js';
@@ -14,6 +20,10 @@ import { QuadView, quadsToObj, quadsToPly } from './quad-view.js';
 import { QuadPanel } from './quad-panel.js';
 import { WorkerClient } from './worker-client.js';
 import { meshToObj } from './mesh-text.js';
+import { SpectrumStrip } from './spectrum-strip.js';
+import { PersistenceDiagram } from './persistence-diagram.js';
+import { StageStepper } from './stage-stepper.js';
+import { FIELD_MIN, FIELD_MAX } from './complex-panel.js';
 
 /** Worker deaths in a row (with no mesh shown in between) after which we stop restarting it. */
 const MAX_START_FAILURES = 3;
@@ -26,7 +36,9 @@ const $ = (selector) => {
 
 const ui = {
   viewport: $('#viewport'),
-  status: new StatusLine($('[data-testid="status"]')),
+  status: new StatusLine($('[data-testid="status"]'), { onStage: () => updateCancel() }),
+  cancel: /** @type {HTMLButtonElement} */ ($('[data-testid="cancel-button"]')),
+  compute: /** @type {HTMLButtonElement} */ ($('[data-testid="compute-button"]')),
   version: $('#version'),
   fileInput: /** @type {HTMLInputElement} */ ($('[data-testid="mesh-input"]')),
   wireframe: /** @type {HTMLInputElement} */ ($('[data-testid="wireframe-toggle"]')),
@@ -52,6 +64,19 @@ const complexPanel = new ComplexPanel(
     log: $('[data-testid="stage-log"]'),
   },
   { onField: (field) => recomputeComplex(field), onSteps: (steps) => requestLevel(steps) },
+);
+const spectrum = new SpectrumStrip(
+  /** @type {SVGSVGElement} */ (/** @type {unknown} */ ($('[data-testid="spectrum-strip"]'))),
+  $('[data-testid="spectrum-counts"]'),
+  { onPick: (field) => pickField(field), minField: FIELD_MIN, maxField: FIELD_MAX },
+);
+const diagram = new PersistenceDiagram(
+  /** @type {SVGSVGElement} */ (/** @type {unknown} */ ($('[data-testid="persistence-diagram"]'))),
+  complexPanel.el.slider,
+);
+const stepper = new StageStepper(
+  { root: $('[data-testid="stage-stepper"]'), explanation: $('[data-testid="stage-explanation"]'), numbers: $('[data-testid="stage-numbers"]') },
+  { onStep: (id) => showStep(id) },
 );
 const quadView = new QuadView(viewer);
 const quadPanel = new QuadPanel(
@@ -100,16 +125,93 @@ function startWorker() {
 function handleWorkerDeath(error) {
   console.warn('eigenquad: the worker stopped:', error.message);
   startFailures += 1;
+  updateCancel();
   if (startFailures >= MAX_START_FAILURES) {
     ui.status.error(`${error.message} (gave up after ${MAX_START_FAILURES} attempts; reload the page to try again)`, error.code);
     return;
   }
   ui.status.error(`${error.message} (restarting the worker)`, error.code);
-  // A fresh worker; the page keeps working. Before any mesh was shown, start over.
+  // A fresh worker; the page keeps working. Before any mesh was shown, start over; after,
+  // the new worker gets the shown mesh again (its results died with the old worker).
   setTimeout(() => {
     client = startWorker();
     if (!hasMesh) boot();
+    else restoreMesh('The worker stopped and was restarted; the mesh is loaded again.');
   }, 250 * startFailures);
+}
+
+/**
+ * Cancel: stops whatever the worker computes by terminating it (the wasm call cannot be
+ * interrupted otherwise), starts a new worker and gives it the shown mesh again. Every
+ * request in flight rejects with code 'cancelled' and its caller drops out (the sequence
+ * numbers below move on). The page shows the plain mesh; Compute starts again.
+ */
+function cancel() {
+  if (!ui.status.running) return;
+  const stage = ui.status.stage;
+  const seconds = ui.status.seconds;
+  loadSeq += 1;
+  complexSeq += 1;
+  wantedSteps = null;
+  wantedQuads = null;
+  client.cancel();
+  client = startWorker();
+  const what = `Cancelled during ${stage} (${seconds.toFixed(1)} s)`;
+  ui.status.set('cancelled', current ? `${what}: ${current.name} is still loaded; press Compute or pick an eigenfield to start again.` : `${what}.`);
+  if (current) restoreMesh(`${what}. Press Compute (or pick an eigenfield) to start again.`);
+  else if (!hasMesh) complexPanel.note(`${what}. Open a mesh file to start.`);
+}
+
+/**
+ * After a new worker was started: sends it the shown mesh's bytes again (the worker's
+ * session starts empty) and puts the page in the matching state, the plain mesh without
+ * complex or quads. Nothing is recomputed.
+ * @param {string} why  the note shown in the complex panel
+ */
+function restoreMesh(why) {
+  if (!current) return;
+  const seq = loadSeq;
+  const shown = current;
+  complexView.clear();
+  complexPanel.reset();
+  complexPanel.setBusy(false);
+  clearQuads();
+  clearComplexExtras();
+  complexPanel.note(why);
+  quadPanel.note('No quad mesh: the complex has to be computed again.');
+  ui.compute.disabled = true; // until the new worker has the mesh
+  client.loadMesh(shown.name, shown.bytes.slice(0)).then(
+    () => {
+      if (seq === loadSeq) ui.compute.disabled = false;
+    },
+    (error) => {
+      if (seq !== loadSeq || error.code === 'cancelled' || client.dead) return;
+      ui.status.error(`${shown.name}: could not be loaded again (${error.message})`, error.code);
+    },
+  );
+}
+
+/** Cancel is enabled exactly while the worker computes a stage. */
+function updateCancel() {
+  if (!ui.cancel) return;
+  const running = ui.status.running && !!client && !client.dead;
+  ui.cancel.disabled = !running;
+  // While a stage runs, the button also shows how long it has been running (a solve's
+  // factorization phase sends no progress for seconds on a large mesh).
+  if (running && elapsedTimer === null) elapsedTimer = setInterval(showElapsed, 250);
+  if (!running && elapsedTimer !== null) {
+    clearInterval(elapsedTimer);
+    elapsedTimer = null;
+  }
+  showElapsed();
+}
+
+/** @type {ReturnType<typeof setInterval> | null} */
+let elapsedTimer = null;
+
+function showElapsed() {
+  const running = !ui.cancel.disabled;
+  ui.cancel.textContent = running ? `Cancel · ${ui.status.seconds.toFixed(1)} s` : 'Cancel';
 }
 
 // ---- loading meshes ---------------------------------------------------------------------
@@ -121,6 +223,7 @@ function handleWorkerDeath(error) {
  */
 async function loadFile(name, bytes) {
   const seq = ++loadSeq;
+  const kept = bytes.slice(0); // the worker gets `bytes`; a restarted worker gets a copy of this
   ui.status.set('reading', `Reading ${name}…`);
   try {
     const reply = await client.loadMesh(name, bytes);
@@ -129,14 +232,16 @@ async function loadFile(name, bytes) {
     complexView.clear();
     complexPanel.reset();
     clearQuads();
+    clearComplexExtras();
+    spectrum.reset(reply.report.surface_area ?? 0);
     await viewer.showMesh(reply);
     if (seq !== loadSeq) return;
     hasMesh = true;
     ui.report.show(name, reply.report, reply.info, reply.ms);
     const { vertices, faces } = reply.report;
-    current = { name, report: reply.report, summary: `${name}: ${vertices.toLocaleString('en-US')} vertices, ${faces.toLocaleString('en-US')} faces` };
+    current = { name, bytes: kept, report: reply.report, summary: `${name}: ${vertices.toLocaleString('en-US')} vertices, ${faces.toLocaleString('en-US')} faces` };
   } catch (error) {
-    if (seq !== loadSeq) return;
+    if (seq !== loadSeq || error.code === 'cancelled') return;
     ui.status.error(`${name}: ${error.message}`, error.code);
     return;
   }
@@ -145,7 +250,7 @@ async function loadFile(name, bytes) {
 
 // ---- the Morse-Smale complex of an eigenfield ---------------------------------------------
 
-/** The shown mesh: its name, report and status summary. */
+/** The shown mesh: its name, file bytes (a copy, for a restarted worker), report and status summary. */
 let current = null;
 /** Increases with every complex asked for; replies for an older one are dropped. */
 let complexSeq = 0;
@@ -190,6 +295,8 @@ async function showComplex(field) {
   complexView.clear();
   complexPanel.reset();
   clearQuads();
+  clearComplexExtras();
+  ui.compute.disabled = true;
   const reason = whyNoComplex(current.report, field);
   if (reason) {
     complexPanel.note(reason);
@@ -199,9 +306,14 @@ async function showComplex(field) {
     return;
   }
   complexPanel.setBusy(true);
+  spectrum.setBusy(true);
   complexPanel.setLog(null);
   ui.status.set('eigenfield', `Eigenfield ${field}: solving…`);
   try {
+    // The page's own drawing first (see Viewer.settle), then the solve: frames keep coming
+    // while the worker computes.
+    await viewer.settle();
+    if (seq !== complexSeq) return;
     const params = { laplacian: 'cotan', band: field };
     const complex = await client.request('complex', { params, field }, [], (p) => {
       if (seq === complexSeq) ui.status.set('eigenfield', `Eigenfield ${field}: ${p.phase}, ${p.operations} solves, ${p.seconds.toFixed(1)} s`);
@@ -210,6 +322,9 @@ async function showComplex(field) {
     ui.status.set('complex', `Eigenfield ${field}: simplifying the complex…`);
     const level = await client.request('level', { spec: { auto: true } });
     const eigen = await client.request('eigenfield', { index: field });
+    // The same params again: the session's cached eigenbasis (nothing is solved or logged),
+    // for the spectrum strip's window of eigenvalues.
+    const basis = await client.request('eigenbasis', { params });
     const log = await client.request('log', { clear: true });
     if (seq !== complexSeq) return;
     complexView.showComplex(complex);
@@ -217,16 +332,26 @@ async function showComplex(field) {
     complexPanel.setComplex(complex, eigen.value);
     complexPanel.setLevel(level);
     complexPanel.setLog(log.entries);
+    shownComplex = { raw: complex.raw, steps: complex.steps, autoSteps: level.steps, pairs: complex.pairs };
+    shownLevel = level;
+    spectrum.addValues(basis.firstIndex, basis.values);
+    spectrum.setField(field, { raw: complex.raw, level: countsOf(level) });
+    diagram.setPairs(complex.pairs);
+    diagram.setLevel(level.steps);
+    stepper.setAvailable({ complex: true, quads: false });
+    stepper.select('simplified');
+    describeStep();
     await viewer.present();
     if (seq !== complexSeq) return;
     currentField = field;
     quadLevel = level.steps;
     quadPanel.setControls(true);
   } catch (error) {
-    if (seq !== complexSeq) return;
+    if (seq !== complexSeq || error.code === 'cancelled') return;
     complexView.clear();
     complexPanel.reset();
     complexPanel.setBusy(false);
+    clearComplexExtras();
     if (client.dead) return; // handleWorkerDeath shows it
     complexPanel.note(`No Morse–Smale complex: ${error.message}`);
     quadPanel.note(`No quad mesh: the Morse–Smale complex failed (${error.message})`);
@@ -234,9 +359,41 @@ async function showComplex(field) {
     if (seq === complexSeq) stopped(`No Morse–Smale complex: ${error.message}`, error.code);
     return;
   } finally {
-    if (seq === complexSeq) complexPanel.setBusy(false);
+    if (seq === complexSeq) {
+      complexPanel.setBusy(false);
+      spectrum.setBusy(false);
+      ui.compute.disabled = false;
+    }
   }
   await requestQuads({ level: quadLevel });
+}
+
+/** The shown complex's counts and hierarchy (null: none), and the shown level. */
+let shownComplex = null;
+let shownLevel = null;
+
+/** @param {{minima: number, saddles: number, maxima: number, steps: number}} level */
+function countsOf({ minima, saddles, maxima, steps }) {
+  return { minima, saddles, maxima, steps };
+}
+
+/** No complex: the diagram, the stepper and the spectrum highlight go. The strip keeps its values. */
+function clearComplexExtras() {
+  shownComplex = null;
+  shownLevel = null;
+  diagram.clear();
+  stepper.setAvailable({ complex: false, quads: false });
+  stepper.select(null);
+  spectrum.setField(-1, null);
+  spectrum.setBusy(false);
+}
+
+/** A click in the spectrum strip: the same path as typing the number into the eigenfield input. */
+function pickField(field) {
+  const input = complexPanel.el.field;
+  if (input.disabled) return;
+  input.value = String(field);
+  input.dispatchEvent(new Event('change', { bubbles: true }));
 }
 
 // ---- the quad mesh ------------------------------------------------------------------------
@@ -250,20 +407,110 @@ let shownQuads = null;
 function clearQuads() {
   wantedQuads = null;
   shownQuads = null;
+  quadStep = 'quads';
   quadView.clear();
+  quadView.clearBase();
   quadPanel.reset();
   for (const key of ['quads', 'quadEdges', 'extraordinary']) delete ui.viewport.dataset[key];
   applyViewMode();
 }
 
-/** Quad mesh or eigenfield view, as the 'Show' select says (the eigenfield until quads exist). */
+/**
+ * Quad mesh, base complex or eigenfield view, as the 'Show' select says (the eigenfield until
+ * quads exist).
+ */
 function applyViewMode() {
   const quads = ui.viewMode.value === 'quads' && quadView.shown;
+  const base = ui.viewMode.value === 'base' && quadView.baseShown;
   quadView.setVisible(quads);
-  complexView.setHidden(quads);
+  quadView.setBaseVisible(base);
+  complexView.setHidden(quads || base);
   if (viewer.wireframe) viewer.wireframe.visible = !quads;
-  ui.viewport.dataset.view = quads ? 'quads' : 'eigenfield';
+  ui.viewport.dataset.view = quads ? 'quads' : base ? 'base' : 'eigenfield';
   viewer.present().catch(() => {}); // draws now (and updates data-triangles)
+}
+
+/**
+ * What the quad mesh requests make, as the stepper chose: 'parameterized' (the d x d sampling,
+ * no relaxation), 'quads' (relaxed, the default) or 'subdivided' (relaxed, one Catmull-Clark step).
+ * @type {'parameterized' | 'quads' | 'subdivided'}
+ */
+let quadStep = 'quads';
+
+/** @param {number} steps */
+function quadSpec(steps) {
+  const spec = { level: steps, d: quadPanel.d, relax: quadStep === 'parameterized' ? 0 : quadPanel.relax };
+  if (quadStep === 'subdivided') spec.subdivide = 1;
+  return spec;
+}
+
+/**
+ * The stage stepper: shows stage `id`. The complex steps move the persistence slider (raw:
+ * level 0; simplified: the level the quad mesh is made of) through its 'input' event, as a
+ * person would; the quad steps re-request the quad mesh of that level in the step's variant
+ * (cached up to resample: only relax, subdivide and the quality report run again).
+ * @param {import('./stage-stepper.js').StepId} id
+ */
+function showStep(id) {
+  if (!shownComplex) return;
+  stepper.select(id);
+  const slider = complexPanel.el.slider;
+  const moveSlider = (steps) => {
+    if (slider.disabled || String(steps) === slider.value) return;
+    slider.value = String(steps);
+    slider.dispatchEvent(new Event('input', { bubbles: true }));
+  };
+  if (id === 'raw' || id === 'simplified') {
+    ui.viewMode.value = 'eigenfield';
+    applyViewMode();
+    moveSlider(id === 'raw' ? 0 : quadLevel);
+  } else if (id === 'base') {
+    ui.viewMode.value = 'base';
+    applyViewMode();
+  } else {
+    const variant = /** @type {'parameterized' | 'quads' | 'subdivided'} */ (id);
+    ui.viewMode.value = 'quads';
+    if (variant !== quadStep || !shownQuads) {
+      quadStep = variant;
+      requestQuads({ level: quadLevel });
+    }
+    applyViewMode();
+  }
+  describeStep();
+}
+
+/** The numbers line under the stepper's explanation, for the chosen step. */
+function describeStep() {
+  const id = stepper.step;
+  const c = shownComplex;
+  if (!id || !c) {
+    stepper.setNumbers('');
+    return;
+  }
+  const r = shownQuads?.report;
+  const level = shownLevel;
+  const fmt = (n) => Number(n).toLocaleString('en-US');
+  let text = '';
+  if (id === 'raw') {
+    text = `Eigenfield ${currentField}: ${fmt(c.raw.minima)} minima, ${fmt(c.raw.saddles)} saddles, ${fmt(c.raw.maxima)} maxima, `
+      + `${fmt(c.raw.cells)} cells; χ = ${c.raw.minima - c.raw.saddles + c.raw.maxima}; ${fmt(c.steps)} cancellations possible.`;
+  } else if (id === 'simplified') {
+    text = level
+      ? `Level ${level.steps} of ${c.steps} (auto ${c.autoSteps}): ${fmt(level.minima)} minima, ${fmt(level.saddles)} saddles, `
+        + `${fmt(level.maxima)} maxima, ${fmt(2 * level.saddles)} cells; threshold ${Number(level.threshold.toPrecision(3))} of the range.`
+      : '';
+  } else if (!r) {
+    text = 'The quad mesh of this level is being made (or failed: see Quad mesh below).';
+  } else if (id === 'base') {
+    const cp = r.critical_points ?? {};
+    text = `Level ${r.level}: ${fmt(r.cells)} base cells, ${fmt(cp.minima)} minima, ${fmt(cp.saddles)} saddles, ${fmt(cp.maxima)} maxima; `
+      + `${fmt(r.optimize?.moved_arcs ?? 0)} arcs moved, arc length ${Number((r.optimize?.arc_length_before ?? 0).toPrecision(3))} → ${Number((r.optimize?.arc_length_after ?? 0).toPrecision(3))}.`;
+  } else {
+    const dev = typeof r.angle_mean_deviation_deg === 'number' ? `${r.angle_mean_deviation_deg.toFixed(1)}°` : '—';
+    text = `${fmt(r.cells)} cells × ${r.d} × ${r.d}${r.subdivide ? ` × 4^${r.subdivide}` : ''} → ${fmt(r.faces)} quads, relax ${r.relax}; `
+      + `${fmt(r.irregular_vertices)} irregular vertices, mean |angle − 90°| ${dev}.`;
+  }
+  stepper.setNumbers(text);
 }
 
 // d slider moves and remesh clicks: at most one 'quadMesh' request in flight; the latest wins.
@@ -285,9 +532,9 @@ async function requestQuads({ level }) {
       const { level: steps } = wantedQuads;
       wantedQuads = null;
       const seq = complexSeq;
-      const spec = { level: steps, d: quadPanel.d, relax: quadPanel.relax };
+      const spec = quadSpec(steps);
       quadPanel.pending();
-      ui.status.set('remesh', `Eigenfield ${currentField}: quad mesh of level ${steps}, d = ${spec.d}…`);
+      ui.status.set('remesh', `Eigenfield ${currentField}: quad mesh of level ${steps}, d = ${spec.d}${spec.subdivide ? ', Catmull–Clark' : ''}…`);
       let reply;
       let log;
       try {
@@ -295,13 +542,17 @@ async function requestQuads({ level }) {
         reply = await client.request('quadMesh', { spec });
         log = await client.request('log', { clear: true });
       } catch (error) {
-        if (seq !== complexSeq) continue; // a new mesh or complex: its own request follows
+        if (seq !== complexSeq || error.code === 'cancelled') continue; // a new mesh or complex: its own request follows
         if (client.dead) return; // handleWorkerDeath shows it
         if (wantedQuads !== null) continue; // a newer request replaces this one
         shownQuads = null;
         quadView.clear();
         applyViewMode();
         quadPanel.setExports(false);
+        quadView.clearBase();
+        stepper.setAvailable({ complex: true, quads: false });
+        if (stepper.step && !['raw', 'simplified'].includes(stepper.step)) stepper.select('simplified');
+        describeStep();
         quadPanel.note(`No quad mesh of level ${steps}: ${error.message}`);
         stopped(`No quad mesh of level ${steps} at d = ${spec.d}: ${error.message}`, error.code);
         continue;
@@ -311,6 +562,10 @@ async function requestQuads({ level }) {
       quadLevel = steps;
       shownQuads = reply;
       quadView.show(reply);
+      quadView.showBase(reply.arcs);
+      stepper.setAvailable({ complex: true, quads: true });
+      if (ui.viewMode.value === 'quads') stepper.select(quadStep);
+      describeStep();
       ui.viewport.dataset.quads = String(quadView.stats.quads);
       ui.viewport.dataset.quadEdges = String(quadView.stats.edges);
       ui.viewport.dataset.extraordinary = String(quadView.stats.extraordinary);
@@ -380,10 +635,14 @@ async function requestLevel(steps) {
       if (wantedSteps === null) {
         complexPanel.setLevel(level);
         complexPanel.setLog(log.entries);
+        shownLevel = level;
+        diagram.setLevel(level.steps);
+        spectrum.setLevel(countsOf(level));
+        describeStep();
       }
     }
   } catch (error) {
-    if (!client.dead) complexPanel.note(`Could not show that level: ${error.message}`);
+    if (!client.dead && error.code !== 'cancelled') complexPanel.note(`Could not show that level: ${error.message}`);
   } finally {
     levelRunning = false;
   }
@@ -442,14 +701,32 @@ ui.wireframe.addEventListener('change', () => {
   applyViewMode();
 });
 viewer.setWireframe(ui.wireframe.checked);
-ui.viewMode.addEventListener('change', () => applyViewMode());
+ui.viewMode.addEventListener('change', () => {
+  applyViewMode();
+  // The stepper follows what is shown.
+  if (!shownComplex) return;
+  const mode = ui.viewMode.value;
+  stepper.select(mode === 'quads' ? quadStep : mode === 'base' ? 'base' : complexPanel.el.slider.value === '0' ? 'raw' : 'simplified');
+  describeStep();
+});
 
 ui.colourMode.addEventListener('change', () => {
   complexView.setColourMode(/** @type {any} */ (ui.colourMode.value));
   showComplexView(); // the colours are the complex view's
 });
-// Moving the persistence slider shows the complex: that is what it changes.
-complexPanel.el.slider.addEventListener('input', () => showComplexView());
+// Moving the persistence slider shows the complex: that is what it changes. The diagram's
+// marker follows at once (the counts follow when the level arrives).
+complexPanel.el.slider.addEventListener('input', () => {
+  diagram.setLevel(Number(complexPanel.el.slider.value));
+  showComplexView();
+  if (shownComplex && !['raw', 'simplified'].includes(stepper.step ?? '')) stepper.select('simplified');
+});
+
+ui.cancel.addEventListener('click', () => cancel());
+ui.compute.addEventListener('click', () => {
+  if (current) recomputeComplex(complexPanel.field);
+});
+updateCancel();
 
 function showComplexView() {
   if (ui.viewMode.value === 'eigenfield') return;

@@ -2,15 +2,23 @@
 // (each split into two triangles for the GPU only), the real quad edges as line segments (each
 // undirected edge once; no triangle diagonals), and the extraordinary vertices (valence != 4)
 // as screen-sized points: valence 3 cyan, valence 5 and more magenta, others yellow.
+// The base complex view (showBase) is the input surface, plain, with the optimized base
+// complex's arcs (the quad mesh reply's `arcs`) as thick lines.
 //
 // Positions from the worker are in the file's coordinates; they are shifted into the
 // surface group's local frame (see viewer.js) like everything else drawn on the surface.
 import * as THREE from 'three';
+import { LineSegments2 } from 'three/addons/lines/LineSegments2.js';
+import { LineSegmentsGeometry } from 'three/addons/lines/LineSegmentsGeometry.js';
+import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
 
 const QUAD_COLOR = 0xd9c7ab;
 const EDGE_COLOR = 0x15181c;
 const VALENCE_COLORS = { low: new THREE.Color(0x2fd3e0), high: new THREE.Color(0xff3bd5), other: new THREE.Color(0xffe14d) };
 const POINT_SIZE_PX = 9;
+/** Base complex arcs by kind: 0 descending, 1 ascending (the complex view's colours). */
+const BASE_ARC_COLORS = [new THREE.Color(0x4fa3ff), new THREE.Color(0xff7a45)];
+const BASE_SURFACE_COLOR = 0xcfb89a;
 
 /**
  * Distinct undirected edges of a quad mesh, as pairs of vertex indices (a < b), and the valence
@@ -55,8 +63,21 @@ export class QuadView {
     });
     this.edgeMaterial = new THREE.LineBasicMaterial({ color: EDGE_COLOR });
     this.pointMaterial = new THREE.PointsMaterial({ size: POINT_SIZE_PX, sizeAttenuation: false, vertexColors: true, depthTest: true });
+    this.baseSurfaceMaterial = new THREE.MeshStandardMaterial({
+      color: BASE_SURFACE_COLOR,
+      roughness: 0.62,
+      metalness: 0.0,
+      side: THREE.DoubleSide,
+      polygonOffset: true,
+      polygonOffsetFactor: 2,
+      polygonOffsetUnits: 2,
+    });
+    this.baseArcMaterial = new LineMaterial({ linewidth: 3, vertexColors: true, worldUnits: false });
     /** @type {THREE.Group | null} */
     this.group = null;
+    /** @type {THREE.Group | null} the base complex view */
+    this.base = null;
+    this.baseVisible = false;
     this.visible = true;
     /** counts of what is drawn, for the page (and tests) */
     this.stats = { quads: 0, edges: 0, extraordinary: 0 };
@@ -127,6 +148,77 @@ export class QuadView {
     this.viewer.surface.add(group);
     this.group = group;
     this.stats = { quads: quads.length / 4, edges: edges.length / 2, extraordinary: xyz.length / 3 };
+    this.viewer.requestRender();
+  }
+
+  /**
+   * Replaces the base complex view: the viewer's input surface (its geometry shared, drawn
+   * plain) with the optimized arcs.
+   * @param {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs
+   */
+  showBase(arcs) {
+    this.clearBase();
+    const mesh = this.viewer.mesh;
+    if (!mesh) return;
+    const origin = this.viewer.surface.position;
+    const group = new THREE.Group();
+    group.name = 'base-complex';
+    group.add(new THREE.Mesh(mesh.geometry, this.baseSurfaceMaterial)); // shared: not disposed here
+    const { kind, offsets, points } = arcs;
+    let segments = 0;
+    for (let a = 0; a < kind.length; a++) segments += Math.max(0, offsets[a + 1] - offsets[a] - 1);
+    if (segments > 0) {
+      const xyz = new Float32Array(segments * 6);
+      const rgb = new Float32Array(segments * 6);
+      let w = 0;
+      for (let a = 0; a < kind.length; a++) {
+        const col = BASE_ARC_COLORS[kind[a]] ?? BASE_ARC_COLORS[0];
+        for (let p = offsets[a]; p < offsets[a + 1] - 1; p++) {
+          for (let end = 0; end < 2; end++) {
+            const q = 3 * (p + end);
+            xyz[w] = points[q] - origin.x;
+            xyz[w + 1] = points[q + 1] - origin.y;
+            xyz[w + 2] = points[q + 2] - origin.z;
+            rgb[w] = col.r;
+            rgb[w + 1] = col.g;
+            rgb[w + 2] = col.b;
+            w += 3;
+          }
+        }
+      }
+      const geometry = new LineSegmentsGeometry();
+      geometry.setPositions(xyz);
+      geometry.setColors(rgb);
+      const lines = new LineSegments2(geometry, this.baseArcMaterial);
+      lines.name = 'base-arcs';
+      group.add(lines);
+    }
+    this.baseStats = { arcs: kind.length };
+    group.visible = this.baseVisible;
+    this.viewer.surface.add(group);
+    this.base = group;
+    this.viewer.requestRender();
+  }
+
+  /** @param {boolean} on */
+  setBaseVisible(on) {
+    this.baseVisible = on;
+    if (this.base) this.base.visible = on;
+    this.viewer.requestRender();
+  }
+
+  get baseShown() {
+    return this.base !== null;
+  }
+
+  clearBase() {
+    if (this.base) {
+      this.viewer.surface.remove(this.base);
+      const lines = this.base.getObjectByName('base-arcs');
+      if (lines) /** @type {any} */ (lines).geometry.dispose();
+      this.base = null;
+    }
+    this.baseStats = { arcs: 0 };
     this.viewer.requestRender();
   }
 

@@ -124,6 +124,18 @@ export class Viewer {
     await new Promise((resolve) => requestAnimationFrame(() => resolve()));
   }
 
+  /**
+   * Draws what changed and waits until two more frames have been presented: the GPU has then
+   * taken in new buffers and drawn them. main.js waits for this before a long worker request,
+   * so that the first frames of a new mesh are not drawn while the worker computes: on a small
+   * machine (2 cores, WebGL in software) they then held the main thread for seconds, at the
+   * start of every eigensolve.
+   */
+  async settle() {
+    await this.present();
+    await new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(() => resolve())));
+  }
+
   clearMesh() {
     if (this.wireframe) {
       this.surface.remove(this.wireframe);

@@ -1,5 +1,10 @@
 // The page's side of the worker protocol (documented in wasm/worker.js): promise-based
 // requests matched to their replies by id.
+//
+// Cancelling: the wasm calls are synchronous inside the worker, so a running eigensolve (or
+// quad mesh) cannot be interrupted by a message. cancel() terminates the worker instead:
+// every pending request rejects with code 'cancelled' and this client is finished. The page
+// (main.js) then starts a new client and sends the current mesh's bytes to it again.
 
 /** An error reply from the worker, or the worker's death while a request was pending. */
 export class WorkerRequestError extends Error {
@@ -74,6 +79,14 @@ export class WorkerClient {
 
   terminate() {
     this.die(new WorkerRequestError('terminated', 'The worker was stopped.'), { notify: false });
+  }
+
+  /**
+   * Stops whatever the worker is computing by terminating it: pending requests reject with
+   * code 'cancelled' (onDeath is not called). The client cannot be used afterwards.
+   */
+  cancel() {
+    this.die(new WorkerRequestError('cancelled', 'Cancelled.'), { notify: false });
   }
 
   /** @param {import('../../wasm/worker.js').WorkerMessage} message */
