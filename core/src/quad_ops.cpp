@@ -9,6 +9,7 @@
 #include <utility>
 #include <vector>
 
+#include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
 
 namespace eigenquad {
@@ -26,6 +27,7 @@ using detail::Vec3;
 constexpr std::size_t kMaxSubdividedFaces = 50'000'000;
 constexpr int kMaxLevels = 6;
 constexpr int kMaxIterations = 100'000;
+constexpr int kPlainWarmup = 10;  // relaxation iterations at step <= 1 before over-relaxing
 
 // Degree, counts, index range, repeated corners and finite positions; `name` starts messages.
 Status validateMesh(const Mesh& m, const std::string& name, int degree) {
@@ -218,29 +220,8 @@ void subdivideOnce(Mesh& m, QuadEdges& edges, bool refine) {
 
 // Smallest scaled-Jacobian corner value of a quad and its normal (the sum of the unit corner
 // normals), both as measureQuadMesh defines them.
-struct QuadShape {
-  double sjMin = 1;
-  Vec3 normal{0, 0, 0};
-};
-
-QuadShape shapeOf(const std::array<Vec3, 4>& p) {
-  QuadShape s;
-  std::array<Vec3, 4> cornerCross;
-  std::array<double, 4> lenProduct;
-  for (int k = 0; k < 4; ++k) {
-    const Vec3 eNext = sub(p[(k + 1) % 4], p[k]), ePrev = sub(p[(k + 3) % 4], p[k]);
-    cornerCross[k] = cross(eNext, ePrev);
-    lenProduct[k] = norm(eNext) * norm(ePrev);
-    const double c = norm(cornerCross[k]);
-    if (c > 0) s.normal = add(s.normal, scale(cornerCross[k], 1.0 / c));
-  }
-  const double nlen = norm(s.normal);
-  for (int k = 0; k < 4; ++k) {
-    const double sj = (nlen > 0 && lenProduct[k] > 0) ? dot(cornerCross[k], s.normal) / (nlen * lenProduct[k]) : 0.0;
-    s.sjMin = std::min(s.sjMin, sj);
-  }
-  return s;
-}
+using detail::QuadShape;
+QuadShape shapeOf(const std::array<Vec3, 4>& p) { return detail::quadShape(p); }
 
 bool finite(const Vec3& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
@@ -344,6 +325,10 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   };
 
   for (int it = 0; it < opts.iterations; ++it) {
+    // Over-relaxation only after a few plain steps: folds left by the resampling (quads
+    // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
+    // push them into a bowtie that no single-vertex move repairs.
+    const double step = it < kPlainWarmup ? std::min(opts.step, 1.0) : opts.step;
     for (std::size_t v = 0; v < nv; ++v) {
       if (locked[v]) continue;
       const Vec3 p = at(v);
@@ -360,7 +345,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
         for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
         c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
       }
-      Vec3 move = scale(sub(c, p), opts.step);
+      Vec3 move = scale(sub(c, p), step);
       move = sub(move, scale(normal, dot(move, normal)));
       const Vec3 target = grid.closest(add(p, move)).point;
       if (!finite(target)) continue;

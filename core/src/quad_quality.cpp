@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <vector>
 
+#include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
 #include "eigenquad/mesh_report.hpp"
 
@@ -155,26 +156,15 @@ Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference) {
     for (std::size_t f = 0; f < quads.faceCount(); ++f) {
       std::array<Vec3, 4> p;
       for (int k = 0; k < 4; ++k) p[k] = quads.position(quads.corner(f, k));
-      std::array<Vec3, 4> cornerCross;
-      std::array<double, 4> lenProduct;
-      Vec3 normal{0, 0, 0};
       for (int k = 0; k < 4; ++k) {
         const Vec3 eNext = sub(p[(k + 1) % 4], p[k]), ePrev = sub(p[(k + 3) % 4], p[k]);
-        cornerCross[k] = cross(eNext, ePrev);
-        lenProduct[k] = norm(eNext) * norm(ePrev);
-        const double c = norm(cornerCross[k]);
-        if (c > 0) normal = add(normal, scale(cornerCross[k], 1.0 / c));
+        const double c = norm(cross(eNext, ePrev));
         const double theta = std::atan2(c, dot(eNext, ePrev)) * 180.0 / kPi;
         devSum += std::abs(theta - 90.0);
         angMin = std::min(angMin, theta);
         angMax = std::max(angMax, theta);
       }
-      const double nlen = norm(normal);
-      double faceMin = 1;
-      for (int k = 0; k < 4; ++k) {
-        const double sj = (nlen > 0 && lenProduct[k] > 0) ? dot(cornerCross[k], normal) / (nlen * lenProduct[k]) : 0.0;
-        faceMin = std::min(faceMin, sj);
-      }
+      const double faceMin = detail::quadShape(p).sjMin;
       sjMin = std::min(sjMin, faceMin);
       if (faceMin < 0.3) ++bad;
     }

@@ -1,7 +1,7 @@
 #include "eigenquad/quadrangulate.hpp"
 
 #include <Eigen/Sparse>
-#include <Eigen/SparseLU>
+#include <Eigen/SparseCholesky>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -175,43 +175,56 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
         onBoundary[v] = 1;
       }
     }
-    // Interior: mean value coordinates.
+    // Interior: symmetrized mean value weights s_ij = (w_ij + w_ji) / 2 with Floater's
+    // w_ij = (tan(a/2) + tan(b/2)) / |x_i - x_j| (a, b the angles at i beside edge ij). They are
+    // positive, so every interior node is a convex combination of its neighbours and the map
+    // onto the (convex) square is one-to-one (Floater 2003); being symmetric, the system is
+    // solved by a sparse Cholesky factorization, several times faster than the LU of plain MVC.
     std::vector<int32_t> unknown(nv, -1);
     int32_t n = 0;
     for (std::size_t v = 0; v < nv; ++v)
       if (!onBoundary[v]) unknown[v] = n++;
     if (n == 0) continue;
     std::vector<Eigen::Triplet<double>> entries;
-    entries.reserve(static_cast<std::size_t>(7 * n));
+    entries.reserve(static_cast<std::size_t>(14 * n));
     Eigen::VectorXd bu = Eigen::VectorXd::Zero(n), bv = Eigen::VectorXd::Zero(n);
     const std::size_t nt = d.tris.size() / 3;
     std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
+    auto couple = [&](int32_t i, int32_t j, double w) {  // half of w_ij into s_ij = s_ji
+      const int32_t ui = unknown[i], uj = unknown[j];
+      if (ui >= 0) diag[ui] += w;
+      if (uj >= 0) diag[uj] += w;
+      if (ui >= 0 && uj >= 0) {
+        entries.emplace_back(std::max(ui, uj), std::min(ui, uj), -w);  // lower triangle
+      } else if (ui >= 0) {
+        bu[ui] += w * patch.uv[2 * j];
+        bv[ui] += w * patch.uv[2 * j + 1];
+      } else if (uj >= 0) {
+        bu[uj] += w * patch.uv[2 * i];
+        bv[uj] += w * patch.uv[2 * i + 1];
+      }
+    };
     for (std::size_t t = 0; t < nt; ++t)
       for (int k = 0; k < 3; ++k) {
         const int32_t i = d.tris[3 * t + k], j = d.tris[3 * t + (k + 1) % 3], l = d.tris[3 * t + (k + 2) % 3];
-        if (unknown[i] < 0) continue;
+        if (unknown[i] < 0 && unknown[j] < 0 && unknown[l] < 0) continue;
         const Vec3 xi = nodePos(base, d.localNode[i]), xj = nodePos(base, d.localNode[j]), xl = nodePos(base, d.localNode[l]);
         const double h = std::tan(0.5 * angleAt(xi, xj, xl));
         for (int32_t other : {j, l}) {
           const double len = dist(xi, other == j ? xj : xl);
           double w = len > 0 ? h / len : 0.0;
-          if (!std::isfinite(w) || w <= 0) w = 1e-12;  // a degenerate corner: keep the row a convex combination
-          diag[unknown[i]] += w;
-          if (unknown[other] >= 0) entries.emplace_back(unknown[i], unknown[other], -w);
-          else {
-            bu[unknown[i]] += w * patch.uv[2 * other];
-            bv[unknown[i]] += w * patch.uv[2 * other + 1];
-          }
+          if (!std::isfinite(w) || w <= 0) w = 1e-12;  // a degenerate corner: keep the weight positive
+          couple(i, other, 0.5 * w);
         }
       }
     for (int32_t i = 0; i < n; ++i) entries.emplace_back(i, i, diag[i]);
     Eigen::SparseMatrix<double> A(n, n);
     A.setFromTriplets(entries.begin(), entries.end());
-    Eigen::SparseLU<Eigen::SparseMatrix<double>, Eigen::COLAMDOrdering<int>> lu;
-    lu.compute(A);
-    if (lu.info() != Eigen::Success)
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
+    ldlt.compute(A);
+    if (ldlt.info() != Eigen::Success)
       return Error{ErrorCode::NumericalFailure, "the mean value system of cell " + str(static_cast<long>(c)) + " cannot be factored"};
-    const Eigen::VectorXd u = lu.solve(bu), v = lu.solve(bv);
+    const Eigen::VectorXd u = ldlt.solve(bu), v = ldlt.solve(bv);
     for (std::size_t x = 0; x < nv; ++x) {
       if (unknown[x] < 0) continue;
       const double uu = u[unknown[x]], vv = v[unknown[x]];

@@ -84,8 +84,23 @@ TEST(QuadQuality, SelfCrossingQuadIsBad) {
   std::swap(m.indices[1], m.indices[2]);
   const QuadQuality q = qualityOf(m);
   ASSERT_TRUE(q.scaledJacobianMin);
-  EXPECT_LT(*q.scaledJacobianMin, 0.3);
+  EXPECT_LE(*q.scaledJacobianMin, 0.0);  // folded, so the mesh is not valid
   EXPECT_GT(*q.scaledJacobianBelow03, 0.0);
+}
+
+// A symmetric planar bowtie: the average of its corner normals is zero, which would call it
+// flat (0); its principal axes are parallel, so every corner counts as folded (-1).
+TEST(QuadQuality, SymmetricBowtieIsFolded) {
+  Mesh m = makeQuadGrid(2);
+  // Quad 0 is (0,0) (0.5,0) (0.5,0.5) (0,0.5); reorder its corners into a bowtie.
+  const int32_t a = m.indices[0], b = m.indices[1], c = m.indices[2], d = m.indices[3];
+  m.indices[0] = a;
+  m.indices[1] = c;
+  m.indices[2] = b;
+  m.indices[3] = d;  // (0,0) (0.5,0.5) (0.5,0) (0,0.5): its diagonals are the square's sides
+  const QuadQuality q = qualityOf(m);
+  ASSERT_TRUE(q.scaledJacobianMin);
+  EXPECT_DOUBLE_EQ(*q.scaledJacobianMin, -1.0);
 }
 
 TEST(QuadQuality, TorusGridIsRegularGenusOne) {

@@ -12,9 +12,11 @@
 //   angles        the 4 corner angles of every quad, each between its two edges in 3D, in
 //                 degrees: mean |theta - 90|, min, max
 //   scaled Jacobian  per corner (e_next x e_prev) . n / (|e_next| |e_prev|), where n is the unit
-//                 average of the quad's 4 unit corner normals: sin(theta) signed by orientation,
-//                 1 for a rectangle, negative at a reflex (non-convex) or inverted corner, 0 at a
-//                 corner with a zero-length edge; min over all corners and the fraction of quads
+//                 principal-axes normal X1 x X2 (X1 = p1 - p0 + p2 - p3, X2 = p3 - p0 + p2 - p1,
+//                 as in Verdict): sin(theta) signed by orientation, 1 for a rectangle, negative
+//                 at a reflex (non-convex) or inverted corner; -1 for a quad whose axes are
+//                 (nearly) parallel (a bowtie, a degenerate quad) or a corner with a zero-length
+//                 edge; min over all corners and the fraction of quads
 //                 whose smallest corner value is below 0.3 (the usual "bad element" threshold)
 //   edge lengths  edgeLengthVariation = population stddev / mean over the distinct edges
 //   distances     when `reference` (a triangle mesh) is given, the two-sided Hausdorff and RMS

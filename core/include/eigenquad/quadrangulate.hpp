@@ -4,10 +4,13 @@
 // Parameterization. Each cell, cut open along the arcs (a disk, see optimize.hpp), is mapped
 // to [0,1]^2 with its corners min -> (0,0), saddleA -> (1,0), max -> (1,1), saddleB -> (0,1)
 // (the counter-clockwise order on the surface, so the map keeps the orientation). Boundary
-// nodes go to the square's sides by arc length along each side; interior nodes by Floater's
-// mean value coordinates (Floater 2003): w_ij = (tan(a/2) + tan(b/2)) / |x_j - x_i| with a, b
-// the angles at i beside edge ij. The weights are positive, so with a convex boundary the map
-// is one-to-one (Floater's theorem); one sparse LU solve per cell.
+// nodes go to the square's sides by arc length along each side; interior nodes by symmetrized
+// mean value weights s_ij = (w_ij + w_ji) / 2, with Floater's w_ij = (tan(a/2) + tan(b/2)) /
+// |x_j - x_i| (Floater 2003; a, b the angles at i beside edge ij). The weights are positive,
+// so every interior node is a convex combination of its neighbours and with the convex
+// boundary the map is one-to-one (Floater's theorem); being symmetric, one sparse Cholesky
+// (LDLT) per cell solves it: 4x faster than the LU of the plain mean value system on bunny00,
+// with the same quality after relaxation (README, Numbers).
 //
 // Resampling. Grid point (i/d, j/d) of a cell: its 4 corners are the critical points, points
 // on the sides are the arc's own samples at arc-length fractions k/d from the saddle (one
@@ -21,7 +24,7 @@
 // (M, a, q, b), (M, b, q', a) merged into (a, q, b, q'), so a and b (the first grid points on
 // its two arcs) get valence 3; repeated while any vertex has valence 2. No vertex of the
 // output has valence 2.
-// Cost: parameterization O(S^1.5) for S sub-triangles (sparse LU per cell), resampling
+// Cost: parameterization O(S^1.5) for S sub-triangles (sparse LDLT per cell), resampling
 // O(cells * d^2) plus the bucket grids.
 #pragma once
 

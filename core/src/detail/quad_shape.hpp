@@ -1,0 +1,40 @@
+// The scaled Jacobian of a quad, one definition for the quality report (quad_quality.cpp)
+// and the relaxation's inversion guard (quad_ops.cpp).
+//
+// Corner k: (e_next x e_prev) . n / (|e_next| |e_prev|), with n the quad's principal-axes
+// normal X1 x X2 (X1 = (p1 - p0) + (p2 - p3), X2 = (p3 - p0) + (p2 - p1), as in Verdict): 1 for
+// a square, <= 0 at a reflex or folded corner. A quad whose axes are (nearly) parallel, such as
+// a bowtie or a degenerate quad, gets -1 at every corner: the average of the corner normals,
+// the other common choice of n, cancels out on a symmetric bowtie and would call it flat.
+#pragma once
+
+#include <array>
+
+#include "detail/triangle_grid.hpp"
+
+namespace eigenquad::detail {
+
+struct QuadShape {
+  std::array<double, 4> sj{-1, -1, -1, -1};
+  double sjMin = -1;
+  Vec3 normal{0, 0, 0};  // X1 x X2, not normalized; zero when degenerate
+};
+
+inline QuadShape quadShape(const std::array<Vec3, 4>& p) {
+  QuadShape s;
+  const Vec3 x1 = add(sub(p[1], p[0]), sub(p[2], p[3])), x2 = add(sub(p[3], p[0]), sub(p[2], p[1]));
+  const Vec3 n = cross(x1, x2);
+  const double nlen = norm(n);
+  if (!(nlen > 1e-6 * (dot(x1, x1) + dot(x2, x2)))) return s;
+  s.normal = n;
+  s.sjMin = 1;
+  for (int k = 0; k < 4; ++k) {
+    const Vec3 eNext = sub(p[(k + 1) % 4], p[k]), ePrev = sub(p[(k + 3) % 4], p[k]);
+    const double lenProduct = norm(eNext) * norm(ePrev);
+    s.sj[k] = lenProduct > 0 ? dot(cross(eNext, ePrev), n) / (nlen * lenProduct) : -1.0;
+    s.sjMin = std::min(s.sjMin, s.sj[k]);
+  }
+  return s;
+}
+
+}  // namespace eigenquad::detail
