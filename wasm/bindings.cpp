@@ -423,6 +423,53 @@ class Session {
     });
   }
 
+  // A mesh of several closed components (no single complex): remeshComponents, each component
+  // in its own pipeline with the target search (targetQuads shared by area), merged. spec:
+  // {targetQuads (integer 100..200000, default 4000), relax (0..1000, default the CLI's)}.
+  // Returns {positions, quads, report}: the quality report against the input with `valid`,
+  // `relax` and `components` (per component: index, vertices, faces, ok, error, field, d, quads,
+  // valid). A component that fails fails the call, naming it.
+  val componentsQuadMesh(const val& spec) {
+    return guarded("remeshing the components", [&] {
+      const auto mesh = pipeline_.mesh();
+      if (!mesh) return errorValue(eq::ErrorCode::InvalidArgument, "no mesh is loaded: call load() first");
+      if (spec.isUndefined() || spec.isNull() || spec.typeOf().as<std::string>() != "object" || spec.isArray())
+        return errorValue(eq::ErrorCode::InvalidArgument, "components quad mesh parameters must be an object such as {targetQuads: 4000}, got " + typeName(spec));
+      const val keys = val::global("Object").call<val>("keys", spec);
+      for (int i = 0; i < keys["length"].as<int>(); ++i) {
+        const std::string key = keys[i].as<std::string>();
+        if (key != "targetQuads" && key != "relax")
+          return errorValue(eq::ErrorCode::InvalidArgument, "unknown components quad mesh parameter '" + key + "' (known: targetQuads, relax)");
+      }
+      const int defaultTarget = 4000, defaultRelax = eq::RemeshParams{}.relax;
+      auto target = quadInt(spec, "targetQuads", 100, 200000, &defaultTarget);
+      if (!target) return errorValue(target.error());
+      auto relax = quadInt(spec, "relax", 0, 1000, &defaultRelax);
+      if (!relax) return errorValue(relax.error());
+      eq::ComponentsOptions options;
+      options.target.targetQuads = *target;
+      options.params.relax = *relax;
+      const auto t0 = std::chrono::steady_clock::now();
+      auto r = eq::remeshComponents(*mesh, options);
+      if (!r) return errorValue(r.error());
+      nlohmann::ordered_json j = nlohmann::ordered_json::parse(eq::qualityToJson(r->quality));
+      j["mesh"] = meshName_;
+      j["valid"] = r->valid;
+      j["relax"] = *relax;
+      nlohmann::ordered_json list = nlohmann::ordered_json::array();
+      for (const auto& c : r->components)
+        list.push_back({{"index", c.index}, {"vertices", c.vertices}, {"faces", c.faces}, {"ok", c.ok}, {"error", c.error},
+                        {"field", c.field}, {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}});
+      j["components"] = list;
+      j["timings"] = {{"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
+      val out = okValue();
+      out.set("positions", copyOut(r->mesh.positions));
+      out.set("quads", copyOut(r->mesh.indices));
+      out.set("report", j.dump(2));
+      return out;
+    });
+  }
+
   // The pipeline's stage log: [{stage, seconds, detail}], oldest first.
   val log() const {
     return guarded("reading the log", [&] {
@@ -752,6 +799,7 @@ EMSCRIPTEN_BINDINGS(eigenquad) {
       .function("complex", &Session::complex)
       .function("level", &Session::level)
       .function("quadMesh", &Session::quadMesh)
+      .function("componentsQuadMesh", &Session::componentsQuadMesh)
       .function("log", &Session::log)
       .function("clearLog", &Session::clearLog);
 }

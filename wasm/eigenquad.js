@@ -398,6 +398,30 @@ function checkLevelSpec(spec) {
 const QUAD_KEYS = ['level', 'd', 'relax', 'subdivide', 'fixExtraordinary'];
 
 /**
+ * Checks a components quad mesh spec: {targetQuads?: 100..200000, relax?: 0..1000}.
+ * @param {unknown} spec @returns {{targetQuads?: number, relax?: number}}
+ */
+function checkComponentsSpec(spec) {
+  if (spec === null || typeof spec !== 'object' || Array.isArray(spec)) {
+    throw new TypeError(`componentsQuadMesh: spec must be an object such as {targetQuads: 4000}, got ${spec === null ? 'null' : Array.isArray(spec) ? 'an array' : typeof spec}`);
+  }
+  const s = /** @type {Record<string, unknown>} */ (spec);
+  /** @type {Record<string, [number, number]>} */
+  const ranges = { targetQuads: [100, 200000], relax: [0, 1000] };
+  /** @type {Record<string, number>} */
+  const out = {};
+  for (const key of Object.keys(s)) {
+    if (!(key in ranges)) throw new EigenquadError('invalidArgument', `unknown components quad mesh parameter '${key}' (known: targetQuads, relax)`);
+    const value = s[key];
+    const [min, max] = ranges[key];
+    if (typeof value !== 'number') throw new TypeError(`componentsQuadMesh: '${key}' must be a number, got ${typeof value}`);
+    if (!Number.isInteger(value) || value < min || value > max) throw new EigenquadError('invalidArgument', `components quad mesh parameter '${key}' must be an integer in ${min}..${max}, got ${value}`);
+    out[key] = value;
+  }
+  return out;
+}
+
+/**
  * Checks a quad mesh spec (level <= the hierarchy's length is the core's to check).
  * @param {unknown} spec @returns {QuadMeshSpec}
  */
@@ -514,6 +538,19 @@ function wrapSession(native) {
     quadMesh(spec) {
       check('quadMesh');
       const r = unwrap(native.quadMesh(checkQuadSpec(spec)));
+      delete r.ok;
+      r.report = JSON.parse(r.report);
+      return r;
+    },
+
+    /**
+     * A mesh of several closed components: each remeshed on its own (the target search, the
+     * target shared by area) and merged. spec: {targetQuads (100..200000, default 4000),
+     * relax (0..1000)}. Returns {positions, quads, report} (report.components lists them).
+     */
+    componentsQuadMesh(spec = {}) {
+      check('componentsQuadMesh');
+      const r = unwrap(native.componentsQuadMesh(checkComponentsSpec(spec)));
       delete r.ok;
       r.report = JSON.parse(r.report);
       return r;

@@ -175,6 +175,15 @@
  * @property {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs  the optimized base complex's arcs
  * @property {number} ms
  *
+ * @typedef {object} ComponentsQuadMeshRequest  a mesh of several closed components: each remeshed
+ *                                     on its own (target search) and merged; no complex is kept
+ * @property {number} id
+ * @property {'componentsQuadMesh'} type
+ * @property {{targetQuads?: number, relax?: number}} [spec]
+ *
+ * Its reply: {id, type: 'componentsQuadMesh', positions: Float64Array, quads: Int32Array,
+ * report (the quality report plus `components`, one entry per component), ms}.
+ *
  * @typedef {object} LogReply
  * @property {number} id
  * @property {'log'} type
@@ -410,6 +419,21 @@ async function handleQuadMesh(request) {
   post(/** @type {QuadMeshReply} */ ({ ...body, report, id, type: 'quadMesh', ms }), transfer);
 }
 
+/** @param {ComponentsQuadMeshRequest} request */
+async function handleComponentsQuadMesh(request) {
+  const { id, spec } = request;
+  const ctx = await ready(id);
+  if (!ctx) return;
+  const start = performance.now();
+  const result = ctx.session.componentsQuadMesh(spec ?? {});
+  const ms = performance.now() - start;
+  /** @type {Transferable[]} */
+  const transfer = [];
+  const { report, ...arrays } = result;
+  const body = ownAll(arrays, transfer);
+  post({ ...body, report, id, type: 'componentsQuadMesh', ms }, transfer);
+}
+
 /** @param {LogRequest} request */
 async function handleLog(request) {
   const { id, clear } = request;
@@ -443,6 +467,9 @@ async function handleMessage(event) {
         break;
       case 'quadMesh':
         await handleQuadMesh(request);
+        break;
+      case 'componentsQuadMesh':
+        await handleComponentsQuadMesh(request);
         break;
       case 'log':
         await handleLog(request);

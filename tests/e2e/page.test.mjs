@@ -11,7 +11,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import bunny from 'bunny';
-import { torus, toOff } from '../wasm/meshes.mjs';
+import { torus, icosphere, concatenate, toOff } from '../wasm/meshes.mjs';
 import {
   useBrowser, openPage, waitForStage, readReport, readMeshReport, frames, checkQuadReport, coveredFraction,
   readCounts, moveSlider, distinctHues, decodePng, screenshotDir, STAGE_TIMEOUT_MS,
@@ -106,6 +106,22 @@ test('a broken file shows the core\'s error, and the page still loads the next f
     assert.equal(quality.mesh, 'torus.off');
     assert.equal((await readMeshReport(page)).genus, 1);
     await page.screenshot({ path: path.join(screenshotDir, 'upload-torus-quads.png') });
+
+    // Two pieces: no single complex, but each component is quadrangulated on its own.
+    await input.setInputFiles({ name: 'two-pieces.off', mimeType: 'text/plain', buffer: Buffer.from(toOff(concatenate(torus(40, 20), icosphere(3), 4))) });
+    const two = await waitForStage(page, 'done');
+    assert.match(two, /2 components/);
+    const merged = await readReport(page);
+    assert.equal(merged.mesh, 'two-pieces.off');
+    assert.equal(merged.pure_quad, true);
+    assert.equal(merged.closed, true);
+    assert.equal(merged.valid, true);
+    assert.equal(merged.genus, 1, 'torus + sphere');
+    assert.equal(merged.components.length, 2);
+    assert.ok(merged.components.every((c) => c.ok && c.quads > 0), JSON.stringify(merged.components));
+    assert.equal(await page.locator('#viewport').getAttribute('data-quads'), String(merged.faces));
+    assert.match(await page.locator('[data-testid=complex-note]').textContent(), /Each component is quadrangulated on its own/);
+    await page.screenshot({ path: path.join(screenshotDir, 'upload-two-components.png') });
 
     assert.deepEqual(problems, [], 'no console errors');
   } finally {

@@ -5,7 +5,7 @@
 import test from 'node:test';
 import assert from 'node:assert/strict';
 import bunny from 'bunny';
-import { icosphere, torus, toOff } from './meshes.mjs';
+import { icosphere, torus, toOff, concatenate } from './meshes.mjs';
 import { loadEigenquad, encode, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
 
 const eq = await loadEigenquad();
@@ -198,4 +198,37 @@ test('quadMesh errors: bad d, level, relax, subdivide, keys, and no complex', ()
   const session = eq.createSession();
   session.delete();
   expectError(() => session.quadMesh({ d: 4 }), 'invalidArgument', /deleted/);
+});
+
+// Several components: componentsQuadMesh remeshes each one on its own (the core's
+// remeshComponents) and merges them; errors name the parameter or the failing component.
+test('componentsQuadMesh: two closed pieces give one quad mesh of both, with a report per component', () => {
+  withSession(toOff(concatenate(torus(40, 20), icosphere(3), 4)), 'two.off', (session) => {
+    expectError(() => session.complex({ laplacian: 'cotan', band: 12 }, 12), 'unsupported', /2 connected components/);
+    const r = session.componentsQuadMesh({ targetQuads: 1200, relax: 30 });
+    assert.ok(r.positions instanceof Float64Array);
+    assert.ok(r.quads instanceof Int32Array);
+    assert.equal(r.quads.length, 4 * r.report.faces);
+    assert.equal(r.report.pure_quad, true);
+    assert.equal(r.report.closed, true);
+    assert.equal(r.report.valid, true);
+    assert.equal(r.report.genus, 1, 'torus + sphere');
+    assert.equal(r.report.relax, 30);
+    assert.equal(r.report.components.length, 2);
+    for (const c of r.report.components) {
+      assert.equal(c.ok, true, c.error);
+      assert.ok(c.quads >= 200, `component ${c.index}: ${c.quads} quads`);
+    }
+    assert.equal(r.report.components[0].quads + r.report.components[1].quads, r.report.faces);
+    expectError(() => session.componentsQuadMesh({ targetQuads: 5 }), 'invalidArgument', /100\.\.200000/);
+    expectError(() => session.componentsQuadMesh({ d: 4 }), 'invalidArgument', /unknown components quad mesh parameter 'd'/);
+    assert.throws(() => session.componentsQuadMesh(null), TypeError);
+  });
+});
+
+test('componentsQuadMesh: an open piece is named in the error', () => {
+  const disk = { positions: [0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0], faces: [0, 1, 2, 0, 2, 3] };
+  withSession(toOff(concatenate(torus(40, 20), disk, 4)), 'torus-and-disk.off', (session) => {
+    expectError(() => session.componentsQuadMesh({ targetQuads: 800 }), 'unsupported', /component 1 of 2 .*not closed/);
+  });
 });

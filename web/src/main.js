@@ -298,6 +298,13 @@ async function showComplex(field) {
   clearComplexExtras();
   ui.compute.disabled = true;
   const reason = whyNoComplex(current.report, field);
+  const r = current.report;
+  if (reason && r.components > 1 && r.closed === true && r.manifold === true && r.oriented === true) {
+    // Several closed pieces: no single complex, but each piece has its own quad mesh.
+    complexPanel.note(`${reason} Each component is quadrangulated on its own instead (eigenfield and d chosen per component).`);
+    await showComponentQuads(seq);
+    return;
+  }
   if (reason) {
     complexPanel.note(reason);
     quadPanel.note('No quad mesh without a Morse–Smale complex (see above).');
@@ -582,11 +589,46 @@ async function requestQuads({ level }) {
   }
 }
 
+/**
+ * The quad mesh of a mesh of several closed components: the worker's componentsQuadMesh (the
+ * core's remeshComponents: each component in its own pipeline, with the target search).
+ * @param {number} seq  the complexSeq this belongs to
+ */
+async function showComponentQuads(seq) {
+  const n = current.report.components;
+  ui.status.set('remesh', `${current.name}: quadrangulating its ${n} components one by one…`);
+  quadPanel.pending();
+  let reply;
+  try {
+    reply = await client.request('componentsQuadMesh', { spec: { targetQuads: 4000, relax: quadPanel.relax } });
+  } catch (error) {
+    if (seq !== complexSeq || error.code === 'cancelled' || client.dead) return;
+    quadPanel.note(`No quad mesh: ${error.message}`);
+    stopped(error.message, error.code);
+    return;
+  }
+  if (seq !== complexSeq) return;
+  shownQuads = reply;
+  quadView.show(reply);
+  ui.viewport.dataset.quads = String(quadView.stats.quads);
+  ui.viewport.dataset.quadEdges = String(quadView.stats.edges);
+  ui.viewport.dataset.extraordinary = String(quadView.stats.extraordinary);
+  ui.viewMode.value = 'quads';
+  applyViewMode();
+  quadPanel.show(reply.report, []);
+  await viewer.present();
+  if (seq !== complexSeq) return;
+  const q = reply.report;
+  done(` · ${n} components, each on its own: ${q.faces.toLocaleString('en-US')} quads, ${q.irregular_vertices} irregular vertices`);
+}
+
 /** Saves the shown quad mesh as OBJ (`f a b c d` lines) or ASCII PLY. @param {'obj' | 'ply'} format */
 function exportQuads(format) {
   if (!shownQuads || !current) return;
   const { positions, quads, report } = shownQuads;
-  const comment = `eigenquad quad mesh of ${current.name}: eigenfield ${report.field}, level ${report.level}, d = ${report.d}, relax ${report.relax}`;
+  const comment = report.components
+    ? `eigenquad quad mesh of ${current.name}: ${report.components.length} components, each with its own eigenfield and d, relax ${report.relax}`
+    : `eigenquad quad mesh of ${current.name}: eigenfield ${report.field}, level ${report.level}, d = ${report.d}, relax ${report.relax}`;
   const text = format === 'obj' ? quadsToObj(positions, quads, comment) : quadsToPly(positions, quads, comment);
   const base = current.name.replace(/\.[^.]*$/, '') || 'mesh';
   const link = document.createElement('a');
