@@ -135,6 +135,8 @@ int main(int argc, char** argv) {
                       {"angle_mean_deviation_deg", q.angleMeanDeviationDeg.value_or(-1)},
                       {"scaled_jacobian_min", q.scaledJacobianMin.value_or(-1)},
                       {"hausdorff_pct", 100 * q.hausdorff.value_or(-1)},
+                      {"input_to_output_max_pct", 100 * q.inputToOutputMax.value_or(-1)},
+                      {"output_to_input_max_pct", 100 * q.outputToInputMax.value_or(-1)},
                       {"rms_pct", 100 * q.rms.value_or(-1)}};
     if (last.base) out["base"] = ordered_json::parse(baseComplexJson(*last.base));
     out["reference"] = reference(stem);

@@ -201,6 +201,8 @@ Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference) {
     const OneSided toRef = measure(quadSamples, refGrid);
     const OneSided fromRef = measure(refSamples, quadGrid);
     q.hausdorff = std::max(toRef.max, fromRef.max) / diag;
+    q.inputToOutputMax = fromRef.max / diag;
+    q.outputToInputMax = toRef.max / diag;
     q.rms = std::max(toRef.rms, fromRef.rms) / diag;
   }
   return q;
@@ -229,6 +231,8 @@ std::string qualityToJson(const QuadQuality& q, int indent) {
   j["edge_length_variation"] = q.edgeLengthVariation;
   j["hausdorff"] = opt(q.hausdorff);
   j["rms"] = opt(q.rms);
+  j["input_to_output_max"] = opt(q.inputToOutputMax);
+  j["output_to_input_max"] = opt(q.outputToInputMax);
   return j.dump(indent);
 }
 

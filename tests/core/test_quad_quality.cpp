@@ -245,7 +245,7 @@ TEST(QuadQuality, JsonHasTheDocumentedKeys) {
   for (const char* key : {"faces", "pure_quad", "closed", "manifold", "oriented", "genus", "valence_histogram",
                           "irregular_vertices", "valence2_vertices", "angle_mean_deviation_deg", "angle_min_deg",
                           "angle_max_deg", "scaled_jacobian_min", "scaled_jacobian_below_0_3", "edge_length_variation",
-                          "hausdorff", "rms"})
+                          "hausdorff", "rms", "input_to_output_max", "output_to_input_max"})
     EXPECT_TRUE(j.contains(key)) << key;
   EXPECT_EQ(j["faces"], 6);
   EXPECT_EQ(j["valence_histogram"]["3"], 8);
@@ -259,4 +259,6 @@ TEST(QuadQuality, JsonHasTheDocumentedKeys) {
   const auto jd = nlohmann::json::parse(qualityToJson(qualityOf(quads, &tris)));
   EXPECT_TRUE(jd["hausdorff"].is_number());
   EXPECT_TRUE(jd["rms"].is_number());
+  EXPECT_DOUBLE_EQ(jd["hausdorff"].get<double>(),
+                   std::max(jd["input_to_output_max"].get<double>(), jd["output_to_input_max"].get<double>()));
 }

@@ -26,7 +26,8 @@
 //                 quad mesh (each quad split into 2 triangles along its 0-2 diagonal). Distances to
 //                 a surface are exact point-triangle distances, the nearest triangle found through
 //                 a uniform grid holding each triangle in the cells its bounding box overlaps.
-//                 hausdorff = max of the two one-sided maxima; rms = max of the two one-sided RMS.
+//                 hausdorff = max of the two one-sided maxima (also reported on their own:
+//                 input_to_output_max, output_to_input_max); rms = max of the two one-sided RMS.
 // A triangle mesh (degree 3) is not an error: pureQuad = false, topology, valence (with the quad
 // rule above), edge lengths and distances are reported, the quad-only angle and scaled-Jacobian
 // fields are empty (null in JSON).
@@ -77,6 +78,8 @@ struct QuadQuality {
   // Only with a reference mesh; fractions of the reference's bounding-box diagonal.
   std::optional<double> hausdorff;
   std::optional<double> rms;
+  std::optional<double> inputToOutputMax;   // the one-sided maxima: reference samples -> quads
+  std::optional<double> outputToInputMax;   // quad samples -> reference
 };
 
 // See the header comment. `reference` may be null (no distances).
@@ -84,7 +87,8 @@ Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference = n
 
 // Keys: faces, pure_quad, closed, manifold, oriented, genus, valence_histogram ({"3": n, ...}),
 // irregular_vertices, valence2_vertices, angle_mean_deviation_deg, angle_min_deg, angle_max_deg,
-// scaled_jacobian_min, scaled_jacobian_below_0_3, edge_length_variation, hausdorff, rms
+// scaled_jacobian_min, scaled_jacobian_below_0_3, edge_length_variation, hausdorff, rms,
+// input_to_output_max, output_to_input_max
 // (absent values are null).
 std::string qualityToJson(const QuadQuality& quality, int indent = 2);
 
