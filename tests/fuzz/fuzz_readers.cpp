@@ -1,5 +1,7 @@
 // fuzz_readers.cpp: libFuzzer target for the mesh readers and, on small closed manifolds,
-// the whole pipeline (operators, eigenbasis, Morse-Smale complex, persistence hierarchy).
+// the whole pipeline (operators, eigenbasis, Morse-Smale complex, persistence hierarchy, and at
+// the automatic level the base complex, parameterization, resampling, relaxation,
+// Catmull-Clark and the quality report).
 //
 // Input layout: byte 0 is a selector, the rest is the file content.
 //   selector & 3         format: 0 OBJ, 1 OFF, 2 PLY, 3 STL  (ASCII '0'..'3' select them too)
@@ -21,6 +23,10 @@
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/morse_smale.hpp"
 #include "eigenquad/operators.hpp"
+#include "eigenquad/optimize.hpp"
+#include "eigenquad/quad_ops.hpp"
+#include "eigenquad/quad_quality.hpp"
+#include "eigenquad/quadrangulate.hpp"
 #include "eigenquad/simplify.hpp"
 
 namespace eq = eigenquad;
@@ -88,6 +94,38 @@ void runPipeline(const eq::Mesh& mesh, eq::LaplacianKind kind) {
       auto level = eq::complexAtLevel(*hierarchy, steps);
       if (!level) check(level.error(), "complexAtLevel");
     }
+    // The remesh stages at the automatic level (Unsupported is the usual, fine outcome here).
+    auto level = eq::complexAtLevel(*hierarchy, eq::autoSteps(*hierarchy).steps);
+    if (!level) continue;
+    auto base = eq::optimizeComplex(*complex, *level);
+    if (!base) {
+      check(base.error(), "optimizeComplex");
+      continue;
+    }
+    auto param = eq::parameterizeCells(*base);
+    if (!param) {
+      check(param.error(), "parameterizeCells");
+      continue;
+    }
+    auto quads = eq::resampleCells(*base, *param, 3);
+    if (!quads) {
+      check(quads.error(), "resampleCells");
+      continue;
+    }
+    eq::RelaxOptions relax;
+    relax.iterations = 5;
+    relax.step = 1.8;
+    auto relaxed = eq::relaxQuadMesh(quads->mesh, mesh, {}, relax);
+    if (!relaxed) {
+      check(relaxed.error(), "relaxQuadMesh");
+      continue;
+    }
+    auto smooth = eq::catmullClark(*relaxed, 1);
+    if (!smooth) check(smooth.error(), "catmullClark");
+    auto quality = eq::measureQuadMesh(*relaxed, &mesh);
+    if (!quality) check(quality.error(), "measureQuadMesh");
+    else (void)eq::qualityToJson(*quality);
+    note("remesh", "ok");
   }
 }
 

@@ -9,8 +9,8 @@
 // the surface's position (see viewer.js): positions from the worker are shifted by it.
 import * as THREE from 'three';
 import { LineSegments2 } from 'three/addons/lines/LineSegments2.js';
-import { LineSegmentsGeometry } from 'three/addons/lines/LineSegmentsGeometry.js';
 import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
+import { arcSegmentsGeometry } from './arc-lines.js';
 
 /** Critical point colours by type: 0 minimum, 1 saddle, 2 maximum. */
 const CRITICAL_COLORS = [new THREE.Color(0x2f6bff), new THREE.Color(0x2fd35a), new THREE.Color(0xff3b30)];
@@ -284,31 +284,8 @@ export class ComplexView {
     group.add(this.glyphs);
 
     // Arcs: consecutive points of each arc become segments.
-    const { kind, offsets, points } = level.arcs;
-    let segments = 0;
-    for (let a = 0; a < kind.length; a++) segments += Math.max(0, offsets[a + 1] - offsets[a] - 1);
-    if (segments > 0) {
-      const xyz = new Float32Array(segments * 6);
-      const rgb = new Float32Array(segments * 6);
-      let w = 0;
-      for (let a = 0; a < kind.length; a++) {
-        const col = ARC_COLORS[kind[a]] ?? ARC_COLORS[0];
-        for (let p = offsets[a]; p < offsets[a + 1] - 1; p++) {
-          for (let end = 0; end < 2; end++) {
-            const q = 3 * (p + end);
-            xyz[w] = points[q] - origin.x;
-            xyz[w + 1] = points[q + 1] - origin.y;
-            xyz[w + 2] = points[q + 2] - origin.z;
-            rgb[w] = col.r;
-            rgb[w + 1] = col.g;
-            rgb[w + 2] = col.b;
-            w += 3;
-          }
-        }
-      }
-      const geometry = new LineSegmentsGeometry();
-      geometry.setPositions(xyz);
-      geometry.setColors(rgb);
+    const geometry = arcSegmentsGeometry(level.arcs, ARC_COLORS, origin);
+    if (geometry) {
       this.arcs = new LineSegments2(geometry, this.arcMaterial);
       this.arcs.name = 'arcs';
       group.add(this.arcs);

@@ -9,8 +9,8 @@
 // surface group's local frame (see viewer.js) like everything else drawn on the surface.
 import * as THREE from 'three';
 import { LineSegments2 } from 'three/addons/lines/LineSegments2.js';
-import { LineSegmentsGeometry } from 'three/addons/lines/LineSegmentsGeometry.js';
 import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
+import { arcSegmentsGeometry } from './arc-lines.js';
 
 const QUAD_COLOR = 0xd9c7ab;
 const EDGE_COLOR = 0x15181c;
@@ -164,36 +164,13 @@ export class QuadView {
     const group = new THREE.Group();
     group.name = 'base-complex';
     group.add(new THREE.Mesh(mesh.geometry, this.baseSurfaceMaterial)); // shared: not disposed here
-    const { kind, offsets, points } = arcs;
-    let segments = 0;
-    for (let a = 0; a < kind.length; a++) segments += Math.max(0, offsets[a + 1] - offsets[a] - 1);
-    if (segments > 0) {
-      const xyz = new Float32Array(segments * 6);
-      const rgb = new Float32Array(segments * 6);
-      let w = 0;
-      for (let a = 0; a < kind.length; a++) {
-        const col = BASE_ARC_COLORS[kind[a]] ?? BASE_ARC_COLORS[0];
-        for (let p = offsets[a]; p < offsets[a + 1] - 1; p++) {
-          for (let end = 0; end < 2; end++) {
-            const q = 3 * (p + end);
-            xyz[w] = points[q] - origin.x;
-            xyz[w + 1] = points[q + 1] - origin.y;
-            xyz[w + 2] = points[q + 2] - origin.z;
-            rgb[w] = col.r;
-            rgb[w + 1] = col.g;
-            rgb[w + 2] = col.b;
-            w += 3;
-          }
-        }
-      }
-      const geometry = new LineSegmentsGeometry();
-      geometry.setPositions(xyz);
-      geometry.setColors(rgb);
+    const geometry = arcSegmentsGeometry(arcs, BASE_ARC_COLORS, origin);
+    if (geometry) {
       const lines = new LineSegments2(geometry, this.baseArcMaterial);
       lines.name = 'base-arcs';
       group.add(lines);
     }
-    this.baseStats = { arcs: kind.length };
+    this.baseStats = { arcs: arcs.kind.length };
     group.visible = this.baseVisible;
     this.viewer.surface.add(group);
     this.base = group;
