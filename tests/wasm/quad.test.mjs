@@ -23,7 +23,8 @@ const meshes = [
 // The keys of `eigenquad remesh --report` (core/cli/main.cpp, runRemesh), plus 'level'.
 const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'genus', 'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
-  'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'mesh', 'field', 'd', 'relax', 'subdivide',
+  'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
+  'mesh', 'field', 'd', 'relax', 'subdivide',
   'collapsed_doublets', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
