@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "eigenquad/eigenbasis.hpp"
+#include "eigenquad/generate.hpp"
 #include "eigenquad/mesh_io.hpp"
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/morse_smale.hpp"
@@ -109,6 +110,23 @@ val meshValue(const eq::Mesh& mesh, const eq::MeshReport& report, const eq::Read
   info.set("vertices_welded", static_cast<double>(readInfo.verticesWelded));
   out.set("info", info);
   return out;
+}
+
+// A built-in sample as OFF text: "torus" (64 x 32 grid) or "genus2" (the smoothed boundary of a
+// slab with two square holes, generate.hpp). {ok, name, text} or an error naming the samples.
+val sampleMesh(const std::string& name) {
+  return guarded("making the sample " + name, [&] {
+    eq::Mesh mesh;
+    if (name == "torus") mesh = eq::makeTorus(64, 32);
+    else if (name == "genus2") mesh = eq::subdivideMidpoint(eq::makeGenusSurface(2, 6, 2));
+    else return errorValue(eq::ErrorCode::InvalidArgument, "unknown sample '" + name + "' (known: torus, genus2)");
+    auto text = eq::writeMesh(mesh, eq::MeshFormat::Off);
+    if (!text) return errorValue(text.error());
+    val out = okValue();
+    out.set("name", name + ".off");
+    out.set("text", *text);
+    return out;
+  });
 }
 
 // bytes: the file's bytes (Embind copies a Uint8Array into the std::string).
@@ -790,6 +808,7 @@ std::string version() { return "0.1.0"; }
 
 EMSCRIPTEN_BINDINGS(eigenquad) {
   emscripten::function("loadMesh", &loadMesh);
+  emscripten::function("sampleMesh", &sampleMesh);
   emscripten::function("version", &version);
   emscripten::class_<Session>("Session")
       .constructor<>()

@@ -606,6 +606,18 @@ export async function createEigenquad(moduleFactory, options = {}) {
     },
 
     /**
+     * A built-in sample mesh ('torus' or 'genus2', made by the core's generators) as OFF bytes,
+     * to be loaded like a file. Throws EigenquadError for an unknown name.
+     * @param {string} name
+     * @returns {{name: string, bytes: Uint8Array}}
+     */
+    sampleMesh(name) {
+      if (typeof name !== 'string') throw new TypeError(`sampleMesh: name must be a string, got ${typeof name}`);
+      const r = unwrap(module.sampleMesh(name));
+      return { name: r.name, bytes: new TextEncoder().encode(r.text) };
+    },
+
+    /**
      * A new session: one pipeline whose stage results stay in the wasm heap. Call delete()
      * when done (the C++ object is not garbage collected).
      * @returns {Session}

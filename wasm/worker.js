@@ -175,6 +175,9 @@
  * @property {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs  the optimized base complex's arcs
  * @property {number} ms
  *
+ * A 'sample' request {id, name: 'torus' | 'genus2'} is answered by {id, type: 'sample', name
+ * (a file name), bytes (ArrayBuffer of OFF text, transferred)}: load it with a 'load' request.
+ *
  * @typedef {object} ComponentsQuadMeshRequest  a mesh of several closed components: each remeshed
  *                                     on its own (target search) and merged; no complex is kept
  * @property {number} id
@@ -259,6 +262,16 @@ async function ready(id) {
 /** @param {number} id @param {string} message */
 function invalidRequest(id, message) {
   post({ id, type: 'error', code: 'invalidRequest', message });
+}
+
+/** @param {{id: number, name: string}} request  a built-in sample: 'torus' or 'genus2' */
+async function handleSample(request) {
+  const { id, name } = request;
+  const ctx = await ready(id);
+  if (!ctx) return;
+  const sample = ctx.eq.sampleMesh(name);
+  const bytes = sample.bytes.buffer;
+  post({ id, type: 'sample', name: sample.name, bytes }, [bytes]);
 }
 
 /** @param {LoadRequest} request */
@@ -467,6 +480,9 @@ async function handleMessage(event) {
         break;
       case 'quadMesh':
         await handleQuadMesh(request);
+        break;
+      case 'sample':
+        await handleSample(request);
         break;
       case 'componentsQuadMesh':
         await handleComponentsQuadMesh(request);

@@ -322,3 +322,26 @@ test('colour by cells: the subdivision is drawn with one colour per cell, and fo
     await page.close();
   }
 });
+
+test('the built-in samples: a torus and a genus-2 surface go through every stage to a quad mesh of their genus', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const select = page.locator('[data-testid=sample-select]');
+    for (const [name, genus] of [['torus', 1], ['genus2', 2]]) {
+      await select.selectOption(name);
+      await page.waitForFunction((file) => {
+        const status = document.querySelector('[data-testid=status]');
+        return ['done', 'error'].includes(status.dataset.stage) && status.textContent.includes(file);
+      }, `${name}.off`, { timeout: STAGE_TIMEOUT_MS });
+      const text = await waitForStage(page, 'done');
+      assert.match(text, new RegExp(`${name}\\.off`));
+      assert.equal((await readMeshReport(page)).genus, genus, name);
+      checkQuadReport(await readReport(page), genus, name);
+      await page.screenshot({ path: path.join(screenshotDir, `sample-${name}.png`) });
+    }
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});

@@ -136,3 +136,17 @@ test('returned arrays are copies that survive heap growth', () => {
   assert.equal(big.report.boundary_loops, 1);
   assert.deepEqual(Array.from(first.positions), [0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1]);
 });
+
+test('sampleMesh: the built-in torus and genus-2 surface are closed meshes of their genus; unknown names are errors', () => {
+  for (const [name, genus] of [['torus', 1], ['genus2', 2]]) {
+    const sample = eq.sampleMesh(name);
+    assert.equal(sample.name, `${name}.off`);
+    assert.ok(sample.bytes instanceof Uint8Array);
+    const mesh = eq.loadMesh(sample.bytes, sample.name);
+    assert.equal(mesh.report.genus, genus, name);
+    assert.equal(mesh.report.closed, true, name);
+    assert.equal(mesh.report.components, 1, name);
+  }
+  expectError(() => eq.sampleMesh('cube'), 'invalidArgument', /unknown sample 'cube' \(known: torus, genus2\)/);
+  assert.throws(() => eq.sampleMesh(3), TypeError);
+});

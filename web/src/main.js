@@ -690,6 +690,19 @@ async function requestLevel(steps) {
   }
 }
 
+/** A built-in sample: the bunny (npm), or a torus / genus-2 surface made by the core. @param {string} name */
+async function loadSample(name) {
+  if (name === 'bunny') return loadDefaultMesh();
+  ui.status.set('reading', `Making the sample ${name}…`);
+  try {
+    const sample = await client.request('sample', { name });
+    await loadFile(sample.name, sample.bytes);
+  } catch (error) {
+    if (error.code === 'cancelled' || client.dead) return;
+    ui.status.error(`Sample ${name}: ${error.message}`, error.code);
+  }
+}
+
 async function loadDefaultMesh() {
   const { default: bunny } = await import('bunny');
   const text = meshToObj(bunny.positions, bunny.cells, 'Stanford bunny (npm package "bunny")');
@@ -717,6 +730,13 @@ async function openFile(file) {
     ui.status.error(`${file.name}: could not read the file (${error.message})`);
   }
 }
+
+const sampleSelect = /** @type {HTMLSelectElement} */ ($('[data-testid="sample-select"]'));
+sampleSelect.addEventListener('change', () => {
+  const name = sampleSelect.value;
+  sampleSelect.value = ''; // choosing the same sample again must load it again
+  if (name) loadSample(name);
+});
 
 ui.fileInput.addEventListener('change', () => {
   const file = ui.fileInput.files?.[0];
