@@ -154,6 +154,8 @@ test('the bunny\'s Morse-Smale complex is drawn, and the persistence slider only
     await page.locator('[data-testid=view-mode]').selectOption('eigenfield');
     await frames(page);
     await page.screenshot({ path: path.join(screenshotDir, 'complex.png') });
+    // The field is drawn with its isolines (a stripe texture over the scaled field).
+    assert.equal(await page.locator('#viewport').getAttribute('data-isolines'), '16');
 
     const raw = await moveSlider(page, 0);
     await page.screenshot({ path: path.join(screenshotDir, 'complex-level0.png') });

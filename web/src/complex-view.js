@@ -1,5 +1,6 @@
 // The three.js objects of a Morse-Smale complex drawn on the viewer's surface: the eigenfield
-// as vertex colours (blue-white-red, symmetric around 0), the surviving critical points as
+// as vertex colours (blue-white-red, symmetric around 0) with isolines (a stripe texture over the
+// scaled field; the zero level darker), the surviving critical points as
 // small instanced spheres (minima blue, saddles green, maxima red), and the arcs of one level
 // of the persistence hierarchy as screen-space thick lines (descending blue-ish, ascending
 // red-ish). In 'cells' colour mode the surface is drawn instead as the complex's barycentric
@@ -54,6 +55,36 @@ export function cellColor(c, color) {
   return color.setHSL(hue, CELL_SATURATION[c % 3], CELL_LIGHTNESS[(c % 7) % 3], THREE.SRGBColorSpace);
 }
 
+/** Isolines of the eigenfield: this many equal steps of the scaled field in [-1, 1]. */
+export const ISOLINE_STEPS = 16;
+
+/**
+ * A 1D texture over t = (field / max|field| + 1) / 2 that is white with a dark line at every
+ * isoline (a darker, wider one at the zero level, the field's nodal line). Used as the field
+ * material's map with uv = (t, 0.5), so lines follow the linear interpolation of the field
+ * across every triangle: exact PL isolines, whatever the mesh resolution.
+ */
+function isolineTexture() {
+  const width = 1024;
+  const data = new Uint8Array(width * 4);
+  for (let x = 0; x < width; x++) {
+    const t = (x + 0.5) / width;
+    const s = t * ISOLINE_STEPS; // isolines at integer s
+    const d = Math.abs(s - Math.round(s)) * (width / ISOLINE_STEPS); // texels to the nearest line
+    const zero = Math.abs(t - 0.5) * width;
+    let v = 255;
+    if (zero < 2.5) v = 40;
+    else if (d < 1.2) v = 110;
+    data.set([v, v, v, 255], 4 * x);
+  }
+  const texture = new THREE.DataTexture(data, width, 1);
+  texture.magFilter = THREE.LinearFilter;
+  texture.minFilter = THREE.LinearFilter;
+  texture.wrapS = THREE.ClampToEdgeWrapping;
+  texture.needsUpdate = true;
+  return texture;
+}
+
 export class ComplexView {
   /** @param {import('./viewer.js').Viewer} viewer */
   constructor(viewer) {
@@ -61,6 +92,7 @@ export class ComplexView {
     this.fieldMaterial = new THREE.MeshStandardMaterial({
       color: 0xffffff,
       vertexColors: true,
+      map: isolineTexture(),
       roughness: 0.7,
       metalness: 0.0,
       side: THREE.DoubleSide,
@@ -244,6 +276,13 @@ export class ComplexView {
       colors[3 * i + 2] = color.b;
     }
     geometry.setAttribute('color', new THREE.BufferAttribute(colors, 3));
+    const uv = new Float32Array(n * 2);
+    for (let i = 0; i < n; i++) {
+      uv[2 * i] = Math.min(1, Math.max(0, (field[i] / scale + 1) / 2));
+      uv[2 * i + 1] = 0.5;
+    }
+    geometry.setAttribute('uv', new THREE.BufferAttribute(uv, 2));
+    this.viewer.container.dataset.isolines = String(ISOLINE_STEPS);
     this.plainMaterial = mesh.material;
     mesh.material = this.fieldMaterial;
     this.complex = complex;
@@ -318,7 +357,9 @@ export class ComplexView {
     if (mesh && this.plainMaterial) {
       mesh.material = this.plainMaterial;
       mesh.geometry.deleteAttribute('color');
+      mesh.geometry.deleteAttribute('uv');
     }
+    delete this.viewer.container.dataset.isolines;
     this.plainMaterial = null;
     this.complex = null;
     this.viewer.requestRender();
