@@ -445,8 +445,8 @@ class Session {
   // in its own pipeline with the target search (targetQuads shared by area), merged. spec:
   // {targetQuads (integer 100..200000, default 4000), relax (0..1000, default the CLI's)}.
   // Returns {positions, quads, report}: the quality report against the input with `valid`,
-  // `relax` and `components` (per component: index, vertices, faces, ok, error, field, d, quads,
-  // valid). A component that fails fails the call, naming it.
+  // `relax` and `components` (componentsJson: per component index, vertices, faces, area,
+  // refine_levels, ok, error, field, d, quads, valid). A component that fails fails the call, naming it.
   val componentsQuadMesh(const val& spec) {
     return guarded("remeshing the components", [&] {
       const auto mesh = pipeline_.mesh();
@@ -474,11 +474,7 @@ class Session {
       j["mesh"] = meshName_;
       j["valid"] = r->valid;
       j["relax"] = *relax;
-      nlohmann::ordered_json list = nlohmann::ordered_json::array();
-      for (const auto& c : r->components)
-        list.push_back({{"index", c.index}, {"vertices", c.vertices}, {"faces", c.faces}, {"ok", c.ok}, {"error", c.error},
-                        {"field", c.field}, {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}});
-      j["components"] = list;
+      j["components"] = nlohmann::ordered_json::parse(eq::componentsJson(*r));
       j["timings"] = {{"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
       val out = okValue();
       out.set("positions", copyOut(r->mesh.positions));

@@ -437,12 +437,7 @@ int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::Rem
     j["relax"] = a.relax;
     j["subdivide"] = a.subdivide;
     j["sliver_ratio"] = a.sliverRatio;
-    nlohmann::ordered_json list = nlohmann::ordered_json::array();
-    for (const auto& c : r->components)
-      list.push_back({{"index", c.index}, {"vertices", c.vertices}, {"faces", c.faces}, {"area", c.area},
-                      {"refine_levels", c.refineLevels}, {"ok", c.ok}, {"error", c.error}, {"field", c.field},
-                      {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}});
-    j["components"] = list;
+    j["components"] = nlohmann::ordered_json::parse(eq::componentsJson(*r));
     j["failed_components"] = failed;
     j["timings"] = {{"read", readSeconds}, {"total", readSeconds + secondsSince(t0)}};
     if (auto st = eq::writeFileAtomically(a.reportOut, j.dump(2) + "\n"); !st) return fail(st.error());

@@ -417,14 +417,14 @@ class Optimizer {
       if (ratio < maxRatio) slivers.push_back({ratio, static_cast<int32_t>(c)});
     }
     std::sort(slivers.begin(), slivers.end(), [](const Candidate& a, const Candidate& b) { return a.ratio < b.ratio; });
-    std::vector<char> touched(o_.criticalPoints.size(), 0), arcDead(o_.arcs.size(), 0), cpDead(o_.criticalPoints.size(), 0);
+    std::vector<char> arcDead(o_.arcs.size(), 0), cpDead(o_.criticalPoints.size(), 0);
     int merged = 0;
     for (const Candidate& cand : slivers) {
       const BaseCell& cell = o_.cells[cand.cell];
       const int32_t sA = cell.saddleA, sB = cell.saddleB;
-      if (touched[sA] || touched[sB] || o_.criticalPoints[sA].valence != 4 || o_.criticalPoints[sB].valence != 4) continue;
+      // A saddle merged this round is either gone (cpDead) or of valence 6.
+      if (cpDead[sA] || cpDead[sB] || o_.criticalPoints[sA].valence != 4 || o_.criticalPoints[sB].valence != 4) continue;
       if (mergeInto(cell, cand.cell, arcDead)) {
-        touched[sA] = touched[sB] = 1;
         cpDead[sB] = 1;
         o_.criticalPoints[sA].valence = 6;
         ++merged;
@@ -625,7 +625,7 @@ class Optimizer {
     sides(arc4, l4, r4);
     sides(arcD, lD, rD);
     sides(arcA, lA, rA);
-        const int32_t E1 = l3 == C ? r3 : l3, E3 = l4 == C ? r4 : l4;
+    const int32_t E1 = l3 == C ? r3 : l3, E3 = l4 == C ? r4 : l4;
     const int32_t E2 = lD == E1 ? rD : lD;
     if (C == kNone || E1 == kNone || E2 == kNone || E3 == kNone) return false;
     if (!((lD == E1 || rD == E1) && (lA == E2 || rA == E2) && (lA == E3 || rA == E3))) return false;
@@ -792,11 +792,13 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   for (BaseArc& a : out.arcs) out.stats.lengthBefore += opt.length(a.nodes);
   double total = out.stats.lengthBefore;
   const int passes = options.straighten ? options.maxPasses : 1;
-  for (int round = 0; round <= kRefineRounds; ++round) {
+  // Rerouting passes (every arc, or only those sharing nodes), until no arc shares a node and
+  // the total length stops falling, or `passes` of them.
+  auto runPasses = [&](bool everyArc) {
     for (int pass = 0; pass < passes; ++pass) {
       ++out.stats.passes;
       for (std::size_t a = 0; a < out.arcs.size(); ++a)
-        if (options.straighten || opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a);
+        if (everyArc || opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a);
       double now = 0;
       bool shared = false;
       for (BaseArc& a : out.arcs) {
@@ -807,6 +809,9 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
       total = now;
       if (!shared && converged) break;
     }
+  };
+  for (int round = 0; round <= kRefineRounds; ++round) {
+    runPasses(options.straighten);
     // Arcs still sharing nodes: no room between them at this resolution. Split the bridges
     // of the strips between arcs and refine around the crowded extrema, then try again.
     std::vector<int32_t> refine;
@@ -824,15 +829,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     out.stats.mergedSlivers = opt.mergeSlivers(options.sliverRatio, out.stats.smallestSliverRatio);
     if (out.stats.mergedSlivers > 0) {
       if (auto st = opt.labelCells(); !st) return st.error();
-      for (int pass = 0; pass < passes; ++pass) {
-        ++out.stats.passes;
-        for (std::size_t a = 0; a < out.arcs.size(); ++a) opt.reroute(a);
-        double now = 0;
-        for (BaseArc& a : out.arcs) now += opt.length(a.nodes);
-        const bool converged = total - now <= 1e-4 * total;
-        total = now;
-        if (converged) break;
-      }
+      runPasses(true);
     }
   }
   for (std::size_t a = 0; a < out.arcs.size(); ++a) {

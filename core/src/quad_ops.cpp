@@ -218,11 +218,6 @@ void subdivideOnce(Mesh& m, QuadEdges& edges, bool refine) {
   m.indices = std::move(quads);
 }
 
-// Smallest scaled-Jacobian corner value of a quad and its normal (the sum of the unit corner
-// normals), both as measureQuadMesh defines them.
-using detail::QuadShape;
-QuadShape shapeOf(const std::array<Vec3, 4>& p) { return detail::quadShape(p); }
-
 bool finite(const Vec3& p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
 }  // namespace
@@ -351,8 +346,8 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       if (!finite(target)) continue;
       bool accept = true;
       for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
-        const QuadShape before = shapeOf(quadCorners(vf[i], v, p));
-        const QuadShape after = shapeOf(quadCorners(vf[i], v, target));
+        const detail::QuadShape before = detail::quadShape(quadCorners(vf[i], v, p));
+        const detail::QuadShape after = detail::quadShape(quadCorners(vf[i], v, target));
         if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
         if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
       }
@@ -368,7 +363,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       double worst = 1;
       flips = false;
       for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
-        const QuadShape s = shapeOf(quadCorners(vf[i], v, p));
+        const detail::QuadShape s = detail::quadShape(quadCorners(vf[i], v, p));
         worst = std::min(worst, s.sjMin);
         if (dot(s.normal, refNormal) <= 0) flips = true;
       }
@@ -380,7 +375,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       for (std::size_t f = 0; f < nf; ++f) {
         std::array<Vec3, 4> q;
         for (int k = 0; k < 4; ++k) q[k] = at(static_cast<std::size_t>(m.corner(f, k)));
-        if (shapeOf(q).sjMin <= opts.untangleThreshold) {
+        if (detail::quadShape(q).sjMin <= opts.untangleThreshold) {
           any = true;
           for (int k = 0; k < 4; ++k) bad[m.corner(f, k)] = 1;
         }

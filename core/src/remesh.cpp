@@ -7,6 +7,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "detail/union_find.hpp"
 #include "eigenquad/generate.hpp"
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/quad_ops.hpp"
@@ -138,7 +139,7 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     if (distance <= target.tolerance) options.push_back({j, cells, d, distance});
   }
   std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.distance < b.distance; });
-  bool have = false, anyValid = false;
+  bool anyValid = false;
   std::vector<RemeshResult> results;
   int remeshed = 0;
   for (const Option& o : options) {
@@ -163,29 +164,8 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     t.hausdorff = r->quality.hausdorff.value_or(1);
     anyValid = anyValid || r->valid;
     results.push_back(std::move(r.value()));
-    have = true;
   }
-  if (have) {
-    // Valid meshes close to the input (Hausdorff within 1.25 x the closest one's, or under
-    // 0.5 % of the diagonal) compete on angles; without a valid one, the least inverted wins.
-    double closest = std::numeric_limits<double>::infinity();
-    for (const RemeshResult& r : results)
-      if (r.valid) closest = std::min(closest, r.quality.hausdorff.value_or(1));
-    const double near = std::max(1.25 * closest, 0.005);
-    std::size_t pick = results.size();
-    for (std::size_t i = 0; i < results.size(); ++i) {
-      const QuadQuality& q = results[i].quality;
-      if (anyValid) {
-        if (!results[i].valid || q.hausdorff.value_or(1) > near) continue;
-        if (pick == results.size() || q.angleMeanDeviationDeg.value_or(180) < results[pick].quality.angleMeanDeviationDeg.value_or(180))
-          pick = i;
-      } else if (pick == results.size() || q.scaledJacobianMin.value_or(-1) > results[pick].quality.scaledJacobianMin.value_or(-1)) {
-        pick = i;
-      }
-    }
-    out.best = std::move(results[pick]);
-  }
-  if (!have) {
+  if (results.empty()) {
     std::string why;
     for (const auto& t : out.tried)
       if (!t.error.empty() && t.cells > 0) {
@@ -195,28 +175,37 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     return Error{ErrorCode::Unsupported, "no eigenfield in " + std::to_string(target.firstField) + ".." + std::to_string(lastField) +
                                              " gives a quad mesh near " + std::to_string(target.targetQuads) + " quads" + why};
   }
+  // Valid meshes close to the input (Hausdorff within 1.25 x the closest one's, or under
+  // 0.5 % of the diagonal) compete on angles; without a valid one, the least inverted wins.
+  double closest = std::numeric_limits<double>::infinity();
+  for (const RemeshResult& r : results)
+    if (r.valid) closest = std::min(closest, r.quality.hausdorff.value_or(1));
+  const double near = std::max(1.25 * closest, 0.005);
+  std::size_t pick = results.size();
+  for (std::size_t i = 0; i < results.size(); ++i) {
+    const QuadQuality& q = results[i].quality;
+    if (anyValid) {
+      if (!results[i].valid || q.hausdorff.value_or(1) > near) continue;
+      if (pick == results.size() || q.angleMeanDeviationDeg.value_or(180) < results[pick].quality.angleMeanDeviationDeg.value_or(180))
+        pick = i;
+    } else if (pick == results.size() || q.scaledJacobianMin.value_or(-1) > results[pick].quality.scaledJacobianMin.value_or(-1)) {
+      pick = i;
+    }
+  }
+  out.best = std::move(results[pick]);
   return out;
 }
 
 std::vector<Mesh> splitComponents(const Mesh& mesh) {
   const std::size_t nv = mesh.vertexCount(), nf = mesh.faceCount();
   const int deg = mesh.degree;
-  // Union-find over vertices, joined through faces.
-  std::vector<int32_t> parent(nv);
-  for (std::size_t v = 0; v < nv; ++v) parent[v] = static_cast<int32_t>(v);
-  auto find = [&](int32_t v) {
-    while (parent[v] != v) v = parent[v] = parent[parent[v]];
-    return v;
-  };
+  detail::UnionFind sets(nv);  // vertices, joined through faces
   for (std::size_t f = 0; f < nf; ++f)
-    for (int k = 1; k < deg; ++k) {
-      const int32_t a = find(mesh.corner(f, 0)), b = find(mesh.corner(f, k));
-      if (a != b) parent[std::max(a, b)] = std::min(a, b);
-    }
+    for (int k = 1; k < deg; ++k) sets.unite(static_cast<std::size_t>(mesh.corner(f, 0)), static_cast<std::size_t>(mesh.corner(f, k)));
   std::vector<int32_t> componentOfRoot(nv, -1), local(nv, -1);
   std::vector<Mesh> out;
   for (std::size_t f = 0; f < nf; ++f) {
-    const int32_t root = find(mesh.corner(f, 0));
+    const std::size_t root = sets.find(static_cast<std::size_t>(mesh.corner(f, 0)));
     if (componentOfRoot[root] < 0) {
       componentOfRoot[root] = static_cast<int32_t>(out.size());
       out.emplace_back();
@@ -239,12 +228,11 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
   if (input.degree != 3) return Error{ErrorCode::InvalidArgument, "remeshing needs a triangle mesh"};
   const std::vector<Mesh> parts = splitComponents(input);
   if (parts.empty()) return Error{ErrorCode::Empty, "the mesh has no faces"};
-  std::vector<double> areas(parts.size(), 0);
+  std::vector<Result<MeshReport>> reports;
   double total = 0;
-  for (std::size_t c = 0; c < parts.size(); ++c) {
-    auto report = analyzeMesh(parts[c]);
-    if (report) areas[c] = report->surfaceArea;
-    total += areas[c];
+  for (const Mesh& part : parts) {
+    reports.push_back(analyzeMesh(part));
+    if (reports.back()) total += reports.back()->surfaceArea;
   }
   ComponentsResult out;
   out.mesh.degree = 4;
@@ -256,14 +244,14 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
     o.index = c;
     o.vertices = part.vertexCount();
     o.faces = part.faceCount();
-    o.area = areas[c];
+    const Result<MeshReport>& report = reports[c];
+    o.area = report ? report->surfaceArea : 0.0;
     auto fail = [&](const std::string& why) {
       o.error = why;
       if (firstError.empty())
         firstError = "component " + std::to_string(c) + " of " + std::to_string(n) + " (" + std::to_string(o.vertices) + " vertices, " +
                      std::to_string(o.faces) + " faces): " + why;
     };
-    auto report = analyzeMesh(part);
     SurfaceRequirements req;
     req.singleComponent = true;
     Status surface = report ? checkSurface(*report, req) : Status(report.error());
@@ -277,7 +265,7 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
         r = set.error();
       } else if (options.byTarget) {
         TargetOptions t = options.target;
-        const double share = total > 0 ? areas[c] / total : 1.0 / static_cast<double>(n);
+        const double share = total > 0 ? o.area / total : 1.0 / static_cast<double>(n);
         t.targetQuads = std::max(options.minQuadsPerComponent, std::lround(share * static_cast<double>(options.target.targetQuads)));
         auto best = remeshToTarget(p, t, options.params);
         if (best) r = std::move(best->best);
@@ -308,6 +296,15 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
   out.quality = std::move(quality.value());
   out.valid = isValid(out.quality);
   return out;
+}
+
+std::string componentsJson(const ComponentsResult& result) {
+  nlohmann::ordered_json list = nlohmann::ordered_json::array();
+  for (const ComponentOutcome& c : result.components)
+    list.push_back({{"index", c.index}, {"vertices", c.vertices}, {"faces", c.faces}, {"area", c.area},
+                    {"refine_levels", c.refineLevels}, {"ok", c.ok}, {"error", c.error}, {"field", c.field},
+                    {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}});
+  return list.dump();
 }
 
 std::string baseComplexJson(const OptimizedComplex& b) {

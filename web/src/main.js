@@ -567,15 +567,11 @@ async function requestQuads({ level }) {
       if (seq !== complexSeq) continue; // a new mesh or complex: its own request follows
       if (wantedQuads !== null) continue; // the user moved on: show only the latest
       quadLevel = steps;
-      shownQuads = reply;
-      quadView.show(reply);
+      showQuads(reply);
       quadView.showBase(reply.arcs);
       stepper.setAvailable({ complex: true, quads: true });
       if (ui.viewMode.value === 'quads') stepper.select(quadStep);
       describeStep();
-      ui.viewport.dataset.quads = String(quadView.stats.quads);
-      ui.viewport.dataset.quadEdges = String(quadView.stats.edges);
-      ui.viewport.dataset.extraordinary = String(quadView.stats.extraordinary);
       applyViewMode();
       quadPanel.show(reply.report, log.entries);
       await viewer.present();
@@ -587,6 +583,15 @@ async function requestQuads({ level }) {
   } finally {
     quadsRunning = false;
   }
+}
+
+/** Puts a quad mesh reply in the quad view, with the viewport's data-* counts of it. @param {any} reply */
+function showQuads(reply) {
+  shownQuads = reply;
+  quadView.show(reply);
+  ui.viewport.dataset.quads = String(quadView.stats.quads);
+  ui.viewport.dataset.quadEdges = String(quadView.stats.edges);
+  ui.viewport.dataset.extraordinary = String(quadView.stats.extraordinary);
 }
 
 /**
@@ -608,11 +613,7 @@ async function showComponentQuads(seq) {
     return;
   }
   if (seq !== complexSeq) return;
-  shownQuads = reply;
-  quadView.show(reply);
-  ui.viewport.dataset.quads = String(quadView.stats.quads);
-  ui.viewport.dataset.quadEdges = String(quadView.stats.edges);
-  ui.viewport.dataset.extraordinary = String(quadView.stats.extraordinary);
+  showQuads(reply);
   ui.viewMode.value = 'quads';
   applyViewMode();
   quadPanel.show(reply.report, []);

@@ -140,4 +140,9 @@ struct ComponentsResult {
 // 156 faces): ..."), unless keepGoing (then only when every component failed).
 Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOptions& options);
 
+// The components of a remeshComponents result as a JSON array (text): per component index,
+// vertices, faces, area, refine_levels, ok, error, field, d, quads, valid. Shared by the CLI
+// report and the WASM module.
+std::string componentsJson(const ComponentsResult& result);
+
 }  // namespace eigenquad
