@@ -38,6 +38,10 @@ test-asan: deps-native
 # is written to build/fuzz/artifacts/ and the target fails. test-fuzz is the short CI run.
 FUZZ_SECONDS ?= 60
 FUZZ_DIR := build/fuzz
+# Where the run starts from and collects new inputs; test-fuzz uses a fresh copy of the seeds,
+# so the short run replays the committed corpus only (a corpus grown by long runs of the
+# whole pipeline takes minutes to replay).
+FUZZ_CORPUS ?= $(FUZZ_DIR)/corpus-run
 deps-fuzz:
 	@scripts/ensure-packages.sh fuzz
 
@@ -46,19 +50,20 @@ fuzz-build: deps-fuzz
 	cmake --build --preset fuzz -j $(JOBS)
 
 fuzz: fuzz-build
-	@mkdir -p $(FUZZ_DIR)/corpus-run $(FUZZ_DIR)/artifacts
-	@cp -n tests/fuzz/corpus/* $(FUZZ_DIR)/corpus-run/
+	@mkdir -p $(FUZZ_CORPUS) $(FUZZ_DIR)/artifacts
+	@cp -n tests/fuzz/corpus/* $(FUZZ_CORPUS)/
 	@echo "fuzz: fuzz_readers for $(FUZZ_SECONDS) s (log: $(FUZZ_DIR)/fuzz.log)"
 	@set -o pipefail; status=0; \
 	  $(FUZZ_DIR)/tests/fuzz/fuzz_readers -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 \
 	    -max_len=4096 -print_final_stats=1 -artifact_prefix=$(FUZZ_DIR)/artifacts/ \
-	    $(FUZZ_DIR)/corpus-run >$(FUZZ_DIR)/fuzz.log 2>&1 || status=$$?; \
+	    $(FUZZ_CORPUS) >$(FUZZ_DIR)/fuzz.log 2>&1 || status=$$?; \
 	  grep -E '^#[0-9]+[[:space:]]+(INITED|DONE)|^stat::|ERROR|SUMMARY|Test unit written|^artifact_prefix' $(FUZZ_DIR)/fuzz.log; \
 	  if (( status != 0 )); then echo "fuzz: FAILED (exit $$status), see $(FUZZ_DIR)/fuzz.log" >&2; exit 1; fi; \
-	  echo "fuzz: no crash in $(FUZZ_SECONDS) s; corpus: $$(ls $(FUZZ_DIR)/corpus-run | wc -l) inputs"
+	  echo "fuzz: no crash in $(FUZZ_SECONDS) s; corpus: $$(ls $(FUZZ_CORPUS) | wc -l) inputs"
 
 test-fuzz:
-	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=30
+	@rm -rf $(FUZZ_DIR)/corpus-ci
+	@$(MAKE) --no-print-directory fuzz FUZZ_SECONDS=30 FUZZ_CORPUS=$(FUZZ_DIR)/corpus-ci
 
 SHARED_MESHES ?= ../shared/meshes
 bench: native
