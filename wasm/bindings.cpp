@@ -112,14 +112,46 @@ val meshValue(const eq::Mesh& mesh, const eq::MeshReport& report, const eq::Read
   return out;
 }
 
-// A built-in sample as OFF text: "torus" (64 x 32 grid) or "genus2" (the smoothed boundary of a
-// slab with two square holes, generate.hpp). {ok, name, text} or an error naming the samples.
+// A three-fold pillow: a UV sphere (nu around, nv rings, poles at z = +-1.3) pushed out by
+// r = 1 + a sin^3(theta) cos(3 phi), with the ring vertices at phi = (i + 1/2) 2 pi / nu. With nu
+// a multiple of 6 the mesh has the symmetry of its shape (3-fold rotation about z, mirrors
+// through it), so an eigenfield odd under the mirrors is ~ r^3 sin(3 phi) near the pole: a
+// monkey saddle, whose link changes sign 6 times, i.e. a multi-saddle the complex splits into
+// two simple saddles (paper Sec. 3.1). For the page's teaching of that split; tests/wasm and
+// tests/e2e build the same mesh.
+eq::Mesh makePillow(int nu = 48, int nv = 32, double a = 0.25) {
+  constexpr double kPi = 3.14159265358979323846;
+  eq::Mesh m;
+  m.positions = {0, 0, 1.3};
+  for (int j = 1; j < nv; ++j) {
+    const double th = kPi * j / nv;
+    for (int i = 0; i < nu; ++i) {
+      const double ph = 2 * kPi * (i + 0.5) / nu;
+      const double r = 1 + a * std::pow(std::sin(th), 3) * std::cos(3 * ph);
+      m.positions.insert(m.positions.end(), {r * std::sin(th) * std::cos(ph), r * std::sin(th) * std::sin(ph), 1.3 * r * std::cos(th)});
+    }
+  }
+  m.positions.insert(m.positions.end(), {0, 0, -1.3});
+  const int south = static_cast<int>(m.positions.size() / 3) - 1;
+  auto id = [&](int j, int i) { return 1 + (j - 1) * nu + ((i % nu) + nu) % nu; };
+  for (int i = 0; i < nu; ++i) m.indices.insert(m.indices.end(), {0, id(1, i), id(1, i + 1)});
+  for (int j = 1; j < nv - 1; ++j)
+    for (int i = 0; i < nu; ++i)
+      m.indices.insert(m.indices.end(), {id(j, i), id(j + 1, i), id(j + 1, i + 1), id(j, i), id(j + 1, i + 1), id(j, i + 1)});
+  for (int i = 0; i < nu; ++i) m.indices.insert(m.indices.end(), {south, id(nv - 1, i + 1), id(nv - 1, i)});
+  return m;
+}
+
+// A built-in sample as OFF text: "torus" (64 x 32 grid), "genus2" (the smoothed boundary of a
+// slab with two square holes, generate.hpp) or "pillow" (makePillow). {ok, name, text} or an
+// error naming the samples.
 val sampleMesh(const std::string& name) {
   return guarded("making the sample " + name, [&] {
     eq::Mesh mesh;
     if (name == "torus") mesh = eq::makeTorus(64, 32);
     else if (name == "genus2") mesh = eq::subdivideMidpoint(eq::makeGenusSurface(2, 6, 2));
-    else return errorValue(eq::ErrorCode::InvalidArgument, "unknown sample '" + name + "' (known: torus, genus2)");
+    else if (name == "pillow") mesh = makePillow();
+    else return errorValue(eq::ErrorCode::InvalidArgument, "unknown sample '" + name + "' (known: torus, genus2, pillow)");
     auto text = eq::writeMesh(mesh, eq::MeshFormat::Off);
     if (!text) return errorValue(text.error());
     val out = okValue();
@@ -322,6 +354,7 @@ class Session {
       complex_ = c.value();
       hierarchy_ = h;
       field_ = j;
+      multiplicity_ = multiSaddlesOf(*complex_).multiplicity;
       return complexValue(*complex_, *h, *current_, j, !computed);
     });
   }
@@ -339,7 +372,7 @@ class Session {
       auto l = pipeline_.level(choice->steps);
       if (!l) return errorValue(l.error());
       recordTimings(logBefore);
-      return levelValue(*complex_, *l, *choice);
+      return levelValue(*complex_, *l, *choice, multiplicity_);
     });
   }
 
@@ -580,6 +613,40 @@ class Session {
     return q;
   }
 
+  // The multi-saddle split of Sec. 3.1 as the core records it: a vertex whose link changes sign
+  // 2m times holds m - 1 simple saddles (critical edges of its lower star), all with that
+  // `vertex` (morse_smale.hpp). multiplicity[i] is the number of simple saddles at saddle i's
+  // vertex (>= 2: one piece of a split multi-saddle), 1 for every other critical point.
+  struct MultiSaddles {
+    std::vector<int8_t> multiplicity;
+    int splitSaddles = 0;  // saddles with multiplicity >= 2
+    int multiSaddles = 0;  // vertices holding them
+  };
+
+  static MultiSaddles multiSaddlesOf(const eq::MorseSmaleComplex& c) {
+    MultiSaddles out;
+    const std::size_t n = c.criticalPoints.size();
+    out.multiplicity.assign(n, 1);
+    // Saddles are in vertex order (morse_smale.hpp), so the pieces of one vertex are adjacent;
+    // sorting indices by vertex does not rely on it.
+    std::vector<int32_t> saddles;
+    for (std::size_t i = 0; i < n; ++i)
+      if (c.criticalPoints[i].type == eq::CriticalType::Saddle) saddles.push_back(static_cast<int32_t>(i));
+    std::stable_sort(saddles.begin(), saddles.end(), [&](int32_t a, int32_t b) { return c.criticalPoints[a].vertex < c.criticalPoints[b].vertex; });
+    for (std::size_t lo = 0; lo < saddles.size();) {
+      std::size_t hi = lo + 1;
+      while (hi < saddles.size() && c.criticalPoints[saddles[hi]].vertex == c.criticalPoints[saddles[lo]].vertex) ++hi;
+      const auto m = static_cast<int8_t>(std::min<std::size_t>(hi - lo, 127));
+      if (hi - lo >= 2) {
+        out.multiSaddles += 1;
+        out.splitSaddles += static_cast<int>(hi - lo);
+        for (std::size_t k = lo; k < hi; ++k) out.multiplicity[saddles[k]] = m;
+      }
+      lo = hi;
+    }
+    return out;
+  }
+
   static val complexValue(const eq::MorseSmaleComplex& c, const eq::PersistenceHierarchy& h, const eq::Eigenbasis& b, int field,
                           bool cached) {
     val out = okValue();
@@ -610,14 +677,18 @@ class Session {
       value[i] = cp.value;
       for (int k = 0; k < 3; ++k) positions[3 * i + k] = c.subdivision.positions[3 * static_cast<std::size_t>(cp.node) + k];
     }
+    const MultiSaddles split = multiSaddlesOf(c);
     val cps = val::object();
     cps.set("vertex", copyOut(vertex));
     cps.set("type", copyOut(type));
     cps.set("node", copyOut(node));
     cps.set("value", copyOut(value));
     cps.set("positions", copyOut(positions));
+    cps.set("multiplicity", copyOut(split.multiplicity));
     out.set("criticalPoints", cps);
     out.set("positions", cps["positions"]);
+    raw.set("splitSaddles", split.splitSaddles);
+    raw.set("multiSaddles", split.multiSaddles);
 
     const std::size_t m = h.cancellations.size();
     out.set("steps", static_cast<double>(m));
@@ -713,8 +784,12 @@ class Session {
     return eq::Error{eq::ErrorCode::InvalidArgument, "unknown level spec key '" + key + "': " + usage};
   }
 
-  static val levelValue(const eq::MorseSmaleComplex& raw, const eq::SimplifiedComplex& l, const eq::LevelChoice& choice) {
+  static val levelValue(const eq::MorseSmaleComplex& raw, const eq::SimplifiedComplex& l, const eq::LevelChoice& choice,
+                        const std::vector<int8_t>& multiplicity) {
     val out = okValue();
+    int split = 0;  // surviving saddles that are pieces of a split multi-saddle (see multiSaddlesOf)
+    for (int32_t r : l.criticalPoints) split += static_cast<std::size_t>(r) < multiplicity.size() && multiplicity[r] >= 2;
+    out.set("splitSaddles", split);
     out.set("steps", static_cast<double>(l.steps));
     out.set("threshold", choice.threshold);
     out.set("smallestRemaining", choice.smallestRemaining);
@@ -794,6 +869,7 @@ class Session {
   std::shared_ptr<const eq::MorseSmaleComplex> complex_;
   std::shared_ptr<const eq::PersistenceHierarchy> hierarchy_;
   int field_ = -1;                         // the eigenfield of complex_
+  std::vector<int8_t> multiplicity_;       // multiSaddlesOf(*complex_).multiplicity
   std::string meshName_;                   // the file name of the loaded mesh
   std::vector<std::pair<std::string, double>> timings_;  // see recordTimings; pipeline order
 };

@@ -141,6 +141,9 @@ export class EigenquadError extends Error {
  * @property {Int32Array} node         its node in the barycentric subdivision
  * @property {Float64Array} value      field value at `vertex`
  * @property {Float64Array} positions  #crit*3: xyz of `node` (a vertex, edge midpoint or triangle centre)
+ * @property {Int8Array} multiplicity  the multi-saddle split (paper Sec. 3.1): a vertex whose link
+ *   changes sign 2m times holds m - 1 simple saddles; for each of them this is m - 1 (>= 2: a
+ *   piece of a split multi-saddle, e.g. 2 for a monkey saddle), 1 for every other critical point
  */
 
 /**
@@ -157,7 +160,8 @@ export class EigenquadError extends Error {
  * @typedef {object} ComplexResult  see core/include/eigenquad/morse_smale.hpp and simplify.hpp
  * @property {boolean} cached          true if the session returned its stored complex
  * @property {number} index            the eigenfield's spectrum index
- * @property {{minima: number, saddles: number, maxima: number, cells: number}} raw  counts of the raw complex
+ * @property {{minima: number, saddles: number, maxima: number, cells: number, splitSaddles: number, multiSaddles: number}} raw
+ *   counts of the raw complex; splitSaddles: saddles of multiplicity >= 2, multiSaddles: the vertices holding them
  * @property {number} eulerCharacteristic  minima - saddles + maxima
  * @property {number} valueMin
  * @property {number} valueMax
@@ -197,6 +201,7 @@ export class EigenquadError extends Error {
  * @property {number} saddles
  * @property {number} maxima
  * @property {number} cells            2 x saddles
+ * @property {number} splitSaddles     surviving saddles that are pieces of a split multi-saddle (multiplicity >= 2)
  * @property {Int32Array} survivors    surviving raw critical indices, ascending
  * @property {LevelArcs} arcs
  * @property {Int32Array} cellCorners  #cells*4: minimum, maximum, saddle 0, saddle 1 (raw critical indices)
@@ -606,7 +611,7 @@ export async function createEigenquad(moduleFactory, options = {}) {
     },
 
     /**
-     * A built-in sample mesh ('torus' or 'genus2', made by the core's generators) as OFF bytes,
+     * A built-in sample mesh ('torus', 'genus2' or 'pillow', made by the core's generators and wasm/bindings.cpp) as OFF bytes,
      * to be loaded like a file. Throws EigenquadError for an unknown name.
      * @param {string} name
      * @returns {{name: string, bytes: Uint8Array}}

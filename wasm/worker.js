@@ -130,13 +130,14 @@
  * @property {'complex'} type
  * @property {boolean} cached          true if nothing was recomputed
  * @property {number} index            the eigenfield's spectrum index
- * @property {{minima: number, saddles: number, maxima: number, cells: number}} raw
+ * @property {{minima: number, saddles: number, maxima: number, cells: number, splitSaddles: number, multiSaddles: number}} raw
  * @property {number} eulerCharacteristic
  * @property {number} valueMin
  * @property {number} valueMax
  * @property {Float64Array} field      #V values of the eigenfield
- * @property {{vertex: Int32Array, type: Int8Array, node: Int32Array, value: Float64Array, positions: Float64Array}} criticalPoints
- *                                     type 0 min, 1 saddle, 2 max; positions #crit*3
+ * @property {{vertex: Int32Array, type: Int8Array, node: Int32Array, value: Float64Array, positions: Float64Array, multiplicity: Int8Array}} criticalPoints
+ *                                     type 0 min, 1 saddle, 2 max; positions #crit*3; multiplicity >= 2:
+ *                                     a piece of a split multi-saddle (see wasm/eigenquad.js)
  * @property {Float64Array} positions  the same array as criticalPoints.positions
  * @property {number} steps            length of the hierarchy: levels are 0..steps
  * @property {{saddle: Int32Array, extremum: Int32Array, survivor: Int32Array, type: Int8Array, persistence: Float64Array, effectivePersistence: Float64Array}} pairs
@@ -155,6 +156,7 @@
  * @property {number} saddles
  * @property {number} maxima
  * @property {number} cells            2 x saddles
+ * @property {number} splitSaddles     surviving saddles of multiplicity >= 2
  * @property {Int32Array} survivors    surviving raw critical indices
  * @property {{kind: Int8Array, saddle: Int32Array, extremum: Int32Array, offsets: Int32Array, points: Float32Array}} arcs
  *                                     kind 0 descending, 1 ascending; arc i is points[3*offsets[i] .. 3*offsets[i+1])
@@ -175,7 +177,7 @@
  * @property {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs  the optimized base complex's arcs
  * @property {number} ms
  *
- * A 'sample' request {id, name: 'torus' | 'genus2'} is answered by {id, type: 'sample', name
+ * A 'sample' request {id, name: 'torus' | 'genus2' | 'pillow'} is answered by {id, type: 'sample', name
  * (a file name), bytes (ArrayBuffer of OFF text, transferred)}: load it with a 'load' request.
  *
  * @typedef {object} ComponentsQuadMeshRequest  a mesh of several closed components: each remeshed
@@ -264,7 +266,7 @@ function invalidRequest(id, message) {
   post({ id, type: 'error', code: 'invalidRequest', message });
 }
 
-/** @param {{id: number, name: string}} request  a built-in sample: 'torus' or 'genus2' */
+/** @param {{id: number, name: string}} request  a built-in sample: 'torus', 'genus2' or 'pillow' */
 async function handleSample(request) {
   const { id, name } = request;
   const ctx = await ready(id);

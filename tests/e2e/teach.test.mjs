@@ -334,6 +334,53 @@ test('the persistence diagram shows the cancellations, follows the slider and se
   }
 });
 
+test('multi-saddles: the pillow\'s monkey saddle is split in two saddles drawn with rings, and the counts say so', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const counts = page.locator('[data-testid=complex-counts]');
+    const viewport = page.locator('#viewport');
+    // The bunny's field 12 has no multi-saddle: nothing is ringed.
+    assert.equal(await counts.getAttribute('data-split-saddles'), '0');
+    assert.equal(await viewport.getAttribute('data-split-saddles'), '0');
+
+    await page.locator('[data-testid=sample-select]').selectOption('pillow');
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      return ['done', 'error'].includes(status.dataset.stage) && status.textContent.includes('pillow.off');
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    assert.equal(await page.locator('[data-testid=field-input]').inputValue(), '14', 'the pillow is shown with its field 14');
+    await page.locator('[data-testid=view-mode]').selectOption('eigenfield');
+    const shown = async () => ({
+      counted: Number(await counts.getAttribute('data-split-saddles')),
+      drawn: Number(await viewport.getAttribute('data-split-saddles')),
+      ...(await readCounts(page)),
+    });
+    const auto = await shown();
+    assert.ok(auto.counted >= 2, `a monkey saddle splits into at least 2 saddles: ${JSON.stringify(auto)}`);
+    assert.equal(auto.drawn, auto.counted, 'one ring per split saddle');
+    assert.ok(auto.splitSaddles <= auto.saddles);
+    const rows = await page.locator('#complex-table tr').allTextContents();
+    assert.ok(rows.some((r) => r.includes('split from multi-saddles') && r.endsWith(String(auto.counted))), `the table counts them: ${rows}`);
+    await frames(page);
+    await page.screenshot({ path: path.join(screenshotDir, 'multi-saddle.png') });
+
+    // Every level: rings drawn = split saddles counted, never more as cancellations go on.
+    const max = Number(await page.locator('[data-testid=persistence-slider]').getAttribute('max'));
+    let last = Infinity;
+    for (let steps = 0; steps <= max; ++steps) {
+      await moveSlider(page, steps);
+      const now = await shown();
+      assert.equal(now.drawn, now.counted, `level ${steps}: rings drawn = split saddles`);
+      assert.ok(now.counted <= last, `level ${steps}: cancellations never add split saddles`);
+      last = now.counted;
+    }
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
 test('the stage stepper walks from the raw complex to Catmull-Clark, explaining each step', async () => {
   const { page, problems } = await openPage();
   try {

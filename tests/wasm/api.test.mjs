@@ -137,8 +137,8 @@ test('returned arrays are copies that survive heap growth', () => {
   assert.deepEqual(Array.from(first.positions), [0, 0, 0, 1, 0, 0, 0, 1, 0, 0, 0, 1]);
 });
 
-test('sampleMesh: the built-in torus and genus-2 surface are closed meshes of their genus; unknown names are errors', () => {
-  for (const [name, genus] of [['torus', 1], ['genus2', 2]]) {
+test('sampleMesh: the built-in torus, genus-2 surface and pillow are closed meshes of their genus; unknown names are errors', () => {
+  for (const [name, genus] of [['torus', 1], ['genus2', 2], ['pillow', 0]]) {
     const sample = eq.sampleMesh(name);
     assert.equal(sample.name, `${name}.off`);
     assert.ok(sample.bytes instanceof Uint8Array);
@@ -147,6 +147,6 @@ test('sampleMesh: the built-in torus and genus-2 surface are closed meshes of th
     assert.equal(mesh.report.closed, true, name);
     assert.equal(mesh.report.components, 1, name);
   }
-  expectError(() => eq.sampleMesh('cube'), 'invalidArgument', /unknown sample 'cube' \(known: torus, genus2\)/);
+  expectError(() => eq.sampleMesh('cube'), 'invalidArgument', /unknown sample 'cube' \(known: torus, genus2, pillow\)/);
   assert.throws(() => eq.sampleMesh(3), TypeError);
 });

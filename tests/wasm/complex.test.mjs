@@ -6,7 +6,7 @@
 import test from 'node:test';
 import assert from 'node:assert/strict';
 import { EigenquadError } from '../../wasm/eigenquad.js';
-import { icosphere, torus, toOff } from './meshes.mjs';
+import { icosphere, torus, pillow, toOff } from './meshes.mjs';
 import { loadEigenquad, encode, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
 
 const eq = await loadEigenquad();
@@ -234,6 +234,96 @@ for (const m of meshes) {
 }
 
 // ---- stage log and cache ------------------------------------------------------------------
+
+// ---- multi-saddles (paper Sec. 3.1) ---------------------------------------------------------
+
+/**
+ * The simple saddles each vertex holds, recomputed here from the mesh and the field alone: a
+ * vertex whose link (ordered around it) changes between lower and higher 2m times holds m - 1
+ * saddles, with the core's order (value, then vertex index).
+ */
+function saddlesPerVertex(faces, field) {
+  const V = field.length;
+  const next = Array.from({ length: V }, () => new Map()); // link edge b -> c of each vertex a
+  for (let f = 0; f < faces.length; f += 3) {
+    for (let k = 0; k < 3; ++k) next[faces[f + k]].set(faces[f + (k + 1) % 3], faces[f + (k + 2) % 3]);
+  }
+  const above = (u, v) => field[u] > field[v] || (field[u] === field[v] && u > v);
+  const out = new Int32Array(V);
+  for (let v = 0; v < V; ++v) {
+    const [start] = next[v].keys();
+    let changes = 0;
+    let u = start;
+    do {
+      const w = next[v].get(u);
+      if (above(u, v) !== above(w, v)) changes += 1;
+      u = w;
+    } while (u !== start);
+    out[v] = Math.max(0, changes / 2 - 1);
+  }
+  return out;
+}
+
+/** Asserts the complex's multiplicities and split counts against saddlesPerVertex. */
+function checkMultiplicity(c, faces, what) {
+  const expected = saddlesPerVertex(faces, c.field);
+  const cp = c.criticalPoints;
+  assert.ok(cp.multiplicity instanceof Int8Array, `${what}: multiplicity is an Int8Array`);
+  assert.equal(cp.multiplicity.length, cp.type.length);
+  const at = new Map();
+  for (let i = 0; i < cp.type.length; ++i) {
+    if (cp.type[i] !== 1) {
+      assert.equal(cp.multiplicity[i], 1, `${what}: extremum ${i} has multiplicity 1`);
+      continue;
+    }
+    at.set(cp.vertex[i], (at.get(cp.vertex[i]) ?? 0) + 1);
+    assert.equal(cp.multiplicity[i], expected[cp.vertex[i]], `${what}: saddle ${i} at vertex ${cp.vertex[i]}`);
+  }
+  let split = 0;
+  let multi = 0;
+  for (let v = 0; v < expected.length; ++v) {
+    assert.equal(at.get(v) ?? 0, expected[v], `${what}: saddles at vertex ${v}`);
+    if (expected[v] >= 2) {
+      split += expected[v];
+      multi += 1;
+    }
+  }
+  assert.equal(c.raw.splitSaddles, split, `${what}: raw.splitSaddles`);
+  assert.equal(c.raw.multiSaddles, multi, `${what}: raw.multiSaddles`);
+  return split;
+}
+
+test('multi-saddles: each saddle\'s multiplicity matches the sign changes in its vertex\'s link; levels count the split ones', () => {
+  const p = pillow();
+  const sample = eq.sampleMesh('pillow');
+  withSession(sample.bytes, sample.name, (s) => {
+    const loaded = s.load(sample.bytes, sample.name);
+    assert.deepEqual(Array.from(loaded.indices), p.faces, 'the sample is the pillow of meshes.mjs');
+    const withSplit = [];
+    for (let field = 10; field <= 22; ++field) {
+      const c = s.complex({ band: field }, field);
+      const split = checkMultiplicity(c, p.faces, `pillow field ${field}`);
+      if (split === 0) continue;
+      withSplit.push(field);
+      // Levels: the surviving split saddles, counted from the survivors; cancelling never adds any.
+      const splitOf = (l) => Array.from(l.survivors).filter((r) => c.criticalPoints.multiplicity[r] >= 2).length;
+      let last = Infinity;
+      for (let steps = 0; steps <= c.steps; ++steps) {
+        const l = s.level({ steps });
+        assert.equal(l.splitSaddles, splitOf(l), `field ${field} level ${steps}`);
+        assert.ok(l.splitSaddles <= last && l.splitSaddles <= l.saddles);
+        last = l.splitSaddles;
+      }
+      assert.equal(s.level({ steps: 0 }).splitSaddles, split, 'level 0 is the raw complex');
+    }
+    // The mirror-odd eigenfields have a monkey saddle at a pole (6 sign changes: 2 saddles).
+    assert.ok(withSplit.length > 0, 'some eigenfield of the pillow has a split multi-saddle');
+  });
+  // Generic meshes: the same check, which there finds (almost always) none.
+  for (const m of meshes) {
+    withSession(m.off, m.file, (s) => checkMultiplicity(s.complex(m.params, m.field), m.mesh.faces, m.name));
+  }
+});
 
 test('a level request adds only a level entry; the same complex again is cached', () => {
   withSession(ringOff, 'torus.off', (s) => {

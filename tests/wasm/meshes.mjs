@@ -68,3 +68,31 @@ export function toOff({ positions, faces }) {
   for (let f = 0; f < faces.length; f += 3) lines.push(`3 ${faces[f]} ${faces[f + 1]} ${faces[f + 2]}`);
   return new TextEncoder().encode(lines.join('\n') + '\n');
 }
+
+/**
+ * The three-fold pillow of the 'pillow' sample (wasm/bindings.cpp makePillow): a UV sphere with
+ * poles at z = +-1.3, ring vertices at phi = (i + 1/2) 2 pi / nu, pushed out by
+ * r = 1 + a sin^3(theta) cos(3 phi). Its mirror symmetry makes some eigenfields ~ r^3 sin(3 phi)
+ * at a pole: a monkey saddle (a multi-saddle that the complex splits in two).
+ */
+export function pillow(nu = 48, nv = 32, a = 0.25) {
+  const positions = [0, 0, 1.3];
+  for (let j = 1; j < nv; j++) {
+    const th = (Math.PI * j) / nv;
+    for (let i = 0; i < nu; i++) {
+      const ph = (2 * Math.PI * (i + 0.5)) / nu;
+      const r = 1 + a * Math.sin(th) ** 3 * Math.cos(3 * ph);
+      positions.push(r * Math.sin(th) * Math.cos(ph), r * Math.sin(th) * Math.sin(ph), 1.3 * r * Math.cos(th));
+    }
+  }
+  positions.push(0, 0, -1.3);
+  const south = positions.length / 3 - 1;
+  const id = (j, i) => 1 + (j - 1) * nu + (((i % nu) + nu) % nu);
+  const faces = [];
+  for (let i = 0; i < nu; i++) faces.push(0, id(1, i), id(1, i + 1));
+  for (let j = 1; j < nv - 1; j++) {
+    for (let i = 0; i < nu; i++) faces.push(id(j, i), id(j + 1, i), id(j + 1, i + 1), id(j, i), id(j + 1, i + 1), id(j, i + 1));
+  }
+  for (let i = 0; i < nu; i++) faces.push(south, id(nv - 1, i + 1), id(nv - 1, i));
+  return { positions, faces };
+}

@@ -2,8 +2,9 @@
 // slider (one step = one cancellation), the counts of the shown level, the eigenvalue, a
 // note when there is no complex (and why), and the worker's stage log of the last request.
 //
-// data-testid="complex-counts" holds the counts as JSON, data-testid="stage-log" the last
-// request's stage log as JSON (empty while a request is running): both for tests.
+// data-testid="complex-counts" holds the counts as JSON (and data-split-saddles: the shown
+// level's saddles that are pieces of a split multi-saddle, paper Sec. 3.1), data-testid="stage-log"
+// the last request's stage log as JSON (empty while a request is running): both for tests.
 
 export const FIELD_MIN = 1;
 export const FIELD_MAX = 60;
@@ -48,6 +49,7 @@ export class ComplexPanel {
     this.el.sliderValue.textContent = '—';
     this.el.eigenvalue.textContent = 'λ = —';
     this.el.counts.textContent = '';
+    delete this.el.counts.dataset.splitSaddles;
     this.el.countsTable.replaceChildren();
     this.note('');
   }
@@ -74,11 +76,12 @@ export class ComplexPanel {
     this.el.eigenvalue.textContent = `λ${subscript(complex.index)} = ${Number(eigenvalue.toPrecision(6))}`;
   }
 
-  /** @param {{steps: number, minima: number, saddles: number, maxima: number, cells: number}} level */
+  /** @param {{steps: number, minima: number, saddles: number, maxima: number, cells: number, splitSaddles?: number}} level */
   setLevel(level) {
     this.el.slider.value = String(level.steps);
     this.el.sliderValue.textContent = `${level.steps} / ${this.el.slider.max}`;
     const { minima, saddles, maxima } = level;
+    const splitSaddles = level.splitSaddles ?? 0;
     const counts = {
       minima,
       saddles,
@@ -86,11 +89,14 @@ export class ComplexPanel {
       cells: 2 * saddles,
       euler: minima - saddles + maxima,
       steps: level.steps,
+      splitSaddles,
     };
+    this.el.counts.dataset.splitSaddles = String(splitSaddles);
     this.el.counts.textContent = JSON.stringify(counts);
     const rows = [
       ['Minima', minima, 'min'],
       ['Saddles', saddles, 'saddle'],
+      ['of them split from multi-saddles', splitSaddles, 'split'],
       ['Maxima', maxima, 'max'],
       ['χ = min − saddles + max', counts.euler, ''],
       ['Cells = 2 × saddles', counts.cells, ''],

@@ -1,7 +1,9 @@
 // The three.js objects of a Morse-Smale complex drawn on the viewer's surface: the eigenfield
 // as vertex colours (blue-white-red, symmetric around 0) with isolines (a stripe texture over the
 // scaled field; the zero level darker), the surviving critical points as
-// small instanced spheres (minima blue, saddles green, maxima red), and the arcs of one level
+// small instanced spheres (minima blue, saddles green, maxima red; a saddle that is one piece of
+// a split multi-saddle, paper Sec. 3.1, also gets a yellow ring in the surface's tangent plane,
+// so a monkey saddle shows as two ringed saddles side by side), and the arcs of one level
 // of the persistence hierarchy as screen-space thick lines (descending blue-ish, ascending
 // red-ish). In 'cells' colour mode the surface is drawn instead as the complex's barycentric
 // subdivision with every Morse-Smale cell of the shown level in its own colour.
@@ -19,6 +21,10 @@ const CRITICAL_COLORS = [new THREE.Color(0x2f6bff), new THREE.Color(0x2fd35a), n
 const ARC_COLORS = [new THREE.Color(0x4fa3ff), new THREE.Color(0xff7a45)];
 /** Glyph radius as a fraction of the mesh's bounding-box diagonal. */
 const GLYPH_RADIUS = 0.009;
+/** The ring around a piece of a split multi-saddle: colour, radius and tube (in glyph radii). */
+const SPLIT_RING_COLOR = 0xffd23f;
+const SPLIT_RING_RADIUS = 2.1;
+const SPLIT_RING_TUBE = 0.32;
 const ARC_WIDTH_PX = 2.5;
 
 // Diverging map end points (sRGB): a ColorBrewer-like blue, white, red.
@@ -102,6 +108,11 @@ export class ComplexView {
       polygonOffsetUnits: 2,
     });
     this.glyphMaterial = new THREE.MeshStandardMaterial({ color: 0xffffff, roughness: 0.35, metalness: 0.0 });
+    this.ringMaterial = new THREE.MeshStandardMaterial({ color: SPLIT_RING_COLOR, roughness: 0.4, metalness: 0.0, emissive: 0x3a2c00 });
+    /** @type {THREE.InstancedMesh | null} rings around the split saddles of the shown level */
+    this.rings = null;
+    /** split saddles of the shown level (drawn as rings) */
+    this.splitShown = 0;
     this.arcMaterial = new LineMaterial({ linewidth: ARC_WIDTH_PX, vertexColors: true, worldUnits: false });
     /** @type {THREE.Material | null} the surface's own material while the field colours it */
     this.plainMaterial = null;
@@ -136,12 +147,14 @@ export class ComplexView {
   applyHidden() {
     if (!this.hidden) {
       if (this.glyphs) this.glyphs.visible = true;
+      if (this.rings) this.rings.visible = true;
       if (this.arcs) this.arcs.visible = true;
       return;
     }
     if (this.viewer.mesh) this.viewer.mesh.visible = false;
     if (this.cellsMesh) this.cellsMesh.visible = false;
     if (this.glyphs) this.glyphs.visible = false;
+    if (this.rings) this.rings.visible = false;
     if (this.arcs) this.arcs.visible = false;
   }
 
@@ -321,6 +334,7 @@ export class ComplexView {
     this.glyphs.computeBoundingSphere();
     this.glyphs.name = 'critical-points';
     group.add(this.glyphs);
+    this.showRings(survivors, origin, diagonal);
 
     // Arcs: consecutive points of each arc become segments.
     const geometry = arcSegmentsGeometry(level.arcs, ARC_COLORS, origin);
@@ -333,6 +347,39 @@ export class ComplexView {
     this.viewer.requestRender();
   }
 
+  /**
+   * A ring around each surviving saddle of multiplicity >= 2 (a piece of a split multi-saddle),
+   * lying in the tangent plane: its axis is the surface normal at the saddle's mesh vertex.
+   * @param {Int32Array} survivors @param {THREE.Vector3} origin @param {number} diagonal
+   */
+  showRings(survivors, origin, diagonal) {
+    const { type, positions, multiplicity, vertex } = this.complex.criticalPoints;
+    const split = multiplicity ? Array.from(survivors).filter((c) => type[c] === 1 && multiplicity[c] >= 2) : [];
+    this.splitShown = split.length;
+    this.viewer.container.dataset.splitSaddles = String(split.length);
+    if (split.length === 0) return;
+    const r = GLYPH_RADIUS * diagonal;
+    const torus = new THREE.TorusGeometry(SPLIT_RING_RADIUS * r, SPLIT_RING_TUBE * r, 8, 32);
+    this.rings = new THREE.InstancedMesh(torus, this.ringMaterial, split.length);
+    const normals = this.viewer.mesh.geometry.getAttribute('normal');
+    const z = new THREE.Vector3(0, 0, 1);
+    const n = new THREE.Vector3();
+    const q = new THREE.Quaternion();
+    const p = new THREE.Vector3();
+    const one = new THREE.Vector3(1, 1, 1);
+    const matrix = new THREE.Matrix4();
+    split.forEach((c, i) => {
+      n.fromBufferAttribute(normals, vertex[c]).normalize();
+      q.setFromUnitVectors(z, n.lengthSq() > 0 ? n : z); // TorusGeometry lies in the xy plane
+      p.set(positions[3 * c] - origin.x, positions[3 * c + 1] - origin.y, positions[3 * c + 2] - origin.z);
+      this.rings.setMatrixAt(i, matrix.compose(p, q, one));
+    });
+    this.rings.instanceMatrix.needsUpdate = true;
+    this.rings.computeBoundingSphere();
+    this.rings.name = 'split-saddles';
+    this.viewer.surface.add(this.rings);
+  }
+
   clearLevel() {
     const group = this.viewer.surface;
     if (this.glyphs) {
@@ -341,6 +388,14 @@ export class ComplexView {
       this.glyphs.dispose();
       this.glyphs = null;
     }
+    if (this.rings) {
+      group.remove(this.rings);
+      this.rings.geometry.dispose();
+      this.rings.dispose();
+      this.rings = null;
+    }
+    this.splitShown = 0;
+    delete this.viewer.container.dataset.splitSaddles;
     if (this.arcs) {
       group.remove(this.arcs);
       this.arcs.geometry.dispose();

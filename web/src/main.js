@@ -691,9 +691,16 @@ async function requestLevel(steps) {
   }
 }
 
-/** A built-in sample: the bunny (npm), or a torus / genus-2 surface made by the core. @param {string} name */
+/**
+ * The eigenfield a sample is shown with, when not the current one: eigenfield 14 of the pillow
+ * is odd under its mirrors, so it has a monkey saddle at a pole (split into two ringed saddles).
+ */
+const SAMPLE_FIELDS = { pillow: 14 };
+
+/** A built-in sample: the bunny (npm), or a torus / genus-2 surface / pillow made by the core. @param {string} name */
 async function loadSample(name) {
   if (name === 'bunny') return loadDefaultMesh();
+  if (SAMPLE_FIELDS[name]) complexPanel.el.field.value = String(SAMPLE_FIELDS[name]);
   ui.status.set('reading', `Making the sample ${name}…`);
   try {
     const sample = await client.request('sample', { name });
