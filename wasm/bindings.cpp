@@ -12,7 +12,8 @@
 //                              is copied out. complex() and level() add the Morse-Smale
 //                              complex of one eigenfield and the levels of its hierarchy;
 //                              quadMesh() the d x d quad mesh of a level (optimize ->
-//                              parameterize -> resample, then relax / subdivide / quality).
+//                              parameterize -> resample, then relax / subdivide / quality),
+//                              parameterization() the cells' unit-square maps behind it.
 #include <emscripten/bind.h>
 #include <emscripten/val.h>
 
@@ -390,10 +391,10 @@ class Session {
       auto s = quadSpecFrom(spec, *hierarchy_);
       if (!s) return errorValue(s.error());
       const std::size_t logBefore = pipeline_.log().size();
-      auto quads = pipeline_.quadMesh(s->steps, s->d);
+      auto quads = pipeline_.quadMesh(s->steps, s->d, optimizeOptions());
       recordTimings(logBefore);
       if (!quads) return errorValue(quads.error());
-      auto optimized = pipeline_.optimized(s->steps);  // cached: quadMesh() just used it
+      auto optimized = pipeline_.optimized(s->steps, optimizeOptions());  // cached: quadMesh() just used it
       if (!optimized) return errorValue(optimized.error());
       const eq::QuadMesh& q = *quads.value();
       const eq::Mesh& input = *pipeline_.mesh();
@@ -435,6 +436,7 @@ class Session {
       j["subdivide"] = s->subdivide;
       j["collapsed_doublets"] = q.collapsedDoublets;
       j["threshold"] = s->steps > 0 ? hierarchy_->cancellations[s->steps - 1].effectivePersistence : 0.0;
+      j["sliver_ratio"] = optimizeOptions().sliverRatio;
       j.update(nlohmann::ordered_json::parse(eq::baseComplexJson(o)));
       j["timings"] = t;
 
@@ -454,22 +456,81 @@ class Session {
       out.set("faceCell", copyOut(faceCell));
       out.set("report", j.dump(2));
 
-      // The base complex's arcs (optimized), as polylines over its subdivision nodes.
-      const std::size_t a = o.arcs.size();
-      std::vector<int8_t> arcKind(a);
-      std::vector<int32_t> offsets(a + 1, 0);
-      std::vector<float> points;
-      for (std::size_t i = 0; i < a; ++i) {
-        arcKind[i] = static_cast<int8_t>(o.arcs[i].kind);
-        for (int32_t nd : o.arcs[i].nodes)
-          for (int k = 0; k < 3; ++k) points.push_back(static_cast<float>(o.positions[3 * static_cast<std::size_t>(nd) + k]));
-        offsets[i + 1] = static_cast<int32_t>(points.size() / 3);
+      // The base complex's arcs (optimized), as polylines over its subdivision nodes, and the
+      // optimizer's snapshots (OptimizeSnapshots) for the stepper.
+      out.set("arcs", arcsValue(o.arcs, o.positions));
+      val stages = val::object();
+      stages.set("beforeRerouting", arcsValue(o.snapshots.beforeRerouting, o.positions));
+      stages.set("afterMerging", arcsValue(o.snapshots.afterMerging, o.positions));
+      std::vector<float> away, six;
+      for (int32_t nd : o.snapshots.mergedAway)
+        for (int k = 0; k < 3; ++k) away.push_back(static_cast<float>(o.positions[3 * static_cast<std::size_t>(nd) + k]));
+      for (const auto& cp : o.criticalPoints)
+        if (cp.type == eq::CriticalType::Saddle && cp.valence > 4)
+          for (int k = 0; k < 3; ++k) six.push_back(static_cast<float>(o.positions[3 * static_cast<std::size_t>(cp.node) + k]));
+      stages.set("mergedAway", copyOut(away));
+      stages.set("mergedSaddles", copyOut(six));
+      out.set("stages", stages);
+      return out;
+    });
+  }
+
+  // The per-cell parameterization of level spec.level (absent: the auto level) of the current
+  // complex: Pipeline::parameterization, the one quadMesh() uses (cached: after a quadMesh() of
+  // that level nothing is recomputed). Every cell's patch is its own piece (a node on a cell's
+  // boundary appears once per cell, a node on a slit twice): {cells, vertexStart (cells + 1),
+  // triangleStart (cells + 1), positions (Float32, 3 per vertex), uv (Float32, 2 per vertex, in
+  // [0,1]^2: min (0,0), saddleA (1,0), max (1,1), saddleB (0,1)), triangles (Uint32, 3 per
+  // sub-triangle, indices into the concatenated vertices)}.
+  val parameterization(const val& spec) {
+    return guarded("computing the parameterization", [&] {
+      if (!complex_ || !hierarchy_ || pipeline_.hierarchy() != hierarchy_)
+        return errorValue(eq::ErrorCode::InvalidArgument, "no Morse-Smale complex is current: call complex() before parameterization()");
+      if (spec.isUndefined() || spec.isNull() || spec.typeOf().as<std::string>() != "object" || spec.isArray())
+        return errorValue(eq::ErrorCode::InvalidArgument, "parameterization parameters must be an object such as {level: 2}, got " + typeName(spec));
+      const val keys = val::global("Object").call<val>("keys", spec);
+      for (int i = 0; i < keys["length"].as<int>(); ++i) {
+        const std::string key = keys[i].as<std::string>();
+        if (key != "level") return errorValue(eq::ErrorCode::InvalidArgument, "unknown parameterization parameter '" + key + "' (known: level)");
       }
-      val arcs = val::object();
-      arcs.set("kind", copyOut(arcKind));
-      arcs.set("offsets", copyOut(offsets));
-      arcs.set("points", copyOut(points));
-      out.set("arcs", arcs);
+      const int autoLevel = static_cast<int>(eq::autoSteps(*hierarchy_).steps);
+      auto level = quadInt(spec, "level", 0, static_cast<double>(hierarchy_->cancellations.size()), &autoLevel);
+      if (!level) return errorValue(level.error());
+      const auto steps = static_cast<std::size_t>(*level);
+      const std::size_t logBefore = pipeline_.log().size();
+      auto param = pipeline_.parameterization(steps, optimizeOptions());
+      recordTimings(logBefore);
+      if (!param) return errorValue(param.error());
+      auto optimized = pipeline_.optimized(steps, optimizeOptions());  // cached
+      if (!optimized) return errorValue(optimized.error());
+      const auto& positions = optimized.value()->positions;
+      const auto& patches = param.value()->patches;
+      std::vector<int32_t> vertexStart(patches.size() + 1, 0), triangleStart(patches.size() + 1, 0);
+      for (std::size_t c = 0; c < patches.size(); ++c) {
+        vertexStart[c + 1] = vertexStart[c] + static_cast<int32_t>(patches[c].nodes.size());
+        triangleStart[c + 1] = triangleStart[c] + static_cast<int32_t>(patches[c].triangles.size() / 3);
+      }
+      std::vector<float> xyz(3 * static_cast<std::size_t>(vertexStart.back())), uv(2 * static_cast<std::size_t>(vertexStart.back()));
+      std::vector<uint32_t> tris(3 * static_cast<std::size_t>(triangleStart.back()));
+      for (std::size_t c = 0; c < patches.size(); ++c) {
+        const auto& patch = patches[c];
+        const auto v0 = static_cast<std::size_t>(vertexStart[c]);
+        for (std::size_t v = 0; v < patch.nodes.size(); ++v) {
+          for (int k = 0; k < 3; ++k) xyz[3 * (v0 + v) + k] = static_cast<float>(positions[3 * static_cast<std::size_t>(patch.nodes[v]) + k]);
+          uv[2 * (v0 + v)] = static_cast<float>(patch.uv[2 * v]);
+          uv[2 * (v0 + v) + 1] = static_cast<float>(patch.uv[2 * v + 1]);
+        }
+        const auto t0 = 3 * static_cast<std::size_t>(triangleStart[c]);
+        for (std::size_t i = 0; i < patch.triangles.size(); ++i) tris[t0 + i] = static_cast<uint32_t>(v0 + static_cast<std::size_t>(patch.triangles[i]));
+      }
+      val out = okValue();
+      out.set("level", *level);
+      out.set("cells", static_cast<double>(patches.size()));
+      out.set("vertexStart", copyOut(vertexStart));
+      out.set("triangleStart", copyOut(triangleStart));
+      out.set("positions", copyOut(xyz));
+      out.set("uv", copyOut(uv));
+      out.set("triangles", copyOut(tris));
       return out;
     });
   }
@@ -550,6 +611,37 @@ class Session {
       if (it != timings_.end()) it->second = entry.second;
       else timings_.push_back(entry);
     }
+  }
+
+  // The optimizer's options for every quad mesh of the session: the defaults, with the
+  // snapshots the page's stepper shows (copies only; the base complex is the same).
+  static eq::OptimizeOptions optimizeOptions() {
+    eq::OptimizeOptions o;
+    o.keepSnapshots = true;
+    return o;
+  }
+
+  // Arcs as polylines: {kind (Int8: 0 descending, 1 ascending), offsets (Int32, arcs + 1),
+  // points (Float32 xyz of the nodes)}; arc i is points[3 offsets[i] .. 3 offsets[i + 1]).
+  static val arcsValue(const std::vector<eq::BaseArc>& arcs, const std::vector<double>& positions) {
+    const std::size_t a = arcs.size();
+    std::vector<int8_t> kind(a);
+    std::vector<int32_t> offsets(a + 1, 0);
+    std::vector<float> lengths(a);
+    std::vector<float> points;
+    for (std::size_t i = 0; i < a; ++i) {
+      kind[i] = static_cast<int8_t>(arcs[i].kind);
+      lengths[i] = static_cast<float>(arcs[i].length);
+      for (int32_t nd : arcs[i].nodes)
+        for (int k = 0; k < 3; ++k) points.push_back(static_cast<float>(positions[3 * static_cast<std::size_t>(nd) + k]));
+      offsets[i + 1] = static_cast<int32_t>(points.size() / 3);
+    }
+    val out = val::object();
+    out.set("kind", copyOut(kind));
+    out.set("offsets", copyOut(offsets));
+    out.set("points", copyOut(points));
+    out.set("lengths", copyOut(lengths));
+    return out;
   }
 
   struct QuadSpec {
@@ -890,6 +982,7 @@ EMSCRIPTEN_BINDINGS(eigenquad) {
       .function("complex", &Session::complex)
       .function("level", &Session::level)
       .function("quadMesh", &Session::quadMesh)
+      .function("parameterization", &Session::parameterization)
       .function("componentsQuadMesh", &Session::componentsQuadMesh)
       .function("log", &Session::log)
       .function("clearLog", &Session::clearLog);

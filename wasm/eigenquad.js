@@ -260,8 +260,43 @@ export class EigenquadError extends Error {
  *                                     4 maximum, -1 added by subdivision
  * @property {Int32Array} faceCell     per quad: the base cell it lies in
  * @property {QuadReport} report
- * @property {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs  the optimized
- *   base complex's arcs (kind 0 descending, 1 ascending): arc i is points[3*offsets[i] .. 3*offsets[i+1])
+ * @property {BaseArcs} arcs  the optimized base complex's arcs
+ * @property {BaseStages} stages  the optimizer's intermediate states (core OptimizeSnapshots)
+ */
+
+/**
+ * @typedef {object} BaseArcs  arcs as polylines over the base complex's nodes
+ * @property {Int8Array} kind          0 descending (saddle -> minimum), 1 ascending (saddle -> maximum)
+ * @property {Int32Array} offsets      #arcs+1: arc i is points[3*offsets[i] .. 3*offsets[i+1])
+ * @property {Float32Array} points     xyz, saddle to extremum
+ * @property {Float32Array} lengths    3D length of each arc
+ */
+
+/**
+ * @typedef {object} BaseStages  what the base complex looked like on the way (optimize.hpp)
+ * @property {BaseArcs} beforeRerouting  the level's arcs after the valence cleanup, before any was
+ *   moved (merged parts still shared): their lengths add up to report.optimize.arc_length_before
+ * @property {BaseArcs} afterMerging     right after sliver merging, before the straightening that
+ *   follows a merge (the arcs of the first separation and straightening passes when nothing merged)
+ * @property {Float32Array} mergedAway   xyz of each saddle merged into another (one per merged sliver)
+ * @property {Float32Array} mergedSaddles  xyz of each saddle of valence 6 (two merged saddles)
+ */
+
+/**
+ * @typedef {object} ParameterizationSpec
+ * @property {number} [level]   cancellations applied (0 .. ComplexResult.steps); absent: the auto level
+ */
+
+/**
+ * @typedef {object} ParameterizationResult  each base cell mapped onto the unit square
+ *   (quadrangulate.hpp): one patch per cell, vertices not shared between patches
+ * @property {number} level
+ * @property {number} cells
+ * @property {Int32Array} vertexStart    #cells+1: cell c's vertices are vertexStart[c] .. vertexStart[c+1]-1
+ * @property {Int32Array} triangleStart  #cells+1: cell c's triangles likewise
+ * @property {Float32Array} positions    #vertices*3, on the surface
+ * @property {Float32Array} uv           #vertices*2 in [0,1]^2: minimum (0,0), saddle A (1,0), maximum (1,1), saddle B (0,1)
+ * @property {Uint32Array} triangles     #triangles*3, indices into the vertices, counter-clockwise in uv
  */
 
 /**
@@ -285,6 +320,10 @@ export class EigenquadError extends Error {
  *   hierarchy (solving the eigenbasis first if needed); the same arguments again: cached
  * @property {(spec: LevelSpec) => LevelResult} level
  *   a level of the last complex's hierarchy: no eigensolve, no extraction (the log gains one 'level' entry)
+ * @property {(spec: QuadMeshSpec) => QuadMeshResult} quadMesh
+ *   the quad mesh of a level (optimize, parameterize, resample cached; relax, subdivide, quality every time)
+ * @property {(spec?: ParameterizationSpec) => ParameterizationResult} parameterization
+ *   the cells' unit-square maps of a level (cached with quadMesh)
  * @property {() => StageLogEntry[]} log   every stage computation since the last clearLog()
  * @property {() => void} clearLog
  * @property {() => void} delete   frees the C++ object; the session is unusable afterwards
@@ -545,6 +584,30 @@ function wrapSession(native) {
       const r = unwrap(native.quadMesh(checkQuadSpec(spec)));
       delete r.ok;
       r.report = JSON.parse(r.report);
+      return r;
+    },
+
+    /**
+     * The unit-square parameterization of each base cell of a level (the one quadMesh of that
+     * level uses; cached with it).
+     * @param {ParameterizationSpec} [spec]
+     * @returns {ParameterizationResult}
+     */
+    parameterization(spec = {}) {
+      check('parameterization');
+      if (spec === null || typeof spec !== 'object' || Array.isArray(spec)) {
+        throw new TypeError(`parameterization: spec must be an object such as {level: 2}, got ${spec === null ? 'null' : Array.isArray(spec) ? 'an array' : typeof spec}`);
+      }
+      const s = /** @type {Record<string, unknown>} */ (spec);
+      for (const key of Object.keys(s)) {
+        if (key !== 'level') throw new EigenquadError('invalidArgument', `unknown parameterization parameter '${key}' (known: level)`);
+      }
+      if (s.level !== undefined) {
+        if (typeof s.level !== 'number') throw new TypeError(`parameterization: 'level' must be a number, got ${typeof s.level}`);
+        if (!Number.isInteger(s.level) || s.level < 0 || s.level > INT32_MAX) throw new EigenquadError('invalidArgument', `parameterization parameter 'level' must be an integer >= 0, got ${s.level}`);
+      }
+      const r = unwrap(native.parameterization(s.level === undefined ? {} : { level: s.level }));
+      delete r.ok;
       return r;
     },
 

@@ -64,12 +64,22 @@
  * @property {'quadMesh'} type
  * @property {import('./eigenquad.js').QuadMeshSpec} spec  {level, d, relax, subdivide, fixExtraordinary}; d is required
  *
+ * @typedef {object} ParameterizationRequest  The unit-square map of each base cell of a level (the
+ *   one behind its quad mesh: after a 'quadMesh' of that level nothing is recomputed). Errors as
+ *   for 'quadMesh'.
+ * @property {number} id
+ * @property {'parameterization'} type
+ * @property {import('./eigenquad.js').ParameterizationSpec} [spec]  {level}; absent: the auto level
+ *
+ * Its reply: {id, type: 'parameterization', ...ParameterizationResult (see wasm/eigenquad.js;
+ * buffers transferred), ms}.
+ *
  * @typedef {object} LogRequest  The session's stage log (what was computed, how long it took).
  * @property {number} id
  * @property {'log'} type
  * @property {boolean} [clear]       empty the log after reading it
  *
- * @typedef {LoadRequest | EigenbasisRequest | EigenfieldRequest | ComplexRequest | LevelRequest | QuadMeshRequest | LogRequest} WorkerRequest
+ * @typedef {LoadRequest | EigenbasisRequest | EigenfieldRequest | ComplexRequest | LevelRequest | QuadMeshRequest | ParameterizationRequest | LogRequest} WorkerRequest
  *
  * @typedef {object} ReadyMessage
  * @property {'ready'} type
@@ -174,7 +184,8 @@
  * @property {object} report           the quality report: the CLI's `remesh --report` keys (faces,
  *                                     pure_quad, closed, manifold, oriented, genus, irregular_vertices,
  *                                     ..., hausdorff, cells, d, field, timings)
- * @property {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs  the optimized base complex's arcs
+ * @property {{kind: Int8Array, offsets: Int32Array, points: Float32Array, lengths: Float32Array}} arcs  the optimized base complex's arcs
+ * @property {import('./eigenquad.js').BaseStages} stages  the arcs before rerouting and after sliver merging, the merged saddles
  * @property {number} ms
  *
  * A 'sample' request {id, name: 'torus' | 'genus2' | 'pillow'} is answered by {id, type: 'sample', name
@@ -434,6 +445,24 @@ async function handleQuadMesh(request) {
   post(/** @type {QuadMeshReply} */ ({ ...body, report, id, type: 'quadMesh', ms }), transfer);
 }
 
+/** @param {ParameterizationRequest} request */
+async function handleParameterization(request) {
+  const { id, spec } = request;
+  if (spec !== undefined && (spec === null || typeof spec !== 'object')) {
+    invalidRequest(id, "A 'parameterization' request's spec must be an object such as {level: 2}.");
+    return;
+  }
+  const ctx = await ready(id);
+  if (!ctx) return;
+  const start = performance.now();
+  const result = ctx.session.parameterization(spec ?? {});
+  const ms = performance.now() - start;
+  /** @type {Transferable[]} */
+  const transfer = [];
+  const body = ownAll(result, transfer);
+  post({ ...body, id, type: 'parameterization', ms }, transfer);
+}
+
 /** @param {ComponentsQuadMeshRequest} request */
 async function handleComponentsQuadMesh(request) {
   const { id, spec } = request;
@@ -482,6 +511,9 @@ async function handleMessage(event) {
         break;
       case 'quadMesh':
         await handleQuadMesh(request);
+        break;
+      case 'parameterization':
+        await handleParameterization(request);
         break;
       case 'sample':
         await handleSample(request);

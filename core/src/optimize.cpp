@@ -400,7 +400,8 @@ class Optimizer {
   // saddle of valence 6 (a monkey saddle, index 2 in the Morse relation). A merge is kept only
   // when the three new cells are quad disks; slivers are taken thinnest first, each saddle
   // merged at most once. Returns the number of merges; cells must be reassembled after it.
-  int mergeSlivers(double maxRatio, double& smallestRatio) {
+  // `mergedAway`, when given, receives the nodes of the saddles merged into another.
+  int mergeSlivers(double maxRatio, double& smallestRatio, std::vector<int32_t>* mergedAway = nullptr) {
     struct Candidate {
       double ratio;
       int32_t cell;
@@ -425,6 +426,7 @@ class Optimizer {
       // A saddle merged this round is either gone (cpDead) or of valence 6.
       if (cpDead[sA] || cpDead[sB] || o_.criticalPoints[sA].valence != 4 || o_.criticalPoints[sB].valence != 4) continue;
       if (mergeInto(cell, cand.cell, arcDead)) {
+        if (mergedAway) mergedAway->push_back(o_.criticalPoints[sB].node);
         cpDead[sB] = 1;
         o_.criticalPoints[sA].valence = 6;
         ++merged;
@@ -790,6 +792,14 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   if (auto st = opt.labelCells(); !st) return st.error();
   out.stats.splitEdges += opt.splitBridges();
   for (BaseArc& a : out.arcs) out.stats.lengthBefore += opt.length(a.nodes);
+  // Copies of the arcs for OptimizeSnapshots; nothing below depends on them.
+  auto snapshot = [&](std::vector<BaseArc>& into) {
+    if (!options.keepSnapshots) return;
+    into = out.arcs;
+    for (BaseArc& a : into) a.length = opt.length(a.nodes);
+  };
+  out.snapshots.kept = options.keepSnapshots;
+  snapshot(out.snapshots.beforeRerouting);
   double total = out.stats.lengthBefore;
   const int passes = options.straighten ? options.maxPasses : 1;
   // Rerouting passes (every arc, or only those sharing nodes), until no arc shares a node and
@@ -826,11 +836,15 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   }
   // Sliver merging, once the complex is valid; then the merged arcs are straightened.
   if (options.sliverRatio > 0 && opt.assembleCells()) {
-    out.stats.mergedSlivers = opt.mergeSlivers(options.sliverRatio, out.stats.smallestSliverRatio);
+    out.stats.mergedSlivers =
+        opt.mergeSlivers(options.sliverRatio, out.stats.smallestSliverRatio, options.keepSnapshots ? &out.snapshots.mergedAway : nullptr);
+    snapshot(out.snapshots.afterMerging);
     if (out.stats.mergedSlivers > 0) {
       if (auto st = opt.labelCells(); !st) return st.error();
       runPasses(true);
     }
+  } else {
+    snapshot(out.snapshots.afterMerging);
   }
   for (std::size_t a = 0; a < out.arcs.size(); ++a) {
     BaseArc& arc = out.arcs[a];

@@ -81,3 +81,66 @@ TEST(Pipeline, NewThresholdsReuseTheComplex) {
   ASSERT_FALSE(missing.ok());
   EXPECT_NE(missing.error().message.find("0..15"), std::string::npos) << missing.error().message;
 }
+
+// OptimizeOptions::keepSnapshots only adds copies: the base complex is the same with or
+// without it, and the snapshots are consistent with its statistics (sliver merging forced with
+// ratio 1, so that the merge snapshot differs from the plain one on some fields).
+TEST(Pipeline, OptimizeSnapshotsChangeNothing) {
+  int merges = 0;
+  for (const Mesh& mesh : {makeGenusSurface(2, 6, 2), makeIcosphere(4)}) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(mesh).ok());
+    for (int field = 6; field <= 18; field += 3) {
+      EigenParams ep;
+      ep.k = 20;
+      ASSERT_TRUE(p.complex(ep, field).ok());
+      const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+      OptimizeOptions plain;
+      plain.sliverRatio = 1.0;
+      OptimizeOptions kept = plain;
+      kept.keepSnapshots = true;
+      auto a = p.optimized(steps, plain);
+      if (!a) continue;  // too coarse for this field
+      const auto first = a.value();
+      auto b = p.optimized(steps, kept);
+      ASSERT_TRUE(b.ok()) << b.error().message;
+      const OptimizedComplex& x = *first;
+      const OptimizedComplex& y = *b.value();
+      ASSERT_NE(&x, &y) << "a new option is a new result";
+      EXPECT_FALSE(x.snapshots.kept);
+      EXPECT_TRUE(x.snapshots.beforeRerouting.empty() && x.snapshots.afterMerging.empty() && x.snapshots.mergedAway.empty());
+      EXPECT_EQ(x.positions, y.positions);
+      EXPECT_EQ(x.triangles, y.triangles);
+      EXPECT_EQ(x.cellOfTriangle, y.cellOfTriangle);
+      ASSERT_EQ(x.arcs.size(), y.arcs.size());
+      for (std::size_t i = 0; i < x.arcs.size(); ++i) EXPECT_EQ(x.arcs[i].nodes, y.arcs[i].nodes) << "arc " << i;
+      EXPECT_EQ(x.cells.size(), y.cells.size());
+      EXPECT_EQ(x.stats.mergedSlivers, y.stats.mergedSlivers);
+      EXPECT_EQ(x.stats.lengthAfter, y.stats.lengthAfter);
+
+      const OptimizeSnapshots& s = y.snapshots;
+      EXPECT_TRUE(s.kept);
+      const std::size_t nodes = y.positions.size() / 3;
+      double before = 0;
+      for (const BaseArc& arc : s.beforeRerouting) {
+        before += arc.length;
+        for (int32_t n : arc.nodes) ASSERT_LT(static_cast<std::size_t>(n), nodes);
+      }
+      EXPECT_NEAR(before, y.stats.lengthBefore, 1e-9 * before);
+      EXPECT_EQ(s.beforeRerouting.size(), y.arcs.size() + 2 * static_cast<std::size_t>(y.stats.mergedSlivers))
+          << "a merge removes two arcs";
+      EXPECT_EQ(s.afterMerging.size(), y.arcs.size());
+      EXPECT_EQ(s.mergedAway.size(), static_cast<std::size_t>(y.stats.mergedSlivers));
+      for (std::size_t i = 0; i < y.arcs.size(); ++i) {
+        EXPECT_EQ(s.afterMerging[i].saddle, y.arcs[i].saddle);
+        EXPECT_EQ(s.afterMerging[i].nodes.front(), y.arcs[i].nodes.front());
+        EXPECT_EQ(s.afterMerging[i].nodes.back(), y.arcs[i].nodes.back());
+      }
+      // Without a merge nothing is straightened after the snapshot.
+      if (y.stats.mergedSlivers == 0)
+        for (std::size_t i = 0; i < y.arcs.size(); ++i) EXPECT_EQ(s.afterMerging[i].nodes, y.arcs[i].nodes);
+      merges += y.stats.mergedSlivers;
+    }
+  }
+  EXPECT_GT(merges, 0) << "no merge at ratio 1: the merge snapshot was not exercised";
+}

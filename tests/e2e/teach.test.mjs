@@ -13,7 +13,7 @@ import path from 'node:path';
 import { torus, toOff } from '../wasm/meshes.mjs';
 import {
   useBrowser, openPage, waitForStage, readReport, readMeshReport, readCounts, moveSlider, frames,
-  screenshotDir, repoRoot, STAGE_TIMEOUT_MS,
+  screenshotDir, repoRoot, STAGE_TIMEOUT_MS, distinctHues, decodePng,
 } from './helpers.mjs';
 
 useBrowser();
@@ -389,7 +389,8 @@ test('the stage stepper walks from the raw complex to Catmull-Clark, explaining 
     const explanation = page.locator('[data-testid=stage-explanation]');
     const numbers = page.locator('[data-testid=stage-numbers]');
     const viewport = page.locator('#viewport');
-    assert.equal(await stepper.locator('button').count(), 6);
+    assert.deepEqual(await stepper.locator('button').evaluateAll((bs) => bs.map((b) => b.dataset.step)),
+      ['raw', 'simplified', 'merged', 'straightened', 'parameterized', 'quads', 'subdivided'], 'the issue\'s seven stages, in order');
     assert.equal(await stepper.getAttribute('data-step'), 'quads', 'the quad mesh is the step shown at the end of the pipeline');
     const base = await readReport(page);
     const slider = page.locator('[data-testid=persistence-slider]');
@@ -428,24 +429,48 @@ test('the stage stepper walks from the raw complex to Catmull-Clark, explaining 
     await frames(page);
     await page.screenshot({ path: path.join(screenshotDir, 'step-2-simplified.png') });
 
-    await step('base');
+    await step('merged');
     assert.equal(await viewport.getAttribute('data-view'), 'base');
-    assert.match(await explanation.textContent(), /straightened/);
+    assert.equal(await viewport.getAttribute('data-base-stage'), 'merged');
+    assert.match(await explanation.textContent(), /sliver/);
+    const o = base.optimize;
+    assert.match(await numbers.textContent(), new RegExp(`^${o.merged_slivers} slivers? merged \\(saddle diagonal < ${base.sliver_ratio} `));
+    if (typeof o.smallest_sliver_ratio === 'number') {
+      assert.ok((await numbers.textContent()).includes(`ratio ${Number(o.smallest_sliver_ratio.toPrecision(3))}`), 'the thinnest cell\'s ratio');
+    }
+    // A merged saddle (magenta) and the saddle it absorbed (grey) per merge.
+    assert.equal(Number(await viewport.getAttribute('data-base-marks')), 2 * o.merged_slivers);
+    await frames(page);
+    await page.screenshot({ path: path.join(screenshotDir, 'step-3-merged.png') });
+
+    await step('straightened');
+    assert.equal(await viewport.getAttribute('data-view'), 'base');
+    assert.equal(await viewport.getAttribute('data-base-stage'), 'straightened');
+    assert.match(await explanation.textContent(), /shortest path/);
+    const len = (x) => String(Number(x.toPrecision(3)));
+    assert.ok((await numbers.textContent()).includes(`total arc length ${len(o.arc_length_before)} → ${len(o.arc_length_after)}`),
+      `arc lengths before and after: "${await numbers.textContent()}"`);
+    assert.ok(o.arc_length_after < o.arc_length_before, 'straightening shortens the arcs');
     assert.match(await numbers.textContent(), new RegExp(`${base.cells} base cells`));
     await frames(page);
-    await page.screenshot({ path: path.join(screenshotDir, 'step-3-base.png') });
+    const straightShot = await page.locator('#viewport canvas').screenshot();
+    await page.screenshot({ path: path.join(screenshotDir, 'step-4-straightened.png') });
 
     await step('parameterized');
-    const param = await quadsWith('r.relax === 0 && r.subdivide === 0');
+    await page.waitForFunction((cells) => document.querySelector('#viewport').dataset.paramCells === String(cells), base.cells, { timeout: STAGE_TIMEOUT_MS });
+    assert.equal(await viewport.getAttribute('data-view'), 'parameterized');
     assert.match(await explanation.textContent(), /unit square/);
-    assert.match(await explanation.textContent(), /d × d/);
-    assert.match(await explanation.textContent(), /cannot show the parameterization itself/, 'says honestly what is shown');
-    assert.equal(param.faces, base.faces, 'the same grid, unrelaxed');
-    assert.equal(await viewport.getAttribute('data-view'), 'quads');
+    assert.match(await explanation.textContent(), /checkerboard/);
+    assert.match(await numbers.textContent(), new RegExp(`^${base.cells} cells, each on the unit square`));
     await frames(page);
-    await page.screenshot({ path: path.join(screenshotDir, 'step-4-parameterized.png') });
+    const paramShot = await page.locator('#viewport canvas').screenshot();
+    await page.screenshot({ path: path.join(screenshotDir, 'step-5-parameterized.png') });
+    // Each cell tinted in its own colour: many more hues than the plain base view.
+    const paramHues = distinctHues(decodePng(paramShot));
+    assert.ok(paramHues >= 4 && paramHues > distinctHues(decodePng(straightShot)), `checkerboard hues: ${paramHues}`);
 
     await step('quads');
+    assert.equal(await viewport.getAttribute('data-view'), 'quads');
     const quads = await quadsWith('r.relax === 60 && r.subdivide === 0');
     assert.equal(quads.faces, base.faces);
     assert.match(await explanation.textContent(), /relaxation/);

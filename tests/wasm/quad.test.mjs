@@ -24,7 +24,7 @@ const meshes = [
 const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'genus', 'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
-  'mesh', 'field', 'd', 'relax', 'subdivide',
+  'mesh', 'field', 'd', 'relax', 'subdivide', 'sliver_ratio',
   'collapsed_doublets', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
@@ -232,4 +232,100 @@ test('componentsQuadMesh: an open piece is named in the error', () => {
   withSession(toOff(concatenate(torus(40, 20), disk, 4)), 'torus-and-disk.off', (session) => {
     expectError(() => session.componentsQuadMesh({ targetQuads: 800 }), 'unsupported', /component 1 of 2 .*not closed/);
   });
+});
+
+// ---- the stages behind the quad mesh (the page's stepper) ---------------------------------
+
+/** Sum of the arcs' 3D polyline lengths, from their points. */
+function polylineLengths(arcs) {
+  const out = [];
+  for (let a = 0; a + 1 < arcs.offsets.length; ++a) {
+    let l = 0;
+    for (let i = arcs.offsets[a] + 1; i < arcs.offsets[a + 1]; ++i) {
+      l += Math.hypot(...[0, 1, 2].map((k) => arcs.points[3 * i + k] - arcs.points[3 * i - 3 + k]));
+    }
+    out.push(l);
+  }
+  return out;
+}
+
+test('quadMesh stages: the arcs before rerouting and after merging agree with the report\'s optimize statistics', () => {
+  let merged = 0;
+  for (const m of [...meshes, { name: 'bunny', off: bunnyObj, file: 'bunny.obj', genus: 0 }]) {
+    withSession(m.off, m.file, (s) => {
+      const level = complexOf(s);
+      const q = s.quadMesh({ level: level.steps, d: 4 });
+      const { stages: st, report } = q;
+      const o = report.optimize;
+      const sum = (xs) => xs.reduce((a, b) => a + b, 0);
+      for (const [key, arcs] of [['arcs', q.arcs], ['beforeRerouting', st.beforeRerouting], ['afterMerging', st.afterMerging]]) {
+        assert.ok(arcs.kind instanceof Int8Array && arcs.offsets instanceof Int32Array && arcs.points instanceof Float32Array && arcs.lengths instanceof Float32Array, `${m.name} ${key}`);
+        assert.equal(arcs.offsets.length, arcs.kind.length + 1);
+        assert.equal(arcs.points.length, 3 * arcs.offsets.at(-1));
+        const measured = polylineLengths(arcs);
+        measured.forEach((l, i) => assert.ok(Math.abs(l - arcs.lengths[i]) <= 1e-4 * (1 + l), `${m.name} ${key} arc ${i}: length ${arcs.lengths[i]} vs ${l}`));
+      }
+      assert.ok(Math.abs(sum(polylineLengths(st.beforeRerouting)) - o.arc_length_before) <= 1e-4 * o.arc_length_before, `${m.name}: length before`);
+      assert.ok(Math.abs(sum(polylineLengths(q.arcs)) - o.arc_length_after) <= 1e-4 * o.arc_length_after, `${m.name}: length after`);
+      assert.ok(o.arc_length_after <= o.arc_length_before, `${m.name}: straightening shortens`);
+      // A merge removes a saddle and two of its arcs; a saddle of valence 6 remains.
+      assert.equal(st.mergedAway.length, 3 * o.merged_slivers);
+      assert.equal(st.mergedSaddles.length, 3 * o.merged_slivers);
+      assert.equal(st.afterMerging.kind.length, q.arcs.kind.length);
+      assert.equal(st.beforeRerouting.kind.length, q.arcs.kind.length + 2 * o.merged_slivers);
+      merged += o.merged_slivers;
+    });
+  }
+  assert.equal(typeof merged, 'number');
+});
+
+test('parameterization: every cell onto the unit square, one-to-one (positive uv areas adding up to 1), cached with the quad mesh', () => {
+  for (const m of [...meshes, { name: 'bunny', off: bunnyObj, file: 'bunny.obj', genus: 0 }]) {
+    withSession(m.off, m.file, (s) => {
+      const level = complexOf(s);
+      const q = s.quadMesh({ level: level.steps, d: 4 });
+      s.clearLog();
+      const p = s.parameterization({ level: level.steps });
+      assert.deepEqual(stages(s), [], `${m.name}: after quadMesh of the level nothing is recomputed`);
+      assert.equal(p.level, level.steps);
+      assert.equal(p.cells, q.report.cells, `${m.name}: one patch per base cell`);
+      assert.ok(p.positions instanceof Float32Array && p.uv instanceof Float32Array && p.triangles instanceof Uint32Array);
+      assert.ok(p.vertexStart instanceof Int32Array && p.triangleStart instanceof Int32Array);
+      assert.equal(p.vertexStart.length, p.cells + 1);
+      const V = p.vertexStart.at(-1);
+      const T = p.triangleStart.at(-1);
+      assert.equal(p.positions.length, 3 * V);
+      assert.equal(p.uv.length, 2 * V);
+      assert.equal(p.triangles.length, 3 * T);
+      assert.ok(p.positions.every(Number.isFinite));
+      for (let c = 0; c < p.cells; ++c) {
+        const v0 = p.vertexStart[c];
+        const v1 = p.vertexStart[c + 1];
+        for (let i = 2 * v0; i < 2 * v1; ++i) assert.ok(p.uv[i] >= -1e-6 && p.uv[i] <= 1 + 1e-6, `${m.name} cell ${c}: uv in [0,1]^2`);
+        const corners = [[0, 0], [1, 0], [1, 1], [0, 1]].map(([u, v]) => {
+          let n = 0;
+          for (let i = v0; i < v1; ++i) n += Math.abs(p.uv[2 * i] - u) < 1e-6 && Math.abs(p.uv[2 * i + 1] - v) < 1e-6;
+          return n;
+        });
+        assert.ok(corners.every((n) => n >= 1), `${m.name} cell ${c}: a vertex at each corner of the square ${corners}`);
+        let area = 0;
+        for (let t = p.triangleStart[c]; t < p.triangleStart[c + 1]; ++t) {
+          const [a, b, d] = [0, 1, 2].map((k) => p.triangles[3 * t + k]);
+          for (const x of [a, b, d]) assert.ok(x >= v0 && x < v1, `${m.name} cell ${c}: triangle ${t} uses its own cell's vertices`);
+          const ab = [p.uv[2 * b] - p.uv[2 * a], p.uv[2 * b + 1] - p.uv[2 * a + 1]];
+          const ad = [p.uv[2 * d] - p.uv[2 * a], p.uv[2 * d + 1] - p.uv[2 * a + 1]];
+          const signed = (ab[0] * ad[1] - ab[1] * ad[0]) / 2;
+          assert.ok(signed > 0, `${m.name} cell ${c}: triangle ${t} keeps its orientation in uv (${signed})`);
+          area += signed;
+        }
+        assert.ok(Math.abs(area - 1) < 1e-4, `${m.name} cell ${c}: the triangles tile the unit square (area ${area})`);
+      }
+      // The default level is the auto level; errors name the parameter.
+      assert.equal(s.parameterization().level, level.steps);
+      expectError(() => s.parameterization({ level: 1e6 }), 'invalidArgument', /'level' must be an integer in 0\.\./);
+      expectError(() => s.parameterization({ d: 3 }), 'invalidArgument', /unknown parameterization parameter 'd'/);
+      assert.throws(() => s.parameterization({ level: 'x' }), TypeError);
+    });
+  }
+  withSession(meshes[0].off, meshes[0].file, (s) => expectError(() => s.parameterization(), 'invalidArgument', /call complex\(\) before parameterization\(\)/));
 });

@@ -23,6 +23,7 @@ import { meshToObj } from './mesh-text.js';
 import { SpectrumStrip } from './spectrum-strip.js';
 import { PersistenceDiagram } from './persistence-diagram.js';
 import { StageStepper } from './stage-stepper.js';
+import { ParamView, CHECKS } from './param-view.js';
 import { FIELD_MIN, FIELD_MAX } from './complex-panel.js';
 
 /** Worker deaths in a row (with no mesh shown in between) after which we stop restarting it. */
@@ -79,6 +80,7 @@ const stepper = new StageStepper(
   { onStep: (id) => showStep(id) },
 );
 const quadView = new QuadView(viewer);
+const paramView = new ParamView(viewer);
 const quadPanel = new QuadPanel(
   {
     d: /** @type {HTMLInputElement} */ ($('[data-testid="d-slider"]')),
@@ -415,40 +417,100 @@ function clearQuads() {
   wantedQuads = null;
   shownQuads = null;
   quadStep = 'quads';
+  baseStage = 'straightened';
+  paramSeq += 1;
   quadView.clear();
   quadView.clearBase();
+  paramView.clear();
   quadPanel.reset();
-  for (const key of ['quads', 'quadEdges', 'extraordinary']) delete ui.viewport.dataset[key];
+  for (const key of ['quads', 'quadEdges', 'extraordinary', 'paramCells', 'baseStage', 'baseMarks']) delete ui.viewport.dataset[key];
   applyViewMode();
 }
 
 /**
- * Quad mesh, base complex or eigenfield view, as the 'Show' select says (the eigenfield until
- * quads exist).
+ * Quad mesh, base complex, parameterization or eigenfield view, as the 'Show' select says (the
+ * eigenfield until quads exist).
  */
 function applyViewMode() {
-  const quads = ui.viewMode.value === 'quads' && quadView.shown;
-  const base = ui.viewMode.value === 'base' && quadView.baseShown;
+  const mode = ui.viewMode.value;
+  const quads = mode === 'quads' && quadView.shown;
+  const base = mode === 'base' && quadView.baseShown;
+  const param = mode === 'param' && paramView.shown;
   quadView.setVisible(quads);
   quadView.setBaseVisible(base);
-  complexView.setHidden(quads || base);
-  if (viewer.wireframe) viewer.wireframe.visible = !quads;
-  ui.viewport.dataset.view = quads ? 'quads' : base ? 'base' : 'eigenfield';
+  paramView.setVisible(param);
+  complexView.setHidden(quads || base || param);
+  if (viewer.wireframe) viewer.wireframe.visible = !quads && !param;
+  ui.viewport.dataset.view = quads ? 'quads' : base ? 'base' : param ? 'parameterized' : 'eigenfield';
   viewer.present().catch(() => {}); // draws now (and updates data-triangles)
 }
 
 /**
- * What the quad mesh requests make, as the stepper chose: 'parameterized' (the d x d sampling,
- * no relaxation), 'quads' (relaxed, the default) or 'subdivided' (relaxed, one Catmull-Clark step).
- * @type {'parameterized' | 'quads' | 'subdivided'}
+ * What the quad mesh requests make, as the stepper chose: 'quads' (relaxed, the default) or
+ * 'subdivided' (relaxed, one Catmull-Clark step).
+ * @type {'quads' | 'subdivided'}
  */
 let quadStep = 'quads';
 
 /** @param {number} steps */
 function quadSpec(steps) {
-  const spec = { level: steps, d: quadPanel.d, relax: quadStep === 'parameterized' ? 0 : quadPanel.relax };
+  const spec = { level: steps, d: quadPanel.d, relax: quadPanel.relax };
   if (quadStep === 'subdivided') spec.subdivide = 1;
   return spec;
+}
+
+/**
+ * Which state of the base complex the base view shows: 'merged' (the optimizer's arcs right
+ * after sliver merging, the merged saddles marked) or 'straightened' (the final arcs over the
+ * arcs before rerouting).
+ * @type {'merged' | 'straightened'}
+ */
+let baseStage = 'straightened';
+const MERGED_SADDLE_COLOR = 0xff3bd5;
+const MERGED_AWAY_COLOR = 0x9aa0a8;
+
+/** Draws the base view of the shown quad mesh reply in the state `baseStage` asks for. */
+function drawBase() {
+  if (!shownQuads?.arcs) return;
+  const { arcs, stages } = shownQuads;
+  const six = { points: stages?.mergedSaddles ?? new Float32Array(0), color: MERGED_SADDLE_COLOR };
+  if (baseStage === 'merged' && stages) {
+    quadView.showBase(stages.afterMerging, { marks: [six, { points: stages.mergedAway, color: MERGED_AWAY_COLOR }] });
+  } else {
+    quadView.showBase(arcs, { ghost: stages?.beforeRerouting ?? null, marks: [six] });
+  }
+  ui.viewport.dataset.baseStage = baseStage;
+  ui.viewport.dataset.baseMarks = String(quadView.baseStats.marks);
+}
+
+/** Increases with every parameterization asked for; older replies are dropped. */
+let paramSeq = 0;
+
+/**
+ * Shows the checkerboard of the cells' parameterization of the quad mesh's level (asks the
+ * worker once per level: the parameterization is cached with the quad mesh, so this only copies
+ * it out).
+ */
+async function showParameterization() {
+  if (!shownQuads || shownQuads.report.components) return;
+  const level = quadLevel;
+  if (paramView.shown && paramView.level === level) {
+    applyViewMode();
+    return;
+  }
+  const seq = ++paramSeq;
+  const cseq = complexSeq;
+  try {
+    const reply = await client.request('parameterization', { spec: { level } });
+    if (seq !== paramSeq || cseq !== complexSeq) return;
+    paramView.show(reply);
+    ui.viewport.dataset.paramCells = String(reply.cells);
+    applyViewMode();
+    describeStep();
+  } catch (error) {
+    if (seq !== paramSeq || error.code === 'cancelled' || client.dead) return;
+    quadPanel.note(`No parameterization of level ${level}: ${error.message}`);
+  }
 }
 
 /**
@@ -471,11 +533,17 @@ function showStep(id) {
     ui.viewMode.value = 'eigenfield';
     applyViewMode();
     moveSlider(id === 'raw' ? 0 : quadLevel);
-  } else if (id === 'base') {
+  } else if (id === 'merged' || id === 'straightened') {
+    baseStage = id;
+    drawBase();
     ui.viewMode.value = 'base';
     applyViewMode();
+  } else if (id === 'parameterized') {
+    ui.viewMode.value = 'param';
+    applyViewMode();
+    showParameterization();
   } else {
-    const variant = /** @type {'parameterized' | 'quads' | 'subdivided'} */ (id);
+    const variant = /** @type {'quads' | 'subdivided'} */ (id);
     ui.viewMode.value = 'quads';
     if (variant !== quadStep || !shownQuads) {
       quadStep = variant;
@@ -508,10 +576,26 @@ function describeStep() {
       : '';
   } else if (!r) {
     text = 'The quad mesh of this level is being made (or failed: see Quad mesh below).';
-  } else if (id === 'base') {
+  } else if (id === 'merged') {
+    const o = r.optimize ?? {};
     const cp = r.critical_points ?? {};
-    text = `Level ${r.level}: ${fmt(r.cells)} base cells, ${fmt(cp.minima)} minima, ${fmt(cp.saddles)} saddles, ${fmt(cp.maxima)} maxima; `
-      + `${fmt(r.optimize?.moved_arcs ?? 0)} arcs moved, arc length ${Number((r.optimize?.arc_length_before ?? 0).toPrecision(3))} → ${Number((r.optimize?.arc_length_after ?? 0).toPrecision(3))}.`;
+    const thinnest = typeof o.smallest_sliver_ratio === 'number' ? Number(o.smallest_sliver_ratio.toPrecision(3)) : '— (no cell with two saddles)';
+    text = `${fmt(o.merged_slivers ?? 0)} sliver${o.merged_slivers === 1 ? '' : 's'} merged (saddle diagonal < ${r.sliver_ratio} × extremum diagonal); `
+      + `thinnest cell before merging: ratio ${thinnest}; ${fmt(cp.merged_saddles ?? 0)} saddles of valence 6; `
+      + `${fmt(o.cleanup_cancellations ?? 0)} extrema cancelled in the cleanup; ${fmt(r.cells)} base cells.`;
+  } else if (id === 'straightened') {
+    const o = r.optimize ?? {};
+    const before = o.arc_length_before ?? 0;
+    const after = o.arc_length_after ?? 0;
+    const change = before > 0 ? ` (${((100 * (after - before)) / before).toFixed(1)} %)` : '';
+    text = `Level ${r.level}: total arc length ${Number(before.toPrecision(3))} → ${Number(after.toPrecision(3))}${change}; `
+      + `${fmt(o.moved_arcs ?? 0)} arc moves kept, ${fmt(o.rejected_moves ?? 0)} refused, ${fmt(o.passes ?? 0)} passes, `
+      + `${fmt(o.split_edges ?? 0)} edges split to make room; ${fmt(r.cells)} base cells.`;
+  } else if (id === 'parameterized') {
+    text = paramView.shown
+      ? `${fmt(paramView.stats.cells)} cells, each on the unit square (${fmt(paramView.stats.triangles)} sub-triangles in all), `
+        + `${CHECKS} × ${CHECKS} checks per cell; the quad mesh samples it with d = ${r.d}: ${r.d} × ${r.d} quads per cell.`
+      : 'The parameterization is being copied from the worker.';
   } else {
     const dev = typeof r.angle_mean_deviation_deg === 'number' ? `${r.angle_mean_deviation_deg.toFixed(1)}°` : '—';
     text = `${fmt(r.cells)} cells × ${r.d} × ${r.d}${r.subdivide ? ` × 4^${r.subdivide}` : ''} → ${fmt(r.faces)} quads, relax ${r.relax}; `
@@ -568,7 +652,12 @@ async function requestQuads({ level }) {
       if (wantedQuads !== null) continue; // the user moved on: show only the latest
       quadLevel = steps;
       showQuads(reply);
-      quadView.showBase(reply.arcs);
+      drawBase();
+      if (paramView.level !== steps) {
+        paramView.clear();
+        delete ui.viewport.dataset.paramCells;
+        if (ui.viewMode.value === 'param') showParameterization();
+      }
       stepper.setAvailable({ complex: true, quads: true });
       if (ui.viewMode.value === 'quads') stepper.select(quadStep);
       describeStep();
@@ -776,7 +865,9 @@ ui.viewMode.addEventListener('change', () => {
   // The stepper follows what is shown.
   if (!shownComplex) return;
   const mode = ui.viewMode.value;
-  stepper.select(mode === 'quads' ? quadStep : mode === 'base' ? 'base' : complexPanel.el.slider.value === '0' ? 'raw' : 'simplified');
+  if (mode === 'param') showParameterization();
+  stepper.select(mode === 'quads' ? quadStep : mode === 'base' ? baseStage : mode === 'param' ? 'parameterized'
+    : complexPanel.el.slider.value === '0' ? 'raw' : 'simplified');
   describeStep();
 });
 

@@ -3,7 +3,9 @@
 // undirected edge once; no triangle diagonals), and the extraordinary vertices (valence != 4)
 // as screen-sized points: valence 3 cyan, valence 5 and more magenta, others yellow.
 // The base complex view (showBase) is the input surface, plain, with the optimized base
-// complex's arcs (the quad mesh reply's `arcs`) as thick lines.
+// complex's arcs (the quad mesh reply's `arcs`, or one of its `stages`) as thick lines; for the
+// stepper it can also show older arcs thin and grey (a ghost: where the arcs were before they
+// were straightened) and marked points (merged saddles: valence 6 magenta, removed ones grey).
 //
 // Positions from the worker are in the file's coordinates; they are shifted into the
 // surface group's local frame (see viewer.js) like everything else drawn on the surface.
@@ -19,6 +21,9 @@ const POINT_SIZE_PX = 9;
 /** Base complex arcs by kind: 0 descending, 1 ascending (the complex view's colours). */
 const BASE_ARC_COLORS = [new THREE.Color(0x4fa3ff), new THREE.Color(0xff7a45)];
 const BASE_SURFACE_COLOR = 0xcfb89a;
+/** Older arcs (before straightening), drawn thin under the current ones. */
+const GHOST_ARC_COLORS = [new THREE.Color(0x3a3f47), new THREE.Color(0x6b4a3a)];
+const MARK_SIZE_PX = 13;
 
 /**
  * Distinct undirected edges of a quad mesh, as pairs of vertex indices (a < b), and the valence
@@ -73,6 +78,7 @@ export class QuadView {
       polygonOffsetUnits: 2,
     });
     this.baseArcMaterial = new LineMaterial({ linewidth: 3, vertexColors: true, worldUnits: false });
+    this.ghostArcMaterial = new LineMaterial({ linewidth: 1.5, vertexColors: true, worldUnits: false, transparent: true, opacity: 0.75 });
     /** @type {THREE.Group | null} */
     this.group = null;
     /** @type {THREE.Group | null} the base complex view */
@@ -153,10 +159,12 @@ export class QuadView {
 
   /**
    * Replaces the base complex view: the viewer's input surface (its geometry shared, drawn
-   * plain) with the optimized arcs.
+   * plain) with the arcs, and optionally a ghost of older arcs and marked points.
    * @param {{kind: Int8Array, offsets: Int32Array, points: Float32Array}} arcs
+   * @param {{ghost?: {kind: Int8Array, offsets: Int32Array, points: Float32Array} | null,
+   *   marks?: {points: Float32Array, color: number}[]}} [extras]
    */
-  showBase(arcs) {
+  showBase(arcs, { ghost = null, marks = [] } = {}) {
     this.clearBase();
     const mesh = this.viewer.mesh;
     if (!mesh) return;
@@ -170,7 +178,31 @@ export class QuadView {
       lines.name = 'base-arcs';
       group.add(lines);
     }
-    this.baseStats = { arcs: arcs.kind.length };
+    const ghostGeometry = ghost ? arcSegmentsGeometry(ghost, GHOST_ARC_COLORS, origin) : null;
+    if (ghostGeometry) {
+      const lines = new LineSegments2(ghostGeometry, this.ghostArcMaterial);
+      lines.name = 'base-ghost-arcs';
+      group.add(lines);
+    }
+    let marked = 0;
+    for (const { points, color } of marks) {
+      if (points.length === 0) continue;
+      const local = new Float32Array(points.length);
+      for (let i = 0; i < points.length; i += 3) {
+        local[i] = points[i] - origin.x;
+        local[i + 1] = points[i + 1] - origin.y;
+        local[i + 2] = points[i + 2] - origin.z;
+      }
+      const pointsGeometry = new THREE.BufferGeometry();
+      pointsGeometry.setAttribute('position', new THREE.BufferAttribute(local, 3));
+      const material = new THREE.PointsMaterial({ size: MARK_SIZE_PX, sizeAttenuation: false, color, depthTest: false });
+      const glyphs = new THREE.Points(pointsGeometry, material);
+      glyphs.name = 'base-marks';
+      glyphs.renderOrder = 2;
+      group.add(glyphs);
+      marked += points.length / 3;
+    }
+    this.baseStats = { arcs: arcs.kind.length, ghostArcs: ghost ? ghost.kind.length : 0, marks: marked };
     group.visible = this.baseVisible;
     this.viewer.surface.add(group);
     this.base = group;
@@ -191,11 +223,13 @@ export class QuadView {
   clearBase() {
     if (this.base) {
       this.viewer.surface.remove(this.base);
-      const lines = this.base.getObjectByName('base-arcs');
-      if (lines) /** @type {any} */ (lines).geometry.dispose();
+      for (const o of this.base.children.slice(1)) { // the first is the shared input surface
+        /** @type {any} */ (o).geometry.dispose();
+        if (o.name === 'base-marks') /** @type {any} */ (o).material.dispose();
+      }
       this.base = null;
     }
-    this.baseStats = { arcs: 0 };
+    this.baseStats = { arcs: 0, ghostArcs: 0, marks: 0 };
     this.viewer.requestRender();
   }
 

@@ -7,7 +7,7 @@
 // data-testid="stage-explanation" the paragraph, data-testid="stage-numbers" the numbers line.
 
 /**
- * @typedef {'raw' | 'simplified' | 'base' | 'parameterized' | 'quads' | 'subdivided'} StepId
+ * @typedef {'raw' | 'simplified' | 'merged' | 'straightened' | 'parameterized' | 'quads' | 'subdivided'} StepId
  * @type {{id: StepId, label: string, needs: 'complex' | 'quads', text: string}[]}
  */
 export const STEPS = [
@@ -19,7 +19,9 @@ export const STEPS = [
       + 'complex joins every saddle to two minima along steepest-descent paths (blue arcs) and to two maxima '
       + 'along steepest-ascent paths (orange arcs). The arcs cut the surface into cells, each with one minimum, '
       + 'one maximum and two saddles: a quadrilateral. This is level 0 of the hierarchy, every critical point of '
-      + 'the piecewise-linear field, noise included.',
+      + 'the piecewise-linear field, noise included. Where the field has a multi-saddle (a vertex around which it '
+      + 'goes up and down more than twice, like a monkey saddle), the complex splits it into simple saddles; '
+      + 'those carry a yellow ring.',
   },
   {
     id: 'simplified',
@@ -31,21 +33,36 @@ export const STEPS = [
       + 'cancellations to apply; the auto level stops at the largest gap in persistence, where noise ends.',
   },
   {
-    id: 'base',
-    label: 'Base complex',
+    id: 'merged',
+    label: 'Slivers merged',
     needs: 'quads',
-    text: 'The simplified complex becomes the base complex of the quad mesh: its arcs are cleaned up, '
-      + 'separated and straightened into shortest paths on the surface (keeping every cell a disk), so that each '
-      + 'cell is a well-shaped quadrilateral patch. Shown: the optimized arcs on the input surface.',
+    text: 'A cell whose two saddles lie close together, compared with the distance from its minimum to its '
+      + 'maximum, is a sliver: a long thin quadrilateral whose grid would be squashed. The optimizer measures every '
+      + 'cell (the ratio of its saddle diagonal to its extremum diagonal: 1 for a square) and merges the two '
+      + 'saddles of each cell under the threshold into one saddle of valence 6 (magenta dot; the saddle it '
+      + 'absorbed is the grey dot): the sliver disappears and its three neighbours share its area. Cells can only '
+      + 'be measured once the arcs no longer run together, so the arcs are separated and straightened a first '
+      + 'time before; shown are the arcs right after merging.',
+  },
+  {
+    id: 'straightened',
+    label: 'Straightened',
+    needs: 'quads',
+    text: 'The arcs of a discrete Morse–Smale complex follow mesh edges, so they zig-zag, and after '
+      + 'simplification several arcs share one detour. The optimizer reroutes each arc as the shortest path on the '
+      + 'surface from its saddle to its extremum through its two cells, and keeps a move only when both cells stay '
+      + 'quadrilateral disks; passes over all arcs repeat until the total length stops falling. The result is the '
+      + 'base complex of the quad mesh. Shown: the straightened arcs over the arcs before rerouting (thin, dark).',
   },
   {
     id: 'parameterized',
     label: 'Parameterized',
     needs: 'quads',
-    text: 'Each cell is cut open and mapped onto the unit square (mean-value coordinates, corners at the '
-      + 'cell\'s minimum, saddle, maximum, saddle); a d × d grid in the square, mapped back, gives d² quads per '
-      + 'cell, conforming across shared arcs. The page cannot show the parameterization itself (the WASM API does '
-      + 'not export it): shown is its d × d sampling without relaxation.',
+    text: 'Each cell, cut open along its four arcs, is mapped onto the unit square: minimum to (0, 0), the '
+      + 'saddles to (1, 0) and (0, 1), maximum to (1, 1), the sides by arc length and the inside by mean value '
+      + 'weights, which make the map one-to-one. Shown: an 8 × 8 checkerboard of each cell\'s square coordinates, '
+      + 'tinted per cell. Checks of even size mean an even map; a d × d grid in the square, mapped back, gives the '
+      + 'cell\'s d² quads, and neighbouring cells meet along their shared arcs.',
   },
   {
     id: 'quads',

@@ -72,6 +72,9 @@ struct OptimizeOptions {
   // sliverRatio x its extremum diagonal |min - max| is a sliver; its saddles are merged into
   // one of valence 6. 0 disables merging.
   double sliverRatio = 0.25;
+  // Also record the arcs at two moments (OptimizedComplex::snapshots), for showing the stages
+  // (the web page's stepper). Copies only: the result is the same with or without.
+  bool keepSnapshots = false;
 };
 
 struct BaseCriticalPoint {
@@ -111,6 +114,17 @@ struct OptimizeStats {
   double smallestSliverRatio = 0;     // least |sA - sB| / |min - max| over the cells before step 5 (inf: none)
 };
 
+// The arcs at two moments of the optimization (OptimizeOptions::keepSnapshots). Their nodes
+// index OptimizedComplex::positions (the work mesh only ever appends nodes); `length` is set;
+// saddle and extremum index the critical points of that moment, which are the final ones except
+// that beforeRerouting still has the saddles a sliver merge removes.
+struct OptimizeSnapshots {
+  bool kept = false;
+  std::vector<BaseArc> beforeRerouting;  // after step 1: the level's arcs (merged parts shared), not yet moved
+  std::vector<BaseArc> afterMerging;     // after step 5's merges, before the straightening that follows them
+  std::vector<int32_t> mergedAway;       // subdivision nodes of the saddles step 5 merged into another
+};
+
 // The base complex: the subdivision (copied, so the result stands alone), its critical points,
 // arcs and cells. Every arc is a simple path; two arcs share only end nodes.
 struct OptimizedComplex {
@@ -124,6 +138,7 @@ struct OptimizedComplex {
   std::vector<int32_t> arcEdge;         // sub-triangles * 3: arcs along edge (v[i], v[i+1]) (0 or 1)
   int minima = 0, saddles = 0, maxima = 0;
   OptimizeStats stats;
+  OptimizeSnapshots snapshots;          // empty unless OptimizeOptions::keepSnapshots
 };
 
 Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const SimplifiedComplex& level,
