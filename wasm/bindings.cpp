@@ -253,6 +253,18 @@ eq::ProgressCallback progressFrom(const val& fn) {
   };
 }
 
+// Tells a JS progress function (or undefined) that stage `phase` starts: {phase, operations: 0,
+// seconds: since t0}. The page's progress bar moves on it; the return value is ignored (only the
+// eigensolve can be cancelled from its callback).
+void stageNotice(const val& fn, const char* phase, std::chrono::steady_clock::time_point t0) {
+  if (fn.isUndefined() || fn.isNull()) return;
+  val info = val::object();
+  info.set("phase", std::string(phase));
+  info.set("operations", 0);
+  info.set("seconds", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  fn(info);
+}
+
 // ---- Session -------------------------------------------------------------------------------
 
 class Session {
@@ -342,7 +354,16 @@ class Session {
                                                               (field.isNumber() ? val(d).call<std::string>("toString") : typeName(field)));
       const int j = static_cast<int>(d);
       const std::size_t logBefore = pipeline_.log().size();
-      auto c = pipeline_.complex(*p, j, progressFrom(progress));
+      // The eigenbasis first (its solver reports progress), then the stage notice of the
+      // extraction: Pipeline::complex finds that eigenbasis cached.
+      const auto t0 = std::chrono::steady_clock::now();
+      auto solved = pipeline_.eigenbasis(*p, progressFrom(progress));
+      if (!solved) {
+        recordTimings(logBefore);
+        return errorValue(solved.error());
+      }
+      stageNotice(progress, "complex", t0);
+      auto c = pipeline_.complex(*p, j, {});
       if (!c) return errorValue(c.error());
       auto basis = pipeline_.eigenbasis(*p);  // cached: complex() just used it
       if (!basis) return errorValue(basis.error());
@@ -383,14 +404,32 @@ class Session {
   // levels (neither cached: milliseconds), and the quality report of the result against the
   // input. spec: {level (steps, integer in 0..hierarchy length; absent: the auto level),
   // d (integer 1..256), relax (0..100000, default 0), subdivide (0..6, default 0),
-  // fixExtraordinary (boolean, default false)}.
-  val quadMesh(const val& spec) {
+  // fixExtraordinary (boolean, default false)}. progress: a function or undefined, told when
+  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'subdivide' |
+  // 'quality', operations: 0, seconds}); a cached stage is announced too and takes no time.
+  val quadMesh(const val& spec, const val& progress) {
     return guarded("computing the quad mesh", [&] {
       if (!complex_ || !hierarchy_ || pipeline_.hierarchy() != hierarchy_)
         return errorValue(eq::ErrorCode::InvalidArgument, "no Morse-Smale complex is current: call complex() before quadMesh()");
+      if (!progress.isUndefined() && !progress.isNull() && progress.typeOf().as<std::string>() != "function")
+        return errorValue(eq::ErrorCode::InvalidArgument, "the progress callback must be a function, got " + typeName(progress));
       auto s = quadSpecFrom(spec, *hierarchy_);
       if (!s) return errorValue(s.error());
       const std::size_t logBefore = pipeline_.log().size();
+      const auto t0 = std::chrono::steady_clock::now();
+      // Stage by stage (each cached in the pipeline), so that the progress can name them; a
+      // failure returns at once (the pipeline caches no failure, so asking again would redo it).
+      stageNotice(progress, "optimize", t0);
+      if (auto o = pipeline_.optimized(s->steps, optimizeOptions()); !o) {
+        recordTimings(logBefore);
+        return errorValue(o.error());
+      }
+      stageNotice(progress, "parameterize", t0);
+      if (auto pz = pipeline_.parameterization(s->steps, optimizeOptions()); !pz) {
+        recordTimings(logBefore);
+        return errorValue(pz.error());
+      }
+      stageNotice(progress, "resample", t0);
       auto quads = pipeline_.quadMesh(s->steps, s->d, optimizeOptions());
       recordTimings(logBefore);
       if (!quads) return errorValue(quads.error());
@@ -404,6 +443,7 @@ class Session {
       nlohmann::ordered_json t;
       for (const auto& [stage, seconds] : timings_) t[stage] = seconds;
       if (s->relax > 0) {
+        stageNotice(progress, "relax", t0);
         const auto tr = Clock::now();
         eq::RelaxOptions ro;
         ro.iterations = s->relax;
@@ -415,12 +455,14 @@ class Session {
         t["relax"] = since(tr);
       }
       if (s->subdivide > 0) {
+        stageNotice(progress, "subdivide", t0);
         const auto ts = Clock::now();
         auto sub = eq::catmullClark(result, s->subdivide);
         if (!sub) return errorValue(sub.error());
         result = std::move(sub.value());
         t["subdivide"] = since(ts);
       }
+      stageNotice(progress, "quality", t0);
       const auto tq = Clock::now();
       auto quality = eq::measureQuadMesh(result, &input);
       if (!quality) return errorValue(quality.error());

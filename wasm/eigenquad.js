@@ -86,8 +86,11 @@ export class EigenquadError extends Error {
  */
 
 /**
- * @typedef {object} SolverProgress  what the progress callback receives (about every 8 solves)
- * @property {'factorization' | 'iterations'} phase
+ * @typedef {object} SolverProgress  what the progress callback receives: from the eigensolver
+ *   (about every 8 solves: 'factorization', 'iterations'), and once when each later stage starts
+ *   (complex(): 'complex'; quadMesh(): 'optimize', 'parameterize', 'resample', 'relax',
+ *   'subdivide', 'quality'; operations 0 for those)
+ * @property {string} phase
  * @property {number} operations   triangular solves so far
  * @property {number} seconds      since the solve started
  */
@@ -320,8 +323,9 @@ export class EigenquadError extends Error {
  *   hierarchy (solving the eigenbasis first if needed); the same arguments again: cached
  * @property {(spec: LevelSpec) => LevelResult} level
  *   a level of the last complex's hierarchy: no eigensolve, no extraction (the log gains one 'level' entry)
- * @property {(spec: QuadMeshSpec) => QuadMeshResult} quadMesh
- *   the quad mesh of a level (optimize, parameterize, resample cached; relax, subdivide, quality every time)
+ * @property {(spec: QuadMeshSpec, onProgress?: ProgressCallback) => QuadMeshResult} quadMesh
+ *   the quad mesh of a level (optimize, parameterize, resample cached; relax, subdivide, quality
+ *   every time); onProgress is told when each stage starts
  * @property {(spec?: ParameterizationSpec) => ParameterizationResult} parameterization
  *   the cells' unit-square maps of a level (cached with quadMesh)
  * @property {() => StageLogEntry[]} log   every stage computation since the last clearLog()
@@ -579,9 +583,14 @@ function wrapSession(native) {
       return r;
     },
 
-    quadMesh(spec) {
+    quadMesh(spec, onProgress) {
       check('quadMesh');
-      const r = unwrap(native.quadMesh(checkQuadSpec(spec)));
+      const checked = checkQuadSpec(spec);
+      if (onProgress !== undefined && typeof onProgress !== 'function') throw new TypeError('quadMesh: onProgress must be a function');
+      const { progress, rethrow } = guardProgress(onProgress);
+      const r = native.quadMesh(checked, progress);
+      rethrow();
+      unwrap(r);
       delete r.ok;
       r.report = JSON.parse(r.report);
       return r;

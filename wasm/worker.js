@@ -98,9 +98,11 @@
  * @property {object} info             reader facts: format, polygons_read, polygons_triangulated, vertices_welded
  * @property {number} ms               time spent in the core, milliseconds
  *
- * @typedef {object} ProgressMessage  sent during an eigenbasis (or complex) request (at most about every 50 ms,
- *   and at each change of phase); not a reply: the request stays pending
- * @property {number} id               the eigenbasis request's id
+ * @typedef {object} ProgressMessage  sent during an eigenbasis, complex or quadMesh request (at most about
+ *   every 50 ms, and at each change of phase); not a reply: the request stays pending. Phases: the
+ *   eigensolver's "factorization" and "iterations", then the stage starting: "complex" (complex);
+ *   "optimize", "parameterize", "resample", "relax", "subdivide", "quality" (quadMesh)
+ * @property {number} id               the request's id
  * @property {'progress'} type
  * @property {string} phase            "factorization" | "iterations"
  * @property {number} operations       triangular solves so far
@@ -435,8 +437,9 @@ async function handleQuadMesh(request) {
   }
   const ctx = await ready(id);
   if (!ctx) return;
+  const onProgress = progressPoster(id);
   const start = performance.now();
-  const result = ctx.session.quadMesh(spec);
+  const result = ctx.session.quadMesh(spec, onProgress);
   const ms = performance.now() - start;
   /** @type {Transferable[]} */
   const transfer = [];

@@ -381,6 +381,64 @@ test('multi-saddles: the pillow\'s monkey saddle is split in two saddles drawn w
   }
 });
 
+test('progress: a run shows each stage\'s name and time with a bar driven by the worker, and ends complete with the stage times listed', async () => {
+  const { page, problems } = await openPage();
+  try {
+    await waitForStage(page, 'done');
+    const panel = page.locator('[data-testid=progress]');
+    assert.equal(await panel.getAttribute('data-state'), 'complete', 'the default mesh\'s run ended complete');
+    // Record every state, stage and bar value the panel goes through during the next run.
+    await page.evaluate(() => {
+      const root = document.querySelector('[data-testid=progress]');
+      const bar = root.querySelector('[role=progressbar]');
+      const label = root.querySelector('.progress-label');
+      window.__progress = [];
+      new MutationObserver(() => {
+        window.__progress.push({ state: root.dataset.state, stage: root.dataset.stage ?? null, value: Number(bar.getAttribute('aria-valuenow')), label: label.textContent });
+      }).observe(root, { attributes: true, subtree: true, childList: true, characterData: true });
+    });
+    await page.locator('[data-testid=sample-select]').selectOption('torus');
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      return status.dataset.stage === 'done' && status.textContent.includes('torus.off');
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    const seen = await page.evaluate(() => window.__progress);
+    const running = seen.filter((r) => r.state === 'running');
+    assert.ok(running.length > 0, 'the panel was running');
+    const order = [...new Set(running.map((r) => r.stage))];
+    assert.deepEqual(order.filter((x) => ['read', 'eigenbasis', 'complex', 'optimize', 'parameterize', 'resample', 'relax', 'quality'].includes(x)), order,
+      `known stage names: ${order}`);
+    for (const want of ['read', 'eigenbasis', 'complex', 'optimize', 'quality']) assert.ok(order.includes(want), `stage ${want} was shown: ${order}`);
+    assert.ok(order.indexOf('read') < order.indexOf('eigenbasis') && order.indexOf('eigenbasis') < order.indexOf('complex')
+      && order.indexOf('complex') < order.indexOf('optimize') && order.indexOf('optimize') < order.indexOf('quality'), `in pipeline order: ${order}`);
+    assert.ok(running.some((r) => /Eigenbasis \(band solve\).* s \(run \d+\.\d s\)/.test(r.label)), 'the label names the stage and its time');
+    const values = running.map((r) => r.value);
+    assert.ok(values.every((v, i) => i === 0 || v >= values[i - 1]), `the bar only moves forward: ${values}`);
+    assert.ok(values.at(-1) < 100, 'not full before the end');
+    assert.equal(await panel.getAttribute('data-state'), 'complete');
+    assert.equal(await panel.locator('[role=progressbar]').getAttribute('aria-valuenow'), '100');
+    const times = await page.locator('[data-testid=progress-times] li').evaluateAll((lis) => lis.map((li) => ({
+      stage: li.dataset.stage, ms: Number(li.dataset.ms), core: li.dataset.coreS === undefined ? null : Number(li.dataset.coreS), text: li.textContent,
+    })));
+    assert.deepEqual(times.map((t) => t.stage), order, 'one time per stage of the run');
+    for (const t of times) {
+      assert.ok(t.ms >= 0 && Number.isFinite(t.ms), `${t.stage}: ${t.ms} ms`);
+      assert.match(t.text, /: \d+\.\d\d s/);
+    }
+    const report = await readReport(page);
+    const optimize = times.find((t) => t.stage === 'optimize');
+    assert.equal(optimize.core, report.timings.optimize, 'the core\'s own time next to the page\'s');
+    for (const stage of ['parameterize', 'resample', 'quality']) {
+      assert.equal(times.find((t) => t.stage === stage)?.core, report.timings[stage], `${stage}: the core's time`);
+    }
+    await page.locator('.progress-details').evaluate((d) => { d.open = true; });
+    await page.locator('section.progress').screenshot({ path: path.join(screenshotDir, 'progress.png') });
+    assert.deepEqual(problems, [], 'no console errors');
+  } finally {
+    await page.close();
+  }
+});
+
 test('the stage stepper walks from the raw complex to Catmull-Clark, explaining each step', async () => {
   const { page, problems } = await openPage();
   try {

@@ -359,12 +359,18 @@ test('a level request adds only a level entry; the same complex again is cached'
 test('the progress callback of complex() sees the solve, and can cancel it', () => {
   const big = toOff(icosphere(4)); // 2562 vertices: the sparse solver, which reports progress
   withSession(big, 'sphere4.off', (s) => {
-    let calls = 0;
+    const phases = [];
     const c = s.complex({ k: 10 }, 5, (p) => {
-      calls += 1;
-      assert.ok(p.phase === 'factorization' || p.phase === 'iterations');
+      phases.push(p.phase);
     });
-    assert.ok(calls > 0, 'progress was reported');
+    assert.ok(phases.length > 1, 'progress was reported');
+    // The solver's phases, then the extraction's notice, once.
+    assert.equal(phases.at(-1), 'complex', `phases: ${phases}`);
+    assert.ok(phases.slice(0, -1).every((ph) => ph === 'factorization' || ph === 'iterations'), `phases: ${phases}`);
+    // The same again (cached): no solver progress, only the notice.
+    const again = [];
+    assert.equal(s.complex({ k: 10 }, 5, (p) => again.push(p.phase)).cached, true);
+    assert.deepEqual(again, ['complex']);
     assert.equal(c.raw.minima - c.raw.saddles + c.raw.maxima, 2);
     expectError(() => s.complex({ k: 12 }, 5, () => false), 'cancelled');
     // the cancelled solve cached nothing and kept the old complex

@@ -329,3 +329,22 @@ test('parameterization: every cell onto the unit square, one-to-one (positive uv
   }
   withSession(meshes[0].off, meshes[0].file, (s) => expectError(() => s.parameterization(), 'invalidArgument', /call complex\(\) before parameterization\(\)/));
 });
+
+test('quadMesh progress: each stage is announced once, in pipeline order; a bad callback is an error', () => {
+  withSession(meshes[0].off, meshes[0].file, (s) => {
+    const level = complexOf(s);
+    const seen = [];
+    const q = s.quadMesh({ level: level.steps, d: 4, relax: 3, subdivide: 1 }, (p) => {
+      seen.push(p.phase);
+      assert.equal(typeof p.seconds, 'number');
+    });
+    assert.deepEqual(seen, ['optimize', 'parameterize', 'resample', 'relax', 'subdivide', 'quality']);
+    assert.equal(q.report.subdivide, 1);
+    const plain = [];
+    s.quadMesh({ level: level.steps, d: 5 }, (p) => plain.push(p.phase));
+    assert.deepEqual(plain, ['optimize', 'parameterize', 'resample', 'quality'], 'no relax or subdivide: not announced');
+    assert.throws(() => s.quadMesh({ d: 4 }, 7), TypeError);
+    const boom = new Error('boom');
+    assert.throws(() => s.quadMesh({ level: level.steps, d: 4 }, () => { throw boom; }), (e) => e === boom);
+  });
+});

@@ -24,6 +24,7 @@ import { SpectrumStrip } from './spectrum-strip.js';
 import { PersistenceDiagram } from './persistence-diagram.js';
 import { StageStepper } from './stage-stepper.js';
 import { ParamView, CHECKS } from './param-view.js';
+import { ProgressPanel } from './progress-panel.js';
 import { FIELD_MIN, FIELD_MAX } from './complex-panel.js';
 
 /** Worker deaths in a row (with no mesh shown in between) after which we stop restarting it. */
@@ -37,7 +38,7 @@ const $ = (selector) => {
 
 const ui = {
   viewport: $('#viewport'),
-  status: new StatusLine($('[data-testid="status"]'), { onStage: () => updateCancel() }),
+  status: new StatusLine($('[data-testid="status"]'), { onStage: (stage) => onStatusStage(stage) }),
   cancel: /** @type {HTMLButtonElement} */ ($('[data-testid="cancel-button"]')),
   compute: /** @type {HTMLButtonElement} */ ($('[data-testid="compute-button"]')),
   version: $('#version'),
@@ -52,6 +53,35 @@ const ui = {
   }),
 };
 const viewer = new Viewer(ui.viewport);
+const progress = new ProgressPanel({
+  root: $('[data-testid="progress"]'),
+  label: $('.progress-label'),
+  bar: $('.progress-bar'),
+  fill: $('.progress-fill'),
+  times: $('[data-testid="progress-times"]'),
+});
+
+/**
+ * The status line's stage changed: Cancel follows it, and so does the progress of the run
+ * (reading starts one; done, error and cancelled end it; the worker's progress messages name
+ * the stages in between).
+ * @param {string} stage
+ */
+function onStatusStage(stage) {
+  updateCancel();
+  if (stage === 'reading') progress.stage('read');
+  else if (stage === 'eigenfield' && !progress.running) progress.stage('eigenbasis');
+  else if (stage === 'remesh' && !progress.running) progress.stage('optimize');
+  else if (stage === 'error' || stage === 'cancelled') progress.fail(stage === 'cancelled' ? 'cancelled' : ui.status.element.textContent ?? 'error');
+}
+
+/** The core's seconds per progress stage, from a quad report's timings. @param {Record<string, number>} t */
+function coreStageSeconds(t = {}) {
+  const out = { ...t };
+  if (typeof t.complex === 'number') out.complex = t.complex + (t.hierarchy ?? 0) + (t.level ?? 0);
+  if (typeof t.eigenbasis === 'number') out.eigenbasis = t.eigenbasis + (t.operators ?? 0);
+  return out;
+}
 const complexView = new ComplexView(viewer);
 const complexPanel = new ComplexPanel(
   {
@@ -274,7 +304,9 @@ function whyNoComplex(report, field) {
 
 /** The quad mesh is on screen: the end of the pipeline. */
 function done(extra = '') {
-  if (current) ui.status.set('done', current.summary + extra);
+  if (!current) return;
+  progress.complete(coreStageSeconds(shownQuads?.report?.timings));
+  ui.status.set('done', current.summary + extra);
 }
 
 /**
@@ -325,7 +357,13 @@ async function showComplex(field) {
     if (seq !== complexSeq) return;
     const params = { laplacian: 'cotan', band: field };
     const complex = await client.request('complex', { params, field }, [], (p) => {
-      if (seq === complexSeq) ui.status.set('eigenfield', `Eigenfield ${field}: ${p.phase}, ${p.operations} solves, ${p.seconds.toFixed(1)} s`);
+      if (seq !== complexSeq) return;
+      if (p.phase === 'complex') {
+        progress.stage('complex');
+        return;
+      }
+      progress.stage('eigenbasis', `${p.phase}, ${p.operations} solves`);
+      ui.status.set('eigenfield', `Eigenfield ${field}: ${p.phase}, ${p.operations} solves, ${p.seconds.toFixed(1)} s`);
     });
     if (seq !== complexSeq) return;
     ui.status.set('complex', `Eigenfield ${field}: simplifying the complex…`);
@@ -630,7 +668,9 @@ async function requestQuads({ level }) {
       let log;
       try {
         await client.request('log', { clear: true }); // the log then holds this request only
-        reply = await client.request('quadMesh', { spec });
+        reply = await client.request('quadMesh', { spec }, [], (p) => {
+          if (seq === complexSeq) progress.stage(p.phase);
+        });
         log = await client.request('log', { clear: true });
       } catch (error) {
         if (seq !== complexSeq || error.code === 'cancelled') continue; // a new mesh or complex: its own request follows
