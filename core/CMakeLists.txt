@@ -12,6 +12,7 @@ add_library(eigenquad_core STATIC
   src/quad_quality.cpp
   src/optimize.cpp
   src/quadrangulate.cpp
+  src/boundary.cpp
   src/remesh.cpp
   src/quad_ops.cpp
   src/detail/triangle_grid.cpp

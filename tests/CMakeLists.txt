@@ -15,6 +15,7 @@ add_executable(eigenquad_tests
   core/test_quad_quality.cpp
   core/test_remesh.cpp
   core/test_quad_ops.cpp
+  core/test_boundary.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
 target_compile_definitions(eigenquad_tests PRIVATE
@@ -71,7 +72,8 @@ eq_cli_test(complex_torus_cells 0 "4 cells" complex ${D}/torus.obj --field 5 --c
 eq_cli_test(complex_constant_field 25 "constant" complex ${D}/torus.obj --field 0)
 eq_cli_test(remesh_help 0 "--sliver-ratio" remesh --help)
 eq_cli_test(remesh_torus_target 0 "500 quads" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/torus_quads.obj --target-quads 500 --report ${CMAKE_CURRENT_BINARY_DIR}/torus_quads.json)
-eq_cli_test(remesh_open_mesh 22 "not closed: 1 boundary loop" remesh ${D}/disk.obj -o ${CMAKE_CURRENT_BINARY_DIR}/disk_quads.obj)
+eq_cli_test(remesh_open_mesh 0 "1 boundary loop kept" remesh ${D}/disk.obj -o ${CMAKE_CURRENT_BINARY_DIR}/disk_quads.obj --target-quads 400)
+eq_cli_test(remesh_non_manifold 23 "not manifold" remesh ${D}/bowtie.obj -o ${CMAKE_CURRENT_BINARY_DIR}/bowtie_quads.obj)
 eq_cli_test(remesh_two_components 0 "2 components (0 failed)" remesh ${D}/two_pieces.obj -o ${CMAKE_CURRENT_BINARY_DIR}/two_quads.obj --target-quads 800)
 eq_cli_test(remesh_bad_sliver_ratio 105 "not in range" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/x.obj --sliver-ratio 2)
 eq_cli_test(remesh_bad_d 25 "--d must lie in [1, 256]" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/x.obj --d 0)

@@ -419,7 +419,9 @@ int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::Rem
   options.params = params;
   options.minVertices = a.minVertices;
   options.keepGoing = a.keepGoing;
-  if (!a.quiet) std::fprintf(stderr, "eigenquad: the mesh has several components: each is remeshed on its own\n");
+  if (!a.quiet)
+    std::fprintf(stderr, "%s", eq::splitComponents(mesh).size() > 1 ? "eigenquad: the mesh has several components: each is remeshed on its own\n"
+                                                                     : "eigenquad: the mesh has boundary loops: each is capped, the capped surface remeshed, the caps cut out again\n");
   auto r = eq::remeshComponents(mesh, options);
   if (!r) return fail(r.error());
   if (!a.quiet)
@@ -443,8 +445,9 @@ int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::Rem
     if (auto st = eq::writeFileAtomically(a.reportOut, j.dump(2) + "\n"); !st) return fail(st.error());
   }
   if (!a.quiet)
-    std::printf("%s: %zu components (%zu failed): %zu quads, %zu irregular vertices, mean |angle - 90| %.2f deg, min scaled Jacobian %.3f, hausdorff %.3f%%%s; wrote %s\n",
-                a.mesh.c_str(), r->components.size(), failed, r->quality.faces, r->quality.irregularVertices,
+    std::printf("%s: %zu component%s (%zu failed): %zu quads, %zu boundary loop%s kept, %zu irregular vertices, mean |angle - 90| %.2f deg, min scaled Jacobian %.3f, hausdorff %.3f%%%s; wrote %s\n",
+                a.mesh.c_str(), r->components.size(), r->components.size() == 1 ? "" : "s", failed, r->quality.faces,
+                r->quality.boundaryLoops, r->quality.boundaryLoops == 1 ? "" : "s", r->quality.irregularVertices,
                 r->quality.angleMeanDeviationDeg.value_or(0), r->quality.scaledJacobianMin.value_or(0),
                 100 * r->quality.hausdorff.value_or(0), r->valid ? "" : " (NOT valid)", a.out.c_str());
   return 0;
@@ -480,7 +483,8 @@ int runRemesh(const RemeshArgs& a) {
   params.eigen.laplacian = *kind;
   eq::Pipeline pipeline;
   if (auto st = pipeline.setMesh(read->mesh); !st) return fail(st.error());
-  if (pipeline.report()->components > 1) return runRemeshComponents(a, read->mesh, params, readSeconds);
+  if (pipeline.report()->components > 1 || pipeline.report()->boundaryLoops > 0)
+    return runRemeshComponents(a, read->mesh, params, readSeconds);
   eq::SurfaceRequirements req;
   req.singleComponent = true;
   if (auto st = eq::checkSurface(*pipeline.report(), req); !st) return fail(st.error());

@@ -5,12 +5,14 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
+#include "eigenquad/boundary.hpp"
 
 namespace eigenquad {
 namespace {
@@ -270,11 +272,12 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
 
   // Edge neighbours and incident faces per vertex (CSR).
   std::vector<uint32_t> nbStart(nv + 1, 0), faceStart(nv + 1, 0);
-  std::vector<char> locked(nv, 0);
+  std::vector<char> locked(nv, 0), sliding(nv, 0);
   for (std::size_t e = 0; e < ne; ++e) {
     ++nbStart[edges.ends[2 * e] + 1];
     ++nbStart[edges.ends[2 * e + 1] + 1];
-    if (edges.faceCount[e] == 1) locked[edges.ends[2 * e]] = locked[edges.ends[2 * e + 1]] = 1;
+    if (edges.faceCount[e] == 1) (opts.slideBoundary ? sliding : locked)[edges.ends[2 * e]] = 1,
+                                 (opts.slideBoundary ? sliding : locked)[edges.ends[2 * e + 1]] = 1;
   }
   for (int32_t v : quads.indices) ++faceStart[v + 1];
   for (std::size_t v = 0; v < nv; ++v) {
@@ -304,6 +307,36 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   for (std::size_t t = 0; t < tris.size(); ++t)
     for (int k = 0; k < 3; ++k) tris[t][k] = reference.position(reference.corner(t, k));
   TriangleGrid grid(std::move(tris));
+  // Sliding boundary vertices move along the reference's boundary polylines (segments as
+  // degenerate triangles), except those on one of its corners (boundaryCorners at the quad mesh's boundary edge length).
+  std::vector<std::array<Vec3, 3>> segments;
+  std::vector<Vec3> corners;
+  if (opts.slideBoundary) {
+    auto loops = boundaryLoops(reference);
+    if (!loops) return loops.error();
+    double boundaryEdges = 0, boundaryLength = 0;  // of the quad mesh: the scale of its corners
+    for (std::size_t e = 0; e < ne; ++e)
+      if (edges.faceCount[e] == 1)
+        boundaryEdges += 1, boundaryLength += norm(sub(quads.position(edges.ends[2 * e]), quads.position(edges.ends[2 * e + 1])));
+    for (const auto& loop : *loops) {
+      std::vector<Vec3> pts;
+      for (int32_t v : loop) pts.push_back(reference.position(v));
+      for (std::size_t i = 0; i < pts.size(); ++i) segments.push_back({pts[i], pts[(i + 1) % pts.size()], pts[(i + 1) % pts.size()]});
+      for (const Vec3& c : boundaryCorners(pts, boundaryEdges > 0 ? boundaryLength / boundaryEdges : 0)) corners.push_back(c);
+    }
+  }
+  if (segments.empty())  // nothing to slide along: boundary vertices stay where they are
+    for (std::size_t v = 0; v < nv; ++v)
+      if (sliding[v]) locked[v] = 1, sliding[v] = 0;
+  for (std::size_t v = 0; v < nv; ++v)
+    if (sliding[v] && !locked[v]) {
+      const Vec3 p = quads.position(v);
+      for (const Vec3& c : corners)
+        if (detail::dist2(p, c) <= 1e-18 * (1 + dot(c, c))) locked[v] = 1;
+    }
+  std::optional<TriangleGrid> wire;
+  if (!segments.empty()) wire.emplace(std::move(segments));
+  auto project = [&](std::size_t v, const Vec3& p) { return sliding[v] ? wire->closest(p).point : grid.closest(p).point; };
 
   Mesh m = quads;
   auto at = [&](std::size_t v) { return m.position(v); };
@@ -342,7 +375,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       }
       Vec3 move = scale(sub(c, p), step);
       move = sub(move, scale(normal, dot(move, normal)));
-      const Vec3 target = grid.closest(add(p, move)).point;
+      const Vec3 target = project(v, add(p, move));
       if (!finite(target)) continue;
       bool accept = true;
       for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
@@ -411,7 +444,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
         double best = worstAround(v, p, normal, flips);
         Vec3 bestP = p;
         auto consider = [&](const Vec3& raw) {
-          const Vec3 q = grid.closest(raw).point;
+          const Vec3 q = project(v, raw);
           if (!finite(q)) return;
           bool f = false;
           const double w = worstAround(v, q, normal, f);

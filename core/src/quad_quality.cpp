@@ -103,6 +103,8 @@ Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference) {
   q.manifold = report->manifold();
   q.oriented = report->oriented;
   q.genus = report->genus;
+  q.boundaryLoops = report->boundaryLoops;
+  q.eulerCharacteristic = report->eulerCharacteristic;
 
   // Distinct undirected edges with the number of faces using each.
   const int deg = quads.degree;
@@ -218,6 +220,8 @@ std::string qualityToJson(const QuadQuality& q, int indent) {
   j["manifold"] = q.manifold;
   j["oriented"] = q.oriented;
   j["genus"] = q.genus;
+  j["boundary_loops"] = q.boundaryLoops;
+  j["euler_characteristic"] = q.eulerCharacteristic;
   ordered_json hist = ordered_json::object();
   for (const auto& [valence, count] : q.valenceHistogram) hist[std::to_string(valence)] = count;
   j["valence_histogram"] = hist;

@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "detail/union_find.hpp"
+#include "eigenquad/boundary.hpp"
 #include "eigenquad/generate.hpp"
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/quad_ops.hpp"
@@ -20,6 +21,13 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 
 bool isValid(const QuadQuality& q) {
   return q.pureQuad && q.closed && q.manifold && q.oriented && q.valence2Vertices == 0 && q.scaledJacobianMin.value_or(-1) > 0;
+}
+
+// A quad mesh of a surface with `loops` boundary loops and Euler characteristic `chi`: as
+// isValid, with the input's boundary loops and topology instead of "closed".
+bool isValidFor(const QuadQuality& q, std::size_t loops, long chi) {
+  return q.pureQuad && q.manifold && q.oriented && q.valence2Vertices == 0 && q.scaledJacobianMin.value_or(-1) > 0 &&
+         q.boundaryLoops == loops && q.eulerCharacteristic == chi && q.closed == (loops == 0);
 }
 
 }  // namespace
@@ -224,6 +232,78 @@ std::vector<Mesh> splitComponents(const Mesh& mesh) {
   return out;
 }
 
+namespace {
+
+// One component: refined if coarse; with boundary loops, capped, remeshed closed, reopened
+// and relaxed against the open surface (boundary.hpp). `share`: its part of the target.
+Result<RemeshResult> remeshComponent(const Mesh& part, ComponentOutcome& o, const ComponentsOptions& options, double share) {
+  const Mesh fine = refineCoarseMesh(part, options.minVertices, o.refineLevels);
+  const bool open = o.boundaryLoops > 0;
+  CappedMesh capped;
+  double areaScale = 1;
+  if (open) {
+    auto c = capBoundaries(fine);
+    if (!c) return c.error();
+    capped = std::move(c.value());
+    auto cr = analyzeMesh(capped.mesh);
+    if (!cr) return cr.error();
+    if (o.area > 0) areaScale = cr->surfaceArea / o.area;
+  }
+  Pipeline p;
+  if (Status set = p.setMesh(open ? capped.mesh : fine); !set) return set.error();
+  RemeshParams params = options.params;
+  if (open) params.subdivide = 0;  // the reopened mesh is subdivided below
+  // Holes closer to each other than a quad cannot be cut out apart: with a target, the
+  // quads are made smaller (twice as many, at most twice) before giving up.
+  Result<RemeshResult> r = Error{ErrorCode::Internal, "not run"};
+  Result<Mesh> reopened = Error{ErrorCode::Internal, "not run"};
+  for (int attempt = 0;; ++attempt) {
+    if (options.byTarget) {
+      TargetOptions t = options.target;
+      t.targetQuads = std::max(options.minQuadsPerComponent,
+                               std::lround(share * areaScale * static_cast<double>(options.target.targetQuads))) << attempt;
+      auto best = remeshToTarget(p, t, params);
+      if (!best) return best.error();
+      r = std::move(best->best);
+    } else {
+      r = remesh(p, params);
+    }
+    if (!r || !open) return r;
+    ReopenStats st;
+    reopened = reopenBoundaries(r.value().mesh, capped, &st);
+    o.removedQuads = st.removedQuads;
+    o.ringQuads = st.ringQuads;
+    o.targetDoublings = attempt;
+    if (reopened || reopened.error().code != ErrorCode::Unsupported || !options.byTarget || attempt == 2) break;
+  }
+  if (!reopened) return reopened.error();
+  RemeshResult& res = r.value();
+  res.mesh = std::move(reopened.value());
+  if (options.params.relax > 0) {
+    RelaxOptions ro;
+    ro.iterations = options.params.relax;
+    ro.fixExtraordinary = options.params.fixExtraordinary;
+    ro.step = options.params.relaxStep;
+    ro.slideBoundary = true;
+    auto relaxed = relaxQuadMesh(res.mesh, fine, {}, ro);
+    if (!relaxed) return relaxed.error();
+    res.mesh = std::move(relaxed.value());
+  }
+  if (options.params.subdivide > 0) {
+    auto sub = catmullClark(res.mesh, options.params.subdivide);
+    if (!sub) return sub.error();
+    res.mesh = std::move(sub.value());
+  }
+  auto quality = measureQuadMesh(res.mesh, &fine);
+  if (!quality) return quality.error();
+  res.quality = std::move(quality.value());
+  auto fr = analyzeMesh(fine);
+  res.valid = fr && isValidFor(res.quality, fr->boundaryLoops, fr->eulerCharacteristic);
+  return r;
+}
+
+}  // namespace
+
 Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOptions& options) {
   if (input.degree != 3) return Error{ErrorCode::InvalidArgument, "remeshing needs a triangle mesh"};
   const std::vector<Mesh> parts = splitComponents(input);
@@ -237,6 +317,9 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
   ComponentsResult out;
   out.mesh.degree = 4;
   std::string firstError;
+  ErrorCode firstCode = ErrorCode::Unsupported;
+  std::size_t expectedLoops = 0;
+  long expectedChi = 0;
   const std::size_t n = parts.size();
   for (std::size_t c = 0; c < n; ++c) {
     const Mesh& part = parts[c];
@@ -246,55 +329,47 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
     o.faces = part.faceCount();
     const Result<MeshReport>& report = reports[c];
     o.area = report ? report->surfaceArea : 0.0;
-    auto fail = [&](const std::string& why) {
+    auto fail = [&](const Error& e) {
+      const std::string& why = e.message;
       o.error = why;
+      if (firstError.empty()) firstCode = e.code;
       if (firstError.empty())
         firstError = "component " + std::to_string(c) + " of " + std::to_string(n) + " (" + std::to_string(o.vertices) + " vertices, " +
                      std::to_string(o.faces) + " faces): " + why;
     };
     SurfaceRequirements req;
     req.singleComponent = true;
+    req.closed = false;  // boundary loops are capped and reopened (boundary.hpp)
     Status surface = report ? checkSurface(*report, req) : Status(report.error());
     if (!surface) {
-      fail(surface.error().message);
+      fail(surface.error());
     } else {
-      Pipeline p;
-      Status set = p.setMesh(refineCoarseMesh(part, options.minVertices, o.refineLevels));
-      Result<RemeshResult> r = Error{ErrorCode::Internal, "not run"};
-      if (!set) {
-        r = set.error();
-      } else if (options.byTarget) {
-        TargetOptions t = options.target;
-        const double share = total > 0 ? o.area / total : 1.0 / static_cast<double>(n);
-        t.targetQuads = std::max(options.minQuadsPerComponent, std::lround(share * static_cast<double>(options.target.targetQuads)));
-        auto best = remeshToTarget(p, t, options.params);
-        if (best) r = std::move(best->best);
-        else r = best.error();
-      } else {
-        r = remesh(p, options.params);
-      }
+      o.boundaryLoops = report->boundaryLoops;
+      Result<RemeshResult> r = remeshComponent(part, o, options, total > 0 ? o.area / total : 1.0 / static_cast<double>(n));
       if (!r) {
         if (r.error().code == ErrorCode::Cancelled) return r.error();
-        fail(r.error().message);
+        fail(r.error());
       } else {
         o.ok = true;
         o.field = r->field;
         o.d = r->d;
         o.quads = r->mesh.faceCount();
         o.valid = r->valid;
+        expectedLoops += report->boundaryLoops;
+        expectedChi += report->eulerCharacteristic;
         const auto offset = static_cast<int32_t>(out.mesh.vertexCount());
         out.mesh.positions.insert(out.mesh.positions.end(), r->mesh.positions.begin(), r->mesh.positions.end());
         for (int32_t v : r->mesh.indices) out.mesh.indices.push_back(v + offset);
       }
     }
-    if (!o.ok && !options.keepGoing) return Error{ErrorCode::Unsupported, firstError};
+    if (!o.ok && !options.keepGoing) return Error{firstCode, firstError};
     out.components.push_back(std::move(o));
   }
-  if (out.mesh.faceCount() == 0) return Error{ErrorCode::Unsupported, "no component could be quadrangulated; " + firstError};
+  if (out.mesh.faceCount() == 0) return Error{firstCode, "no component could be quadrangulated; " + firstError};
   auto quality = measureQuadMesh(out.mesh, &input);
   if (!quality) return quality.error();
   out.quality = std::move(quality.value());
-  out.valid = isValid(out.quality);
+  out.valid = isValidFor(out.quality, expectedLoops, expectedChi);
   return out;
 }
 
@@ -302,7 +377,8 @@ std::string componentsJson(const ComponentsResult& result) {
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
   for (const ComponentOutcome& c : result.components)
     list.push_back({{"index", c.index}, {"vertices", c.vertices}, {"faces", c.faces}, {"area", c.area},
-                    {"refine_levels", c.refineLevels}, {"ok", c.ok}, {"error", c.error}, {"field", c.field},
+                    {"refine_levels", c.refineLevels}, {"boundary_loops", c.boundaryLoops},
+                    {"reopen", {{"removed_quads", c.removedQuads}, {"ring_quads", c.ringQuads}, {"target_doublings", c.targetDoublings}}}, {"ok", c.ok}, {"error", c.error}, {"field", c.field},
                     {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}});
   return list.dump();
 }

@@ -401,16 +401,16 @@ TEST(RemeshComponents, TwoClosedPiecesGiveTwoQuadPiecesOfTheirGenus) {
 }
 
 TEST(RemeshComponents, AFailingComponentIsNamedOrSkippedWithKeepGoing) {
-  // Component 1 is an open disk: not quadrangulated yet (open meshes), so it is named.
-  const Mesh both = concatenate(makeTorus(60, 30), makeGridDisk(8));
+  // Component 1 is a bow tie (two triangles sharing one vertex): not a surface, so it is named.
+  const Mesh both = concatenate(makeTorus(60, 30), makeBowTie());
   ComponentsOptions o;
   o.target.targetQuads = 800;
   o.target.lastField = 30;
   auto r = remeshComponents(both, o);
   ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.error().code, ErrorCode::Unsupported);
+  EXPECT_EQ(r.error().code, ErrorCode::NonManifold);
   EXPECT_NE(r.error().message.find("component 1 of 2"), std::string::npos) << r.error().message;
-  EXPECT_NE(r.error().message.find("not closed"), std::string::npos) << r.error().message;
+  EXPECT_NE(r.error().message.find("not manifold"), std::string::npos) << r.error().message;
   o.keepGoing = true;
   auto kept = remeshComponents(both, o);
   ASSERT_TRUE(kept.ok()) << kept.error().message;

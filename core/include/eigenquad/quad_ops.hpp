@@ -40,7 +40,8 @@
 // was, or the quad's normal would turn by more than 90 degrees. So relaxation never inverts a
 // quad that was not inverted, and never produces NaN.
 // Fixed vertices (never moved, not even projected): fixed[v] != 0; boundary vertices (on an
-// edge with one face); with opts.fixExtraordinary, vertices whose valence (distinct incident
+// edge with one face) unless opts.slideBoundary (then they move along the reference's
+// boundary polylines, see RelaxOptions); with opts.fixExtraordinary, vertices whose valence (distinct incident
 // edges) is not 4; and vertices no face references.
 // Complexity: O(iterations * (F + V * k)), k the triangles near a vertex in the grid.
 // Preconditions (else InvalidArgument with a sentence): quads as for catmullClark (an edge
@@ -72,6 +73,11 @@ struct RelaxOptions {
   // raises the smallest corner value of its quads without flipping one. Sweeps stop when no
   // such quad remains or nothing moved.
   bool untangle = true;
+  // Boundary vertices slide along the reference's boundary loops (moved to the closest point
+  // of those polylines instead of the surface; a vertex sitting on one of their corners, as
+  // boundaryCorners finds them at the quad mesh's mean boundary edge length, stays) instead of
+  // being fixed. A reference without boundary leaves them fixed.
+  bool slideBoundary = false;
   double untangleThreshold = 0.2;
   int untangleSweeps = 50;
 };

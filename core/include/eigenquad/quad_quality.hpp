@@ -1,7 +1,8 @@
 // eigenquad/quad_quality.hpp: how good a quad mesh is, as numbers a test or a UI can read.
 //
 // measureQuadMesh computes, for a mesh of degree 4 (the output of the quadrangulation):
-//   topology      faces, closed, manifold, oriented, genus (from analyzeMesh)
+//   topology      faces, closed, manifold, oriented, genus, boundary loops, Euler
+//                 characteristic (from analyzeMesh)
 //   valence       histogram valence -> vertex count over vertices referenced by faces, where the
 //                 valence of a vertex is its number of distinct incident edges;
 //                 irregular vertices: an interior vertex is irregular when its valence != 4; a
@@ -60,6 +61,8 @@ struct QuadQuality {
   bool manifold = false;
   bool oriented = false;
   long genus = 0;
+  std::size_t boundaryLoops = 0;
+  long eulerCharacteristic = 0;
 
   std::map<int, std::size_t> valenceHistogram;  // valence -> number of vertices
   std::size_t irregularVertices = 0;            // see the boundary rule above
@@ -85,7 +88,8 @@ struct QuadQuality {
 // See the header comment. `reference` may be null (no distances).
 Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference = nullptr);
 
-// Keys: faces, pure_quad, closed, manifold, oriented, genus, valence_histogram ({"3": n, ...}),
+// Keys: faces, pure_quad, closed, manifold, oriented, genus, boundary_loops,
+// euler_characteristic, valence_histogram ({"3": n, ...}),
 // irregular_vertices, valence2_vertices, angle_mean_deviation_deg, angle_min_deg, angle_max_deg,
 // scaled_jacobian_min, scaled_jacobian_below_0_3, edge_length_variation, hausdorff, rms,
 // input_to_output_max, output_to_input_max

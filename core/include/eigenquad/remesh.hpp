@@ -122,6 +122,10 @@ struct ComponentOutcome {
   std::size_t vertices = 0, faces = 0;
   double area = 0;
   int refineLevels = 0;
+  std::size_t boundaryLoops = 0;  // capped, remeshed closed and reopened (boundary.hpp):
+  std::size_t removedQuads = 0;   //   quads of the capped surface's mesh cut out,
+  std::size_t ringQuads = 0;      //   quads of the rings that join the kept quads to the boundary,
+  int targetDoublings = 0;        //   times the target was doubled to cut the holes apart
   bool ok = false;
   std::string error;         // why it failed (ok = false)
   int field = 0, d = 0;
@@ -136,12 +140,14 @@ struct ComponentsResult {
   std::vector<ComponentOutcome> components;
 };
 
-// Errors: Unsupported naming the first failed component ("component 3 of 26 (80 vertices,
-// 156 faces): ..."), unless keepGoing (then only when every component failed).
+// Errors: the first failed component's error (its code, e.g. NonManifold or Unsupported, and
+// its sentence prefixed with "component 3 of 26 (80 vertices, 156 faces): "), unless
+// keepGoing (then only when every component failed).
 Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOptions& options);
 
 // The components of a remeshComponents result as a JSON array (text): per component index,
-// vertices, faces, area, refine_levels, ok, error, field, d, quads, valid. Shared by the CLI
+// vertices, faces, area, refine_levels, boundary_loops, reopen {removed_quads, ring_quads,
+// target_doublings}, ok, error, field, d, quads, valid. Shared by the CLI
 // report and the WASM module.
 std::string componentsJson(const ComponentsResult& result);
 
