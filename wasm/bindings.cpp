@@ -383,18 +383,32 @@ class Session {
 
   // A level of the current complex's hierarchy. spec: exactly one of {steps: integer},
   // {persistence: fraction in [0, 1]}, {cells: integer >= 0}, {auto: true}.
-  val level(const val& spec) {
+  // options: undefined, or {cellLabels: boolean} (default true): false leaves out
+  // cellOfTriangle, 6 labels per mesh face (2.4 MB at 100k faces): a fresh array of that size
+  // per slider move cost ~10 ms to allocate and fed the garbage collector (README, Numbers).
+  val level(const val& spec, const val& options) {
     return guarded("computing a level of the complex", [&] {
       // The pipeline drops its hierarchy when a new mesh or eigenbasis makes it stale.
       if (!complex_ || !hierarchy_ || pipeline_.hierarchy() != hierarchy_)
         return errorValue(eq::ErrorCode::InvalidArgument, "no Morse-Smale complex is current: call complex() before level()");
+      bool labels = true;
+      if (!options.isUndefined() && !options.isNull()) {
+        if (options.typeOf().as<std::string>() != "object" || options.isArray())
+          return errorValue(eq::ErrorCode::InvalidArgument, "level options must be an object such as {cellLabels: false}, got " + typeName(options));
+        const val flag = options["cellLabels"];
+        if (!flag.isUndefined()) {
+          if (!flag.isTrue() && !flag.isFalse())
+            return errorValue(eq::ErrorCode::InvalidArgument, "level option 'cellLabels' must be a boolean, got " + typeName(flag));
+          labels = flag.isTrue();
+        }
+      }
       auto choice = levelChoiceFrom(spec, *hierarchy_);
       if (!choice) return errorValue(choice.error());
       const std::size_t logBefore = pipeline_.log().size();
       auto l = pipeline_.level(choice->steps);
       if (!l) return errorValue(l.error());
       recordTimings(logBefore);
-      return levelValue(*complex_, *l, *choice, multiplicity_);
+      return levelValue(*complex_, *l, *choice, multiplicity_, labels);
     });
   }
 
@@ -919,7 +933,7 @@ class Session {
   }
 
   static val levelValue(const eq::MorseSmaleComplex& raw, const eq::SimplifiedComplex& l, const eq::LevelChoice& choice,
-                        const std::vector<int8_t>& multiplicity) {
+                        const std::vector<int8_t>& multiplicity, bool labels) {
     val out = okValue();
     int split = 0;  // surviving saddles that are pieces of a split multi-saddle (see multiSaddlesOf)
     for (int32_t r : l.criticalPoints) split += static_cast<std::size_t>(r) < multiplicity.size() && multiplicity[r] >= 2;
@@ -962,7 +976,7 @@ class Session {
       corners[4 * i + 3] = c.saddles[1];
     }
     out.set("cellCorners", copyOut(corners));
-    out.set("cellOfTriangle", copyOut(l.cellOfTriangle));
+    if (labels) out.set("cellOfTriangle", copyOut(l.cellOfTriangle));
     return out;
   }
 

@@ -208,7 +208,8 @@ export class EigenquadError extends Error {
  * @property {Int32Array} survivors    surviving raw critical indices, ascending
  * @property {LevelArcs} arcs
  * @property {Int32Array} cellCorners  #cells*4: minimum, maximum, saddle 0, saddle 1 (raw critical indices)
- * @property {Int32Array} cellOfTriangle  6F: cell of each sub-triangle (all -1 when saddles == 0)
+ * @property {Int32Array} [cellOfTriangle]  6F: cell of each sub-triangle (all -1 when saddles == 0);
+ *   absent when level() was asked {cellLabels: false}
  */
 
 /**
@@ -321,8 +322,9 @@ export class EigenquadError extends Error {
  * @property {(params: EigenParams | undefined, field: number, onProgress?: ProgressCallback) => ComplexResult} complex
  *   the Morse-Smale complex of eigenfield `field` of eigenbasis(params) and its persistence
  *   hierarchy (solving the eigenbasis first if needed); the same arguments again: cached
- * @property {(spec: LevelSpec) => LevelResult} level
- *   a level of the last complex's hierarchy: no eigensolve, no extraction (the log gains one 'level' entry)
+ * @property {(spec: LevelSpec, options?: {cellLabels?: boolean}) => LevelResult} level
+ *   a level of the last complex's hierarchy: no eigensolve, no extraction (the log gains one 'level'
+ *   entry); {cellLabels: false} leaves out cellOfTriangle (a slider move that does not colour cells)
  * @property {(spec: QuadMeshSpec, onProgress?: ProgressCallback) => QuadMeshResult} quadMesh
  *   the quad mesh of a level (optimize, parameterize, resample cached; relax, subdivide, quality
  *   every time); onProgress is told when each stage starts
@@ -576,9 +578,15 @@ function wrapSession(native) {
       return r;
     },
 
-    level(spec) {
+    level(spec, options = {}) {
       check('level');
-      const r = unwrap(native.level(checkLevelSpec(spec)));
+      const checked = checkLevelSpec(spec);
+      if (options === null || typeof options !== 'object' || Array.isArray(options)) throw new TypeError('level: options must be an object such as {cellLabels: false}');
+      for (const key of Object.keys(options)) {
+        if (key !== 'cellLabels') throw new EigenquadError('invalidArgument', `unknown level option '${key}' (known: cellLabels)`);
+      }
+      if (options.cellLabels !== undefined && typeof options.cellLabels !== 'boolean') throw new TypeError(`level: 'cellLabels' must be a boolean, got ${typeof options.cellLabels}`);
+      const r = unwrap(native.level(checked, { cellLabels: options.cellLabels !== false }));
       delete r.ok;
       return r;
     },

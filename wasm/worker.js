@@ -53,6 +53,8 @@
  * @property {number} id
  * @property {'level'} type
  * @property {import('./eigenquad.js').LevelSpec} spec  exactly one of {steps}, {persistence}, {cells}, {auto: true}
+ * @property {boolean} [cellLabels]  false: the reply has no cellOfTriangle (2.4 MB at 100k faces; the
+ *                                   page asks for it only while it colours by cells)
  *
  * @typedef {object} QuadMeshRequest  The quad mesh of a level of the last complex's hierarchy
  *   (optimize -> parameterize -> resample, cached: the same level with a new d logs only
@@ -173,7 +175,7 @@
  * @property {{kind: Int8Array, saddle: Int32Array, extremum: Int32Array, offsets: Int32Array, points: Float32Array}} arcs
  *                                     kind 0 descending, 1 ascending; arc i is points[3*offsets[i] .. 3*offsets[i+1])
  * @property {Int32Array} cellCorners  #cells*4: minimum, maximum, saddle 0, saddle 1
- * @property {Int32Array} cellOfTriangle  per sub-triangle (all -1 when there is no saddle)
+ * @property {Int32Array} [cellOfTriangle]  per sub-triangle (all -1 when there is no saddle); absent for cellLabels: false
  * @property {number} ms
  *
  * @typedef {object} QuadMeshReply  the session's QuadMeshResult (see wasm/eigenquad.js) plus ms; buffers transferred
@@ -420,7 +422,7 @@ async function handleLevel(request) {
   const ctx = await ready(id);
   if (!ctx) return;
   const start = performance.now();
-  const result = ctx.session.level(spec);
+  const result = ctx.session.level(spec, { cellLabels: request.cellLabels !== false });
   const ms = performance.now() - start;
   /** @type {Transferable[]} */
   const transfer = [];

@@ -588,7 +588,9 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
     const max = Number(await slider.getAttribute('max'));
     // The first move also switches the view from the quad mesh to the eigenfield and its complex
     // (its first draw compiles shaders): timed, but reported apart from the others.
-    const targets = [0, max, Math.floor(max / 2), 0, max, Math.floor(max / 4), Math.floor((3 * max) / 4), 1, max - 1, 0, max]
+    // Then about 20 moves back and forth across the hierarchy.
+    const base = [0, max, Math.floor(max / 2), 0, max, Math.floor(max / 4), Math.floor((3 * max) / 4), 1, max - 1, 0, max];
+    const targets = [...base, ...base.slice(1).reverse(), 1, 0]
       .filter((s, i, all) => s >= 0 && s <= max && (i === 0 || s !== all[i - 1]));
     const sliderMs = [];
     for (const target of targets) {

@@ -325,6 +325,26 @@ test('multi-saddles: each saddle\'s multiplicity matches the sign changes in its
   }
 });
 
+test('level {cellLabels: false}: the same level without the sub-triangle labels; bad options are errors', () => {
+  withSession(ringOff, 'torus.off', (s) => {
+    const c = s.complex({ k: 40 }, 30);
+    for (const steps of [0, c.steps]) {
+      const full = s.level({ steps });
+      const lean = s.level({ steps }, { cellLabels: false });
+      assert.ok(full.cellOfTriangle instanceof Int32Array);
+      assert.equal('cellOfTriangle' in lean, false, 'no labels');
+      for (const key of ['steps', 'minima', 'saddles', 'maxima', 'cells', 'splitSaddles', 'threshold']) assert.equal(lean[key], full[key], key);
+      assert.deepEqual(lean.survivors, full.survivors);
+      assert.deepEqual(lean.arcs.points, full.arcs.points);
+      assert.deepEqual(lean.cellCorners, full.cellCorners);
+      assert.ok(s.level({ steps }, { cellLabels: true }).cellOfTriangle instanceof Int32Array);
+    }
+    expectError(() => s.level({ steps: 0 }, { labels: false }), 'invalidArgument', /unknown level option 'labels'/);
+    assert.throws(() => s.level({ steps: 0 }, { cellLabels: 'no' }), TypeError);
+    assert.throws(() => s.level({ steps: 0 }, null), TypeError);
+  });
+});
+
 test('a level request adds only a level entry; the same complex again is cached', () => {
   withSession(ringOff, 'torus.off', (s) => {
     s.clearLog();
@@ -457,7 +477,7 @@ test('the native bindings check their arguments on their own', async () => {
   const module = await factory({ wasmBinary: readFileSync(path.join(wasmDir, 'eigenquad.wasm')) });
   const native = new module.Session();
   try {
-    assert.equal(native.level({ steps: 0 }).code, 'invalidArgument');
+    assert.equal(native.level({ steps: 0 }, undefined).code, 'invalidArgument');
     assert.equal(native.load(ringOff, 'torus.off').ok, true);
     assert.equal(native.complex({ k: 8 }, 'x', undefined).code, 'invalidArgument');
     assert.equal(native.complex({ k: 8 }, 2 ** 40, undefined).code, 'invalidArgument');
@@ -465,11 +485,13 @@ test('the native bindings check their arguments on their own', async () => {
     assert.equal(native.complex({ k: 8 }, 3, undefined).ok, true);
     for (const spec of [undefined, null, 5, [], {}, { steps: 1, auto: true }, { steps: 'a' }, { steps: -1 }, { steps: 0.5 },
       { steps: 1e12 }, { steps: Infinity }, { persistence: 2 }, { persistence: NaN }, { cells: -1 }, { auto: 1 }, { what: 1 }]) {
-      const r = native.level(spec);
+      const r = native.level(spec, undefined);
       assert.equal(r.ok, false, `spec ${JSON.stringify(spec)}`);
       assert.equal(r.code, 'invalidArgument', `spec ${JSON.stringify(spec)}: ${r.message}`);
     }
-    assert.equal(native.level({ cells: 1e12 }).ok, true);
+    assert.equal(native.level({ cells: 1e12 }, undefined).ok, true);
+    assert.equal(native.level({ steps: 0 }, 3).code, 'invalidArgument');
+    assert.equal(native.level({ steps: 0 }, { cellLabels: 1 }).code, 'invalidArgument');
   } finally {
     native.delete();
   }

@@ -800,7 +800,8 @@ async function requestLevel(steps) {
       const target = wantedSteps;
       wantedSteps = null;
       const seq = complexSeq;
-      const level = await client.request('level', { spec: { steps: target } });
+      // The sub-triangle labels only when the cells are coloured (see Session.level).
+      const level = await client.request('level', { spec: { steps: target }, cellLabels: ui.colourMode.value === 'cells' });
       const log = await client.request('log', { clear: true });
       if (seq !== complexSeq) break;
       complexView.showLevel(level);
@@ -913,6 +914,8 @@ ui.viewMode.addEventListener('change', () => {
 
 ui.colourMode.addEventListener('change', () => {
   complexView.setColourMode(/** @type {any} */ (ui.colourMode.value));
+  // Slider moves leave the labels out while the field colours the surface: fetch the shown level's.
+  if (ui.colourMode.value === 'cells' && shownLevel && !shownLevel.cellOfTriangle) requestLevel(shownLevel.steps);
   showComplexView(); // the colours are the complex view's
 });
 // Moving the persistence slider shows the complex: that is what it changes. The diagram's
