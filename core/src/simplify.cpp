@@ -6,6 +6,7 @@
 #include <queue>
 #include <string>
 
+#include "detail/large_array.hpp"
 #include "detail/union_find.hpp"
 
 namespace eigenquad {
@@ -257,7 +258,8 @@ Result<PersistenceHierarchy> buildPersistenceHierarchy(const MorseSmaleComplex& 
   h.arcExtremum.resize(raw.arcs.size());
   for (std::size_t a = 0; a < raw.arcs.size(); ++a) h.arcExtremum[a] = raw.arcs[a].extremum;
   h.rawCells = raw.cells;
-  h.cellOfTriangle = raw.cellOfTriangle;
+  detail::reserveLarge(h.cellOfTriangle, raw.cellOfTriangle.size());
+  h.cellOfTriangle.assign(raw.cellOfTriangle.begin(), raw.cellOfTriangle.end());
   h.sectorCells.resize(4 * static_cast<std::size_t>(nSad));
   for (int32_t i = 0; i < nSad; ++i) {
     int32_t tris[4];
@@ -420,7 +422,7 @@ Result<SimplifiedComplex> complexAtLevel(const PersistenceHierarchy& h, std::siz
 
   const std::size_t subCount = h.cellOfTriangle.size();
   if (out.saddles == 0) {  // one minimum and one maximum on a sphere: no cells
-    out.cellOfTriangle.assign(subCount, kNone);
+    detail::assignLarge(out.cellOfTriangle, subCount, kNone);
     return out;
   }
   const int32_t rawCellCount = static_cast<int32_t>(h.rawCells.size());
@@ -453,7 +455,7 @@ Result<SimplifiedComplex> complexAtLevel(const PersistenceHierarchy& h, std::siz
     if (cell.saddles[1] == kNone)
       return Error{ErrorCode::Internal, "check failed: a cell of level " + std::to_string(steps) + " has fewer than two saddle corners"};
   // The hot loop: 6F labels through a table.
-  out.cellOfTriangle.resize(subCount);
+  detail::assignLarge(out.cellOfTriangle, subCount);
   const int32_t* in = h.cellOfTriangle.data();
   int32_t* dst = out.cellOfTriangle.data();
   const int32_t* table = labelOfRaw.data();
