@@ -1,4 +1,5 @@
-// fuzz_readers.cpp: libFuzzer target for the mesh readers and, on small closed manifolds,
+// fuzz_readers.cpp: libFuzzer target for the mesh readers and, on small manifolds (open ones
+// capped, remeshed closed and reopened as in boundary.hpp),
 // the whole pipeline (operators, eigenbasis, Morse-Smale complex, persistence hierarchy, and at
 // the automatic level the base complex, parameterization, resampling, relaxation,
 // Catmull-Clark and the quality report).
@@ -18,6 +19,7 @@
 #include <string_view>
 #include <vector>
 
+#include "eigenquad/boundary.hpp"
 #include "eigenquad/eigenbasis.hpp"
 #include "eigenquad/mesh_io.hpp"
 #include "eigenquad/mesh_report.hpp"
@@ -64,7 +66,26 @@ constexpr std::size_t kMinPipelineVertices = 4;
 constexpr std::size_t kMaxPipelineVertices = 400;
 constexpr int kMaxEigenpairs = 5;  // fields 1 .. k-1 are run through Morse-Smale
 
-void runPipeline(const eq::Mesh& mesh, eq::LaplacianKind kind) {
+// The quad mesh's last stages: relaxation (boundary vertices sliding along `reference`'s
+// boundary when it has one), Catmull-Clark, quality against `reference`.
+void finishQuads(const eq::Mesh& quads, const eq::Mesh& reference, bool slide) {
+  eq::RelaxOptions relax;
+  relax.iterations = 5;
+  relax.step = 1.8;
+  relax.slideBoundary = slide;
+  auto relaxed = eq::relaxQuadMesh(quads, reference, {}, relax);
+  if (!relaxed) return check(relaxed.error(), "relaxQuadMesh");
+  auto smooth = eq::catmullClark(*relaxed, 1);
+  if (!smooth) check(smooth.error(), "catmullClark");
+  auto quality = eq::measureQuadMesh(*relaxed, &reference);
+  if (!quality) check(quality.error(), "measureQuadMesh");
+  else (void)eq::qualityToJson(*quality);
+  note("remesh", "ok");
+}
+
+// `onQuads` receives each resampled quad mesh (of `mesh`).
+template <class OnQuads>
+void runPipeline(const eq::Mesh& mesh, eq::LaplacianKind kind, OnQuads onQuads) {
   auto op = eq::buildOperators(mesh, kind);
   if (!op) return check(op.error(), "buildOperators");
   const int n = static_cast<int>(op->L.rows());
@@ -112,20 +133,7 @@ void runPipeline(const eq::Mesh& mesh, eq::LaplacianKind kind) {
       check(quads.error(), "resampleCells");
       continue;
     }
-    eq::RelaxOptions relax;
-    relax.iterations = 5;
-    relax.step = 1.8;
-    auto relaxed = eq::relaxQuadMesh(quads->mesh, mesh, {}, relax);
-    if (!relaxed) {
-      check(relaxed.error(), "relaxQuadMesh");
-      continue;
-    }
-    auto smooth = eq::catmullClark(*relaxed, 1);
-    if (!smooth) check(smooth.error(), "catmullClark");
-    auto quality = eq::measureQuadMesh(*relaxed, &mesh);
-    if (!quality) check(quality.error(), "measureQuadMesh");
-    else (void)eq::qualityToJson(*quality);
-    note("remesh", "ok");
+    onQuads(quads->mesh);
   }
 }
 
@@ -159,7 +167,23 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, std::size_t size) {
   if (verbose())
     std::fprintf(stderr, "  read %zu vertices, %zu faces; closed %d manifold %d\n", nv, mesh.faceCount(),
                  int(report->closed()), int(report->manifold()));
-  if (report->closed() && report->manifold() && nv >= kMinPipelineVertices && nv <= kMaxPipelineVertices)
-    runPipeline(mesh, kind);
+  if (!report->manifold() || nv < kMinPipelineVertices || nv > kMaxPipelineVertices || report->components != 1) return 0;
+  if (report->closed()) {
+    runPipeline(mesh, kind, [&](const eq::Mesh& quads) { finishQuads(quads, mesh, false); });
+    return 0;
+  }
+  // An open surface: capped, remeshed closed, reopened (boundary.hpp).
+  auto capped = eq::capBoundaries(mesh);
+  if (!capped) return check(capped.error(), "capBoundaries"), 0;
+  auto cappedReport = eq::analyzeMesh(capped->mesh);
+  if (!cappedReport) return check(cappedReport.error(), "analyzeMesh(capped)"), 0;
+  if (!cappedReport->closed() || !cappedReport->manifold() || capped->mesh.vertexCount() > 2 * kMaxPipelineVertices) return 0;
+  note("capBoundaries", "ok");
+  runPipeline(capped->mesh, kind, [&](const eq::Mesh& quads) {
+    auto reopened = eq::reopenBoundaries(quads, *capped);
+    if (!reopened) return check(reopened.error(), "reopenBoundaries");
+    note("reopenBoundaries", "ok");
+    finishQuads(*reopened, mesh, true);
+  });
   return 0;
 }
