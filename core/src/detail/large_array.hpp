@@ -1,7 +1,7 @@
 // Sizing of large arrays that are about to be filled once (the Morse-Smale complex's
 // subdivision, labels and temporaries; the hierarchy's labels).
 //
-// On Linux a range of 8 MiB or more is advised for transparent huge pages before its first
+// On Linux a range of 4 MiB or more is advised for transparent huge pages before its first
 // touch: the first touch of a 4 KiB page costs a fraction of a microsecond on bare metal but
 // 10-15 us on the development VM, where page faults were over half of the complex's time at
 // 1M vertices (~600 MB touched, ~400 MB of it the complex itself). With THP in "madvise" or
@@ -26,7 +26,7 @@ void reserveLarge(std::vector<T>& v, std::size_t n) {
   v.reserve(n);
 #if defined(__linux__) && !defined(__EMSCRIPTEN__) && defined(MADV_HUGEPAGE)
   constexpr std::size_t kHuge = std::size_t{2} << 20;
-  if (n * sizeof(T) >= 4 * kHuge) {
+  if (n * sizeof(T) >= 2 * kHuge) {
     const auto begin = reinterpret_cast<std::uintptr_t>(v.data());
     const std::uintptr_t first = (begin + kHuge - 1) & ~(kHuge - 1);
     const std::uintptr_t last = (begin + n * sizeof(T)) & ~(kHuge - 1);
