@@ -34,6 +34,13 @@ function(eq_cli_test name expected_exit expected_text)
                    "-DEXPECT_TEXT=${expected_text}" "-DARGS=${ARGN}" -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
                    -P ${EQ_CHECK})
 endfunction()
+# The same, and the output file `absent` must not exist afterwards (nor a temporary next to it).
+function(eq_cli_test_no_output name expected_exit expected_text absent)
+  add_test(NAME cli.${name}
+           COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:eigenquad> -DEXPECT_EXIT=${expected_exit}
+                   "-DEXPECT_TEXT=${expected_text}" "-DARGS=${ARGN}" -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                   -DABSENT=${absent} -P ${EQ_CHECK})
+endfunction()
 set(D ${CMAKE_CURRENT_SOURCE_DIR}/data)
 eq_cli_test(help 0 "info" --help)
 eq_cli_test(info_help 0 "--json" info --help)
@@ -74,6 +81,26 @@ eq_cli_test(remesh_help 0 "--sliver-ratio" remesh --help)
 eq_cli_test(remesh_torus_target 0 "500 quads" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/torus_quads.obj --target-quads 500 --report ${CMAKE_CURRENT_BINARY_DIR}/torus_quads.json)
 eq_cli_test(remesh_open_mesh 0 "1 boundary loop kept" remesh ${D}/disk.obj -o ${CMAKE_CURRENT_BINARY_DIR}/disk_quads.obj --target-quads 400)
 eq_cli_test(remesh_non_manifold 23 "not manifold" remesh ${D}/bowtie.obj -o ${CMAKE_CURRENT_BINARY_DIR}/bowtie_quads.obj)
+eq_cli_test(remesh_repeated_faces 0 "removed 1 duplicate faces and 1 faces with a repeated vertex" remesh ${D}/torus_repeats.obj -o ${CMAKE_CURRENT_BINARY_DIR}/repeats_quads.obj --target-quads 300)
 eq_cli_test(remesh_two_components 0 "2 components (0 failed)" remesh ${D}/two_pieces.obj -o ${CMAKE_CURRENT_BINARY_DIR}/two_quads.obj --target-quads 800)
 eq_cli_test(remesh_bad_sliver_ratio 105 "not in range" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/x.obj --sliver-ratio 2)
 eq_cli_test(remesh_bad_d 25 "--d must lie in [1, 256]" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/x.obj --d 0)
+# Limits (issue 7): --max-vertices reaches every reader, --max-memory caps the address space.
+eq_cli_test(max_vertices_help 0 "--max-memory" remesh --help)
+eq_cli_test(max_vertices_obj 21 "line 12: the file has 24 vertices, more than the limit of 10; raise the limit with --max-vertices" info ${D}/torus.obj --max-vertices 10)
+eq_cli_test(max_vertices_exact 0 "vertices              24" info ${D}/torus.obj --max-vertices 24)
+eq_cli_test(max_vertices_eigs 21 "--max-vertices" eigs ${D}/torus.obj --max-vertices 23)
+eq_cli_test(max_vertices_complex 21 "more than the limit of 23" complex ${D}/torus.obj --max-vertices 23)
+eq_cli_test(max_vertices_convert 21 "more than the limit of 5" convert ${D}/disk.obj ${CMAKE_CURRENT_BINARY_DIR}/disk_out.ply --max-vertices 5)
+eq_cli_test_no_output(max_vertices_remesh 21 "more than the limit of 5" ${CMAKE_CURRENT_BINARY_DIR}/limit_quads.obj
+                      remesh ${D}/disk.obj -o ${CMAKE_CURRENT_BINARY_DIR}/limit_quads.obj --max-vertices 5)
+eq_cli_test(max_vertices_zero 105 "--max-vertices" info ${D}/torus.obj --max-vertices 0)
+if(NOT EIGENQUAD_SANITIZE)
+  # An address-space limit cannot work under AddressSanitizer (its shadow memory is terabytes
+  # of address space). The CLI's address space is ~75 MB before it reads anything.
+  eq_cli_test(max_memory_tiny_read 21 "out of memory (the --max-memory limit is 16 MB) while reading" eigs ${D}/torus.obj --k 6 --max-memory 16)
+  # The read fits; refining the 24-vertex torus to 2M vertices does not.
+  eq_cli_test_no_output(max_memory_remesh 21 "out of memory (the --max-memory limit is 200 MB) while remeshing" ${CMAKE_CURRENT_BINARY_DIR}/oom_quads.obj
+                        remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/oom_quads.obj --min-vertices 2000000 --max-memory 200)
+  eq_cli_test(max_memory_generous 0 "500 quads" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/torus_quads_capped.obj --target-quads 500 --max-memory 2048)
+endif()

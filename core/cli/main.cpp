@@ -411,7 +411,12 @@ struct RemeshArgs {
 };
 
 // Several components: each one remeshed on its own (remeshComponents), the quads concatenated.
-int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::RemeshParams& params, double readSeconds) {
+nlohmann::ordered_json cleanupJson(const eq::FaceCleanup& c) {
+  return {{"duplicate_faces_removed", c.duplicateFaces}, {"repeated_vertex_faces_removed", c.repeatedIndexFaces}, {"first_removed", c.samples}};
+}
+
+int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::RemeshParams& params, double readSeconds,
+                        const eq::FaceCleanup& cleanup) {
   const auto t0 = std::chrono::steady_clock::now();
   eq::ComponentsOptions options;
   options.byTarget = a.byTarget;
@@ -441,6 +446,7 @@ int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::Rem
     j["sliver_ratio"] = a.sliverRatio;
     j["components"] = nlohmann::ordered_json::parse(eq::componentsJson(*r));
     j["failed_components"] = failed;
+    j["cleanup"] = cleanupJson(cleanup);
     j["timings"] = {{"read", readSeconds}, {"total", readSeconds + secondsSince(t0)}};
     if (auto st = eq::writeFileAtomically(a.reportOut, j.dump(2) + "\n"); !st) return fail(st.error());
   }
@@ -470,6 +476,13 @@ int runRemesh(const RemeshArgs& a) {
     if (!a.quiet) std::fprintf(stderr, "eigenquad: %-13s %8.3f s  %s\n", stage.c_str(), seconds, detail.c_str());
   };
   progress("read", readSeconds, std::to_string(read->mesh.vertexCount()) + " vertices");
+  // Faces with a repeated vertex and repeated faces cover nothing new: removed, and said so.
+  eq::FaceCleanup cleanup;
+  const eq::Mesh input = eq::removeRepeatedFaces(read->mesh, cleanup);
+  if (cleanup.removed() > 0)
+    progress("clean-up", 0, "removed " + std::to_string(cleanup.duplicateFaces) + " duplicate faces and " +
+                                std::to_string(cleanup.repeatedIndexFaces) + " faces with a repeated vertex (first: face " +
+                                std::to_string(cleanup.samples.front()) + ")");
   eq::RemeshParams params;
   params.field = a.field;
   params.autoLevel = !a.byPersistence;
@@ -482,17 +495,17 @@ int runRemesh(const RemeshArgs& a) {
   params.optimize.sliverRatio = a.sliverRatio;
   params.eigen.laplacian = *kind;
   eq::Pipeline pipeline;
-  if (auto st = pipeline.setMesh(read->mesh); !st) return fail(st.error());
+  if (auto st = pipeline.setMesh(input); !st) return fail(st.error());
   if (pipeline.report()->components > 1 || pipeline.report()->boundaryLoops > 0)
-    return runRemeshComponents(a, read->mesh, params, readSeconds);
+    return runRemeshComponents(a, input, params, readSeconds, cleanup);
   eq::SurfaceRequirements req;
   req.singleComponent = true;
   if (auto st = eq::checkSurface(*pipeline.report(), req); !st) return fail(st.error());
   // A coarse input has few eigenfields and no room for the arcs: refine it by midpoint
   // subdivision (the surface is unchanged) until it has a.minVertices vertices.
-  if (static_cast<long>(read->mesh.vertexCount()) < a.minVertices) {
+  if (static_cast<long>(input.vertexCount()) < a.minVertices) {
     int levels = 0;
-    eq::Mesh fine = eq::refineCoarseMesh(read->mesh, a.minVertices, levels);
+    eq::Mesh fine = eq::refineCoarseMesh(input, a.minVertices, levels);
     progress("refine", 0, std::to_string(levels) + " midpoint subdivisions: " + std::to_string(fine.vertexCount()) + " vertices");
     if (auto st = pipeline.setMesh(std::move(fine)); !st) return fail(st.error());
   }
@@ -534,6 +547,7 @@ int runRemesh(const RemeshArgs& a) {
     j["threshold"] = r.threshold;
     j["sliver_ratio"] = a.sliverRatio;
     j["collapsed_doublets"] = r.collapsedDoublets;
+    j["cleanup"] = cleanupJson(cleanup);
     if (r.base) j.update(nlohmann::ordered_json::parse(eq::baseComplexJson(*r.base)));
     if (a.byTarget) j["target"] = {{"quads", a.targetQuads}, {"fields", tried}};
     // Seconds per stage for the result (with --target-quads: of the winning field's run; the

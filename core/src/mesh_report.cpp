@@ -383,4 +383,40 @@ std::string reportToJson(const MeshReport& r, int indent) {
   return j.dump(indent);
 }
 
+Mesh removeRepeatedFaces(const Mesh& m, FaceCleanup& cleanup) {
+  cleanup = {};
+  const int deg = m.degree;
+  const std::size_t nf = m.faceCount();
+  Mesh out;
+  out.degree = deg;
+  out.positions = m.positions;
+  if (deg < 1 || nf == 0) return out;
+  std::vector<int32_t> keys(m.indices);
+  for (std::size_t f = 0; f < nf; ++f) std::sort(keys.begin() + f * deg, keys.begin() + (f + 1) * deg);
+  auto key = [&](std::size_t f) { return keys.begin() + static_cast<std::ptrdiff_t>(f * deg); };
+  std::vector<int32_t> order(nf);
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int32_t a, int32_t b) { return std::lexicographical_compare(key(a), key(a) + deg, key(b), key(b) + deg); });
+  std::vector<char> drop(nf, 0);
+  for (std::size_t i = 0; i < nf; ++i) {
+    const auto f = static_cast<std::size_t>(order[i]);
+    if (std::adjacent_find(key(f), key(f) + deg) != key(f) + deg) {  // sorted: a repeat is adjacent
+      drop[f] = 1;
+      ++cleanup.repeatedIndexFaces;
+      if (cleanup.samples.size() < kMaxSamples) cleanup.samples.push_back(static_cast<int>(f));
+    } else if (i > 0 && std::equal(key(f), key(f) + deg, key(static_cast<std::size_t>(order[i - 1])))) {
+      drop[f] = 1;  // a later copy (stable order: the first one in the file is kept)
+      ++cleanup.duplicateFaces;
+      if (cleanup.samples.size() < kMaxSamples) cleanup.samples.push_back(static_cast<int>(f));
+    }
+  }
+  std::sort(cleanup.samples.begin(), cleanup.samples.end());
+  out.indices.reserve(m.indices.size());
+  for (std::size_t f = 0; f < nf; ++f)
+    if (!drop[f]) out.indices.insert(out.indices.end(), m.indices.begin() + static_cast<std::ptrdiff_t>(f * deg),
+                                     m.indices.begin() + static_cast<std::ptrdiff_t>((f + 1) * deg));
+  return out;
+}
+
 }  // namespace eigenquad

@@ -1,6 +1,7 @@
 // MeshReport on generated meshes of known topology, and the checkSurface gate.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -222,4 +223,36 @@ TEST(MeshReport, EmptyMeshIsRejectedByTheGate) {
   const Status st = checkSurface(r, {});
   ASSERT_FALSE(st.ok());
   EXPECT_EQ(st.error().code, ErrorCode::Empty);
+}
+
+// Clean-up before remeshing (issue 7): repeats of a face and faces with a repeated vertex go,
+// the first copy stays, vertices keep their indices.
+TEST(MeshReport, RepeatedFacesAreRemovedAndCounted) {
+  const Mesh torus = makeTorus(12, 8);
+  Mesh m = torus;
+  const std::size_t nf = torus.faceCount();
+  m.indices.insert(m.indices.end(), {torus.corner(5, 2), torus.corner(5, 1), torus.corner(5, 0)});  // face 5 reversed
+  m.indices.insert(m.indices.end(), {torus.corner(7, 0), torus.corner(7, 1), torus.corner(7, 2)});  // face 7 again
+  m.indices.insert(m.indices.end(), {3, 3, 4});                                                      // no triangle
+  const MeshReport before = analyzeMesh(m).value();
+  EXPECT_FALSE(before.manifold());
+  EXPECT_EQ(before.duplicateFaces, 2u);
+  FaceCleanup c;
+  const Mesh clean = removeRepeatedFaces(m, c);
+  EXPECT_EQ(c.duplicateFaces, 2u);
+  EXPECT_EQ(c.repeatedIndexFaces, 1u);
+  EXPECT_EQ(c.removed(), 3u);
+  ASSERT_EQ(c.samples.size(), 3u);
+  std::vector<int> samples = c.samples;
+  std::sort(samples.begin(), samples.end());
+  EXPECT_EQ(samples, (std::vector<int>{static_cast<int>(nf), static_cast<int>(nf + 1), static_cast<int>(nf + 2)}));
+  EXPECT_EQ(clean.indices, torus.indices);  // the originals kept, in order
+  EXPECT_EQ(clean.positions, torus.positions);
+  const MeshReport after = analyzeMesh(clean).value();
+  EXPECT_TRUE(after.manifold());
+  EXPECT_TRUE(after.closed());
+  EXPECT_EQ(after.genus, 1);
+  FaceCleanup none;
+  EXPECT_EQ(removeRepeatedFaces(torus, none).indices, torus.indices);
+  EXPECT_EQ(none.removed(), 0u);
 }

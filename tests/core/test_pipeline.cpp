@@ -144,3 +144,45 @@ TEST(Pipeline, OptimizeSnapshotsChangeNothing) {
   }
   EXPECT_GT(merges, 0) << "no merge at ratio 1: the merge snapshot was not exercised";
 }
+
+// A torus with one zero-area triangle: edge ab of face 0 (a, b, c) split at its midpoint m on
+// that side only: faces (a, m, c), (m, b, c) and the sliver (a, b, m); the face across ab stays.
+namespace {
+Mesh torusWithSliver() {
+  Mesh m = makeTorus(40, 20);
+  const int32_t a = m.corner(0, 0), b = m.corner(0, 1), c = m.corner(0, 2);
+  const auto mid = static_cast<int32_t>(m.vertexCount());
+  for (int k = 0; k < 3; ++k) m.positions.push_back(0.5 * (m.position(a)[k] + m.position(b)[k]));
+  m.indices[1] = mid;
+  m.indices.insert(m.indices.end(), {mid, b, c, a, b, mid});
+  return m;
+}
+}  // namespace
+
+TEST(Pipeline, AZeroAreaFaceGetsTheIntrinsicLaplacianAndSaysSo) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(torusWithSliver()).ok());
+  EXPECT_EQ(p.report()->degenerateFaces, 1u);
+  EXPECT_TRUE(p.report()->closed());
+  EXPECT_TRUE(p.report()->manifold());
+  auto op = p.operators(LaplacianKind::Cotan);
+  ASSERT_TRUE(op.ok()) << op.error().message;
+  EXPECT_EQ(op.value()->kind, LaplacianKind::IntrinsicDelaunay);
+  EXPECT_EQ(op.value()->negativeWeightsAfter, 0u);
+  ASSERT_FALSE(p.log().empty());
+  EXPECT_NE(p.log().back().detail.find("zero area"), std::string::npos) << p.log().back().detail;
+  EXPECT_NE(p.log().back().detail.find("intrinsic Delaunay instead of cotan"), std::string::npos);
+  const std::size_t logged = p.log().size();
+  ASSERT_TRUE(p.operators(LaplacianKind::Cotan).ok());
+  EXPECT_EQ(p.log().size(), logged) << "the fallback is cached under the kind that was asked for";
+  // The eigenfields are finite, so the rest of the method runs on them.
+  EigenParams e;
+  e.k = 8;
+  auto basis = p.eigenbasis(e);
+  ASSERT_TRUE(basis.ok()) << basis.error().message;
+  EXPECT_TRUE(basis.value()->vectors.allFinite());
+  // A plain cotan build still names the face.
+  auto plain = buildOperators(*p.mesh(), LaplacianKind::Cotan);
+  ASSERT_FALSE(plain.ok());
+  EXPECT_EQ(plain.error().code, ErrorCode::BadFace);
+}

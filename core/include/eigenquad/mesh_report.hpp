@@ -85,6 +85,19 @@ struct SurfaceRequirements {
 // "the mesh is not closed: 3 boundary loops (12 boundary edges)".
 Status checkSurface(const MeshReport& report, const SurfaceRequirements& requirements);
 
+// Clean-up before remeshing (issue 7): faces with a repeated vertex index (no triangle at all)
+// and every later copy of a face (the same vertex set, in any order or orientation: the same
+// triangle twice, which makes its edges non-manifold) are removed, the first copy kept. The
+// surface is unchanged; vertices keep their indices. `samples` holds some removed faces'
+// indices (in the input), ascending.
+struct FaceCleanup {
+  std::size_t repeatedIndexFaces = 0;
+  std::size_t duplicateFaces = 0;
+  std::vector<int> samples;
+  std::size_t removed() const { return repeatedIndexFaces + duplicateFaces; }
+};
+Mesh removeRepeatedFaces(const Mesh& mesh, FaceCleanup& cleanup);
+
 // The report as JSON text (keys snake_case, see README), shared by the CLI and the WASM module.
 std::string reportToJson(const MeshReport& report, int indent = 2);
 

@@ -52,7 +52,9 @@ class Pipeline {
   std::shared_ptr<const Mesh> mesh() const { return mesh_; }
   std::shared_ptr<const MeshReport> report() const { return report_; }
 
-  // Computed on first use, then cached by Laplacian kind.
+  // Computed on first use, then cached by Laplacian kind. A cotan Laplacian of a mesh with a
+  // zero-area face (no cotangents) is built as the intrinsic Delaunay one instead (its kind
+  // says so, and the log's detail names the face).
   Result<std::shared_ptr<const Operators>> operators(LaplacianKind kind);
 
   // Cached by EigenParams (and the operators they use). `progress` may cancel; a cancelled
@@ -85,6 +87,7 @@ class Pipeline {
   std::shared_ptr<const Mesh> mesh_;
   std::shared_ptr<const MeshReport> report_;
   std::shared_ptr<const Operators> operators_;
+  LaplacianKind operatorsAsked_ = LaplacianKind::Cotan;  // operators_->kind may differ (see operators())
   std::shared_ptr<const Eigenbasis> eigenbasis_;
   EigenParams eigenParams_;
   std::shared_ptr<const MorseSmaleComplex> complex_;
