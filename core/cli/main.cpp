@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <new>
 #include <nlohmann/json.hpp>
 #include <string>
 
@@ -29,6 +30,47 @@ namespace {
 int fail(const eq::Error& e) {
   std::cerr << "eigenquad: error: " << e.message << " [" << eq::errorCodeName(e.code) << "]\n";
   return eq::exitCode(e.code);
+}
+
+// --max-vertices and --max-memory, shared by every subcommand that reads a mesh.
+struct Limits {
+  std::size_t maxVertices = eq::ReadLimits{}.maxVertices;
+  std::size_t maxMemoryMB = 0;  // 0: no limit
+};
+Limits gLimits;
+
+// What the process is doing, for main()'s out-of-memory message ("while reading x.obj").
+std::string gActivity;
+
+// Every mesh the CLI reads goes through here: the readers get --max-vertices (and a triangle
+// cap that grows with it, so raising the vertex cap is enough), and an error over the cap
+// names the flag that raises it.
+eq::Result<eq::ReadResult> readInput(const std::string& path) {
+  eq::ReadLimits limits;
+  limits.maxVertices = gLimits.maxVertices;
+  limits.maxFaces = std::max(limits.maxFaces, 2 * gLimits.maxVertices);
+  const std::string before = gActivity;
+  gActivity = "reading " + path;
+  auto read = eq::readMeshFile(path, limits);
+  if (!read) {
+    eq::Error e = read.error();
+    if (e.code == eq::ErrorCode::TooLarge && e.message.find("vertices") != std::string::npos) e.message += "; raise the limit with --max-vertices";
+    return e;
+  }
+  gActivity = before + " (" + std::to_string(read->mesh.vertexCount()) + " vertices)";
+  return read;
+}
+
+void addLimitOptions(CLI::App* cmd) {
+  cmd->add_option("--max-vertices", gLimits.maxVertices, "refuse a mesh file of more than N vertices (and 2N triangles)")
+      ->type_name("N")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--max-memory", gLimits.maxMemoryMB,
+                  "cap the process's memory (its address space, Linux) at MB megabytes: beyond it the command stops with an "
+                  "'out of memory' error (default: no cap)")
+      ->type_name("MB")
+      ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 30));
 }
 
 std::string yesNo(bool b) { return b ? "yes" : "no"; }
@@ -71,7 +113,7 @@ void printReport(const std::string& path, const eq::ReadInfo& info, const eq::Me
 }
 
 int runInfo(const std::string& path, bool json) {
-  auto read = eq::readMeshFile(path);
+  auto read = readInput(path);
   if (!read) return fail(read.error());
   auto report = eq::analyzeMesh(read->mesh);
   if (!report) return fail(report.error());
@@ -90,7 +132,7 @@ int runInfo(const std::string& path, bool json) {
 }
 
 int runConvert(const std::string& in, const std::string& out, bool plyAscii) {
-  auto read = eq::readMeshFile(in);
+  auto read = readInput(in);
   if (!read) return fail(read.error());
   eq::WriteOptions options;
   options.plyEncoding = plyAscii ? eq::PlyEncoding::Ascii : eq::PlyEncoding::BinaryLittleEndian;
@@ -133,7 +175,7 @@ int runEigs(const EigsArgs& a) {
   const auto t0 = std::chrono::steady_clock::now();
   auto kind = eq::parseLaplacianKind(a.laplacian);
   if (!kind) return fail(kind.error());
-  auto read = eq::readMeshFile(a.mesh);
+  auto read = readInput(a.mesh);
   if (!read) return fail(read.error());
   const double readSeconds = secondsSince(t0);
   const auto t1 = std::chrono::steady_clock::now();
@@ -301,7 +343,7 @@ int runComplex(const ComplexArgs& a) {
     return fail({eq::ErrorCode::InvalidArgument, "--persistence is a fraction of the field's range and must lie in [0, 1], not " +
                                                      formatNumber(a.persistence)});
   if (a.byCells && a.cells < 0) return fail({eq::ErrorCode::InvalidArgument, "--cells must be >= 0, not " + std::to_string(a.cells)});
-  auto read = eq::readMeshFile(a.mesh);
+  auto read = readInput(a.mesh);
   if (!read) return fail(read.error());
   if (a.field < 0) return fail({eq::ErrorCode::InvalidArgument, "--field must be >= 0"});
   // The stages as the web app runs them: the pipeline solves band mode around the field,
@@ -469,7 +511,7 @@ int runRemesh(const RemeshArgs& a) {
   if (a.field < 1) return fail({eq::ErrorCode::InvalidArgument, "--field must be >= 1 (field 0 is the constant)"});
   if (a.byTarget && a.targetQuads < 1) return fail({eq::ErrorCode::InvalidArgument, "--target-quads must be >= 1"});
   const auto t0 = std::chrono::steady_clock::now();
-  auto read = eq::readMeshFile(a.mesh);
+  auto read = readInput(a.mesh);
   if (!read) return fail(read.error());
   const double readSeconds = secondsSince(t0);
   auto progress = [&](const std::string& stage, double seconds, const std::string& detail) {
@@ -648,15 +690,43 @@ int main(int argc, char** argv) {
   remeshCmd->add_flag("--keep-going", rm.keepGoing, "with several components: write the ones that work and list the others (default: fail naming them)");
   remeshCmd->add_flag("--quiet", rm.quiet, "no progress on stderr, no summary");
 
+  for (CLI::App* cmd : {info, convert, eigsCmd, complexCmd, remeshCmd}) addLimitOptions(cmd);
+
   CLI11_PARSE(app, argc, argv);
   rm.byPersistence = rmPersistence->count() > 0;
   rm.byTarget = rmTarget->count() > 0;
-  if (*remeshCmd) return runRemesh(rm);
   cx.byPersistence = persistenceOpt->count() > 0;
   cx.byCells = cellsOpt->count() > 0;
-  if (*complexCmd) return runComplex(cx);
-  if (*eigsCmd) return runEigs(eigs);
-  if (*info) return runInfo(infoPath, infoJson);
-  if (*convert) return runConvert(convIn, convOut, plyAscii);
+  if (gLimits.maxMemoryMB > 0)
+    if (auto st = eq::limitAddressSpace(gLimits.maxMemoryMB << 20); !st) return fail(st.error());
+  // Out of memory anywhere below (the core allocates with new and Eigen, both of which throw
+  // std::bad_alloc) is one clean error: outputs are written atomically (temporary file, then
+  // rename) and only after the computation, so no half-written file is left behind.
+  try {
+    if (*remeshCmd) {
+      gActivity = "remeshing " + rm.mesh;
+      return runRemesh(rm);
+    }
+    if (*complexCmd) {
+      gActivity = "computing the complex of " + cx.mesh;
+      return runComplex(cx);
+    }
+    if (*eigsCmd) {
+      gActivity = "computing the eigenpairs of " + eigs.mesh;
+      return runEigs(eigs);
+    }
+    if (*info) {
+      gActivity = "analysing " + infoPath;
+      return runInfo(infoPath, infoJson);
+    }
+    if (*convert) {
+      gActivity = "converting " + convIn;
+      return runConvert(convIn, convOut, plyAscii);
+    }
+  } catch (const std::bad_alloc&) {
+    eq::restoreAddressSpace();  // reporting must not run out of memory too
+    const std::string cap = gLimits.maxMemoryMB > 0 ? " (the --max-memory limit is " + std::to_string(gLimits.maxMemoryMB) + " MB)" : "";
+    return fail({eq::ErrorCode::TooLarge, "out of memory" + cap + (gActivity.empty() ? "" : " while " + gActivity)});
+  }
   return 0;
 }

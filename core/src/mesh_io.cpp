@@ -64,6 +64,10 @@ EffectiveLimits effectiveLimits(const ReadLimits& limits) {
 Error tooManyVertices(std::string_view where, uint64_t limit) {
   return {ErrorCode::TooLarge, cat(where, "more than ", limit, " vertices (the configured limit)")};
 }
+// The same when the count is known: `where` ends in "header declares " or "the file has ".
+Error tooManyVertices(std::string_view where, uint64_t limit, uint64_t count) {
+  return {ErrorCode::TooLarge, cat(where, count, " vertices, more than the limit of ", limit)};
+}
 Error tooManyFaces(std::string_view where, uint64_t limit) {
   return {ErrorCode::TooLarge, cat(where, "more than ", limit, " triangles (the configured limit)")};
 }
@@ -142,7 +146,15 @@ Result<ReadResult> readObj(std::string_view bytes, const EffectiveLimits& limits
     const std::size_t ln = lines.lineNumber();
 
     if (keyword == "v") {
-      if (mesh.positions.size() / 3 >= limits.maxVertices) return tooManyVertices(line(ln), limits.maxVertices);
+      if (mesh.positions.size() / 3 >= limits.maxVertices) {
+        // Name the file's count: the rest is only scanned for 'v' lines (cheap next to parsing).
+        uint64_t count = mesh.positions.size() / 3 + 1;
+        for (std::string_view more; lines.next(more);) {
+          std::string_view r = more;
+          count += nextToken(r) == "v";
+        }
+        return tooManyVertices(cat(line(ln), "the file has "), limits.maxVertices, count);
+      }
       double xyz[3];
       for (int k = 0; k < 3; ++k) {
         const std::string_view token = nextToken(rest);
@@ -319,7 +331,7 @@ Result<ReadResult> readOff(std::string_view bytes, const EffectiveLimits& limits
                         remaining, " bytes follow (each vertex needs at least ", kOffMinVertexBytes,
                         " bytes, each face at least ", kOffMinFaceBytes, ")");
   } else {
-    if (vertexCount > limits.maxVertices) return tooManyVertices(cat(line(countLine), "header declares "), limits.maxVertices);
+    if (vertexCount > limits.maxVertices) return tooManyVertices(cat(line(countLine), "header declares "), limits.maxVertices, vertexCount);
     if (faceCount > limits.maxFaces) return tooManyFaces(cat(line(countLine), "header declares "), limits.maxFaces);
     mesh.positions.reserve(3 * vertexCount);
     mesh.indices.reserve(3 * faceCount);
@@ -835,7 +847,7 @@ Result<ReadResult> readPly(std::string_view bytes, const EffectiveLimits& limits
   result.info.format = MeshFormat::Ply;
   if (fits) {
     if (vertex.count > limits.maxVertices)
-      return tooManyVertices(cat(line(vertex.headerLine), "header declares "), limits.maxVertices);
+      return tooManyVertices(cat(line(vertex.headerLine), "header declares "), limits.maxVertices, vertex.count);
     if (face.count > limits.maxFaces) return tooManyFaces(cat(line(face.headerLine), "header declares "), limits.maxFaces);
     result.mesh.positions.reserve(3 * vertex.count);
     result.mesh.indices.reserve(3 * face.count);

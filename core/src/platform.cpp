@@ -1,7 +1,15 @@
 #include "eigenquad/platform.hpp"
 
+#include <cerrno>
+#include <cstring>
+#include <string>
+
 #if defined(__GLIBC__)
 #include <malloc.h>
+#endif
+#if defined(__unix__) || defined(__APPLE__)
+#include <sys/resource.h>
+#define EIGENQUAD_HAVE_RLIMIT 1
 #endif
 
 namespace eigenquad {
@@ -13,5 +21,39 @@ void configureAllocator() {
   mallopt(M_TOP_PAD, 64 * 1024 * 1024);
 #endif
 }
+
+#if defined(EIGENQUAD_HAVE_RLIMIT)
+namespace {
+bool gSaved = false;
+struct rlimit gBefore;
+}  // namespace
+
+Status limitAddressSpace(std::size_t bytes) {
+  struct rlimit now;
+  if (getrlimit(RLIMIT_AS, &now) != 0)
+    return Status(ErrorCode::Unsupported, std::string("cannot read the address-space limit: ") + std::strerror(errno));
+  if (now.rlim_max != RLIM_INFINITY && bytes > now.rlim_max)
+    return Status(ErrorCode::InvalidArgument, "the memory limit of " + std::to_string(bytes >> 20) + " MB is above the hard limit of " +
+                                                  std::to_string(now.rlim_max >> 20) + " MB this process may use");
+  if (!gSaved) {
+    gBefore = now;
+    gSaved = true;
+  }
+  struct rlimit capped = now;
+  capped.rlim_cur = static_cast<rlim_t>(bytes);
+  if (setrlimit(RLIMIT_AS, &capped) != 0)
+    return Status(ErrorCode::Unsupported, std::string("cannot set the address-space limit: ") + std::strerror(errno));
+  return Status::success();
+}
+
+void restoreAddressSpace() {
+  if (gSaved) (void)setrlimit(RLIMIT_AS, &gBefore);
+}
+#else
+Status limitAddressSpace(std::size_t) {
+  return Status(ErrorCode::Unsupported, "a memory limit needs setrlimit (Linux, macOS), which this system does not have");
+}
+void restoreAddressSpace() {}
+#endif
 
 }  // namespace eigenquad
