@@ -15,10 +15,12 @@
 //                              parameterize -> resample, then relax / subdivide / quality),
 //                              parameterization() the cells' unit-square maps behind it.
 #include <emscripten/bind.h>
+#include <emscripten/heap.h>
 #include <emscripten/val.h>
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdint>
 #include <algorithm>
 #include <utility>
@@ -91,11 +93,64 @@ val guarded(const std::string& what, F&& body) {
 }
 
 // Reads the file's bytes; the format comes from fileName's extension, or from the content.
-eq::Result<eq::ReadResult> readBytes(const std::string& bytes, const std::string& fileName) {
+eq::Result<eq::ReadResult> readBytes(const std::string& bytes, const std::string& fileName, const eq::ReadLimits& limits = {}) {
   auto format = eq::formatFromPath(fileName);
   if (!format) format = eq::sniffFormat(bytes);
   if (!format) return format.error();
-  return eq::readMesh(bytes, *format);
+  return eq::readMesh(bytes, *format, limits);
+}
+
+// ---- heap budget ---------------------------------------------------------------------------
+//
+// The wasm heap grows on demand up to MAXIMUM_MEMORY (4 GB) and cannot go further: a mesh
+// whose pipeline needs more would abort the module half-way through a solve. Session.load
+// refuses such a mesh right after reading it, before any expensive stage, by this estimate of
+// the heap the page's pipeline (complex of a band-solved eigenfield, its hierarchy, the quad
+// mesh at d = 12 with relaxation) needs. Measured by bench/bench_wasm_heap.mjs (heap size after
+// each stage, fresh module per mesh, bumpy tori): 172 MB at 50k vertices, 616 MB at 200k,
+// 1.63 GB at 500k (the quad-mesh stage is the peak; the complex alone 83 MB / 357 MB / 967 MB),
+// i.e. 3.2-3.6 KB per vertex including the heap's own 20 % growth steps. The estimate takes the
+// high end, so it is an upper bound on these meshes: about 1.18M vertices fit in 4 GB.
+constexpr double kHeapBaseBytes = 32.0 * 1024 * 1024;  // the module's initial memory
+constexpr double kHeapBytesPerVertex = 3600;
+
+double estimateHeapBytes(double vertices) { return kHeapBaseBytes + kHeapBytesPerVertex * vertices; }
+
+double heapMaxBytes() { return static_cast<double>(emscripten_get_heap_max()); }
+
+// "3.2M", "48k", "950": a vertex count for a sentence.
+std::string roughCount(double n) {
+  char buf[32];
+  if (n >= 1e6) std::snprintf(buf, sizeof buf, "%.1fM", n / 1e6);
+  else if (n >= 1e4) std::snprintf(buf, sizeof buf, "%.0fk", n / 1e3);
+  else std::snprintf(buf, sizeof buf, "%.0f", n);
+  return buf;
+}
+
+// "5.1 GB", "238 MB" (binary units, as the 4 GB of the heap).
+std::string roughBytes(double b) {
+  char buf[32];
+  if (b >= 1024.0 * 1024 * 1024) std::snprintf(buf, sizeof buf, "%.1f GB", b / (1024.0 * 1024 * 1024));
+  else std::snprintf(buf, sizeof buf, "%.0f MB", b / (1024.0 * 1024));
+  std::string s = buf;
+  if (s.size() > 5 && s.compare(s.size() - 5, 5, ".0 GB") == 0) s.replace(s.size() - 5, 2, "");
+  return s;
+}
+
+// Test hook (tests/wasm, and tests/e2e through the worker's test-only request): allocates
+// 64 MB blocks until the heap cannot grow, as a real out-of-memory would. The build has wasm
+// exceptions (-fwasm-exceptions), so the failing new throws std::bad_alloc, guarded() turns it
+// into "out of memory while ..." (TooLarge) as for any stage, and the blocks are freed; the
+// heap stays at its maximum (it never shrinks). Never called by the page.
+val exhaustMemoryForTest() {
+  std::vector<std::unique_ptr<char[]>> hoard;
+  return guarded("allocating for the out-of-memory test", [&] {
+    for (;;) {
+      hoard.emplace_back(new char[64u << 20]);
+      hoard.back()[0] = 1;
+    }
+    return okValue();
+  });
 }
 
 // {ok:true, positions, indices, report (JSON text), info}: the reply of loadMesh and Session.load.
@@ -271,11 +326,24 @@ class Session {
  public:
   // Reads a mesh file and makes it the session's mesh (every stage result becomes stale).
   // The reply is the same as loadMesh's. A failed load keeps the previous mesh and results.
-  val load(const std::string& bytes, const std::string& fileName) {
+  // options: {maxVertices, maxHeapBytes}, both optional: the readers' vertex cap (ReadLimits)
+  // and the heap the mesh may need by estimateHeapBytes (default: all the heap can grow to).
+  // A mesh over either is refused (TooLarge) before it replaces the current one.
+  val load(const std::string& bytes, const std::string& fileName, const val& options) {
     return guarded("reading " + fileName, [&] {
       const auto t0 = std::chrono::steady_clock::now();
-      auto read = readBytes(bytes, fileName);
+      eq::ReadLimits limits;
+      if (options.hasOwnProperty("maxVertices")) limits.maxVertices = static_cast<std::size_t>(options["maxVertices"].as<double>());
+      const double maxHeap = options.hasOwnProperty("maxHeapBytes") ? options["maxHeapBytes"].as<double>() : heapMaxBytes();
+      auto read = readBytes(bytes, fileName, limits);
       if (!read) return errorValue(read.error());
+      const double vertices = static_cast<double>(read->mesh.vertexCount());
+      if (const double need = estimateHeapBytes(vertices); need > maxHeap) {
+        const std::string room = maxHeap >= heapMaxBytes() ? "the " + roughBytes(heapMaxBytes()) + " WebAssembly heap"
+                                                           : "the " + roughBytes(maxHeap) + " set as the cap of the WebAssembly heap";
+        return errorValue(eq::ErrorCode::TooLarge, "a mesh of " + roughCount(vertices) + " vertices needs about " + roughBytes(need) +
+                                                       ", more than " + room + "; use the eigenquad CLI for it");
+      }
       const double readSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const eq::ReadInfo info = read->info;
       const std::size_t logBefore = pipeline_.log().size();
@@ -1030,6 +1098,9 @@ EMSCRIPTEN_BINDINGS(eigenquad) {
   emscripten::function("loadMesh", &loadMesh);
   emscripten::function("sampleMesh", &sampleMesh);
   emscripten::function("version", &version);
+  emscripten::function("estimateHeapBytes", &estimateHeapBytes);
+  emscripten::function("heapMaxBytes", &heapMaxBytes);
+  emscripten::function("exhaustMemoryForTest", &exhaustMemoryForTest);
   emscripten::class_<Session>("Session")
       .constructor<>()
       .function("load", &Session::load)

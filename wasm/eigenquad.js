@@ -312,9 +312,11 @@ export class EigenquadError extends Error {
 
 /**
  * @typedef {object} Session
- * @property {(bytes: Uint8Array | ArrayBuffer, fileName: string) => LoadedMesh} load
+ * @property {(bytes: Uint8Array | ArrayBuffer, fileName: string, limits?: LoadLimits) => LoadedMesh} load
  *   reads a mesh file (as loadMesh) and makes it the session's mesh: every stage result
- *   becomes stale. A failed load keeps the previous mesh.
+ *   becomes stale. A failed load keeps the previous mesh. A mesh over the limits (by default:
+ *   one whose pipeline would need more than the 4 GB the heap can grow to, see
+ *   estimateHeapBytes) is refused with 'tooLarge' before any expensive stage.
  * @property {(params?: EigenParams, onProgress?: ProgressCallback) => EigenbasisResult} eigenbasis
  *   the eigenbasis of the session's mesh; recomputes only what changed parameters make stale
  * @property {(index: number) => Eigenfield} eigenfield
@@ -341,7 +343,50 @@ export class EigenquadError extends Error {
  * @property {(path: string, prefix: string) => string} [locateFile]  where the browser fetches the .wasm
  */
 
+/**
+ * @typedef {object} LoadLimits  caps a Session.load applies after reading, before the mesh replaces the current one
+ * @property {number} [maxVertices]   the readers' vertex cap (an integer >= 1; default 50M)
+ * @property {number} [maxHeapBytes]  refuse a mesh whose estimated heap need is above this
+ *   (default: the heap's maximum, 4 GB; Infinity: never refuse)
+ */
+
 const MAX_FILE_BYTES = 2 ** 31 - 1;
+
+/** @param {unknown} limits @returns {LoadLimits} */
+function checkLoadLimits(limits) {
+  if (limits === undefined || limits === null) return {};
+  if (typeof limits !== 'object' || Array.isArray(limits)) throw new TypeError('load: limits must be an object such as {maxHeapBytes: 2 ** 31}');
+  /** @type {Record<string, unknown>} */
+  const l = /** @type {any} */ (limits);
+  /** @type {LoadLimits} */
+  const out = {};
+  for (const key of Object.keys(l)) {
+    const value = l[key];
+    if (key !== 'maxVertices' && key !== 'maxHeapBytes') throw new EigenquadError('invalidArgument', `unknown load limit '${key}' (known: maxVertices, maxHeapBytes)`);
+    if (value === undefined) continue;
+    if (typeof value !== 'number') throw new TypeError(`load: '${key}' must be a number, got ${typeof value}`);
+    if (key === 'maxVertices' && !(Number.isInteger(value) && value >= 1 && value <= INT32_MAX))
+      throw new EigenquadError('invalidArgument', `load limit 'maxVertices' must be an integer in 1..${INT32_MAX}, got ${value}`);
+    if (key === 'maxHeapBytes' && !(value > 0)) throw new EigenquadError('invalidArgument', `load limit 'maxHeapBytes' must be > 0, got ${value}`);
+    out[key] = value;
+  }
+  return out;
+}
+
+/**
+ * Whether a failure of a call into the module means the wasm heap ran out. The build has wasm
+ * exceptions, so an allocation that cannot be met throws std::bad_alloc, which the bindings
+ * turn into EigenquadError('tooLarge', "out of memory while ..."): the module lives on, but its
+ * heap stays at the size it grew to (it never shrinks). An abort (a RuntimeError
+ * "Aborted(OOM)" or "Cannot enlarge memory", e.g. from allocating JS-side in a binding) leaves
+ * the module dead. The worker ends itself after either (wasm/worker.js, 'Out of memory').
+ * @param {unknown} error
+ */
+export function isOutOfMemory(error) {
+  if (error instanceof EigenquadError) return error.code === 'tooLarge' && /^out of memory/.test(error.message);
+  const text = error instanceof Error ? error.message : String(error);
+  return /Aborted\(OOM\)|Cannot enlarge memory/.test(text);
+}
 
 /**
  * @param {any} result  what a binding returned: {ok:true, ...} or {ok:false, code, message}
@@ -536,10 +581,10 @@ function wrapSession(native) {
     if (!alive) throw new EigenquadError('invalidArgument', `${what}: the session was deleted`);
   };
   return {
-    load(bytes, fileName) {
+    load(bytes, fileName, limits) {
       check('load');
       const b = checkFile(bytes, fileName, 'load');
-      return loadedMesh(unwrap(native.load(b, fileName)));
+      return loadedMesh(unwrap(native.load(b, fileName, checkLoadLimits(limits))));
     },
 
     eigenbasis(params, onProgress) {
@@ -709,6 +754,40 @@ export async function createEigenquad(moduleFactory, options = {}) {
      */
     createSession() {
       return wrapSession(new module.Session());
+    },
+
+    /**
+     * Bytes of WebAssembly memory the module holds now. The heap grows on demand (by about
+     * 20 % at a time) up to heapMaxBytes and never shrinks, so this is the peak so far. It is
+     * read from the memory itself, so it still answers after the module aborted.
+     * @returns {number}
+     */
+    heapBytes() {
+      return module.HEAPU8.buffer.byteLength;
+    },
+
+    /** The most the heap can grow to (MAXIMUM_MEMORY, 4 GB). @type {number} */
+    heapMaxBytes: module.heapMaxBytes(),
+
+    /**
+     * The heap the page's pipeline needs for a mesh of this many vertices (measured, an upper
+     * bound: wasm/bindings.cpp, bench/bench_wasm_heap.mjs). Session.load compares it with its
+     * maxHeapBytes.
+     * @param {number} vertices
+     * @returns {number}
+     */
+    estimateHeapBytes(vertices) {
+      if (typeof vertices !== 'number' || !(vertices >= 0)) throw new TypeError('estimateHeapBytes: vertices must be a number >= 0');
+      return module.estimateHeapBytes(vertices);
+    },
+
+    /**
+     * TEST HOOK, never used by the page: allocates until the heap cannot grow, as a real
+     * out-of-memory does, and throws the EigenquadError every stage throws then
+     * ('tooLarge', "out of memory while ..."; isOutOfMemory is true). The heap stays at 4 GB.
+     */
+    exhaustMemoryForTest() {
+      unwrap(module.exhaustMemoryForTest());
     },
   };
 }

@@ -22,6 +22,21 @@
  * @property {'load'} type
  * @property {string} name          file name, e.g. "bunny.obj"
  * @property {ArrayBuffer} bytes    the file's contents (transferred)
+ * @property {number} [maxVertices]   refuse a file of more vertices ('tooLarge'; default 50M)
+ * @property {number} [maxHeapBytes]  refuse a mesh whose pipeline would need more heap than this
+ *   ('tooLarge', before anything is computed; default: the 4 GB the heap can grow to). The
+ *   refused mesh does not replace the session's mesh.
+ *
+ * Out of memory. A request can still run the heap out (the estimate behind maxHeapBytes is
+ * measured, not a guarantee): the core's bad_alloc comes back as "out of memory while ..." or,
+ * worse, the module aborts ("Aborted(OOM)"). Either way the worker replies 'error' with code
+ * 'outOfMemory' and closes itself: the instance then holds a heap grown to 4 GB that it never
+ * gives back (or is dead), and only the end of the worker frees it. The page's client (web/src/worker-client.js) treats that reply as
+ * the worker's death: it is replaced and gets the shown mesh again, as after a crash.
+ *
+ * Test hooks (tests/e2e only; never sent by the page): {type: 'enableTestHooks'} (no reply)
+ * makes the worker accept {id, type: 'testExhaustMemory'}, which allocates until the heap
+ * cannot grow (a real out-of-memory, answered as above). Without it that request is unknown.
  *
  * @typedef {object} EigenbasisRequest  Eigenpairs of the loaded mesh. The worker keeps one session
  *   (see wasm/eigenquad.js): the same params again are answered from it (cached: true), a new k
@@ -220,7 +235,7 @@
  */
 import createModule from 'eigenquad-wasm/eigenquad.mjs';
 import wasmUrl from 'eigenquad-wasm/eigenquad.wasm?url';
-import { createEigenquad, EigenquadError } from './eigenquad.js';
+import { createEigenquad, EigenquadError, isOutOfMemory } from './eigenquad.js';
 
 /** @param {WorkerMessage} message @param {Transferable[]} [transfer] */
 function post(message, transfer = []) {
@@ -300,8 +315,12 @@ async function handleLoad(request) {
   }
   const ctx = await ready(id);
   if (!ctx) return;
+  /** @type {import('./eigenquad.js').LoadLimits} */
+  const limits = {};
+  if (request.maxVertices !== undefined) limits.maxVertices = request.maxVertices;
+  if (request.maxHeapBytes !== undefined) limits.maxHeapBytes = request.maxHeapBytes;
   const start = performance.now();
-  const result = ctx.session.load(new Uint8Array(bytes), name);
+  const result = ctx.session.load(new Uint8Array(bytes), name, limits);
   const ms = performance.now() - start;
   const positions = ownBuffer(result.positions);
   const indices = ownBuffer(result.indices);
@@ -493,12 +512,64 @@ async function handleLog(request) {
   post({ id, type: 'log', entries });
 }
 
+// TEST HOOKS: off unless the page's client sends 'enableTestHooks' (tests/e2e open the page
+// with ?testHooks=1; see web/src/worker-client.js).
+let testHooks = false;
+
+/** TEST HOOK. @param {{id: number}} request */
+async function handleTestExhaustMemory(request) {
+  const ctx = await ready(request.id);
+  if (!ctx) return;
+  ctx.eq.exhaustMemoryForTest(); // aborts the module: handleMessage reports it
+}
+
+/** What a request was doing, for the out-of-memory message. */
+const ACTIVITY = {
+  load: 'reading the mesh',
+  eigenbasis: 'computing the eigenbasis',
+  eigenfield: 'copying the eigenfield',
+  complex: 'computing the Morse–Smale complex',
+  level: 'computing a level of the complex',
+  quadMesh: 'computing the quad mesh',
+  parameterization: 'computing the parameterization',
+  componentsQuadMesh: 'quadrangulating the components',
+  testExhaustMemory: 'allocating for the out-of-memory test',
+};
+
+const gb = (bytes) => `${(bytes / 2 ** 30).toFixed(1)} GB`;
+
+/**
+ * The module ran out of heap and aborted: say so, and end this worker (see 'Out of memory').
+ * @param {number | undefined} id @param {string} type
+ */
+async function reportOutOfMemory(id, type) {
+  const ctx = await instance.catch(() => undefined);
+  const heap = ctx ? ` (the WebAssembly heap had grown to ${gb(ctx.eq.heapBytes())} of at most ${gb(ctx.eq.heapMaxBytes)})` : '';
+  post({
+    id,
+    type: 'error',
+    code: 'outOfMemory',
+    message: `Out of memory while ${ACTIVITY[type] ?? type}${heap}; the worker was stopped. A mesh this large needs the eigenquad CLI.`,
+  });
+  self.close();
+}
+
 /** @param {MessageEvent<WorkerRequest>} event */
 async function handleMessage(event) {
   const request = event.data;
   const id = request && typeof request === 'object' ? request.id : undefined;
   try {
     switch (request?.type) {
+      case 'enableTestHooks':
+        testHooks = true;
+        break;
+      case 'testExhaustMemory':
+        if (!testHooks) {
+          post({ id, type: 'error', code: 'unknownRequest', message: "The worker does not know the request type 'testExhaustMemory'." });
+          break;
+        }
+        await handleTestExhaustMemory(request);
+        break;
       case 'load':
         await handleLoad(request);
         break;
@@ -533,6 +604,11 @@ async function handleMessage(event) {
         post({ id, type: 'error', code: 'unknownRequest', message: `The worker does not know the request type '${request?.type}'.` });
     }
   } catch (error) {
+    if (isOutOfMemory(error)) {
+      console.warn('eigenquad worker: out of memory', error);
+      await reportOutOfMemory(id, request?.type);
+      return;
+    }
     if (error instanceof EigenquadError) {
       post({ id, type: 'error', code: error.code, message: error.message });
       return;

@@ -65,8 +65,11 @@ export function useBrowser() {
   });
 }
 
-/** A new page that records console errors and uncaught exceptions (its own and its workers'). */
-export async function openPage() {
+/**
+ * A new page that records console errors and uncaught exceptions (its own and its workers').
+ * @param {string} [query]  appended to the address, e.g. '?maxHeapMB=200' (web/src/worker-client.js)
+ */
+export async function openPage(query = '') {
   const page = await env.context.newPage();
   const problems = [];
   page.on('console', (message) => {
@@ -78,7 +81,7 @@ export async function openPage() {
       if (message.type() === 'error') problems.push(`worker console.error: ${message.text()}`);
     });
   });
-  await page.goto(env.server.url);
+  await page.goto(env.server.url + query);
   return { page, problems };
 }
 

@@ -6,6 +6,28 @@
 // every pending request rejects with code 'cancelled' and this client is finished. The page
 // (main.js) then starts a new client and sends the current mesh's bytes to it again.
 
+//
+// Out of memory: a request that runs the wasm heap out kills the module; the worker replies
+// 'error' with code 'outOfMemory' and closes itself. That reply rejects its request and ends
+// this client like a crash (onDeath), so the page replaces the worker and keeps working.
+//
+// Page settings from the address (?maxHeapMB=1024&testHooks=1):
+//   maxHeapMB  every 'load' asks the worker to refuse a mesh whose estimated heap need is above
+//              this many MB (default: what the 4 GB heap can hold). For machines with less
+//              memory to give a tab, and for the tests, which refuse a small mesh this way.
+//   testHooks  TEST HOOK (tests/e2e only): enables the worker's test requests and exposes
+//              globalThis.eigenquadTestHooks.exhaustMemory() (runs the heap out for real).
+
+/** The settings above, read from the page's address (none outside a page). */
+export function pageSettings(search = globalThis.location?.search ?? '') {
+  const params = new URLSearchParams(search);
+  const mb = Number(params.get('maxHeapMB'));
+  return {
+    maxHeapBytes: params.has('maxHeapMB') && mb > 0 ? mb * 2 ** 20 : undefined,
+    testHooks: params.get('testHooks') === '1',
+  };
+}
+
 /** An error reply from the worker, or the worker's death while a request was pending. */
 export class WorkerRequestError extends Error {
   /** @param {string} code @param {string} message */
@@ -37,8 +59,14 @@ export class WorkerClient {
     });
     this.ready.catch(() => {}); // callers that never await it must not see an unhandled rejection
 
+    this.settings = pageSettings();
     this.worker = createWorker();
     this.worker.addEventListener('message', (event) => this.handleMessage(event.data));
+    if (this.settings.testHooks) {
+      // TEST HOOK: see pageSettings. The newest client is the page's current one.
+      this.worker.postMessage({ type: 'enableTestHooks' });
+      globalThis.eigenquadTestHooks = { exhaustMemory: () => this.request('testExhaustMemory', {}) };
+    }
     this.worker.addEventListener('error', (event) => {
       event.preventDefault();
       const where = event.filename ? ` (${event.filename}:${event.lineno})` : '';
@@ -74,7 +102,8 @@ export class WorkerClient {
 
   /** Read and analyse a mesh file. `bytes` is transferred (detached here). */
   loadMesh(name, bytes) {
-    return this.request('load', { name, bytes }, [bytes]);
+    const limits = this.settings.maxHeapBytes === undefined ? {} : { maxHeapBytes: this.settings.maxHeapBytes };
+    return this.request('load', { name, bytes, ...limits }, [bytes]);
   }
 
   terminate() {
@@ -109,7 +138,12 @@ export class WorkerClient {
       return;
     }
     this.pending.delete(message.id);
-    if (message.type === 'error') entry.reject(new WorkerRequestError(message.code, message.message));
+    if (message.type === 'error' && message.code === 'outOfMemory') {
+      // The module is dead and the worker closing: this request fails, and so does the client.
+      const error = new WorkerRequestError(message.code, message.message);
+      entry.reject(error);
+      this.die(error);
+    } else if (message.type === 'error') entry.reject(new WorkerRequestError(message.code, message.message));
     else entry.resolve(message);
   }
 
