@@ -11,7 +11,7 @@ import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
 import bunny from 'bunny';
-import { torus, icosphere, concatenate, toOff } from '../wasm/meshes.mjs';
+import { torus, icosphere, concatenate, toOff, tube } from '../wasm/meshes.mjs';
 import {
   useBrowser, openPage, waitForStage, readReport, readMeshReport, frames, checkQuadReport, coveredFraction,
   readCounts, moveSlider, distinctHues, decodePng, screenshotDir, STAGE_TIMEOUT_MS,
@@ -120,8 +120,25 @@ test('a broken file shows the core\'s error, and the page still loads the next f
     assert.equal(merged.components.length, 2);
     assert.ok(merged.components.every((c) => c.ok && c.quads > 0), JSON.stringify(merged.components));
     assert.equal(await page.locator('#viewport').getAttribute('data-quads'), String(merged.faces));
-    assert.match(await page.locator('[data-testid=complex-note]').textContent(), /Each component is quadrangulated on its own/);
+    assert.match(await page.locator('[data-testid=complex-note]').textContent(), /each component is quadrangulated on its own/);
     await page.screenshot({ path: path.join(screenshotDir, 'upload-two-components.png') });
+
+    // An open tube: its two holes are capped, the capped surface quadrangulated, the caps cut
+    // out again; the quad mesh keeps both boundary loops.
+    await input.setInputFiles({ name: 'tube.off', mimeType: 'text/plain', buffer: Buffer.from(toOff(tube(48, 24))) });
+    const open = await waitForStage(page, 'done');
+    assert.match(open, /2 boundary loops/);
+    const tubeQuads = await readReport(page);
+    assert.equal(tubeQuads.mesh, 'tube.off');
+    assert.equal(tubeQuads.pure_quad, true);
+    assert.equal(tubeQuads.valid, true);
+    assert.equal(tubeQuads.closed, false);
+    assert.equal(tubeQuads.boundary_loops, 2);
+    assert.equal(tubeQuads.euler_characteristic, 0);
+    assert.equal(await page.locator('#viewport').getAttribute('data-extraordinary'), String(tubeQuads.irregular_vertices),
+      'marked vertices = the report\'s irregular ones (boundary valence 3 is regular)');
+    assert.match(await page.locator('[data-testid=complex-note]').textContent(), /every boundary loop is kept/);
+    await page.screenshot({ path: path.join(screenshotDir, 'upload-open-tube.png') });
 
     assert.deepEqual(problems, [], 'no console errors');
   } finally {

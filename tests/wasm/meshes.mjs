@@ -62,6 +62,23 @@ export function concatenate(a, b, shiftX = 3) {
   return { positions, faces: [...a.faces, ...b.faces.map((v) => v + n)] };
 }
 
+/** Open tube of radius 1 and height 2 on an around x along grid: two boundary loops, chi = 0. */
+export function tube(around, along) {
+  const positions = [];
+  for (let j = 0; j <= along; ++j) {
+    for (let i = 0; i < around; ++i) {
+      const t = (2 * Math.PI * i) / around;
+      positions.push(Math.cos(t), Math.sin(t), (2 * j) / along);
+    }
+  }
+  const id = (i, j) => j * around + (i % around);
+  const faces = [];
+  for (let j = 0; j < along; ++j) {
+    for (let i = 0; i < around; ++i) faces.push(id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j), id(i + 1, j + 1), id(i, j + 1));
+  }
+  return { positions, faces };
+}
+
 export function toOff({ positions, faces }) {
   const lines = [`OFF\n${positions.length / 3} ${faces.length / 3} 0`];
   for (let i = 0; i < positions.length; i += 3) lines.push(`${positions[i]} ${positions[i + 1]} ${positions[i + 2]}`);

@@ -5,7 +5,7 @@
 import test from 'node:test';
 import assert from 'node:assert/strict';
 import bunny from 'bunny';
-import { icosphere, torus, toOff, concatenate } from './meshes.mjs';
+import { icosphere, torus, toOff, concatenate, tube } from './meshes.mjs';
 import { loadEigenquad, encode, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
 
 const eq = await loadEigenquad();
@@ -21,7 +21,8 @@ const meshes = [
 ];
 
 // The keys of `eigenquad remesh --report` (core/cli/main.cpp, runRemesh), plus 'level'.
-const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'genus', 'valence_histogram', 'irregular_vertices',
+const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'genus', 'boundary_loops', 'euler_characteristic',
+  'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
   'mesh', 'field', 'd', 'relax', 'subdivide', 'sliver_ratio',
@@ -227,10 +228,39 @@ test('componentsQuadMesh: two closed pieces give one quad mesh of both, with a r
   });
 });
 
-test('componentsQuadMesh: an open piece is named in the error', () => {
-  const disk = { positions: [0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0], faces: [0, 1, 2, 0, 2, 3] };
-  withSession(toOff(concatenate(torus(40, 20), disk, 4)), 'torus-and-disk.off', (session) => {
-    expectError(() => session.componentsQuadMesh({ targetQuads: 800 }), 'unsupported', /component 1 of 2 .*not closed/);
+test('componentsQuadMesh: an open piece keeps its boundary loops; a non-manifold piece is named', () => {
+  withSession(toOff(concatenate(torus(40, 20), tube(32, 16), 4)), 'torus-and-tube.off', (session) => {
+    const r = session.componentsQuadMesh({ targetQuads: 1600 });
+    assert.equal(r.report.pure_quad, true);
+    assert.equal(r.report.valid, true, `min scaled Jacobian ${r.report.scaled_jacobian_min}`);
+    assert.equal(r.report.closed, false);
+    assert.equal(r.report.boundary_loops, 2, 'the tube\'s two loops');
+    assert.equal(r.report.euler_characteristic, 0, 'torus (0) + tube (0)');
+    assert.equal(r.report.components[1].boundary_loops, 2);
+    assert.ok(r.report.components[1].reopen.ring_quads > 0, JSON.stringify(r.report.components[1]));
+    // Every boundary vertex of the output lies on one of the tube's two rims (z = 0 or z = 2, radius 1).
+    const n = r.positions.length / 3, uses = new Map();
+    for (let f = 0; f < r.quads.length; f += 4) {
+      for (let k = 0; k < 4; ++k) {
+        const a = r.quads[f + k], b = r.quads[f + ((k + 1) % 4)], key = Math.min(a, b) * n + Math.max(a, b);
+        uses.set(key, (uses.get(key) ?? 0) + 1);
+      }
+    }
+    let rimVertices = 0;
+    for (const [key, count] of uses) {
+      if (count !== 1) continue;
+      for (const v of [Math.floor(key / n), key % n]) {
+        const [x, y, z] = [r.positions[3 * v] - 4, r.positions[3 * v + 1], r.positions[3 * v + 2]];
+        assert.ok(Math.abs(z) < 1e-9 || Math.abs(z - 2) < 1e-9, `boundary vertex ${v} at z = ${z}`);
+        assert.ok(Math.abs(Math.hypot(x, y) - 1) < 0.01, `boundary vertex ${v} at radius ${Math.hypot(x, y)}`);
+        ++rimVertices;
+      }
+    }
+    assert.ok(rimVertices > 0);
+  });
+  const bowTie = { positions: [0, 0, 0, 1, 0, 0, 1, 1, 0, -1, 0, 0, -1, -1, 0], faces: [0, 1, 2, 0, 3, 4] };
+  withSession(toOff(concatenate(torus(40, 20), bowTie, 4)), 'torus-and-bowtie.off', (session) => {
+    expectError(() => session.componentsQuadMesh({ targetQuads: 800 }), 'nonManifold', /component 1 of 2 .*not manifold/);
   });
 });
 

@@ -333,9 +333,14 @@ async function showComplex(field) {
   ui.compute.disabled = true;
   const reason = whyNoComplex(current.report, field);
   const r = current.report;
-  if (reason && r.components > 1 && r.closed === true && r.manifold === true && r.oriented === true) {
-    // Several closed pieces: no single complex, but each piece has its own quad mesh.
-    complexPanel.note(`${reason} Each component is quadrangulated on its own instead (eigenfield and d chosen per component).`);
+  if (reason && (r.components > 1 || r.boundary_loops > 0) && r.manifold === true && r.oriented === true) {
+    // Several pieces, or holes: no single complex on the surface as it is, but a quad mesh
+    // (each piece on its own; holes capped, the capped surface quadrangulated, the caps cut out).
+    const how = [];
+    if (r.components > 1) how.push('each component is quadrangulated on its own (eigenfield and d chosen per component)');
+    if (r.boundary_loops > 0)
+      how.push('each hole is capped, the closed surface quadrangulated and the caps cut out again, so every boundary loop is kept');
+    complexPanel.note(`${reason} Instead, ${how.join('; ')}.`);
     await showComponentQuads(seq);
     return;
   }
@@ -724,13 +729,15 @@ function showQuads(reply) {
 }
 
 /**
- * The quad mesh of a mesh of several closed components: the worker's componentsQuadMesh (the
- * core's remeshComponents: each component in its own pipeline, with the target search).
+ * The quad mesh of a mesh of several components or with holes: the worker's componentsQuadMesh
+ * (the core's remeshComponents: each component in its own pipeline, with the target search; an
+ * open one capped, remeshed closed and reopened).
  * @param {number} seq  the complexSeq this belongs to
  */
 async function showComponentQuads(seq) {
-  const n = current.report.components;
-  ui.status.set('remesh', `${current.name}: quadrangulating its ${n} components one by one…`);
+  const n = current.report.components, loops = current.report.boundary_loops;
+  const what = [n > 1 ? `${n} components` : '', loops > 0 ? `${loops} boundary loop${loops === 1 ? '' : 's'}` : ''].filter(Boolean).join(', ');
+  ui.status.set('remesh', n > 1 ? `${current.name}: quadrangulating its ${n} components one by one…` : `${current.name}: capping its ${what}, quadrangulating, reopening…`);
   quadPanel.pending();
   let reply;
   try {
@@ -749,7 +756,7 @@ async function showComponentQuads(seq) {
   await viewer.present();
   if (seq !== complexSeq) return;
   const q = reply.report;
-  done(` · ${n} components, each on its own: ${q.faces.toLocaleString('en-US')} quads, ${q.irregular_vertices} irregular vertices`);
+  done(` · ${what}${n > 1 ? ', each on its own' : ' kept'}: ${q.faces.toLocaleString('en-US')} quads, ${q.boundary_loops} boundary loop${q.boundary_loops === 1 ? '' : 's'}, ${q.irregular_vertices} irregular vertices`);
 }
 
 /** Saves the shown quad mesh as OBJ (`f a b c d` lines) or ASCII PLY. @param {'obj' | 'ply'} format */
@@ -757,7 +764,7 @@ function exportQuads(format) {
   if (!shownQuads || !current) return;
   const { positions, quads, report } = shownQuads;
   const comment = report.components
-    ? `eigenquad quad mesh of ${current.name}: ${report.components.length} components, each with its own eigenfield and d, relax ${report.relax}`
+    ? `eigenquad quad mesh of ${current.name}: ${report.components.length} component(s), each with its own eigenfield and d, ${report.boundary_loops} boundary loop(s), relax ${report.relax}`
     : `eigenquad quad mesh of ${current.name}: eigenfield ${report.field}, level ${report.level}, d = ${report.d}, relax ${report.relax}`;
   const text = format === 'obj' ? quadsToObj(positions, quads, comment) : quadsToPly(positions, quads, comment);
   const base = current.name.replace(/\.[^.]*$/, '') || 'mesh';

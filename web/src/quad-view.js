@@ -1,7 +1,8 @@
 // The three.js objects of the quad mesh, drawn in the viewer's surface group: the quads filled
 // (each split into two triangles for the GPU only), the real quad edges as line segments (each
-// undirected edge once; no triangle diagonals), and the extraordinary vertices (valence != 4)
-// as screen-sized points: valence 3 cyan, valence 5 and more magenta, others yellow.
+// undirected edge once; no triangle diagonals), and the extraordinary vertices (valence != 4
+// inside, != 3 on the boundary) as screen-sized points: one edge short cyan, more edges than
+// regular magenta, others yellow.
 // The base complex view (showBase) is the input surface, plain, with the optimized base
 // complex's arcs (the quad mesh reply's `arcs`, or one of its `stages`) as thick lines; for the
 // stepper it can also show older arcs thin and grey (a ghost: where the arcs were before they
@@ -26,13 +27,14 @@ const GHOST_ARC_COLORS = [new THREE.Color(0x3a3f47), new THREE.Color(0x6b4a3a)];
 const MARK_SIZE_PX = 13;
 
 /**
- * Distinct undirected edges of a quad mesh, as pairs of vertex indices (a < b), and the valence
- * (distinct incident edges) of every vertex.
+ * Distinct undirected edges of a quad mesh, as pairs of vertex indices (a < b), the valence
+ * (distinct incident edges) of every vertex, and which vertices are on the boundary (on an
+ * edge used by one quad).
  * @param {Int32Array} quads #F*4 @param {number} vertexCount
- * @returns {{edges: Uint32Array, valence: Int32Array}}
+ * @returns {{edges: Uint32Array, valence: Int32Array, boundary: Uint8Array}}
  */
 export function quadEdges(quads, vertexCount) {
-  const seen = new Set();
+  const uses = new Map();
   const edges = [];
   const valence = new Int32Array(vertexCount);
   for (let f = 0; f < quads.length; f += 4) {
@@ -42,14 +44,21 @@ export function quadEdges(quads, vertexCount) {
       const a = Math.min(u, v);
       const b = Math.max(u, v);
       const key = a * vertexCount + b;
-      if (seen.has(key)) continue;
-      seen.add(key);
+      const count = uses.get(key);
+      uses.set(key, (count ?? 0) + 1);
+      if (count !== undefined) continue;
       edges.push(a, b);
       valence[a] += 1;
       valence[b] += 1;
     }
   }
-  return { edges: Uint32Array.from(edges), valence };
+  const boundary = new Uint8Array(vertexCount);
+  for (const [key, count] of uses) {
+    if (count !== 1) continue;
+    boundary[Math.floor(key / vertexCount)] = 1;
+    boundary[key % vertexCount] = 1;
+  }
+  return { edges: Uint32Array.from(edges), valence, boundary };
 }
 
 export class QuadView {
@@ -121,7 +130,7 @@ export class QuadView {
     group.add(new THREE.Mesh(faces, this.surfaceMaterial));
 
     // The quad edges.
-    const { edges, valence } = quadEdges(quads, n);
+    const { edges, valence, boundary } = quadEdges(quads, n);
     const lines = new THREE.BufferGeometry();
     lines.setAttribute('position', position);
     lines.setIndex(new THREE.BufferAttribute(edges, 1));
@@ -134,9 +143,11 @@ export class QuadView {
     const xyz = [];
     const rgb = [];
     for (let v = 0; v < n; v++) {
-      if (valence[v] === 0 || valence[v] === 4) continue;
+      // Regular: valence 4 inside, 3 on the boundary (the core's quality report's rule).
+      const regular = boundary[v] ? 3 : 4;
+      if (valence[v] === 0 || valence[v] === regular) continue;
       xyz.push(local[3 * v], local[3 * v + 1], local[3 * v + 2]);
-      const c = valence[v] === 3 ? VALENCE_COLORS.low : valence[v] >= 5 ? VALENCE_COLORS.high : VALENCE_COLORS.other;
+      const c = valence[v] === regular - 1 ? VALENCE_COLORS.low : valence[v] > regular ? VALENCE_COLORS.high : VALENCE_COLORS.other;
       rgb.push(c.r, c.g, c.b);
     }
     if (xyz.length > 0) {
