@@ -326,6 +326,8 @@ class Session {
  public:
   // Reads a mesh file and makes it the session's mesh (every stage result becomes stale).
   // The reply is the same as loadMesh's. A failed load keeps the previous mesh and results.
+  val load(const std::string& bytes, const std::string& fileName) { return load(bytes, fileName, val::object()); }
+
   // options: {maxVertices, maxHeapBytes}, both optional: the readers' vertex cap (ReadLimits)
   // and the heap the mesh may need by estimateHeapBytes (default: all the heap can grow to).
   // A mesh over either is refused (TooLarge) before it replaces the current one.
@@ -1103,7 +1105,9 @@ EMSCRIPTEN_BINDINGS(eigenquad) {
   emscripten::function("exhaustMemoryForTest", &exhaustMemoryForTest);
   emscripten::class_<Session>("Session")
       .constructor<>()
-      .function("load", &Session::load)
+      // Overloaded by argument count: (bytes, fileName) and (bytes, fileName, options).
+      .function("load", emscripten::select_overload<val(const std::string&, const std::string&)>(&Session::load))
+      .function("load", emscripten::select_overload<val(const std::string&, const std::string&, const val&)>(&Session::load))
       .function("eigenbasis", &Session::eigenbasis)
       .function("eigenfield", &Session::eigenfield)
       .function("complex", &Session::complex)
