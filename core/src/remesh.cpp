@@ -253,53 +253,86 @@ Result<RemeshResult> remeshComponent(const Mesh& part, ComponentOutcome& o, cons
   if (Status set = p.setMesh(open ? capped.mesh : fine); !set) return set.error();
   RemeshParams params = options.params;
   if (open) params.subdivide = 0;  // the reopened mesh is subdivided below
-  // Holes closer to each other than a quad cannot be cut out apart: with a target, the
-  // quads are made smaller (twice as many, at most twice) before giving up.
-  Result<RemeshResult> r = Error{ErrorCode::Internal, "not run"};
-  Result<Mesh> reopened = Error{ErrorCode::Internal, "not run"};
-  for (int attempt = 0;; ++attempt) {
-    if (options.byTarget) {
-      TargetOptions t = options.target;
-      t.targetQuads = std::max(options.minQuadsPerComponent,
-                               std::lround(share * areaScale * static_cast<double>(options.target.targetQuads))) << attempt;
-      auto best = remeshToTarget(p, t, params);
-      if (!best) return best.error();
-      r = std::move(best->best);
-    } else {
-      r = remesh(p, params);
-    }
-    if (!r || !open) return r;
+  const Result<MeshReport> fineReport = analyzeMesh(fine);
+  if (!fineReport) return fineReport.error();
+  // An open component's quad mesh of the capped surface: reopened, relaxed against the open
+  // input (boundary vertices sliding along it), subdivided, measured.
+  auto finishOpen = [&](RemeshResult res, int attempt) -> Result<RemeshResult> {
     ReopenStats st;
-    reopened = reopenBoundaries(r.value().mesh, capped, &st);
+    auto reopened = reopenBoundaries(res.mesh, capped, &st);
+    if (!reopened) return reopened.error();
     o.removedQuads = st.removedQuads;
     o.ringQuads = st.ringQuads;
     o.targetDoublings = attempt;
-    if (reopened || reopened.error().code != ErrorCode::Unsupported || !options.byTarget || attempt == 2) break;
+    res.mesh = std::move(reopened.value());
+    if (options.params.relax > 0) {
+      RelaxOptions ro;
+      ro.iterations = options.params.relax;
+      ro.fixExtraordinary = options.params.fixExtraordinary;
+      ro.step = options.params.relaxStep;
+      ro.slideBoundary = true;
+      auto relaxed = relaxQuadMesh(res.mesh, fine, {}, ro);
+      if (!relaxed) return relaxed.error();
+      res.mesh = std::move(relaxed.value());
+    }
+    if (options.params.subdivide > 0) {
+      auto sub = catmullClark(res.mesh, options.params.subdivide);
+      if (!sub) return sub.error();
+      res.mesh = std::move(sub.value());
+    }
+    auto quality = measureQuadMesh(res.mesh, &fine);
+    if (!quality) return quality.error();
+    res.quality = std::move(quality.value());
+    res.valid = isValidFor(res.quality, fineReport->boundaryLoops, fineReport->eulerCharacteristic);
+    return res;
+  };
+  if (!open) {
+    if (!options.byTarget) return remesh(p, params);
+    TargetOptions t = options.target;
+    t.targetQuads = std::max(options.minQuadsPerComponent, std::lround(share * static_cast<double>(options.target.targetQuads)));
+    auto best = remeshToTarget(p, t, params);
+    if (!best) return best.error();
+    return std::move(best->best);
   }
-  if (!reopened) return reopened.error();
-  RemeshResult& res = r.value();
-  res.mesh = std::move(reopened.value());
-  if (options.params.relax > 0) {
-    RelaxOptions ro;
-    ro.iterations = options.params.relax;
-    ro.fixExtraordinary = options.params.fixExtraordinary;
-    ro.step = options.params.relaxStep;
-    ro.slideBoundary = true;
-    auto relaxed = relaxQuadMesh(res.mesh, fine, {}, ro);
-    if (!relaxed) return relaxed.error();
-    res.mesh = std::move(relaxed.value());
+  if (!options.byTarget) {
+    auto r = remesh(p, params);
+    if (!r) return r.error();
+    return finishOpen(std::move(r.value()), 0);
   }
-  if (options.params.subdivide > 0) {
-    auto sub = catmullClark(res.mesh, options.params.subdivide);
-    if (!sub) return sub.error();
-    res.mesh = std::move(sub.value());
+  // With a target: the target search's winner, reopened; when that is not valid, the search's
+  // other valid candidates (best angles first) until one is. Holes closer to each other than
+  // a quad cannot be cut out apart: then the quads are made smaller (twice as many, at most
+  // twice) before giving up.
+  Result<RemeshResult> first = Error{ErrorCode::Internal, "not run"};
+  for (int attempt = 0; attempt <= 2; ++attempt) {
+    TargetOptions t = options.target;
+    t.targetQuads = std::max(options.minQuadsPerComponent,
+                             std::lround(share * areaScale * static_cast<double>(options.target.targetQuads))) << attempt;
+    auto search = remeshToTarget(p, t, params);
+    if (!search) return search.error();
+    const int winner = search->best.field;
+    auto done = finishOpen(std::move(search->best), attempt);
+    if (done && done->valid) return done;
+    std::vector<TargetResult::Tried> others;
+    for (const auto& x : search->tried)
+      if (x.remeshed && x.valid && x.field != winner) others.push_back(x);
+    std::stable_sort(others.begin(), others.end(), [](const auto& u, const auto& v) { return u.angleMeanDeviationDeg < v.angleMeanDeviationDeg; });
+    for (const auto& x : others) {
+      RemeshParams q = params;
+      q.field = x.field;
+      q.d = x.d;
+      q.eigen.band = -1;
+      q.eigen.k = std::min<int>(t.lastField, static_cast<int>(capped.mesh.vertexCount()) - 2) + 1;  // the search's eigenbasis
+      auto alt = remesh(p, q);
+      if (!alt) continue;
+      auto altDone = finishOpen(std::move(alt.value()), attempt);
+      if (altDone && altDone->valid) return altDone;
+    }
+    if (done) return done;  // reopened but not valid: reported as such
+    first = done.error();
+    if (done.error().code != ErrorCode::Unsupported) break;
   }
-  auto quality = measureQuadMesh(res.mesh, &fine);
-  if (!quality) return quality.error();
-  res.quality = std::move(quality.value());
-  auto fr = analyzeMesh(fine);
-  res.valid = fr && isValidFor(res.quality, fr->boundaryLoops, fr->eulerCharacteristic);
-  return r;
+  return first;
 }
 
 }  // namespace
