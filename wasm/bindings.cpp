@@ -349,7 +349,14 @@ class Session {
       const double readSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       const eq::ReadInfo info = read->info;
       const std::size_t logBefore = pipeline_.log().size();
-      if (auto st = pipeline_.setMesh(std::move(read.value().mesh)); !st) return errorValue(st.error());
+      // As the CLI's remesh: repeats of a face and faces with a repeated vertex are removed
+      // (removeRepeatedFaces), and the reply and the quad reports say so ('cleanup').
+      eq::FaceCleanup cleanup;
+      eq::Mesh mesh = eq::removeRepeatedFaces(read->mesh, cleanup);
+      if (auto st = pipeline_.setMesh(std::move(mesh)); !st) return errorValue(st.error());
+      cleanup_ = {{"duplicate_faces_removed", cleanup.duplicateFaces},
+                  {"repeated_vertex_faces_removed", cleanup.repeatedIndexFaces},
+                  {"first_removed", cleanup.samples}};
       current_.reset();
       complex_.reset();
       hierarchy_.reset();
@@ -358,7 +365,9 @@ class Session {
       timings_.clear();
       timings_.emplace_back("read", readSeconds);
       recordTimings(logBefore);
-      return meshValue(*pipeline_.mesh(), *pipeline_.report(), info);
+      val out = meshValue(*pipeline_.mesh(), *pipeline_.report(), info);
+      out.set("cleanup", cleanup_.dump());
+      return out;
     });
   }
 
@@ -561,6 +570,7 @@ class Session {
       j["relax"] = s->relax;
       j["subdivide"] = s->subdivide;
       j["collapsed_doublets"] = q.collapsedDoublets;
+      j["cleanup"] = cleanup_;
       j["threshold"] = s->steps > 0 ? hierarchy_->cancellations[s->steps - 1].effectivePersistence : 0.0;
       j["sliver_ratio"] = optimizeOptions().sliverRatio;
       j.update(nlohmann::ordered_json::parse(eq::baseComplexJson(o)));
@@ -695,6 +705,7 @@ class Session {
       j["valid"] = r->valid;
       j["relax"] = *relax;
       j["components"] = nlohmann::ordered_json::parse(eq::componentsJson(*r));
+      j["cleanup"] = cleanup_;
       j["timings"] = {{"total", std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count()}};
       val out = okValue();
       out.set("positions", copyOut(r->mesh.positions));
@@ -1089,6 +1100,7 @@ class Session {
   int field_ = -1;                         // the eigenfield of complex_
   std::vector<int8_t> multiplicity_;       // multiSaddlesOf(*complex_).multiplicity
   std::string meshName_;                   // the file name of the loaded mesh
+  nlohmann::ordered_json cleanup_ = nlohmann::ordered_json::object();  // what load() removed
   std::vector<std::pair<std::string, double>> timings_;  // see recordTimings; pipeline order
 };
 

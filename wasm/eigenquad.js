@@ -416,6 +416,9 @@ function loadedMesh(r) {
     indices: new Uint32Array(idx.buffer, idx.byteOffset, idx.length),
     report: JSON.parse(r.report),
     info: r.info,
+    // Session.load only: what was removed before the pipeline saw the mesh (repeats of a face,
+    // faces with a repeated vertex), as the CLI's remesh report's 'cleanup'.
+    ...(r.cleanup === undefined ? {} : { cleanup: JSON.parse(r.cleanup) }),
   };
 }
 

@@ -26,7 +26,7 @@ const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'ge
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
   'mesh', 'field', 'd', 'relax', 'subdivide', 'sliver_ratio',
-  'collapsed_doublets', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
+  'collapsed_doublets', 'cleanup', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
 function complexOf(session, field = 12) {
@@ -225,6 +225,22 @@ test('componentsQuadMesh: two closed pieces give one quad mesh of both, with a r
     expectError(() => session.componentsQuadMesh({ targetQuads: 5 }), 'invalidArgument', /100\.\.200000/);
     expectError(() => session.componentsQuadMesh({ d: 4 }), 'invalidArgument', /unknown components quad mesh parameter 'd'/);
     assert.throws(() => session.componentsQuadMesh(null), TypeError);
+  });
+});
+
+test('load removes repeated faces and says so; the quad report carries it', () => {
+  const t = torus(40, 20);
+  const faces = [...t.faces, t.faces[5], t.faces[4], t.faces[3], 7, 7, 8];  // face 1 reversed, a face with a repeated vertex
+  withSession(null, null, (session) => {
+    const loaded = session.load(toOff({ positions: t.positions, faces }), 'repeats.off');
+    assert.deepEqual(loaded.cleanup, { duplicate_faces_removed: 1, repeated_vertex_faces_removed: 1, first_removed: [t.faces.length / 3, t.faces.length / 3 + 1] });
+    assert.equal(loaded.report.faces, t.faces.length / 3, 'the pipeline sees the torus');
+    assert.equal(loaded.report.manifold, true);
+    session.complex({ laplacian: 'cotan', band: 12 }, 12);
+    session.level({ auto: true });
+    const q = session.quadMesh({ d: 4 });
+    assert.equal(q.report.cleanup.duplicate_faces_removed, 1);
+    assert.equal(q.report.pure_quad, true);
   });
 });
 
