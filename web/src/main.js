@@ -164,13 +164,25 @@ function handleWorkerDeath(error) {
   }
   ui.status.error(`${error.message} (restarting the worker)`, error.code);
   // A fresh worker; the page keeps working. Before any mesh was shown, start over; after,
-  // the new worker gets the shown mesh again (its results died with the old worker).
-  setTimeout(() => {
-    client = startWorker();
-    if (!hasMesh) boot();
-    else restoreMesh('The worker stopped and was restarted; the mesh is loaded again.');
-  }, 250 * startFailures);
+  // the new worker gets the shown mesh again (its results died with the old worker) — unless
+  // a file was opened meanwhile: that one waits for the new worker (loadFile) and replaces it.
+  restarting = new Promise((resolve) => {
+    setTimeout(() => {
+      client = startWorker();
+      restarting = null;
+      const waiting = filesWaiting > 0;
+      resolve();
+      if (waiting) return;
+      if (!hasMesh) boot();
+      else restoreMesh('The worker stopped and was restarted; the mesh is loaded again.');
+    }, 250 * startFailures);
+  });
 }
+
+/** While a dead worker waits for its replacement: resolves once `client` is the new one. */
+let restarting = null;
+/** Files opened while the worker was being replaced (they wait for the new one). */
+let filesWaiting = 0;
 
 /**
  * Cancel: stops whatever the worker computes by terminating it (the wasm call cannot be
@@ -257,6 +269,16 @@ async function loadFile(name, bytes) {
   const seq = ++loadSeq;
   const kept = bytes.slice(0); // the worker gets `bytes`; a restarted worker gets a copy of this
   ui.status.set('reading', `Reading ${name}…`);
+  if (restarting) {
+    // The worker just died (say, out of memory): this file goes to its replacement.
+    filesWaiting += 1;
+    try {
+      await restarting;
+    } finally {
+      filesWaiting -= 1;
+    }
+    if (seq !== loadSeq) return;
+  }
   try {
     const reply = await client.loadMesh(name, bytes);
     if (seq !== loadSeq) return;
