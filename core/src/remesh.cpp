@@ -120,6 +120,7 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
   eigen.band = -1;
   eigen.k = lastField + 1;
   TargetResult out;
+  out.eigen = eigen;
   struct Option {
     int field;
     std::size_t cells;
@@ -234,27 +235,29 @@ std::vector<Mesh> splitComponents(const Mesh& mesh) {
 
 namespace {
 
-// One component: refined if coarse; with boundary loops, capped, remeshed closed, reopened
-// and relaxed against the open surface (boundary.hpp). `share`: its part of the target.
-Result<RemeshResult> remeshComponent(const Mesh& part, ComponentOutcome& o, const ComponentsOptions& options, double share) {
-  const Mesh fine = refineCoarseMesh(part, options.minVertices, o.refineLevels);
-  const bool open = o.boundaryLoops > 0;
+// One component (`report` its analysis): refined if coarse; with boundary loops, capped,
+// remeshed closed, reopened and relaxed against the open surface (boundary.hpp). `share`: its
+// part of the target.
+Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report, ComponentOutcome& o, const ComponentsOptions& options,
+                                     double share) {
+  const Mesh fine = refineCoarseMesh(part, options.minVertices, o.refineLevels);  // same loops and chi as `part`
+  const bool open = report.boundaryLoops > 0;
   CappedMesh capped;
-  double areaScale = 1;
   if (open) {
     auto c = capBoundaries(fine);
     if (!c) return c.error();
     capped = std::move(c.value());
-    auto cr = analyzeMesh(capped.mesh);
-    if (!cr) return cr.error();
-    if (o.area > 0) areaScale = cr->surfaceArea / o.area;
   }
   Pipeline p;
   if (Status set = p.setMesh(open ? capped.mesh : fine); !set) return set.error();
+  // The caps' quads are cut away again, so the capped surface is asked for more in proportion.
+  const double areaScale = open && report.surfaceArea > 0 ? p.report()->surfaceArea / report.surfaceArea : 1.0;
+  auto targetFor = [&](int doublings) {
+    return std::max(options.minQuadsPerComponent, std::lround(share * areaScale * static_cast<double>(options.target.targetQuads)))
+           << doublings;
+  };
   RemeshParams params = options.params;
   if (open) params.subdivide = 0;  // the reopened mesh is subdivided below
-  const Result<MeshReport> fineReport = analyzeMesh(fine);
-  if (!fineReport) return fineReport.error();
   // An open component's quad mesh of the capped surface: reopened, relaxed against the open
   // input (boundary vertices sliding along it), subdivided, measured.
   auto finishOpen = [&](RemeshResult res, int attempt) -> Result<RemeshResult> {
@@ -283,13 +286,13 @@ Result<RemeshResult> remeshComponent(const Mesh& part, ComponentOutcome& o, cons
     auto quality = measureQuadMesh(res.mesh, &fine);
     if (!quality) return quality.error();
     res.quality = std::move(quality.value());
-    res.valid = isValidFor(res.quality, fineReport->boundaryLoops, fineReport->eulerCharacteristic);
+    res.valid = isValidFor(res.quality, report.boundaryLoops, report.eulerCharacteristic);
     return res;
   };
   if (!open) {
     if (!options.byTarget) return remesh(p, params);
     TargetOptions t = options.target;
-    t.targetQuads = std::max(options.minQuadsPerComponent, std::lround(share * static_cast<double>(options.target.targetQuads)));
+    t.targetQuads = targetFor(0);
     auto best = remeshToTarget(p, t, params);
     if (!best) return best.error();
     return std::move(best->best);
@@ -306,8 +309,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, ComponentOutcome& o, cons
   Result<RemeshResult> first = Error{ErrorCode::Internal, "not run"};
   for (int attempt = 0; attempt <= 2; ++attempt) {
     TargetOptions t = options.target;
-    t.targetQuads = std::max(options.minQuadsPerComponent,
-                             std::lround(share * areaScale * static_cast<double>(options.target.targetQuads))) << attempt;
+    t.targetQuads = targetFor(attempt);
     auto search = remeshToTarget(p, t, params);
     if (!search) return search.error();
     const int winner = search->best.field;
@@ -321,8 +323,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, ComponentOutcome& o, cons
       RemeshParams q = params;
       q.field = x.field;
       q.d = x.d;
-      q.eigen.band = -1;
-      q.eigen.k = std::min<int>(t.lastField, static_cast<int>(capped.mesh.vertexCount()) - 2) + 1;  // the search's eigenbasis
+      q.eigen = search->eigen;  // the search's eigenbasis, cached in `p`
       auto alt = remesh(p, q);
       if (!alt) continue;
       auto altDone = finishOpen(std::move(alt.value()), attempt);
@@ -365,10 +366,10 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
     auto fail = [&](const Error& e) {
       const std::string& why = e.message;
       o.error = why;
-      if (firstError.empty()) firstCode = e.code;
-      if (firstError.empty())
-        firstError = "component " + std::to_string(c) + " of " + std::to_string(n) + " (" + std::to_string(o.vertices) + " vertices, " +
-                     std::to_string(o.faces) + " faces): " + why;
+      if (!firstError.empty()) return;
+      firstCode = e.code;
+      firstError = "component " + std::to_string(c) + " of " + std::to_string(n) + " (" + std::to_string(o.vertices) + " vertices, " +
+                   std::to_string(o.faces) + " faces): " + why;
     };
     SurfaceRequirements req;
     req.singleComponent = true;
@@ -378,7 +379,7 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
       fail(surface.error());
     } else {
       o.boundaryLoops = report->boundaryLoops;
-      Result<RemeshResult> r = remeshComponent(part, o, options, total > 0 ? o.area / total : 1.0 / static_cast<double>(n));
+      Result<RemeshResult> r = remeshComponent(part, *report, o, options, total > 0 ? o.area / total : 1.0 / static_cast<double>(n));
       if (!r) {
         if (r.error().code == ErrorCode::Cancelled) return r.error();
         fail(r.error());

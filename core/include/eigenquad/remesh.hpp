@@ -82,6 +82,8 @@ struct TargetOptions {
 
 struct TargetResult {
   RemeshResult best;
+  EigenParams eigen;         // what the search solved (one eigenbasis for every field): remesh() with
+                             // these and a tried field and d reuses it
   struct Tried {
     int field;
     std::size_t cells;
