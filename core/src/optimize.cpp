@@ -117,6 +117,7 @@ class Optimizer {
     arcEdge_.assign(o_.triangles.size(), 0);
     std::fill(nodeUse_.begin(), nodeUse_.end(), 0);
     for (const BaseArc& a : o_.arcs) mark(a.nodes, +1);
+    recountShared();
   }
 
   // Node stars and per-node scratch, after the work mesh changed.
@@ -140,8 +141,12 @@ class Optimizer {
     dist_.assign(nodes, 0);
     prev_.assign(nodes, kNone);
     allowed_.assign(nodes, 0);
+    boundaryStamp_.assign(nodes, 0);
+    boundaryEpoch_ = 0;
     epoch_ = 0;
     ++meshVersion_;
+    recountShared();
+    sidesValid_ = false;
   }
 
   // Splits, in every sub-triangle around `node`, the edge opposite the node at its midpoint
@@ -263,6 +268,7 @@ class Optimizer {
     }
     cellVersion_.assign(cellSize_.size(), 0);
     ++meshVersion_;
+    sidesValid_ = false;
     // Every cell has two saddle corners and every saddle of valence v is a corner of v cells.
     std::size_t corners = 0;
     for (const BaseCriticalPoint& p : o_.criticalPoints)
@@ -305,6 +311,13 @@ class Optimizer {
       return false;
     }
     mark(path, +1);
+    if (splitInPlace(ai, L, R, path)) {
+      ++cellVersion_[L];
+      ++cellVersion_[R];
+      a.nodes = std::move(path);
+      ++o_.stats.movedArcs;
+      return true;
+    }
     // Relabel L u R as the two sides of the new path.
     ++epoch_;
     std::vector<int32_t> left = component(leftTriangle(path[0], path[1]), Labels{L, R});
@@ -335,7 +348,100 @@ class Optimizer {
     ++cellVersion_[R];
     a.nodes = std::move(path);
     ++o_.stats.movedArcs;
+    sidesValid_ = false;
     return true;
+  }
+
+  // The common case of a move, without flooding and cutting up both cells: when no two arcs
+  // share a node and L and R are quad disks whose boundaries meet only along arc ai (and at
+  // its ends), L u R is a disk and the new path, simple and inside it from S to X, cuts it
+  // into two disks with the corners L and R had, so both stay quad disks. Only the triangles
+  // between the old and the new path change sides; they are flooded from the new path,
+  // fenced by both. Returns false, with nothing changed, when the conditions do not hold.
+  bool splitInPlace(std::size_t ai, int32_t L, int32_t R, const std::vector<int32_t>& path) {
+    if (sharedCount_ != 0 || !isQuad_[L] || !isQuad_[R]) return false;
+    if (!sidesValid_) computeSides();
+    const BaseArc& a = o_.arcs[ai];
+    const int32_t S = a.nodes.front(), X = a.nodes.back();
+    // Simple quads only: four arcs, and S and X each the end of one arc besides ai (a cell
+    // with a slit, or whose loop passes a corner twice, goes the general way).
+    for (int32_t cell : {L, R}) {
+      if (cellArcs_[cell].size() != 4) return false;
+      int atS = 0, atX = 0;
+      for (int32_t b : cellArcs_[cell]) {
+        if (static_cast<std::size_t>(b) == ai) continue;
+        const BaseArc& arc = o_.arcs[b];
+        atS += (arc.nodes.front() == S) + (arc.nodes.back() == S);
+        atX += (arc.nodes.front() == X) + (arc.nodes.back() == X);
+      }
+      if (atS != 1 || atX != 1) return false;
+    }
+    if (++boundaryEpoch_ == 0) {
+      std::fill(boundaryStamp_.begin(), boundaryStamp_.end(), 0);
+      boundaryEpoch_ = 1;
+    }
+    for (int32_t b : cellArcs_[R])
+      if (static_cast<std::size_t>(b) != ai)
+        for (int32_t n : o_.arcs[b].nodes) boundaryStamp_[n] = boundaryEpoch_;
+    for (int32_t b : cellArcs_[L]) {
+      if (static_cast<std::size_t>(b) == ai) continue;
+      for (int32_t n : o_.arcs[b].nodes)
+        if (boundaryStamp_[n] == boundaryEpoch_ && n != S && n != X) return false;
+    }
+    // Fence: the old path too (the new one is marked).
+    mark(a.nodes, +1);
+    ++epoch_;
+    int32_t toL = 0, toR = 0;
+    std::vector<int32_t> queue;
+    auto flood = [&](int32_t seed, int32_t from, int32_t to, int32_t& count) {
+      if (seed < 0 || o_.cellOfTriangle[seed] != from || stamp_[seed] == epoch_) return;
+      stamp_[seed] = epoch_;
+      queue.assign(1, seed);
+      for (std::size_t q = 0; q < queue.size(); ++q) {
+        const int32_t t = queue[q];
+        o_.cellOfTriangle[t] = to;
+        ++count;
+        for (int i = 0; i < 3; ++i) {
+          const int32_t nb = o_.adjacency[3 * t + i];
+          if (nb < 0 || arcEdge_[3 * t + i] > 0 || stamp_[nb] == epoch_ || o_.cellOfTriangle[nb] != from) continue;
+          stamp_[nb] = epoch_;
+          queue.push_back(nb);
+        }
+      }
+    };
+    for (std::size_t i = 1; i < path.size(); ++i) {
+      flood(leftTriangle(path[i - 1], path[i]), R, L, toL);
+      flood(leftTriangle(path[i], path[i - 1]), L, R, toR);
+    }
+    mark(a.nodes, -1);
+    cellSize_[L] += toL - toR;
+    cellSize_[R] += toR - toL;
+    return true;
+  }
+
+  // The cells on the two sides of every arc (valid while no arc shares a node: an arc's
+  // sides are then the same along its length), and each cell's arcs.
+  void computeSides() {
+    cellArcs_.assign(cellSize_.size(), {});
+    for (std::size_t b = 0; b < o_.arcs.size(); ++b) {
+      const BaseArc& arc = o_.arcs[b];
+      if (arc.nodes.size() < 2) continue;
+      const int32_t lt = leftTriangle(arc.nodes[0], arc.nodes[1]), rt = leftTriangle(arc.nodes[1], arc.nodes[0]);
+      for (int32_t t : {lt, rt})
+        if (t >= 0) {
+          std::vector<int32_t>& list = cellArcs_[o_.cellOfTriangle[t]];
+          if (list.empty() || list.back() != static_cast<int32_t>(b)) list.push_back(static_cast<int32_t>(b));
+        }
+    }
+    sidesValid_ = true;
+  }
+
+  // sharedCount_: the nodes that make some arc fail sharedNode() (used inside arcs more than
+  // once, or a critical point inside an arc).
+  bool sharedUse(int32_t n) const { return nodeUse_[n] > 1 || (nodeUse_[n] > 0 && critical_[n] != kNone); }
+  void recountShared() {
+    sharedCount_ = 0;
+    for (std::size_t n = 0; n < nodeUse_.size(); ++n) sharedCount_ += sharedUse(static_cast<int32_t>(n));
   }
 
   bool isShared(int32_t n) const { return nodeUse_[n] > 1 || (nodeUse_[n] == 1 && critical_[n] != kNone); }
@@ -479,7 +585,11 @@ class Optimizer {
   }
 
   void mark(const std::vector<int32_t>& p, int delta) {
-    for (std::size_t i = 1; i + 1 < p.size(); ++i) nodeUse_[p[i]] += delta;
+    for (std::size_t i = 1; i + 1 < p.size(); ++i) {
+      const bool before = sharedUse(p[i]);
+      nodeUse_[p[i]] += delta;
+      sharedCount_ += static_cast<int64_t>(sharedUse(p[i])) - static_cast<int64_t>(before);
+    }
     for (std::size_t i = 1; i < p.size(); ++i) {
       const int32_t u = p[i - 1], v = p[i];
       for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
@@ -704,6 +814,12 @@ class Optimizer {
   std::vector<uint32_t> stamp_, nodeStamp_;
   std::vector<double> dist_;
   uint32_t epoch_ = 0;
+  // splitInPlace: the count of shared nodes, each cell's arcs, a node stamp.
+  int64_t sharedCount_ = 0;
+  bool sidesValid_ = false;
+  std::vector<std::vector<int32_t>> cellArcs_;
+  std::vector<uint32_t> boundaryStamp_;
+  uint32_t boundaryEpoch_ = 0;
 };
 
 }  // namespace
