@@ -894,6 +894,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   // The work mesh: the subdivision with adjacency in local edge order.
   out.positions = sd.positions;
   out.triangles = sd.triangles;
+  out.meshFaces = sd.faceCount;
   const std::size_t tris = sd.triangles.size() / 3;
   out.adjacency.resize(3 * tris);
   for (std::size_t t = 0; t < tris; ++t) {

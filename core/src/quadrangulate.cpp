@@ -121,6 +121,76 @@ int collapseDoublets(QuadMesh& m) {
   return removed;
 }
 
+// The triangulation of a cell that its parameterization solves on. The work mesh has six
+// sub-triangles per mesh face (Subdivision): the face's corners, its three edge midpoints and
+// its centre. Where the arcs are far, that is six times the unknowns the map needs. So a face
+// whose six sub-triangles all lie in the cell, unchanged by the optimizer's splits and with no
+// arc along their inner edges (spokes and half dual edges), becomes one polygon: its three
+// corners and the midpoints its neighbour across the edge still uses (the neighbour is not
+// such a face of this cell, or a half-edge is on an arc), fanned out from a kept midpoint (or
+// the face itself when none is kept). The polygon is convex and lies in the face's plane, no
+// three of its fan's corners are collinear, so the mean value weights stay positive and the
+// map one-to-one; the centres and the dropped midpoints are no longer unknowns. Faces near
+// the arcs keep their sub-triangles, so the cell's boundary is the same. Returns 3 local
+// vertices of `disk` per triangle. `where` (per sub-triangle) and `coarse` (per mesh face)
+// are -1 on entry and on return.
+std::vector<int32_t> cellTriangulation(const OptimizedComplex& base, const std::vector<int32_t>& cellTris, const detail::CellDisk& disk,
+                                       int32_t cell, std::vector<int32_t>& where, std::vector<int32_t>& coarse) {
+  const int32_t* T = base.triangles.data();
+  const int32_t faces = base.meshFaces;
+  const std::size_t subs = base.triangles.size() / 3;
+  for (std::size_t k = 0; k < cellTris.size(); ++k) where[cellTris[k]] = static_cast<int32_t>(k);
+  std::vector<int32_t> mine;
+  for (int32_t t : cellTris) {
+    if (t % 6 != 0 || t / 6 >= faces || static_cast<std::size_t>(t) + 5 >= subs) continue;
+    bool ok = true;
+    for (int j = 0; j < 6 && ok; ++j) {
+      const int32_t s = t + j;
+      ok = where[s] >= 0 && T[3 * s + 2] == T[3 * t + 2] && base.arcEdge[3 * s + 1] == 0 && base.arcEdge[3 * s + 2] == 0;
+    }
+    for (int k = 0; k < 3 && ok; ++k) {
+      const int32_t s0 = t + 2 * k, s1 = s0 + 1, next = t + 2 * ((k + 1) % 3);
+      ok = T[3 * s0 + 1] == T[3 * s1] && T[3 * s1 + 1] == T[3 * next];
+    }
+    if (!ok) continue;
+    coarse[t / 6] = cell;
+    mine.push_back(t / 6);
+  }
+  std::vector<int32_t> out;
+  out.reserve(3 * cellTris.size());
+  for (std::size_t k = 0; k < cellTris.size(); ++k) {
+    const int32_t t = cellTris[k];
+    if (t / 6 < faces && coarse[t / 6] == cell) continue;
+    out.insert(out.end(), disk.tris.begin() + 3 * static_cast<std::ptrdiff_t>(k), disk.tris.begin() + 3 * static_cast<std::ptrdiff_t>(k) + 3);
+  }
+  auto local = [&](int32_t sub, int corner) { return disk.tris[3 * static_cast<std::size_t>(where[sub]) + corner]; };
+  for (int32_t f : mine) {
+    int32_t polygon[6], n = 0, firstMid = -1;
+    for (int k = 0; k < 3; ++k) {
+      const int32_t s0 = 6 * f + 2 * k, s1 = s0 + 1;
+      polygon[n++] = local(s0, 0);
+      const int32_t n0 = base.adjacency[3 * s0], n1 = base.adjacency[3 * s1];
+      const bool drop = base.arcEdge[3 * s0] == 0 && base.arcEdge[3 * s1] == 0 && n0 >= 0 && n1 >= 0 && n0 / 6 == n1 / 6 &&
+                        n0 / 6 < faces && coarse[n0 / 6] == cell;
+      if (drop) continue;
+      if (firstMid < 0) firstMid = n;
+      polygon[n++] = local(s0, 1);
+    }
+    if (firstMid < 0) {
+      out.insert(out.end(), polygon, polygon + 3);
+      continue;
+    }
+    for (int i = 1; i + 1 < n; ++i) {
+      out.push_back(polygon[firstMid]);
+      out.push_back(polygon[(firstMid + i) % n]);
+      out.push_back(polygon[(firstMid + i + 1) % n]);
+    }
+  }
+  for (int32_t f : mine) coarse[f] = -1;
+  for (int32_t t : cellTris) where[t] = -1;
+  return out;
+}
+
 }  // namespace
 
 Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
@@ -136,7 +206,7 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
       return Error{ErrorCode::InvalidArgument, "sub-triangle " + str(static_cast<long>(t)) + " has no cell"};
     members[c].push_back(static_cast<int32_t>(t));
   }
-  std::vector<int32_t> scratch(tris, -1);
+  std::vector<int32_t> scratch(tris, -1), where(tris, -1), coarse(static_cast<std::size_t>(std::max(0, base.meshFaces)), -1);
   CellParameterization out;
   out.patches.resize(base.cells.size());
   for (std::size_t c = 0; c < base.cells.size(); ++c) {
@@ -150,9 +220,22 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
     while (c0 < 4 && critical[d.localNode[d.loop[d.cornerAt[c0]]]] != cell.minimum) ++c0;
     if (c0 == 4) return Error{ErrorCode::Internal, "check failed: cell " + str(static_cast<long>(c)) + " does not touch its minimum"};
     CellPatch& patch = out.patches[c];
-    patch.nodes = d.localNode;
-    patch.triangles = d.tris;
-    const std::size_t nv = d.localNode.size();
+    // The local vertices the cell's triangulation uses, renumbered in their order.
+    patch.triangles = cellTriangulation(base, members[c], d, static_cast<int32_t>(c), where, coarse);
+    std::vector<int32_t> renumber(d.localNode.size(), -1);
+    for (int32_t& v : patch.triangles) {
+      if (renumber[v] < 0) {
+        renumber[v] = static_cast<int32_t>(patch.nodes.size());
+        patch.nodes.push_back(d.localNode[v]);
+      }
+      v = renumber[v];
+    }
+    std::vector<int32_t> loop(m);
+    for (std::size_t i = 0; i < m; ++i) {
+      loop[i] = renumber[d.loop[i]];
+      if (loop[i] < 0) return Error{ErrorCode::Internal, "check failed: the triangulation of cell " + str(static_cast<long>(c)) + " lost a boundary vertex"};
+    }
+    const std::size_t nv = patch.nodes.size();
     patch.uv.assign(2 * nv, 0.0);
     std::vector<char> onBoundary(nv, 0);
     // Boundary: side k from corner k to corner k + 1, by arc length.
@@ -163,13 +246,13 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
       if (to <= from) to += m;
       std::vector<double> cum(1, 0.0);
       for (std::size_t pos = from + 1; pos <= to; ++pos)
-        cum.push_back(cum.back() + dist(nodePos(base, d.localNode[d.loop[(pos - 1) % m]]), nodePos(base, d.localNode[d.loop[pos % m]])));
+        cum.push_back(cum.back() + dist(nodePos(base, patch.nodes[loop[(pos - 1) % m]]), nodePos(base, patch.nodes[loop[pos % m]])));
       const double total = cum.back() > 0 ? cum.back() : 1.0;
       const double* a = kFrom[k];
       const double* b = kFrom[(k + 1) % 4];
       for (std::size_t pos = from; pos < to; ++pos) {
         const double t = cum[pos - from] / total;
-        const int32_t v = d.loop[pos % m];
+        const int32_t v = loop[pos % m];
         patch.uv[2 * v] = a[0] + t * (b[0] - a[0]);
         patch.uv[2 * v + 1] = a[1] + t * (b[1] - a[1]);
         onBoundary[v] = 1;
@@ -188,7 +271,7 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
     std::vector<Eigen::Triplet<double>> entries;
     entries.reserve(static_cast<std::size_t>(14 * n));
     Eigen::VectorXd bu = Eigen::VectorXd::Zero(n), bv = Eigen::VectorXd::Zero(n);
-    const std::size_t nt = d.tris.size() / 3;
+    const std::size_t nt = patch.triangles.size() / 3;
     std::vector<double> diag(static_cast<std::size_t>(n), 0.0);
     auto couple = [&](int32_t i, int32_t j, double w) {  // half of w_ij into s_ij = s_ji
       const int32_t ui = unknown[i], uj = unknown[j];
@@ -206,9 +289,9 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
     };
     for (std::size_t t = 0; t < nt; ++t)
       for (int k = 0; k < 3; ++k) {
-        const int32_t i = d.tris[3 * t + k], j = d.tris[3 * t + (k + 1) % 3], l = d.tris[3 * t + (k + 2) % 3];
+        const int32_t i = patch.triangles[3 * t + k], j = patch.triangles[3 * t + (k + 1) % 3], l = patch.triangles[3 * t + (k + 2) % 3];
         if (unknown[i] < 0 && unknown[j] < 0 && unknown[l] < 0) continue;
-        const Vec3 xi = nodePos(base, d.localNode[i]), xj = nodePos(base, d.localNode[j]), xl = nodePos(base, d.localNode[l]);
+        const Vec3 xi = nodePos(base, patch.nodes[i]), xj = nodePos(base, patch.nodes[j]), xl = nodePos(base, patch.nodes[l]);
         const double h = std::tan(0.5 * angleAt(xi, xj, xl));
         for (int32_t other : {j, l}) {
           const double len = dist(xi, other == j ? xj : xl);

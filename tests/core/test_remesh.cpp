@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <set>
 
@@ -198,6 +199,68 @@ TEST(Remesh, BaseComplexArcsAreDisjointAndShorter) {
         EXPECT_DOUBLE_EQ(patch.uv[2 * v + 1], 1.0);
       }
   }
+}
+
+// The triangulation each cell is parameterized on (mesh faces far from the arcs merged back
+// from their six sub-triangles): it tiles the cell exactly (the same 3D area as the cell's
+// sub-triangles), the map is one-to-one (every triangle keeps a positive area in the unit
+// square, and the areas there add up to 1), and it has far fewer nodes than the cell's
+// sub-triangles have.
+TEST(Remesh, ParameterizationTilesEachCellOneToOne) {
+  auto area3 = [](const OptimizedComplex& b, int32_t x, int32_t y, int32_t z) {
+    const double* p = &b.positions[3 * static_cast<std::size_t>(x)];
+    const double* q = &b.positions[3 * static_cast<std::size_t>(y)];
+    const double* r = &b.positions[3 * static_cast<std::size_t>(z)];
+    const double u[3] = {q[0] - p[0], q[1] - p[1], q[2] - p[2]}, v[3] = {r[0] - p[0], r[1] - p[1], r[2] - p[2]};
+    const double c[3] = {u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
+    return 0.5 * std::sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2]);
+  };
+  int checkedCells = 0;
+  for (const Surface& s : surfaces()) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    for (int field : {6, 12}) {
+      EigenParams ep;
+      ep.k = 13;
+      ASSERT_TRUE(p.complex(ep, field).ok());
+      const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+      auto o = p.optimized(steps);
+      if (!o) continue;  // too coarse for this field
+      auto par = p.parameterization(steps);
+      ASSERT_TRUE(par.ok()) << s.name << ": " << par.error().message;
+      const OptimizedComplex& b = *o.value();
+      std::vector<double> cellArea(b.cells.size(), 0.0);
+      for (std::size_t t = 0; t < b.triangles.size() / 3; ++t)
+        cellArea[b.cellOfTriangle[t]] += area3(b, b.triangles[3 * t], b.triangles[3 * t + 1], b.triangles[3 * t + 2]);
+      std::size_t nodes = 0;
+      for (std::size_t c = 0; c < b.cells.size(); ++c) {
+        const std::string what = std::string(s.name) + " field " + std::to_string(field) + " cell " + std::to_string(c);
+        const CellPatch& patch = par.value()->patches[c];
+        double area = 0, uvArea = 0, smallest = 1;
+        for (std::size_t t = 0; t < patch.triangles.size() / 3; ++t) {
+          const int32_t i = patch.triangles[3 * t], j = patch.triangles[3 * t + 1], k = patch.triangles[3 * t + 2];
+          area += area3(b, patch.nodes[i], patch.nodes[j], patch.nodes[k]);
+          const double* a = &patch.uv[2 * i];
+          const double* e = &patch.uv[2 * j];
+          const double* f = &patch.uv[2 * k];
+          const double signedArea = 0.5 * ((e[0] - a[0]) * (f[1] - a[1]) - (f[0] - a[0]) * (e[1] - a[1]));
+          uvArea += signedArea;
+          smallest = std::min(smallest, signedArea);
+        }
+        EXPECT_NEAR(area, cellArea[c], 1e-9 * cellArea[c]) << what;
+        EXPECT_GT(smallest, 0) << what;
+        EXPECT_NEAR(uvArea, 1.0, 1e-9) << what;
+        nodes += patch.nodes.size();
+        ++checkedCells;
+      }
+      // A sub-triangle has half a node on average (6F sub-triangles, 6V = 3F nodes); merged
+      // faces leave a sixth of them, plus the nodes along the cells' sides.
+      const std::size_t subs = b.triangles.size() / 3;
+      std::printf("%s field %d: %zu cells, %zu parameterized nodes for %zu sub-triangles\n", s.name, field, b.cells.size(), nodes, subs);
+      EXPECT_LT(static_cast<double>(nodes), 0.3 * static_cast<double>(subs)) << s.name << " field " << field;
+    }
+  }
+  EXPECT_GT(checkedCells, 20);
 }
 
 // Sliver merging (Sec. 5.2) forced with a ratio of 1 (every cell whose saddle diagonal is

@@ -137,6 +137,9 @@ struct OptimizedComplex {
   std::vector<int32_t> cellOfTriangle;  // per sub-triangle
   std::vector<int32_t> arcEdge;         // sub-triangles * 3: arcs along edge (v[i], v[i+1]) (0 or 1)
   int minima = 0, saddles = 0, maxima = 0;
+  // The input mesh's faces: sub-triangles 6f .. 6f + 5 of a face f < meshFaces are its six
+  // (Subdivision's layout) unless a split of the optimizer changed them.
+  int32_t meshFaces = 0;
   OptimizeStats stats;
   OptimizeSnapshots snapshots;          // empty unless OptimizeOptions::keepSnapshots
 };
