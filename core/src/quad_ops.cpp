@@ -336,7 +336,13 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
     }
   std::optional<TriangleGrid> wire;
   if (!segments.empty()) wire.emplace(std::move(segments));
-  auto project = [&](std::size_t v, const Vec3& p) { return sliding[v] ? wire->closest(p).point : grid.closest(p).point; };
+  // Each vertex remembers its last triangle (or segment): the next query starts there.
+  std::vector<std::size_t> lastHit(nv, static_cast<std::size_t>(-1));
+  auto project = [&](std::size_t v, const Vec3& p) {
+    const TriangleGrid::Hit hit = sliding[v] ? wire->closest(p, lastHit[v]) : grid.closest(p, lastHit[v]);
+    lastHit[v] = hit.triangle;
+    return hit.point;
+  };
 
   Mesh m = quads;
   auto at = [&](std::size_t v) { return m.position(v); };

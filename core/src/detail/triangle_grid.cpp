@@ -111,7 +111,7 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles) : tris_(s
   }
 }
 
-TriangleGrid::Hit TriangleGrid::closest(const Vec3& p) {
+TriangleGrid::Hit TriangleGrid::closest(const Vec3& p, std::size_t hint) {
   if (++query_ == 0) {  // the stamps wrapped: forget them all
     std::fill(stamp_.begin(), stamp_.end(), 0u);
     query_ = 1;
@@ -121,6 +121,11 @@ TriangleGrid::Hit TriangleGrid::closest(const Vec3& p) {
   Hit best;
   best.distance2 = std::numeric_limits<double>::infinity();
   best.point = p;
+  if (hint < tris_.size()) {
+    stamp_[hint] = query_;
+    const Vec3 q = closestOnTriangle(p, tris_[hint][0], tris_[hint][1], tris_[hint][2]);
+    best = Hit{q, dist2(p, q), hint};
+  }
   for (int r = 0;; ++r) {
     std::array<int, 3> blo, bhi;
     for (int a = 0; a < 3; ++a) {

@@ -49,8 +49,11 @@ class TriangleGrid {
 
   explicit TriangleGrid(std::vector<std::array<Vec3, 3>> triangles);
 
-  // The nearest triangle and the closest point on it.
-  Hit closest(const Vec3& p);
+  // The nearest triangle and the closest point on it. `hint` (a triangle index, or out of
+  // range for none) is tried first: a query near the previous answer, as a vertex that moves
+  // a little, then tests few other triangles. The answer is the same with or without it (up
+  // to ties between triangles at the same distance).
+  Hit closest(const Vec3& p, std::size_t hint = static_cast<std::size_t>(-1));
   // Distance from p to the nearest triangle.
   double distance(const Vec3& p) { return std::sqrt(closest(p).distance2); }
 
