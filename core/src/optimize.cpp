@@ -143,6 +143,8 @@ class Optimizer {
     allowed_.assign(nodes, 0);
     boundaryStamp_.assign(nodes, 0);
     boundaryEpoch_ = 0;
+    inCell_.assign(tris, 0);
+    nodeCount_.assign(nodes, 0);
     epoch_ = 0;
     ++meshVersion_;
     recountShared();
@@ -279,7 +281,7 @@ class Optimizer {
     isQuad_.assign(cellSize_.size(), 0);
     std::vector<std::vector<int32_t>> members(cellSize_.size());
     for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
-    for (std::size_t c = 0; c < members.size(); ++c) isQuad_[c] = quadDisk(disk(members[c]));
+    for (std::size_t c = 0; c < members.size(); ++c) isQuad_[c] = isQuadCell(members[c]);
     return Status::success();
   }
 
@@ -326,10 +328,10 @@ class Optimizer {
     int quadBefore = isQuad_[L] + isQuad_[R], quadAfter = 0;
     char leftQuad = 0, rightQuad = 0;
     if (ok) {
-      const detail::CellDisk dl = disk(left), dr = disk(right);
+      const detail::CellShape dl = shape(left), dr = shape(right);
       ok = dl.disk && dr.disk;
-      leftQuad = quadDisk(dl);
-      rightQuad = quadDisk(dr);
+      leftQuad = quadCorners(dl.corners);
+      rightQuad = quadCorners(dr.corners);
       quadAfter = leftQuad + rightQuad;
     }
     if (!ok || quadAfter < quadBefore) {
@@ -607,12 +609,32 @@ class Optimizer {
                                  [&](int32_t n) { return critical_[n] != kNone; });
   }
 
+  detail::CellShape shape(const std::vector<int32_t>& tris) {
+    auto r = detail::traceCell(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), inCell_, nodeCount_,
+                             [&](int32_t n) { return critical_[n] != kNone; });
+    return r;
+  }
+
+  char isQuadCell(const std::vector<int32_t>& tris) {
+    const detail::CellShape s = shape(tris);
+    return s.disk ? quadCorners(s.corners) : 0;
+  }
+
   char quadDisk(const detail::CellDisk& d) const {
-    if (!d.disk || d.cornerAt.size() != 4) return 0;
+    if (!d.disk) return 0;
+    std::vector<int32_t> corners;
+    for (int32_t at : d.cornerAt) corners.push_back(d.localNode[d.loop[at]]);
+    return quadCorners(corners);
+  }
+
+  // Four corners (critical nodes in loop order) that alternate saddle / extremum, with one
+  // minimum and one maximum.
+  char quadCorners(const std::vector<int32_t>& corners) const {
+    if (corners.size() != 4) return 0;
     int mins = 0, maxs = 0, alternate = 1;
     for (int k = 0; k < 4; ++k) {
-      const CriticalType t = o_.criticalPoints[critical_[d.localNode[d.loop[d.cornerAt[k]]]]].type;
-      const CriticalType u = o_.criticalPoints[critical_[d.localNode[d.loop[d.cornerAt[(k + 1) % 4]]]]].type;
+      const CriticalType t = o_.criticalPoints[critical_[corners[k]]].type;
+      const CriticalType u = o_.criticalPoints[critical_[corners[(k + 1) % 4]]].type;
       mins += t == CriticalType::Minimum;
       maxs += t == CriticalType::Maximum;
       if ((t == CriticalType::Saddle) == (u == CriticalType::Saddle)) alternate = 0;
@@ -820,6 +842,9 @@ class Optimizer {
   std::vector<std::vector<int32_t>> cellArcs_;
   std::vector<uint32_t> boundaryStamp_;
   uint32_t boundaryEpoch_ = 0;
+  // traceCell scratch: per sub-triangle, per node.
+  std::vector<char> inCell_;
+  std::vector<int32_t> nodeCount_;
 };
 
 }  // namespace

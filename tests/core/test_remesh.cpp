@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <set>
 
+#include "../../core/src/detail/cell_disk.hpp"
 #include "eigenquad/generate.hpp"
 #include "eigenquad/mesh_io.hpp"
 #include "eigenquad/mesh_report.hpp"
@@ -261,6 +262,69 @@ TEST(Remesh, ParameterizationTilesEachCellOneToOne) {
     }
   }
   EXPECT_GT(checkedCells, 20);
+}
+
+// traceCell (the optimizer's quick disk test) gives buildCellDisk's answer: on every cell of
+// base complexes, and on sets that are not disks or not cells (a cell with a hole punched in
+// it, a cell missing a boundary triangle, two neighbouring cells, a scattered subset).
+TEST(Remesh, QuickCellTraceAgreesWithTheCellDisk) {
+  int disks = 0, nonDisks = 0;
+  for (const Surface& s : surfaces()) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    EigenParams ep;
+    ep.k = 13;
+    ASSERT_TRUE(p.complex(ep, 12).ok());
+    auto o = p.optimized(autoSteps(*p.hierarchy()).steps);
+    if (!o) continue;
+    const OptimizedComplex& b = *o.value();
+    const std::size_t tris = b.triangles.size() / 3, nodes = b.positions.size() / 3;
+    std::vector<int32_t> critical(nodes, -1);
+    for (std::size_t c = 0; c < b.criticalPoints.size(); ++c) critical[b.criticalPoints[c].node] = static_cast<int32_t>(c);
+    auto isCritical = [&](int32_t n) { return critical[n] >= 0; };
+    std::vector<std::vector<int32_t>> members(b.cells.size());
+    for (std::size_t t = 0; t < tris; ++t) members[b.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
+    std::vector<std::vector<int32_t>> sets;
+    for (std::size_t c = 0; c < members.size(); ++c) {
+      const std::vector<int32_t>& m = members[c];
+      sets.push_back(m);
+      std::vector<int32_t> holed = m, notched = m, scattered;
+      holed.erase(holed.begin() + static_cast<std::ptrdiff_t>(m.size() / 2));
+      notched.erase(notched.begin());
+      for (std::size_t i = 0; i < m.size(); i += 3) scattered.push_back(m[i]);
+      sets.push_back(holed);
+      sets.push_back(notched);
+      sets.push_back(scattered);
+      if (c + 1 < members.size()) {
+        std::vector<int32_t> two = m;
+        two.insert(two.end(), members[c + 1].begin(), members[c + 1].end());
+        sets.push_back(two);
+      }
+    }
+    std::vector<int32_t> scratch(tris, -1), nodeCount(nodes, 0);
+    std::vector<char> inCell(tris, 0);
+    for (const std::vector<int32_t>& set : sets) {
+      const detail::CellDisk d = detail::buildCellDisk(set, b.triangles.data(), b.adjacency.data(), b.arcEdge.data(), scratch, isCritical);
+      const detail::CellShape q = detail::traceCell(set, b.triangles.data(), b.adjacency.data(), b.arcEdge.data(), inCell, nodeCount, isCritical);
+      ASSERT_EQ(q.disk, d.disk) << s.name << ": a set of " << set.size() << " sub-triangles";
+      (d.disk ? disks : nonDisks) += 1;
+      if (!d.disk) continue;
+      std::vector<int32_t> corners;
+      for (int32_t at : d.cornerAt) corners.push_back(d.localNode[d.loop[at]]);
+      ASSERT_EQ(q.corners.size(), corners.size()) << s.name;
+      bool rotation = corners.empty();
+      for (std::size_t r = 0; r < corners.size() && !rotation; ++r) {
+        bool eq = true;
+        for (std::size_t k = 0; k < corners.size(); ++k) eq = eq && corners[(r + k) % corners.size()] == q.corners[k];
+        rotation = eq;
+      }
+      EXPECT_TRUE(rotation) << s.name << ": the corners in another order";
+    }
+    for (int32_t v : nodeCount) ASSERT_EQ(v, 0);
+    for (char v : inCell) ASSERT_EQ(v, 0);
+  }
+  EXPECT_GT(disks, 20);
+  EXPECT_GT(nonDisks, 20);
 }
 
 // Sliver merging (Sec. 5.2) forced with a ratio of 1 (every cell whose saddle diagonal is

@@ -8,10 +8,11 @@
 // loop and V - E + F = 1.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <vector>
 
-#include "detail/union_find.hpp"
+#include "union_find.hpp"
 
 namespace eigenquad::detail {
 
@@ -92,6 +93,92 @@ CellDisk buildCellDisk(const std::vector<int32_t>& cellTris, const int32_t* tria
     if (isCritical(d.localNode[d.loop[i]])) d.cornerAt.push_back(static_cast<int32_t>(i));
   d.disk = true;
   return d;
+}
+
+// Whether a cell is a disk, and its corners in loop order, without building its local
+// vertices: the same answer as buildCellDisk(...).disk and the critical nodes of its loop,
+// at a fraction of the cost (the optimizer asks it for every tried move). Around a node the
+// cell's triangles, glued across non-arc edges, form fans; a closed fan is one local vertex,
+// open fans one each, and every open fan has exactly one outgoing boundary half-edge. So
+// V = sum over nodes of max(1, outgoing boundary half-edges), E = (3F + B) / 2, and the loop
+// is walked by turning around each end node inside the cell to its next boundary half-edge.
+// `inCell` (per sub-triangle) is 0 on entry and on return; `nodeCount` (per node) likewise.
+struct CellShape {
+  bool disk = false;
+  std::vector<int32_t> corners;  // critical nodes along the boundary loop (interior on the left)
+};
+
+template <class IsCritical>
+CellShape traceCell(const std::vector<int32_t>& cellTris, const int32_t* triangles, const int32_t* adjacency, const int32_t* arcEdge,
+                    std::vector<char>& inCell, std::vector<int32_t>& nodeCount, IsCritical&& isCritical) {
+  CellShape out;
+  for (int32_t t : cellTris) inCell[t] = 1;
+  auto boundary = [&](int32_t t, int i) {
+    const int32_t o = adjacency[3 * t + i];
+    return o < 0 || !inCell[o] || arcEdge[3 * t + i] > 0;
+  };
+  // nodeCount: 1 + outgoing boundary half-edges for every node the cell touches.
+  std::size_t boundaryHalfEdges = 0;
+  int32_t startT = -1;
+  int startI = 0;
+  for (int32_t t : cellTris)
+    for (int i = 0; i < 3; ++i) {
+      int32_t& c = nodeCount[triangles[3 * t + i]];
+      if (c == 0) c = 1;
+      if (boundary(t, i)) {
+        ++c;
+        ++boundaryHalfEdges;
+        if (startT < 0) startT = t, startI = i;
+      }
+    }
+  long vertices = 0;
+  for (int32_t t : cellTris)
+    for (int i = 0; i < 3; ++i) {
+      int32_t& c = nodeCount[triangles[3 * t + i]];
+      if (c > 0) vertices += std::max(1, c - 1), c = -1;  // counted: mark
+    }
+  for (int32_t t : cellTris)
+    for (int i = 0; i < 3; ++i) nodeCount[triangles[3 * t + i]] = 0;
+  const long n = static_cast<long>(cellTris.size());
+  const long chi = vertices - static_cast<long>((3 * n + static_cast<long>(boundaryHalfEdges)) / 2) + n;
+  bool ok = chi == 1 && boundaryHalfEdges > 0 && (3 * n + static_cast<long>(boundaryHalfEdges)) % 2 == 0;
+  if (ok) {
+    // Walk the loop from (startT, startI); it must come back after every boundary half-edge.
+    int32_t t = startT;
+    int i = startI;
+    std::size_t walked = 0;
+    const std::size_t turnLimit = 3 * cellTris.size() + 3;
+    do {
+      const int32_t from = triangles[3 * t + i];
+      if (isCritical(from)) out.corners.push_back(from);
+      ++walked;
+      // Turn around v = the half-edge's end, inside the cell, to the next boundary half-edge.
+      const int32_t v = triangles[3 * t + (i + 1) % 3];
+      int j = (i + 1) % 3;  // edge v -> w of t
+      std::size_t turns = 0;
+      while (!boundary(t, j) && ++turns <= turnLimit) {
+        const int32_t o = adjacency[3 * t + j];
+        int k = 0;
+        while (k < 3 && triangles[3 * o + (k + 1) % 3] != v) ++k;  // the edge w -> v of o
+        if (k == 3) {
+          ok = false;
+          break;
+        }
+        t = o;
+        j = (k + 1) % 3;
+      }
+      if (!ok || turns > turnLimit) {
+        ok = false;
+        break;
+      }
+      i = j;
+    } while ((t != startT || i != startI) && walked <= boundaryHalfEdges);
+    ok = ok && t == startT && i == startI && walked == boundaryHalfEdges;
+  }
+  for (int32_t t : cellTris) inCell[t] = 0;
+  out.disk = ok;
+  if (!ok) out.corners.clear();
+  return out;
 }
 
 }  // namespace eigenquad::detail
