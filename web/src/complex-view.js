@@ -11,9 +11,8 @@
 // Everything goes into viewer.surface, whose local frame is the file's coordinates minus
 // the surface's position (see viewer.js): positions from the worker are shifted by it.
 import * as THREE from 'three';
-import { LineSegments2 } from 'three/addons/lines/LineSegments2.js';
 import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
-import { arcSegmentsGeometry } from './arc-lines.js';
+import { ArcLines } from './arc-lines.js';
 
 /** Critical point colours by type: 0 minimum, 1 saddle, 2 maximum. */
 const CRITICAL_COLORS = [new THREE.Color(0x2f6bff), new THREE.Color(0x2fd35a), new THREE.Color(0xff3b30)];
@@ -118,8 +117,12 @@ export class ComplexView {
     this.plainMaterial = null;
     /** @type {THREE.InstancedMesh | null} */
     this.glyphs = null;
-    /** @type {LineSegments2 | null} */
-    this.arcs = null;
+    /** the shown level's arcs: one object for every level (its arrays are reused), in viewer.surface */
+    this.arcs = new ArcLines(this.arcMaterial);
+    this.arcs.name = 'arcs';
+    viewer.surface.add(this.arcs);
+    /** the surface mesh the diagonal was measured on, and the diagonal */
+    this.framed = { mesh: null, diagonal: 1 };
     /** @type {{criticalPoints: any, subdivision?: {positions: Float32Array, triangles: Uint32Array}} | null} */
     this.complex = null;
     /** @type {'eigenfield' | 'cells'} */
@@ -148,14 +151,14 @@ export class ComplexView {
     if (!this.hidden) {
       if (this.glyphs) this.glyphs.visible = true;
       if (this.rings) this.rings.visible = true;
-      if (this.arcs) this.arcs.visible = true;
+      this.arcs.visible = this.arcs.segments > 0;
       return;
     }
     if (this.viewer.mesh) this.viewer.mesh.visible = false;
     if (this.cellsMesh) this.cellsMesh.visible = false;
     if (this.glyphs) this.glyphs.visible = false;
     if (this.rings) this.rings.visible = false;
-    if (this.arcs) this.arcs.visible = false;
+    this.arcs.visible = false;
   }
 
   /**
@@ -258,9 +261,12 @@ export class ComplexView {
   frame() {
     const mesh = this.viewer.mesh;
     if (!mesh) return null;
-    mesh.geometry.computeBoundingBox();
-    const diagonal = mesh.geometry.boundingBox.getSize(new THREE.Vector3()).length();
-    return { origin: this.viewer.surface.position.clone(), diagonal: diagonal || 1 };
+    if (this.framed.mesh !== mesh) {
+      mesh.geometry.computeBoundingBox();
+      const diagonal = mesh.geometry.boundingBox.getSize(new THREE.Vector3()).length();
+      this.framed = { mesh, diagonal: diagonal || 1 };
+    }
+    return { origin: this.viewer.surface.position.clone(), diagonal: this.framed.diagonal };
   }
 
   /**
@@ -337,12 +343,7 @@ export class ComplexView {
     this.showRings(survivors, origin, diagonal);
 
     // Arcs: consecutive points of each arc become segments.
-    const geometry = arcSegmentsGeometry(level.arcs, ARC_COLORS, origin);
-    if (geometry) {
-      this.arcs = new LineSegments2(geometry, this.arcMaterial);
-      this.arcs.name = 'arcs';
-      group.add(this.arcs);
-    }
+    this.arcs.setArcs(level.arcs, ARC_COLORS, origin);
     this.applyHidden();
     this.viewer.requestRender();
   }
@@ -396,11 +397,7 @@ export class ComplexView {
     }
     this.splitShown = 0;
     delete this.viewer.container.dataset.splitSaddles;
-    if (this.arcs) {
-      group.remove(this.arcs);
-      this.arcs.geometry.dispose();
-      this.arcs = null;
-    }
+    this.arcs.clear(); // its arrays stay for the next level
     this.viewer.requestRender();
   }
 

@@ -11,9 +11,8 @@
 // Positions from the worker are in the file's coordinates; they are shifted into the
 // surface group's local frame (see viewer.js) like everything else drawn on the surface.
 import * as THREE from 'three';
-import { LineSegments2 } from 'three/addons/lines/LineSegments2.js';
 import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
-import { arcSegmentsGeometry } from './arc-lines.js';
+import { ArcLines } from './arc-lines.js';
 
 const QUAD_COLOR = 0xd9c7ab;
 const EDGE_COLOR = 0x15181c;
@@ -183,17 +182,15 @@ export class QuadView {
     const group = new THREE.Group();
     group.name = 'base-complex';
     group.add(new THREE.Mesh(mesh.geometry, this.baseSurfaceMaterial)); // shared: not disposed here
-    const geometry = arcSegmentsGeometry(arcs, BASE_ARC_COLORS, origin);
-    if (geometry) {
-      const lines = new LineSegments2(geometry, this.baseArcMaterial);
+    const lines = new ArcLines(this.baseArcMaterial);
+    if (lines.setArcs(arcs, BASE_ARC_COLORS, origin) > 0) {
       lines.name = 'base-arcs';
       group.add(lines);
     }
-    const ghostGeometry = ghost ? arcSegmentsGeometry(ghost, GHOST_ARC_COLORS, origin) : null;
-    if (ghostGeometry) {
-      const lines = new LineSegments2(ghostGeometry, this.ghostArcMaterial);
-      lines.name = 'base-ghost-arcs';
-      group.add(lines);
+    const ghostLines = new ArcLines(this.ghostArcMaterial);
+    if (ghost && ghostLines.setArcs(ghost, GHOST_ARC_COLORS, origin) > 0) {
+      ghostLines.name = 'base-ghost-arcs';
+      group.add(ghostLines);
     }
     let marked = 0;
     for (const { points, color } of marks) {
