@@ -142,23 +142,23 @@ export class ComplexView {
    */
   setHidden(hidden) {
     this.hidden = hidden;
-    this.updateCells();
-    this.viewer.requestRender();
+    this.updateCells(); // asks for a frame if that changes what is shown
   }
 
   /** Applies `hidden` to everything this view draws (after updateCells chose mesh or cells). */
   applyHidden() {
+    const v = this.viewer;
     if (!this.hidden) {
-      if (this.glyphs) this.glyphs.visible = true;
-      if (this.rings) this.rings.visible = true;
-      this.arcs.visible = this.arcs.segments > 0;
+      v.setShown(this.glyphs, true);
+      v.setShown(this.rings, true);
+      v.setShown(this.arcs, this.arcs.segments > 0);
       return;
     }
-    if (this.viewer.mesh) this.viewer.mesh.visible = false;
-    if (this.cellsMesh) this.cellsMesh.visible = false;
-    if (this.glyphs) this.glyphs.visible = false;
-    if (this.rings) this.rings.visible = false;
-    this.arcs.visible = false;
+    v.setShown(v.mesh, false);
+    v.setShown(this.cellsMesh, false);
+    v.setShown(this.glyphs, false);
+    v.setShown(this.rings, false);
+    v.setShown(this.arcs, false);
   }
 
   /**
@@ -177,14 +177,15 @@ export class ComplexView {
     const mesh = this.viewer.mesh;
     const want = this.colourMode === 'cells' && this.complex?.subdivision && mesh;
     if (!want) {
-      if (this.cellsMesh) this.cellsMesh.visible = false;
-      if (mesh) mesh.visible = true;
+      this.viewer.setShown(this.cellsMesh, false);
+      this.viewer.setShown(mesh, true);
       this.applyHidden();
       return;
     }
     if (!this.cellsMesh) this.buildCellsMesh();
     if (this.cellsMesh) {
       this.colourCells();
+      this.viewer.requestRender(); // new colours
       this.cellsMesh.visible = true;
       mesh.visible = false;
     }
@@ -252,9 +253,10 @@ export class ComplexView {
       this.viewer.surface.remove(this.cellsMesh);
       this.cellsMesh.geometry.dispose();
       this.cellsMesh = null;
+      this.viewer.requestRender();
     }
     this.cellOfTriangle = null;
-    if (this.viewer.mesh) this.viewer.mesh.visible = !this.hidden;
+    this.viewer.setShown(this.viewer.mesh, !this.hidden);
   }
 
   /** The surface mesh's local offset (its group's position) and bounding-box diagonal. */
@@ -383,6 +385,7 @@ export class ComplexView {
 
   clearLevel() {
     const group = this.viewer.surface;
+    if (this.glyphs || this.rings || this.arcs.segments > 0) this.viewer.requestRender();
     if (this.glyphs) {
       group.remove(this.glyphs);
       this.glyphs.geometry.dispose();
@@ -398,7 +401,6 @@ export class ComplexView {
     this.splitShown = 0;
     delete this.viewer.container.dataset.splitSaddles;
     this.arcs.clear(); // its arrays stay for the next level
-    this.viewer.requestRender();
   }
 
   /** Back to the plain surface. */
@@ -410,10 +412,10 @@ export class ComplexView {
       mesh.material = this.plainMaterial;
       mesh.geometry.deleteAttribute('color');
       mesh.geometry.deleteAttribute('uv');
+      this.viewer.requestRender();
     }
     delete this.viewer.container.dataset.isolines;
     this.plainMaterial = null;
     this.complex = null;
-    this.viewer.requestRender();
   }
 }

@@ -505,9 +505,8 @@ function applyViewMode() {
   quadView.setBaseVisible(base);
   paramView.setVisible(param);
   complexView.setHidden(quads || base || param);
-  if (viewer.wireframe) viewer.wireframe.visible = !quads && !param;
+  viewer.setShown(viewer.wireframe, !quads && !param); // each of these asks for a frame if it changes what is drawn
   ui.viewport.dataset.view = quads ? 'quads' : base ? 'base' : param ? 'parameterized' : 'eigenfield';
-  viewer.present().catch(() => {}); // draws now (and updates data-triangles)
 }
 
 /**
@@ -824,14 +823,21 @@ async function requestLevel(steps) {
   complexPanel.setLog(null);
   if (levelRunning) return;
   levelRunning = true;
+  // No frame of the old level while the new one is on its way (milliseconds): the next frame
+  // draws the new one (see Viewer.hold).
+  let shown = () => {};
+  viewer.hold(new Promise((resolve) => { shown = resolve; }));
   try {
     while (wantedSteps !== null) {
       const target = wantedSteps;
       wantedSteps = null;
       const seq = complexSeq;
-      // The sub-triangle labels only when the cells are coloured (see Session.level).
-      const level = await client.request('level', { spec: { steps: target }, cellLabels: ui.colourMode.value === 'cells' });
-      const log = await client.request('log', { clear: true });
+      // The sub-triangle labels only when the cells are coloured (see Session.level). The log
+      // request goes with it: the worker answers in order, the log then holds this level's entry.
+      const [level, log] = await Promise.all([
+        client.request('level', { spec: { steps: target }, cellLabels: ui.colourMode.value === 'cells' }),
+        client.request('log', { clear: true }),
+      ]);
       if (seq !== complexSeq) break;
       complexView.showLevel(level);
       if (wantedSteps === null) {
@@ -847,6 +853,7 @@ async function requestLevel(steps) {
     if (!client.dead && error.code !== 'cancelled') complexPanel.note(`Could not show that level: ${error.message}`);
   } finally {
     levelRunning = false;
+    shown();
   }
 }
 

@@ -95,8 +95,7 @@ export class ParamView {
   /** @param {boolean} on */
   setVisible(on) {
     this.visible = on;
-    if (this.mesh) this.mesh.visible = on;
-    this.viewer.requestRender();
+    this.viewer.setShown(this.mesh, on);
   }
 
   clear() {
@@ -104,9 +103,9 @@ export class ParamView {
       this.viewer.surface.remove(this.mesh);
       this.mesh.geometry.dispose();
       this.mesh = null;
+      this.viewer.requestRender();
     }
     this.level = -1;
     this.stats = { cells: 0, triangles: 0 };
-    this.viewer.requestRender();
   }
 }

@@ -220,8 +220,7 @@ export class QuadView {
   /** @param {boolean} on */
   setBaseVisible(on) {
     this.baseVisible = on;
-    if (this.base) this.base.visible = on;
-    this.viewer.requestRender();
+    this.viewer.setShown(this.base, on);
   }
 
   get baseShown() {
@@ -236,16 +235,15 @@ export class QuadView {
         if (o.name === 'base-marks') /** @type {any} */ (o).material.dispose();
       }
       this.base = null;
+      this.viewer.requestRender();
     }
     this.baseStats = { arcs: 0, ghostArcs: 0, marks: 0 };
-    this.viewer.requestRender();
   }
 
   /** @param {boolean} on */
   setVisible(on) {
     this.visible = on;
-    if (this.group) this.group.visible = on;
-    this.viewer.requestRender();
+    this.viewer.setShown(this.group, on);
   }
 
   get shown() {
@@ -259,9 +257,9 @@ export class QuadView {
         if (/** @type {any} */ (o).geometry) /** @type {any} */ (o).geometry.dispose();
       });
       this.group = null;
+      this.viewer.requestRender();
     }
     this.stats = { quads: 0, edges: 0, extraordinary: 0 };
-    this.viewer.requestRender();
   }
 }
 

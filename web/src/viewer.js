@@ -10,6 +10,8 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 const BACKGROUND = 0x1f2329;
 const SURFACE_COLOR = 0xcfb89a;
 const WIRE_COLOR = 0x1b1e22;
+/** The longest run of frames a hold may skip, milliseconds (see Viewer.hold). */
+const MAX_HOLD_MS = 100;
 
 export class Viewer {
   /** @param {HTMLElement} container  the viewer fills it and follows its size */
@@ -58,12 +60,26 @@ export class Viewer {
     this.showWireframe = false;
 
     this.needsRender = true;
+    /** requests in flight whose result the next frame should show (see hold) */
+    this.holds = 0;
+    /** when the first frame was skipped for the holds (null: none skipped) */
+    this.heldSince = null;
+    /** @type {(() => void)[]} present() calls waiting for the next frame that is drawn */
+    this.drawnWaiters = [];
     this.resizeObserver = new ResizeObserver(() => this.resize());
     this.resizeObserver.observe(container);
     this.resize();
-    this.renderer.setAnimationLoop(() => {
-      const moved = this.controls.update();
-      if (moved || this.needsRender) this.render();
+    // Draws on demand, in animation frames only: a frame when something changed or the camera
+    // moves, unless a hold asks to wait for what is on its way.
+    this.renderer.setAnimationLoop((now) => {
+      if (this.controls.update()) this.needsRender = true;
+      if (this.holds > 0 && (this.heldSince === null || now - this.heldSince < MAX_HOLD_MS)) {
+        this.heldSince ??= now;
+        return;
+      }
+      this.heldSince = null;
+      if (this.needsRender) this.render();
+      for (const resolve of this.drawnWaiters.splice(0)) resolve();
     });
   }
 
@@ -71,9 +87,37 @@ export class Viewer {
     this.needsRender = true;
   }
 
+  /**
+   * Shows or hides `object`; asks for a frame only when that changes something.
+   * @param {THREE.Object3D | null} object @param {boolean} on
+   */
+  setShown(object, on) {
+    if (!object || object.visible === on) return;
+    object.visible = on;
+    this.requestRender();
+  }
+
   render() {
     this.needsRender = false;
     this.renderer.render(this.scene, this.camera);
+    this.container.dataset.triangles = String(this.renderer.info.render.triangles);
+  }
+
+  /**
+   * No frame is drawn while `pending` runs (for at most MAX_HOLD_MS in a row); the frame after
+   * it shows what it brought. For a request whose reply changes the view within milliseconds (a
+   * slider move's level): with WebGL in software a frame of a large mesh holds the main thread
+   * for hundreds of milliseconds (the compositor reads the canvas back and waits for the GPU
+   * process to finish drawing it), and a frame of the old state that began while the request
+   * was in flight held its reply up by that long.
+   * @param {Promise<unknown>} pending
+   */
+  hold(pending) {
+    this.holds += 1;
+    const release = () => {
+      this.holds -= 1;
+    };
+    pending.then(release, release);
   }
 
   resize() {
@@ -116,24 +160,25 @@ export class Viewer {
     await this.present();
   }
 
-  /** Draws the scene now; resolves once the browser has presented that frame. */
+  /**
+   * Draws what changed (nothing if nothing did) in the next animation frame that is not held;
+   * resolves in that frame, so the drawing is on screen once the browser has presented it.
+   */
   async present() {
-    this.render();
-    this.container.dataset.triangles = String(this.renderer.info.render.triangles);
-    // One more frame: the drawing above is on screen once the browser has presented it.
-    await new Promise((resolve) => requestAnimationFrame(() => resolve()));
+    await new Promise((resolve) => this.drawnWaiters.push(resolve));
   }
 
   /**
-   * Draws what changed and waits until two more frames have been presented: the GPU has then
-   * taken in new buffers and drawn them. main.js waits for this before a long worker request,
-   * so that the first frames of a new mesh are not drawn while the worker computes: on a small
-   * machine (2 cores, WebGL in software) they then held the main thread for seconds, at the
-   * start of every eigensolve.
+   * Draws what changed and waits until one more frame has begun: the frame that showed the
+   * drawing has then been composited, so the GPU has taken in new buffers and drawn them (with
+   * WebGL in software the compositor reads the canvas back and waits for that). main.js waits
+   * for this before a long worker request, so that the first frames of a new mesh are not drawn
+   * while the worker computes: on a small machine (2 cores, WebGL in software) they then held
+   * the main thread for seconds, at the start of every eigensolve.
    */
   async settle() {
     await this.present();
-    await new Promise((resolve) => requestAnimationFrame(() => requestAnimationFrame(() => resolve())));
+    await new Promise((resolve) => requestAnimationFrame(() => resolve()));
   }
 
   clearMesh() {
@@ -146,9 +191,9 @@ export class Viewer {
       this.surface.remove(this.mesh);
       this.mesh.geometry.dispose();
       this.mesh = null;
+      this.requestRender();
     }
     delete this.container.dataset.triangles;
-    this.requestRender();
   }
 
   /** @param {boolean} on */
@@ -162,12 +207,13 @@ export class Viewer {
     if (want && !this.wireframe) {
       this.wireframe = new THREE.LineSegments(new THREE.WireframeGeometry(this.mesh.geometry), this.wireMaterial);
       this.surface.add(this.wireframe);
+      this.requestRender();
     } else if (!want && this.wireframe) {
       this.surface.remove(this.wireframe);
       this.wireframe.geometry.dispose();
       this.wireframe = null;
+      this.requestRender();
     }
-    this.requestRender();
   }
 
   /**
