@@ -394,12 +394,15 @@ async function showComplex(field) {
     });
     if (seq !== complexSeq) return;
     ui.status.set('complex', `Eigenfield ${field}: simplifying the complex…`);
-    const level = await client.request('level', { spec: { auto: true } });
-    const eigen = await client.request('eigenfield', { index: field });
-    // The same params again: the session's cached eigenbasis (nothing is solved or logged),
-    // for the spectrum strip's window of eigenvalues.
-    const basis = await client.request('eigenbasis', { params });
-    const log = await client.request('log', { clear: true });
+    // All at once (the worker answers in order). The same params again for 'eigenbasis': the
+    // session's cached eigenbasis (nothing is solved or logged), for the spectrum strip's window
+    // of eigenvalues.
+    const [level, eigen, basis, log] = await Promise.all([
+      client.request('level', { spec: { auto: true } }),
+      client.request('eigenfield', { index: field }),
+      client.request('eigenbasis', { params }),
+      client.request('log', { clear: true }),
+    ]);
     if (seq !== complexSeq) return;
     complexView.showComplex(complex);
     complexView.showLevel(level);
@@ -415,8 +418,8 @@ async function showComplex(field) {
     stepper.setAvailable({ complex: true, quads: false });
     stepper.select('simplified');
     describeStep();
-    await viewer.present();
-    if (seq !== complexSeq) return;
+    // Not drawn here: the quad mesh request goes first, and the eigenfield's frame (hundreds of
+    // milliseconds of the main thread with WebGL in software) is drawn while the worker works.
     currentField = field;
     quadLevel = level.steps;
     quadPanel.setControls(true);
@@ -693,11 +696,13 @@ async function requestQuads({ level }) {
       let reply;
       let log;
       try {
-        await client.request('log', { clear: true }); // the log then holds this request only
-        reply = await client.request('quadMesh', { spec }, [], (p) => {
+        // Sent together, answered in order: the second log holds this request's entries only.
+        const cleared = client.request('log', { clear: true });
+        const quads = client.request('quadMesh', { spec }, [], (p) => {
           if (seq === complexSeq) progress.stage(p.phase);
         });
-        log = await client.request('log', { clear: true });
+        const after = client.request('log', { clear: true });
+        [, reply, log] = await Promise.all([cleared, quads, after]);
       } catch (error) {
         if (seq !== complexSeq || error.code === 'cancelled') continue; // a new mesh or complex: its own request follows
         if (client.dead) return; // handleWorkerDeath shows it
