@@ -10,7 +10,7 @@ import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 const BACKGROUND = 0x1f2329;
 const SURFACE_COLOR = 0xcfb89a;
 const WIRE_COLOR = 0x1b1e22;
-/** The longest run of frames a hold may skip, milliseconds (see Viewer.hold). */
+/** A hold longer than this no longer keeps frames back, milliseconds (see Viewer.hold). */
 const MAX_HOLD_MS = 100;
 
 export class Viewer {
@@ -62,8 +62,8 @@ export class Viewer {
     this.needsRender = true;
     /** requests in flight whose result the next frame should show (see hold) */
     this.holds = 0;
-    /** when the first frame was skipped for the holds (null: none skipped) */
-    this.heldSince = null;
+    /** when the holds began (the first of the ones running) */
+    this.heldSince = 0;
     /** @type {(() => void)[]} present() calls waiting for the next frame that is drawn */
     this.drawnWaiters = [];
     this.resizeObserver = new ResizeObserver(() => this.resize());
@@ -73,11 +73,7 @@ export class Viewer {
     // moves, unless a hold asks to wait for what is on its way.
     this.renderer.setAnimationLoop((now) => {
       if (this.controls.update()) this.needsRender = true;
-      if (this.holds > 0 && (this.heldSince === null || now - this.heldSince < MAX_HOLD_MS)) {
-        this.heldSince ??= now;
-        return;
-      }
-      this.heldSince = null;
+      if (this.holds > 0 && now - this.heldSince < MAX_HOLD_MS) return;
       if (this.needsRender) this.render();
       for (const resolve of this.drawnWaiters.splice(0)) resolve();
     });
@@ -104,15 +100,18 @@ export class Viewer {
   }
 
   /**
-   * No frame is drawn while `pending` runs (for at most MAX_HOLD_MS in a row); the frame after
-   * it shows what it brought. For a request whose reply changes the view within milliseconds (a
-   * slider move's level): with WebGL in software a frame of a large mesh holds the main thread
-   * for hundreds of milliseconds (the compositor reads the canvas back and waits for the GPU
-   * process to finish drawing it), and a frame of the old state that began while the request
-   * was in flight held its reply up by that long.
+   * No frame is drawn while `pending` runs (unless that takes more than MAX_HOLD_MS); the first
+   * frame after it shows what it brought. For a request whose reply changes the view within
+   * milliseconds (a slider move's level): with WebGL in software a frame of a large mesh holds
+   * the main thread for hundreds of milliseconds (the compositor reads the canvas back and
+   * waits for the GPU process to finish drawing it), and a frame of the old state that began
+   * while the request was in flight held its reply up by that long. So while moves follow one
+   * another faster than frames (a quick drag over many levels), the 3D view shows the level
+   * the slider stops at (the counts and the diagram follow every move).
    * @param {Promise<unknown>} pending
    */
   hold(pending) {
+    if (this.holds === 0) this.heldSince = performance.now();
     this.holds += 1;
     const release = () => {
       this.holds -= 1;
