@@ -43,6 +43,31 @@ export function divergingColor(t, out) {
   return out;
 }
 
+/** Steps of the diverging map's table over [-1, 1]: far finer than 8-bit colour tells apart. */
+const DIVERGING_STEPS = 4096;
+/** @type {Float32Array | null} */
+let divergingLinear = null;
+
+/**
+ * divergingColor at DIVERGING_STEPS + 1 equally spaced t in [-1, 1], in the working (linear)
+ * colour space, 3 floats each: a table instead of a colour-space conversion per vertex.
+ */
+function divergingTable() {
+  if (divergingLinear) return divergingLinear;
+  const table = new Float32Array(3 * (DIVERGING_STEPS + 1));
+  const rgb = [0, 0, 0];
+  const color = new THREE.Color();
+  for (let k = 0; k <= DIVERGING_STEPS; k++) {
+    divergingColor((2 * k) / DIVERGING_STEPS - 1, rgb);
+    color.setRGB(rgb[0], rgb[1], rgb[2], THREE.SRGBColorSpace); // to the working (linear) space
+    table[3 * k] = color.r;
+    table[3 * k + 1] = color.g;
+    table[3 * k + 2] = color.b;
+  }
+  divergingLinear = table;
+  return table;
+}
+
 /** Colour of sub-triangles in no cell (a level without saddles), sRGB. */
 const NO_CELL = [0.78, 0.78, 0.78];
 const GOLDEN = 0.618033988749895;
@@ -287,14 +312,12 @@ export class ComplexView {
     for (let i = 0; i < n; i++) scale = Math.max(scale, Math.abs(field[i]));
     scale = scale || 1;
     const colors = new Float32Array(n * 3);
-    const rgb = [0, 0, 0];
-    const color = new THREE.Color();
+    const table = divergingTable();
     for (let i = 0; i < n; i++) {
-      divergingColor(field[i] / scale, rgb);
-      color.setRGB(rgb[0], rgb[1], rgb[2], THREE.SRGBColorSpace); // to the working (linear) space
-      colors[3 * i] = color.r;
-      colors[3 * i + 1] = color.g;
-      colors[3 * i + 2] = color.b;
+      const k = 3 * Math.round((Math.max(-1, Math.min(1, field[i] / scale)) + 1) * (DIVERGING_STEPS / 2));
+      colors[3 * i] = table[k];
+      colors[3 * i + 1] = table[k + 1];
+      colors[3 * i + 2] = table[k + 2];
     }
     geometry.setAttribute('color', new THREE.BufferAttribute(colors, 3));
     const uv = new Float32Array(n * 2);
