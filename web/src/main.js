@@ -377,6 +377,9 @@ async function showComplex(field) {
   spectrum.setBusy(true);
   complexPanel.setLog(null);
   ui.status.set('eigenfield', `Eigenfield ${field}: solving…`);
+  /** the quad mesh request, once sent; `live`: this complex's sequence number (a failure after the request was sent drops it) */
+  let quads = null;
+  let live = seq;
   try {
     // The page's own drawing first (see Viewer.settle), then the solve: frames keep coming
     // while the worker computes.
@@ -398,12 +401,18 @@ async function showComplex(field) {
     // session's cached eigenbasis (nothing is solved or logged), for the spectrum strip's window
     // of eigenvalues.
     const [level, eigen, basis, log] = await Promise.all([
-      client.request('level', { spec: { auto: true } }),
+      client.request('level', { spec: { auto: true }, cellLabels: ui.colourMode.value === 'cells' }),
       client.request('eigenfield', { index: field }),
       client.request('eigenbasis', { params }),
       client.request('log', { clear: true }),
     ]);
     if (seq !== complexSeq) return;
+    // The quad mesh request goes first (the worker makes it while the page builds and draws the
+    // eigenfield view: ~0.1-0.2 s of the main thread for the complex here, and its first frame,
+    // hundreds of milliseconds with WebGL in software); it is shown once that is done.
+    currentField = field;
+    quadLevel = level.steps;
+    quads = requestQuads({ level: quadLevel });
     complexView.showComplex(complex);
     complexView.showLevel(level);
     complexPanel.setComplex(complex, eigen.value);
@@ -418,13 +427,10 @@ async function showComplex(field) {
     stepper.setAvailable({ complex: true, quads: false });
     stepper.select('simplified');
     describeStep();
-    // Not drawn here: the quad mesh request goes first, and the eigenfield's frame (hundreds of
-    // milliseconds of the main thread with WebGL in software) is drawn while the worker works.
-    currentField = field;
-    quadLevel = level.steps;
     quadPanel.setControls(true);
   } catch (error) {
     if (seq !== complexSeq || error.code === 'cancelled') return;
+    if (quads) live = ++complexSeq; // the quad mesh on its way belongs to the failed complex: dropped
     complexView.clear();
     complexPanel.reset();
     complexPanel.setBusy(false);
@@ -432,17 +438,17 @@ async function showComplex(field) {
     if (client.dead) return; // handleWorkerDeath shows it
     complexPanel.note(`No Morse–Smale complex: ${error.message}`);
     quadPanel.note(`No quad mesh: the Morse–Smale complex failed (${error.message})`);
-    await refreshLog(seq);
-    if (seq === complexSeq) stopped(`No Morse–Smale complex: ${error.message}`, error.code);
+    await refreshLog(live);
+    if (live === complexSeq) stopped(`No Morse–Smale complex: ${error.message}`, error.code);
     return;
   } finally {
-    if (seq === complexSeq) {
+    if (live === complexSeq) {
       complexPanel.setBusy(false);
       spectrum.setBusy(false);
       ui.compute.disabled = false;
     }
   }
-  await requestQuads({ level: quadLevel });
+  await quads;
 }
 
 /** The shown complex's counts and hierarchy (null: none), and the shown level. */
@@ -723,7 +729,11 @@ async function requestQuads({ level }) {
       if (wantedQuads !== null) continue; // the user moved on: show only the latest
       quadLevel = steps;
       showQuads(reply);
-      drawBase();
+      // The base complex view is built now only if it is the one shown; else right after the
+      // quad mesh is on screen (its arcs take tens of milliseconds).
+      const baseNow = ui.viewMode.value === 'base';
+      if (baseNow) drawBase();
+      else quadView.clearBase();
       if (paramView.level !== steps) {
         paramView.clear();
         delete ui.viewport.dataset.paramCells;
@@ -735,6 +745,13 @@ async function requestQuads({ level }) {
       applyViewMode();
       quadPanel.show(reply.report, log.entries);
       await viewer.present();
+      if (!baseNow) {
+        setTimeout(() => {
+          if (shownQuads !== reply || quadView.baseShown) return; // replaced, or drawn by the stepper meanwhile
+          drawBase();
+          applyViewMode();
+        }, 0);
+      }
       if (seq !== complexSeq) continue; // a new mesh or complex: its own request follows
       if (wantedQuads !== null) continue;
       const r = reply.report;
