@@ -9,6 +9,7 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { torus, toOff } from '../wasm/meshes.mjs';
 import {
@@ -557,6 +558,7 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
     await page.setViewportSize(TIMING_VIEWPORT);
     await waitForStage(page, 'done');
     await installProbe(page);
+    const loadBefore = os.loadavg();
     const nu = 320;
     const nv = 160;
     const obj = bumpyTorusObj(nu, nv);
@@ -592,29 +594,55 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
     const base = [0, max, Math.floor(max / 2), 0, max, Math.floor(max / 4), Math.floor((3 * max) / 4), 1, max - 1, 0, max];
     const targets = [...base, ...base.slice(1).reverse(), 1, 0]
       .filter((s, i, all) => s >= 0 && s <= max && (i === 0 || s !== all[i - 1]));
-    const sliderMs = [];
-    for (const target of targets) {
-      const ms = await page.evaluate((value) => new Promise((resolve) => {
-        const counts = document.querySelector('[data-testid=complex-counts]');
-        const s = document.querySelector('[data-testid=persistence-slider]');
-        const start = performance.now();
-        const check = () => {
-          const text = counts.textContent;
-          if (text !== '' && JSON.parse(text).steps === value) {
-            observer.disconnect();
-            resolve(performance.now() - start);
-          }
-        };
-        const observer = new MutationObserver(check);
-        observer.observe(counts, { childList: true, characterData: true, subtree: true });
-        s.value = String(value);
-        s.dispatchEvent(new Event('input', { bubbles: true }));
-        check();
-      }), target);
-      sliderMs.push(Math.round(ms * 10) / 10);
-    }
-    const firstMoveMs = sliderMs.shift();
+    // Each move also reports where its time went, from the page's marks of its 'level' request
+    // (main.js): input to the request sent, to the reply back in the page, and the worker's own
+    // time for it. `drawn`: also wait for the frame showing the level (the second animation frame
+    // after the counts: the one that drew it has then been composited).
+    const move = (value, drawn = false) => page.evaluate(({ value, drawn }) => new Promise((resolve) => {
+      const counts = document.querySelector('[data-testid=complex-counts]');
+      const s = document.querySelector('[data-testid=persistence-slider]');
+      const start = performance.now();
+      const finish = (ms) => {
+        const mark = (name) => performance.getEntriesByName(name, 'mark').find((m) => m.startTime >= start && m.detail?.steps === value);
+        const sent = mark('eigenquad:level-sent');
+        const reply = mark('eigenquad:level-reply');
+        resolve({
+          ms,
+          sentMs: sent ? sent.startTime - start : null,
+          replyMs: reply ? reply.startTime - start : null,
+          workerMs: reply?.detail?.workerMs ?? null,
+          drawnMs: drawn ? performance.now() - start : null,
+        });
+      };
+      const check = () => {
+        const text = counts.textContent;
+        if (text !== '' && JSON.parse(text).steps === value) {
+          observer.disconnect();
+          const ms = performance.now() - start;
+          if (drawn) requestAnimationFrame(() => requestAnimationFrame(() => finish(ms)));
+          else finish(ms);
+        }
+      };
+      const observer = new MutationObserver(check);
+      observer.observe(counts, { childList: true, characterData: true, subtree: true });
+      s.value = String(value);
+      s.dispatchEvent(new Event('input', { bubbles: true }));
+      check();
+    }), { value, drawn });
+    const round = (x) => (x === null ? null : Math.round(x * 10) / 10);
+    const moves = [];
+    for (const target of targets) moves.push(await move(target));
+    const firstMove = moves.shift();
+    const sliderMs = moves.map((m) => round(m.ms));
+    const firstMoveMs = round(firstMove.ms);
     const sorted = [...sliderMs].sort((a, b) => a - b);
+    const stats = (values) => {
+      const v = values.filter((x) => x !== null).sort((a, b) => a - b);
+      return v.length ? { median: round(v[Math.floor(v.length / 2)]), max: round(v.at(-1)) } : null;
+    };
+    // A few more moves, each waiting for its frame (apart: the moves above do not wait for it).
+    const drawnMoves = [];
+    for (const target of [max, 0, Math.floor(max / 2), max, 0]) drawnMoves.push(await move(target, true));
     const timings = {
       mesh: { name: 'bumpy torus', vertices: mesh.vertices, faces: mesh.faces },
       viewport: TIMING_VIEWPORT,
@@ -622,6 +650,8 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
       file_to_done_wall_ms: wallMs,
       stage_ms: stageMs,
       quad_mesh: { faces: report.faces, cells: report.cells, d: report.d, field: report.field, core_timings_s: report.timings },
+      // The core's own seconds summed (read to quality): file_to_done_ms minus this is the page's share.
+      core_total_ms: Math.round(1000 * Object.values(report.timings ?? {}).reduce((sum, s) => sum + (typeof s === 'number' ? s : 0), 0)),
       slider: {
         first_move_with_view_switch_ms: firstMoveMs,
         moves: sliderMs.length,
@@ -629,10 +659,23 @@ test('measurements on a ~50k-vertex mesh: file to quad mesh, slider moves, frame
         max_ms: sorted.at(-1),
         all_ms: sliderMs,
         hierarchy_steps: max,
+        // Where a move's time goes: input event to its 'level' request sent, to the reply handled
+        // in the page (worker time + message passing + waiting for the main thread), and the
+        // worker's own time for the request.
+        breakdown: {
+          sent_ms: stats(moves.map((m) => m.sentMs)),
+          reply_ms: stats(moves.map((m) => m.replyMs)),
+          worker_ms: stats(moves.map((m) => m.workerMs)),
+          first_move: { sent_ms: round(firstMove.sentMs), reply_ms: round(firstMove.replyMs), worker_ms: round(firstMove.workerMs) },
+        },
+        // Input event to the frame with the new level composited (WebGL in software here).
+        drawn: { moves: drawnMoves.length, counts_ms: drawnMoves.map((m) => round(m.ms)), drawn_ms: drawnMoves.map((m) => round(m.drawnMs)) },
       },
       raf_during_eigenfield_stage: { frames: solveFrames, stage_ms: Math.round(solveMs), fps: Math.round((1000 * solveFrames) / Math.max(1, solveMs)) },
       longest_frame_gap_ms_file_to_done: Math.round(probe.maxGapMs),
       targets: { file_to_quads_ms: 5000, slider_ms: 50 },
+      // 1, 5 and 15 minute load averages of the machine before and after (2 cores here).
+      load_average: { before: loadBefore.map((x) => Math.round(x * 100) / 100), after: os.loadavg().map((x) => Math.round(x * 100) / 100) },
       when: new Date().toISOString(),
     };
     console.log(JSON.stringify(timings));

@@ -836,6 +836,10 @@ function recomputeComplex(field) {
 }
 
 // Slider moves: at most one 'level' request in flight; the latest wanted level wins.
+// The last request's performance marks (for the measurement test): sent, and its reply here
+// (detail.workerMs: the worker's time for it).
+const LEVEL_SENT = 'eigenquad:level-sent';
+const LEVEL_REPLY = 'eigenquad:level-reply';
 let wantedSteps = null;
 let levelRunning = false;
 
@@ -856,10 +860,14 @@ async function requestLevel(steps) {
       const seq = complexSeq;
       // The sub-triangle labels only when the cells are coloured (see Session.level). The log
       // request goes with it: the worker answers in order, the log then holds this level's entry.
+      performance.clearMarks(LEVEL_SENT);
+      performance.clearMarks(LEVEL_REPLY);
+      performance.mark(LEVEL_SENT, { detail: { steps: target } });
       const [level, log] = await Promise.all([
         client.request('level', { spec: { steps: target }, cellLabels: ui.colourMode.value === 'cells' }),
         client.request('log', { clear: true }),
       ]);
+      performance.mark(LEVEL_REPLY, { detail: { steps: target, workerMs: level.ms } });
       if (seq !== complexSeq) break;
       complexView.showLevel(level);
       if (wantedSteps === null) {
