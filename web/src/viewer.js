@@ -168,16 +168,16 @@ export class Viewer {
   }
 
   /**
-   * Draws what changed and waits until one more frame has begun: the frame that showed the
-   * drawing has then been composited, so the GPU has taken in new buffers and drawn them (with
-   * WebGL in software the compositor reads the canvas back and waits for that). main.js waits
-   * for this before a long worker request, so that the first frames of a new mesh are not drawn
-   * while the worker computes: on a small machine (2 cores, WebGL in software) they then held
-   * the main thread for seconds, at the start of every eigensolve.
+   * Draws what changed and waits until the frame that shows it has been committed: the GPU has
+   * then taken in new buffers and drawn them (with WebGL in software the commit reads the canvas
+   * back and waits for that; a task posted from the frame's animation callback runs after the
+   * commit). main.js waits for this before a long worker request, so that the first frames of a
+   * new mesh are not drawn while the worker computes: on a small machine (2 cores, WebGL in
+   * software) they then held the main thread for seconds, at the start of every eigensolve.
    */
   async settle() {
     await this.present();
-    await new Promise((resolve) => requestAnimationFrame(() => resolve()));
+    await new Promise((resolve) => setTimeout(resolve, 0));
   }
 
   clearMesh() {
