@@ -112,7 +112,7 @@ int cleanupValence(Combinatorial& c, int minValence) {
 
 class Optimizer {
  public:
-  Optimizer(OptimizedComplex& out) : o_(out) {
+  Optimizer(OptimizedComplex& out, bool quickMoves) : o_(out), quickMoves_(quickMoves) {
     rebuild();
     arcEdge_.assign(o_.triangles.size(), 0);
     std::fill(nodeUse_.begin(), nodeUse_.end(), 0);
@@ -306,6 +306,9 @@ class Optimizer {
   bool rerouteIn(std::size_t ai, int32_t L, int32_t R) {
     BaseArc& a = o_.arcs[ai];
     const int32_t S = a.nodes.front(), X = a.nodes.back();
+    // The shortcut needs no arc sharing a node before the move, this one included (its own
+    // shared nodes no longer count once it is unmarked).
+    const bool noSharedNodes = sharedCount_ == 0;
     mark(a.nodes, -1);
     std::vector<int32_t> path = shortestPath(S, X, Labels{L, R});
     if (path.empty() || path == a.nodes) {
@@ -313,11 +316,12 @@ class Optimizer {
       return false;
     }
     mark(path, +1);
-    if (splitInPlace(ai, L, R, path)) {
+    if (quickMoves_ && noSharedNodes && splitInPlace(ai, L, R, path)) {
       ++cellVersion_[L];
       ++cellVersion_[R];
       a.nodes = std::move(path);
       ++o_.stats.movedArcs;
+      ++o_.stats.quickMoves;
       return true;
     }
     // Relabel L u R as the two sides of the new path.
@@ -355,13 +359,13 @@ class Optimizer {
   }
 
   // The common case of a move, without flooding and cutting up both cells: when no two arcs
-  // share a node and L and R are quad disks whose boundaries meet only along arc ai (and at
+  // shared a node before the move (the caller checks) and L and R are quad disks whose boundaries meet only along arc ai (and at
   // its ends), L u R is a disk and the new path, simple and inside it from S to X, cuts it
   // into two disks with the corners L and R had, so both stay quad disks. Only the triangles
   // between the old and the new path change sides; they are flooded from the new path,
   // fenced by both. Returns false, with nothing changed, when the conditions do not hold.
   bool splitInPlace(std::size_t ai, int32_t L, int32_t R, const std::vector<int32_t>& path) {
-    if (sharedCount_ != 0 || !isQuad_[L] || !isQuad_[R]) return false;
+    if (!isQuad_[L] || !isQuad_[R]) return false;
     if (!sidesValid_) computeSides();
     const BaseArc& a = o_.arcs[ai];
     const int32_t S = a.nodes.front(), X = a.nodes.back();
@@ -836,7 +840,8 @@ class Optimizer {
   std::vector<uint32_t> stamp_, nodeStamp_;
   std::vector<double> dist_;
   uint32_t epoch_ = 0;
-  // splitInPlace: the count of shared nodes, each cell's arcs, a node stamp.
+  // splitInPlace: whether it may be used, the count of shared nodes, each cell's arcs, a node stamp.
+  bool quickMoves_ = true;
   int64_t sharedCount_ = 0;
   bool sidesValid_ = false;
   std::vector<std::vector<int32_t>> cellArcs_;
@@ -930,7 +935,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     out.adjacency[3 * t + 2] = sd.neighbour(sub, firstHalf ? 2 : 1);
   }
 
-  Optimizer opt(out);
+  Optimizer opt(out, options.quickMoves);
   if (auto st = opt.labelCells(); !st) return st.error();
   out.stats.splitEdges += opt.splitBridges();
   for (BaseArc& a : out.arcs) out.stats.lengthBefore += opt.length(a.nodes);

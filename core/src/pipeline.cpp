@@ -113,7 +113,8 @@ Result<std::shared_ptr<const OptimizedComplex>> Pipeline::optimized(std::size_t 
   if (!hierarchy_ || !complex_) return Error{ErrorCode::InvalidArgument, "no complex has been computed yet"};
   if (optimized_ && optimizedSteps_ == steps && optimizeOptions_.maxPasses == options.maxPasses &&
       optimizeOptions_.straighten == options.straighten && optimizeOptions_.minExtremumValence == options.minExtremumValence &&
-      optimizeOptions_.sliverRatio == options.sliverRatio && optimizeOptions_.keepSnapshots == options.keepSnapshots)
+      optimizeOptions_.sliverRatio == options.sliverRatio && optimizeOptions_.keepSnapshots == options.keepSnapshots &&
+      optimizeOptions_.quickMoves == options.quickMoves)
     return optimized_;
   auto l = level(steps);
   if (!l) return l.error();

@@ -264,6 +264,44 @@ TEST(Remesh, ParameterizationTilesEachCellOneToOne) {
   EXPECT_GT(checkedCells, 20);
 }
 
+// The optimizer's shortcut for moves between two simple quad cells (relabel only between the
+// old and the new path) gives exactly what the general move gives: the same arcs, the same
+// cell of every sub-triangle, the same counts, over surfaces of genus 0-3 and several fields.
+TEST(Remesh, QuickMovesGiveTheGeneralMovesResult) {
+  int compared = 0, quickTotal = 0;
+  for (const Surface& s : surfaces()) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    for (int field : {6, 9, 12, 16}) {
+      EigenParams ep;
+      ep.k = 17;
+      ASSERT_TRUE(p.complex(ep, field).ok());
+      const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+      OptimizeOptions quick, general;
+      general.quickMoves = false;
+      auto complex = p.complex(ep, field);
+      auto level = p.level(steps);
+      ASSERT_TRUE(complex.ok() && level.ok());
+      auto a = optimizeComplex(*complex.value(), level.value(), quick);
+      auto b = optimizeComplex(*complex.value(), level.value(), general);
+      const std::string what = std::string(s.name) + " field " + std::to_string(field);
+      ASSERT_EQ(a.ok(), b.ok()) << what;
+      if (!a) continue;
+      EXPECT_EQ(a->cellOfTriangle, b->cellOfTriangle) << what;
+      ASSERT_EQ(a->arcs.size(), b->arcs.size()) << what;
+      for (std::size_t i = 0; i < a->arcs.size(); ++i) EXPECT_EQ(a->arcs[i].nodes, b->arcs[i].nodes) << what << " arc " << i;
+      EXPECT_EQ(a->stats.movedArcs, b->stats.movedArcs) << what;
+      EXPECT_EQ(a->stats.rejectedMoves, b->stats.rejectedMoves) << what;
+      EXPECT_EQ(a->cells.size(), b->cells.size()) << what;
+      EXPECT_EQ(b->stats.quickMoves, 0) << what;
+      quickTotal += a->stats.quickMoves;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 10);
+  EXPECT_GT(quickTotal, 10) << "the shortcut was hardly taken: the comparison says little";
+}
+
 // traceCell (the optimizer's quick disk test) gives buildCellDisk's answer: on every cell of
 // base complexes, and on sets that are not disks or not cells (a cell with a hole punched in
 // it, a cell missing a boundary triangle, two neighbouring cells, a scattered subset).

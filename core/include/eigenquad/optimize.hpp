@@ -75,6 +75,10 @@ struct OptimizeOptions {
   // Also record the arcs at two moments (OptimizedComplex::snapshots), for showing the stages
   // (the web page's stepper). Copies only: the result is the same with or without.
   bool keepSnapshots = false;
+  // Moves between two simple quad cells take a shortcut that relabels only the triangles
+  // between the old and the new path (the same labels as the general flood). false: every
+  // move the general way (for tests that compare the two).
+  bool quickMoves = true;
 };
 
 struct BaseCriticalPoint {
@@ -105,6 +109,7 @@ struct OptimizeStats {
   int cleanupCancellations = 0;  // step 1
   int passes = 0;
   int movedArcs = 0;             // accepted moves over all passes
+  int quickMoves = 0;            // of them, by the shortcut between two simple quads (OptimizeOptions::quickMoves)
   int rejectedMoves = 0;
   int refinedNodes = 0;          // extrema whose star was split to make room (see step 3)
   int splitEdges = 0;            // bridges split (see step 3)

@@ -39,7 +39,8 @@ namespace eigenquad {
 
 struct CellPatch {
   std::vector<int32_t> nodes;      // local vertex -> subdivision node (a node on a slit appears twice)
-  std::vector<int32_t> triangles;  // local vertex indices, 3 per sub-triangle of the cell
+  std::vector<int32_t> triangles;  // local vertex indices, 3 per triangle: the cell's sub-triangles, with
+                                   // mesh faces far from the arcs merged (parameterizeCells)
   std::vector<double> uv;          // 2 per local vertex, in [0,1]^2
 };
 
