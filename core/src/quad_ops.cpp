@@ -358,6 +358,11 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
     return p;
   };
 
+  // The current shape of every quad: the guard compares a move against it, and only the quads
+  // of a moved vertex change (their new shapes are the ones the guard just computed).
+  std::vector<detail::QuadShape> shapeOf(nf);
+  for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
+  std::vector<detail::QuadShape> newShapes;
   for (int it = 0; it < opts.iterations; ++it) {
     // Over-relaxation only after a few plain steps: folds left by the resampling (quads
     // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
@@ -384,13 +389,18 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       const Vec3 target = project(v, add(p, move));
       if (!finite(target)) continue;
       bool accept = true;
+      newShapes.clear();
       for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
-        const detail::QuadShape before = detail::quadShape(quadCorners(vf[i], v, p));
+        const detail::QuadShape& before = shapeOf[vf[i]];
         const detail::QuadShape after = detail::quadShape(quadCorners(vf[i], v, target));
         if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
         if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
+        newShapes.push_back(after);
       }
-      if (accept) set(v, target);
+      if (accept) {
+        set(v, target);
+        for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) shapeOf[vf[i]] = newShapes[i - faceStart[v]];
+      }
     }
   }
   if (opts.untangle) {
