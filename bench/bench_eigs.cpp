@@ -79,6 +79,7 @@ void run(const std::string& name, const Mesh& mesh, LaplacianKind kind, const st
     if (const char* e = std::getenv("EQ_NCV")) o.ncv = std::atoi(e);
     if (const char* e = std::getenv("EQ_EXTRA")) o.extra = std::atoi(e);
     if (const char* e = std::getenv("EQ_SLICE")) o.sliceWidth = std::atoi(e);
+    if (const char* e = std::getenv("EQ_BAND_WIDTH")) o.bandWidth = std::atoi(e);
     if (std::strcmp(mode, "band") == 0) o.band = kOrBand;
     else o.k = kOrBand;
     std::vector<double> fact, iter, total;

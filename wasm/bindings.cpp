@@ -535,14 +535,16 @@ class Session {
       auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
       nlohmann::ordered_json t;
       for (const auto& [stage, seconds] : timings_) t[stage] = seconds;
+      eq::RelaxStats relaxStats;
       if (s->relax > 0) {
         stageNotice(progress, "relax", t0);
         const auto tr = Clock::now();
         eq::RelaxOptions ro;
         ro.iterations = s->relax;
         ro.fixExtraordinary = s->fixExtraordinary;
-        ro.step = eq::RemeshParams{}.relaxStep;  // the CLI's default
-        auto relaxed = eq::relaxQuadMesh(result, input, {}, ro);
+        ro.step = eq::RemeshParams{}.relaxStep;  // the CLI's defaults
+        ro.repairIterations = eq::RemeshParams{}.relaxRepair;
+        auto relaxed = eq::relaxQuadMesh(result, input, {}, ro, &relaxStats);
         if (!relaxed) return errorValue(relaxed.error());
         result = std::move(relaxed.value());
         t["relax"] = since(tr);
@@ -568,6 +570,7 @@ class Session {
       j["level"] = s->steps;
       j["d"] = s->d;
       j["relax"] = s->relax;
+      j["relax_extra"] = relaxStats.extraIterations;
       j["subdivide"] = s->subdivide;
       j["collapsed_doublets"] = q.collapsedDoublets;
       j["cleanup"] = cleanup_;

@@ -585,6 +585,7 @@ int runRemesh(const RemeshArgs& a) {
     j["field"] = r.field;
     j["d"] = r.d;
     j["relax"] = a.relax;
+    j["relax_extra"] = r.relaxExtra;
     j["subdivide"] = a.subdivide;
     j["threshold"] = r.threshold;
     j["sliver_ratio"] = a.sliverRatio;

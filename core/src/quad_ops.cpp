@@ -30,6 +30,7 @@ constexpr std::size_t kMaxSubdividedFaces = 50'000'000;
 constexpr int kMaxLevels = 6;
 constexpr int kMaxIterations = 100'000;
 constexpr int kPlainWarmup = 10;  // relaxation iterations at step <= 1 before over-relaxing
+constexpr int kRepairRound = 20;  // extra iterations per round while a quad is inverted
 
 // Degree, counts, index range, repeated corners and finite positions; `name` starts messages.
 Status validateMesh(const Mesh& m, const std::string& name, int degree) {
@@ -251,7 +252,7 @@ Result<Mesh> catmullClark(const Mesh& quads, int levels) {
 }
 
 Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
-                           const RelaxOptions& opts) {
+                           const RelaxOptions& opts, RelaxStats* stats) {
   const std::string name = "the quad mesh";
   if (Status s = validateMesh(quads, name, 4); !s) return s.error();
   if (Status s = validateMesh(reference, "the reference mesh", 3); !s) return s.error();
@@ -260,6 +261,10 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
     return Error{ErrorCode::InvalidArgument, "the fixed-vertex mask has " + std::to_string(fixed.size()) +
                                                  " entries but the quad mesh has " + std::to_string(nv) +
                                                  " vertices (pass one per vertex, or none)"};
+  if (opts.repairIterations < 0 || opts.repairIterations > kMaxIterations)
+    return Error{ErrorCode::InvalidArgument, "relaxation repair iterations must lie in [0, " + std::to_string(kMaxIterations) + "], not " +
+                                                 std::to_string(opts.repairIterations)};
+  if (stats) *stats = RelaxStats{};
   if (opts.iterations < 0 || opts.iterations > kMaxIterations)
     return Error{ErrorCode::InvalidArgument, "relaxation iterations must lie in [0, " + std::to_string(kMaxIterations) +
                                                  "], not " + std::to_string(opts.iterations)};
@@ -360,10 +365,10 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
 
   // The current shape of every quad: the guard compares a move against it, and only the quads
   // of a moved vertex change (their new shapes are the ones the guard just computed).
-  std::vector<detail::QuadShape> shapeOf(nf);
+  std::vector<detail::QuadShape> shapeOf(nf), newShapes;
+  auto iterate = [&](int from, int to) {
   for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
-  std::vector<detail::QuadShape> newShapes;
-  for (int it = 0; it < opts.iterations; ++it) {
+  for (int it = from; it < to; ++it) {
     // Over-relaxation only after a few plain steps: folds left by the resampling (quads
     // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
     // push them into a bowtie that no single-vertex move repairs.
@@ -403,6 +408,8 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       }
     }
   }
+  };
+  auto untangleAll = [&]() {
   if (opts.untangle) {
     // Local max-min repair: a vertex of a quad whose smallest corner value is <= the threshold
     // tries the centroid of its neighbours and points on rings around it (in its tangent
@@ -483,6 +490,29 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       if (!moved) break;
     }
   }
+  };
+  iterate(0, opts.iterations);
+  untangleAll();
+  // Quads still inverted: more of the same iterations (over-relaxed, as a longer run would
+  // continue), in rounds, each followed by the untangling, while one is and the budget lasts;
+  // two rounds in a row that do not raise the smallest scaled Jacobian end it (a fold that
+  // umbrella steps cannot undo, such as a quad across a sharp crease).
+  auto worstShape = [&]() {
+    double worst = 1;
+    for (std::size_t f = 0; f < nf; ++f) worst = std::min(worst, detail::quadShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{})).sjMin);
+    return worst;
+  };
+  int extra = 0, stalled = 0;
+  for (double worst = opts.repairIterations > 0 ? worstShape() : 1, best = worst; worst <= 0 && extra < opts.repairIterations && stalled < 2;) {
+    const int round = std::min(kRepairRound, opts.repairIterations - extra);
+    iterate(opts.iterations + extra, opts.iterations + extra + round);
+    untangleAll();
+    extra += round;
+    worst = worstShape();
+    stalled = worst > best ? 0 : stalled + 1;
+    best = std::max(best, worst);
+  }
+  if (stats) stats->extraIterations = extra;
   return m;
 }
 

@@ -85,10 +85,14 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     ro.iterations = params.relax;
     ro.fixExtraordinary = params.fixExtraordinary;
     ro.step = params.relaxStep;
-    auto relaxed = relaxQuadMesh(out.mesh, input, {}, ro);
+    ro.repairIterations = params.relaxRepair;
+    RelaxStats rs;
+    auto relaxed = relaxQuadMesh(out.mesh, input, {}, ro, &rs);
     if (!relaxed) return relaxed.error();
     out.mesh = std::move(relaxed.value());
-    out.timings.push_back({"relax", since(t0), std::to_string(params.relax) + " iterations"});
+    out.relaxExtra = rs.extraIterations;
+    out.timings.push_back({"relax", since(t0), std::to_string(params.relax) + " iterations" +
+                                                   (rs.extraIterations > 0 ? " + " + std::to_string(rs.extraIterations) + " to undo inverted quads" : "")});
   }
   if (params.subdivide > 0) {
     const auto t0 = Clock::now();
@@ -273,6 +277,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
       ro.iterations = options.params.relax;
       ro.fixExtraordinary = options.params.fixExtraordinary;
       ro.step = options.params.relaxStep;
+      ro.repairIterations = options.params.relaxRepair;
       ro.slideBoundary = true;
       auto relaxed = relaxQuadMesh(res.mesh, fine, {}, ro);
       if (!relaxed) return relaxed.error();

@@ -374,6 +374,39 @@ TEST(QuadOpsRelax, UntangleRepairsAFoldedQuad) {
   EXPECT_DOUBLE_EQ(fixedMesh->position(0)[2], 0.0);  // still on the plane
 }
 
+// repairIterations: more iterations only while a quad is inverted; stops once none is, or
+// after two rounds that do not raise the smallest scaled Jacobian; none when nothing is inverted.
+TEST(QuadOpsRelax, RepairIterationsRunOnlyWhileAQuadIsInverted) {
+  Mesh m;
+  m.degree = 4;
+  m.positions = {2.5, 0.8, 0,  1, 0, 0,  0, 1, 0,  -3, 0, 0,  0, -3, 0,  3, 0.5, 0,  -3, 1, 0,  -3, -3, 0,  1, -3, 0};
+  m.indices = {0, 1, 5, 2,  0, 2, 6, 3,  0, 3, 7, 4,  0, 4, 8, 1};
+  Mesh plane;
+  plane.positions = {-5, -5, 0, 5, -5, 0, 5, 5, 0, -5, 5, 0};
+  plane.indices = {0, 1, 2, 0, 2, 3};
+  RelaxOptions repair{0, false, 0.5};
+  repair.repairIterations = 60;
+  RelaxStats stats;
+  stats.extraIterations = -1;
+  // The untangling after the (zero) asked-for iterations undoes the fold: no repair needed.
+  auto fixedMesh = relaxQuadMesh(m, plane, {}, repair, &stats);
+  ASSERT_TRUE(fixedMesh.ok());
+  EXPECT_GT(*qualityOf(*fixedMesh).scaledJacobianMin, 0.0);
+  EXPECT_EQ(stats.extraIterations, 0);
+  // Nothing can move: two rounds without progress end it, the fold stays.
+  auto stuck = relaxQuadMesh(m, plane, std::vector<char>(m.vertexCount(), 1), repair, &stats);
+  ASSERT_TRUE(stuck.ok());
+  EXPECT_LE(*qualityOf(*stuck).scaledJacobianMin, 0.0);
+  EXPECT_EQ(stats.extraIterations, 40);
+  // Nothing inverted: no extra iterations.
+  const Mesh grid = makeQuadGrid(3);
+  auto plain = relaxQuadMesh(grid, makeGridDisk(2), {}, repair, &stats);
+  ASSERT_TRUE(plain.ok());
+  EXPECT_EQ(stats.extraIterations, 0);
+  repair.repairIterations = -1;
+  EXPECT_FALSE(relaxQuadMesh(grid, makeGridDisk(2), {}, repair).ok());
+}
+
 TEST(QuadOpsRelax, Errors) {
   const Mesh grid = makeQuadGrid(3);
   const Mesh reference = makeGridDisk(2);

@@ -25,7 +25,7 @@ const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'ge
   'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
-  'mesh', 'field', 'd', 'relax', 'subdivide', 'sliver_ratio',
+  'mesh', 'field', 'd', 'relax', 'relax_extra', 'subdivide', 'sliver_ratio',
   'collapsed_doublets', 'cleanup', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */

@@ -80,11 +80,19 @@ struct RelaxOptions {
   bool slideBoundary = false;
   double untangleThreshold = 0.2;
   int untangleSweeps = 50;
+  // Then, while a quad is still inverted (smallest corner scaled Jacobian <= 0), up to this
+  // many more iterations (over-relaxed, in rounds of 20, each followed by the untangling):
+  // a fold the asked-for iterations leave is often undone a few dozen later. 0: none.
+  int repairIterations = 0;
+};
+
+struct RelaxStats {
+  int extraIterations = 0;  // iterations the repair added (RelaxOptions::repairIterations)
 };
 
 // See the header comment. `fixed` is empty (nothing fixed) or has quads.vertexCount() entries.
 // The result has the connectivity of `quads`; only positions change.
 Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
-                           const RelaxOptions& opts = {});
+                           const RelaxOptions& opts = {}, RelaxStats* stats = nullptr);
 
 }  // namespace eigenquad

@@ -41,6 +41,7 @@ struct RemeshParams {
                              // bunny00 at 10k quads, mean |angle - 90|: 13.7 deg at 30 x 1.0,
                              // 6.9 at 30 x 1.8, 5.2 at 60 x 1.8, 4.4 at 400 x 1.0 (see README)
   bool fixExtraordinary = false;
+  int relaxRepair = 60;      // then up to this many more while a quad is inverted (RelaxOptions::repairIterations)
   int subdivide = 0;         // Catmull-Clark levels
   OptimizeOptions optimize;  // base complex: straightening passes, sliver merging
   EigenParams eigen;         // its band/k are set from `field` unless k covers it
@@ -55,6 +56,7 @@ struct RemeshResult {
   double threshold = 0;
   std::size_t cells = 0;
   int collapsedDoublets = 0;
+  int relaxExtra = 0;        // iterations the relaxation added to undo inverted quads
   std::shared_ptr<const OptimizedComplex> base;  // the base complex the mesh was laid on
   bool valid = false;        // pure quad, closed, manifold, oriented, no valence 2, scaled Jacobian > 0
   std::vector<StageLogEntry> timings;  // the stages this call ran (pipeline log + relax, subdivide, quality)
