@@ -325,17 +325,33 @@ TEST(QuadOpsRelax, AggressiveStepsNeverInvert) {
   EXPECT_GT(*qualityOf(*r).scaledJacobianMin, 0.0);
 }
 
+// Four quads around vertex 0 at (x, y) in the plane z = 0 (its edge neighbours (1,0), (0,1),
+// (-3,0), (0,-3)), the star the guard and untangling tests move, and the plane they lie on.
+namespace {
+
+Mesh fourQuadStar(double x, double y) {
+  Mesh m;
+  m.degree = 4;
+  m.positions = {x, y, 0,  1, 0, 0,  0, 1, 0,  -3, 0, 0,  0, -3, 0,  3, 0.5, 0,  -3, 1, 0,  -3, -3, 0,  1, -3, 0};
+  m.indices = {0, 1, 5, 2,  0, 2, 6, 3,  0, 3, 7, 4,  0, 4, 8, 1};
+  return m;
+}
+
+Mesh planeAtZ0() {
+  Mesh plane;
+  plane.positions = {-5, -5, 0, 5, -5, 0, 5, 5, 0, -5, 5, 0};
+  plane.indices = {0, 1, 2, 0, 2, 3};
+  return plane;
+}
+
+}  // namespace
+
 TEST(QuadOpsRelax, MoveThatWouldInvertAQuadIsRejected) {
   // One free vertex v = (0,0) with edge neighbours (1,0), (0,1), (-3,0), (0,-3): their centroid
   // (-0.5,-0.5) lies outside the kernel of v's star, as the quad (v, (1,0), (3,0.5), (0,1))
   // would fold at (1,0). A full step (step 1) must be refused; a half step is fine.
-  Mesh m;
-  m.degree = 4;
-  m.positions = {0, 0, 0,  1, 0, 0,  0, 1, 0,  -3, 0, 0,  0, -3, 0,  3, 0.5, 0,  -3, 1, 0,  -3, -3, 0,  1, -3, 0};
-  m.indices = {0, 1, 5, 2,  0, 2, 6, 3,  0, 3, 7, 4,  0, 4, 8, 1};
-  Mesh plane;
-  plane.positions = {-5, -5, 0, 5, -5, 0, 5, 5, 0, -5, 5, 0};
-  plane.indices = {0, 1, 2, 0, 2, 3};
+  const Mesh m = fourQuadStar(0, 0);
+  const Mesh plane = planeAtZ0();
   ASSERT_GT(*qualityOf(m).scaledJacobianMin, 0.0);
   RelaxOptions exact{1, true, 1.0};
   exact.untangle = false;  // the repair pass would move v: this test is about the guard
@@ -354,13 +370,8 @@ TEST(QuadOpsRelax, MoveThatWouldInvertAQuadIsRejected) {
 // The repair pass: the same star with v pushed outside its kernel (a folded quad) is untangled,
 // and without the pass the fold stays.
 TEST(QuadOpsRelax, UntangleRepairsAFoldedQuad) {
-  Mesh m;
-  m.degree = 4;
-  m.positions = {2.5, 0.8, 0,  1, 0, 0,  0, 1, 0,  -3, 0, 0,  0, -3, 0,  3, 0.5, 0,  -3, 1, 0,  -3, -3, 0,  1, -3, 0};
-  m.indices = {0, 1, 5, 2,  0, 2, 6, 3,  0, 3, 7, 4,  0, 4, 8, 1};
-  Mesh plane;
-  plane.positions = {-5, -5, 0, 5, -5, 0, 5, 5, 0, -5, 5, 0};
-  plane.indices = {0, 1, 2, 0, 2, 3};
+  const Mesh m = fourQuadStar(2.5, 0.8);
+  const Mesh plane = planeAtZ0();
   ASSERT_LE(*qualityOf(m).scaledJacobianMin, 0.0);
   RelaxOptions none{0, false, 0.5};
   none.untangle = false;
@@ -377,13 +388,8 @@ TEST(QuadOpsRelax, UntangleRepairsAFoldedQuad) {
 // repairIterations: more iterations only while a quad is inverted; stops once none is, or
 // after two rounds that do not raise the smallest scaled Jacobian; none when nothing is inverted.
 TEST(QuadOpsRelax, RepairIterationsRunOnlyWhileAQuadIsInverted) {
-  Mesh m;
-  m.degree = 4;
-  m.positions = {2.5, 0.8, 0,  1, 0, 0,  0, 1, 0,  -3, 0, 0,  0, -3, 0,  3, 0.5, 0,  -3, 1, 0,  -3, -3, 0,  1, -3, 0};
-  m.indices = {0, 1, 5, 2,  0, 2, 6, 3,  0, 3, 7, 4,  0, 4, 8, 1};
-  Mesh plane;
-  plane.positions = {-5, -5, 0, 5, -5, 0, 5, 5, 0, -5, 5, 0};
-  plane.indices = {0, 1, 2, 0, 2, 3};
+  const Mesh m = fourQuadStar(2.5, 0.8);
+  const Mesh plane = planeAtZ0();
   RelaxOptions repair{0, false, 0.5};
   repair.repairIterations = 60;
   RelaxStats stats;
