@@ -539,12 +539,10 @@ class Session {
       if (s->relax > 0) {
         stageNotice(progress, "relax", t0);
         const auto tr = Clock::now();
-        eq::RelaxOptions ro;
-        ro.iterations = s->relax;
-        ro.fixExtraordinary = s->fixExtraordinary;
-        ro.step = eq::RemeshParams{}.relaxStep;  // the CLI's defaults
-        ro.repairIterations = eq::RemeshParams{}.relaxRepair;
-        auto relaxed = eq::relaxQuadMesh(result, input, {}, ro, &relaxStats);
+        eq::RemeshParams p;  // the CLI's step and repair
+        p.relax = s->relax;
+        p.fixExtraordinary = s->fixExtraordinary;
+        auto relaxed = eq::relaxQuadMesh(result, input, {}, eq::relaxOptionsOf(p), &relaxStats);
         if (!relaxed) return errorValue(relaxed.error());
         result = std::move(relaxed.value());
         t["relax"] = since(tr);

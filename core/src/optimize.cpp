@@ -359,8 +359,8 @@ class Optimizer {
   }
 
   // The common case of a move, without flooding and cutting up both cells: when no two arcs
-  // shared a node before the move (the caller checks) and L and R are quad disks whose boundaries meet only along arc ai (and at
-  // its ends), L u R is a disk and the new path, simple and inside it from S to X, cuts it
+  // shared a node before the move (the caller checks) and L and R are quad disks whose
+  // boundaries meet only along arc ai (and at its ends), L u R is a disk and the new path, simple and inside it from S to X, cuts it
   // into two disks with the corners L and R had, so both stay quad disks. Only the triangles
   // between the old and the new path change sides; they are flooded from the new path,
   // fenced by both. Returns false, with nothing changed, when the conditions do not hold.
@@ -442,12 +442,11 @@ class Optimizer {
     sidesValid_ = true;
   }
 
-  // sharedCount_: the nodes that make some arc fail sharedNode() (used inside arcs more than
-  // once, or a critical point inside an arc).
-  bool sharedUse(int32_t n) const { return nodeUse_[n] > 1 || (nodeUse_[n] > 0 && critical_[n] != kNone); }
+  // sharedCount_: the nodes that make some arc fail sharedNode() (isShared: used inside arcs
+  // more than once, or a critical point inside an arc).
   void recountShared() {
     sharedCount_ = 0;
-    for (std::size_t n = 0; n < nodeUse_.size(); ++n) sharedCount_ += sharedUse(static_cast<int32_t>(n));
+    for (std::size_t n = 0; n < nodeUse_.size(); ++n) sharedCount_ += isShared(static_cast<int32_t>(n));
   }
 
   bool isShared(int32_t n) const { return nodeUse_[n] > 1 || (nodeUse_[n] == 1 && critical_[n] != kNone); }
@@ -592,9 +591,9 @@ class Optimizer {
 
   void mark(const std::vector<int32_t>& p, int delta) {
     for (std::size_t i = 1; i + 1 < p.size(); ++i) {
-      const bool before = sharedUse(p[i]);
+      const bool before = isShared(p[i]);
       nodeUse_[p[i]] += delta;
-      sharedCount_ += static_cast<int64_t>(sharedUse(p[i])) - static_cast<int64_t>(before);
+      sharedCount_ += static_cast<int64_t>(isShared(p[i])) - static_cast<int64_t>(before);
     }
     for (std::size_t i = 1; i < p.size(); ++i) {
       const int32_t u = p[i - 1], v = p[i];
@@ -614,9 +613,8 @@ class Optimizer {
   }
 
   detail::CellShape shape(const std::vector<int32_t>& tris) {
-    auto r = detail::traceCell(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), inCell_, nodeCount_,
+    return detail::traceCell(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), inCell_, nodeCount_,
                              [&](int32_t n) { return critical_[n] != kNone; });
-    return r;
   }
 
   char isQuadCell(const std::vector<int32_t>& tris) {

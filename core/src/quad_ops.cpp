@@ -367,129 +367,129 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   // of a moved vertex change (their new shapes are the ones the guard just computed).
   std::vector<detail::QuadShape> shapeOf(nf), newShapes;
   auto iterate = [&](int from, int to) {
-  for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
-  for (int it = from; it < to; ++it) {
-    // Over-relaxation only after a few plain steps: folds left by the resampling (quads
-    // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
-    // push them into a bowtie that no single-vertex move repairs.
-    const double step = it < kPlainWarmup ? std::min(opts.step, 1.0) : opts.step;
-    for (std::size_t v = 0; v < nv; ++v) {
-      if (locked[v]) continue;
-      const Vec3 p = at(v);
-      Vec3 normal{0, 0, 0};
-      for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
-        const std::array<Vec3, 4> q = quadCorners(vf[i], v, p);
-        normal = add(normal, cross(sub(q[2], q[0]), sub(q[3], q[1])));  // twice the vector area
-      }
-      const double nlen = norm(normal);
-      if (!(nlen > 0) || !std::isfinite(nlen)) continue;
-      normal = scale(normal, 1.0 / nlen);
-      Vec3 c{0, 0, 0};
-      {
-        for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
-        c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
-      }
-      Vec3 move = scale(sub(c, p), step);
-      move = sub(move, scale(normal, dot(move, normal)));
-      const Vec3 target = project(v, add(p, move));
-      if (!finite(target)) continue;
-      bool accept = true;
-      newShapes.clear();
-      for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
-        const detail::QuadShape& before = shapeOf[vf[i]];
-        const detail::QuadShape after = detail::quadShape(quadCorners(vf[i], v, target));
-        if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
-        if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
-        newShapes.push_back(after);
-      }
-      if (accept) {
-        set(v, target);
-        for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) shapeOf[vf[i]] = newShapes[i - faceStart[v]];
-      }
-    }
-  }
-  };
-  auto untangleAll = [&]() {
-  if (opts.untangle) {
-    // Local max-min repair: a vertex of a quad whose smallest corner value is <= the threshold
-    // tries the centroid of its neighbours and points on rings around it (in its tangent
-    // plane, projected onto the reference) and takes the one that raises the smallest corner
-    // value of its quads the most.
-    auto worstAround = [&](std::size_t v, const Vec3& p, const Vec3& refNormal, bool& flips) {
-      double worst = 1;
-      flips = false;
-      for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
-        const detail::QuadShape s = detail::quadShape(quadCorners(vf[i], v, p));
-        worst = std::min(worst, s.sjMin);
-        if (dot(s.normal, refNormal) <= 0) flips = true;
-      }
-      return worst;
-    };
-    for (int sweep = 0; sweep < opts.untangleSweeps; ++sweep) {
-      std::vector<char> bad(nv, 0);
-      bool any = false;
-      for (std::size_t f = 0; f < nf; ++f) {
-        std::array<Vec3, 4> q;
-        for (int k = 0; k < 4; ++k) q[k] = at(static_cast<std::size_t>(m.corner(f, k)));
-        if (detail::quadShape(q).sjMin <= opts.untangleThreshold) {
-          any = true;
-          for (int k = 0; k < 4; ++k) bad[m.corner(f, k)] = 1;
-        }
-      }
-      if (!any) break;
-      bool moved = false;
+    for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
+    for (int it = from; it < to; ++it) {
+      // Over-relaxation only after a few plain steps: folds left by the resampling (quads
+      // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
+      // push them into a bowtie that no single-vertex move repairs.
+      const double step = it < kPlainWarmup ? std::min(opts.step, 1.0) : opts.step;
       for (std::size_t v = 0; v < nv; ++v) {
-        if (!bad[v] || locked[v]) continue;
+        if (locked[v]) continue;
         const Vec3 p = at(v);
         Vec3 normal{0, 0, 0};
-        double edgeSum = 0;
-        Vec3 c{0, 0, 0};
         for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
           const std::array<Vec3, 4> q = quadCorners(vf[i], v, p);
-          normal = add(normal, cross(sub(q[2], q[0]), sub(q[3], q[1])));
-        }
-        for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) {
-          const Vec3 u = at(static_cast<std::size_t>(nb[i]));
-          c = add(c, u);
-          edgeSum += norm(sub(u, p));
+          normal = add(normal, cross(sub(q[2], q[0]), sub(q[3], q[1])));  // twice the vector area
         }
         const double nlen = norm(normal);
-        const uint32_t valence = nbStart[v + 1] - nbStart[v];
-        if (!(nlen > 0) || valence == 0) continue;
+        if (!(nlen > 0) || !std::isfinite(nlen)) continue;
         normal = scale(normal, 1.0 / nlen);
-        c = scale(c, 1.0 / valence);
-        const double h = edgeSum / valence;
-        // A tangent frame.
-        Vec3 t1 = std::abs(normal[0]) < 0.9 ? cross(normal, Vec3{1, 0, 0}) : cross(normal, Vec3{0, 1, 0});
-        t1 = scale(t1, 1.0 / norm(t1));
-        const Vec3 t2 = cross(normal, t1);
-        bool flips = false;
-        double best = worstAround(v, p, normal, flips);
-        Vec3 bestP = p;
-        auto consider = [&](const Vec3& raw) {
-          const Vec3 q = project(v, raw);
-          if (!finite(q)) return;
-          bool f = false;
-          const double w = worstAround(v, q, normal, f);
-          if (!f && w > best + 1e-9) {
-            best = w;
-            bestP = q;
-          }
-        };
-        consider(c);
-        for (double r : {1.0, 0.5, 0.25, 0.1, 0.03})
-          for (int k = 0; k < 16; ++k) {
-            const double a = 2 * 3.14159265358979323846 * k / 16;
-            consider(add(p, add(scale(t1, r * h * std::cos(a)), scale(t2, r * h * std::sin(a)))));
-          }
-        if (bestP[0] != p[0] || bestP[1] != p[1] || bestP[2] != p[2]) {
-          set(v, bestP);
-          moved = true;
+        Vec3 c{0, 0, 0};
+        {
+          for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
+          c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
+        }
+        Vec3 move = scale(sub(c, p), step);
+        move = sub(move, scale(normal, dot(move, normal)));
+        const Vec3 target = project(v, add(p, move));
+        if (!finite(target)) continue;
+        bool accept = true;
+        newShapes.clear();
+        for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
+          const detail::QuadShape& before = shapeOf[vf[i]];
+          const detail::QuadShape after = detail::quadShape(quadCorners(vf[i], v, target));
+          if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
+          if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
+          newShapes.push_back(after);
+        }
+        if (accept) {
+          set(v, target);
+          for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) shapeOf[vf[i]] = newShapes[i - faceStart[v]];
         }
       }
-      if (!moved) break;
     }
-  }
+  };
+  auto untangleAll = [&]() {
+    if (opts.untangle) {
+      // Local max-min repair: a vertex of a quad whose smallest corner value is <= the threshold
+      // tries the centroid of its neighbours and points on rings around it (in its tangent
+      // plane, projected onto the reference) and takes the one that raises the smallest corner
+      // value of its quads the most.
+      auto worstAround = [&](std::size_t v, const Vec3& p, const Vec3& refNormal, bool& flips) {
+        double worst = 1;
+        flips = false;
+        for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
+          const detail::QuadShape s = detail::quadShape(quadCorners(vf[i], v, p));
+          worst = std::min(worst, s.sjMin);
+          if (dot(s.normal, refNormal) <= 0) flips = true;
+        }
+        return worst;
+      };
+      for (int sweep = 0; sweep < opts.untangleSweeps; ++sweep) {
+        std::vector<char> bad(nv, 0);
+        bool any = false;
+        for (std::size_t f = 0; f < nf; ++f) {
+          std::array<Vec3, 4> q;
+          for (int k = 0; k < 4; ++k) q[k] = at(static_cast<std::size_t>(m.corner(f, k)));
+          if (detail::quadShape(q).sjMin <= opts.untangleThreshold) {
+            any = true;
+            for (int k = 0; k < 4; ++k) bad[m.corner(f, k)] = 1;
+          }
+        }
+        if (!any) break;
+        bool moved = false;
+        for (std::size_t v = 0; v < nv; ++v) {
+          if (!bad[v] || locked[v]) continue;
+          const Vec3 p = at(v);
+          Vec3 normal{0, 0, 0};
+          double edgeSum = 0;
+          Vec3 c{0, 0, 0};
+          for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
+            const std::array<Vec3, 4> q = quadCorners(vf[i], v, p);
+            normal = add(normal, cross(sub(q[2], q[0]), sub(q[3], q[1])));
+          }
+          for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) {
+            const Vec3 u = at(static_cast<std::size_t>(nb[i]));
+            c = add(c, u);
+            edgeSum += norm(sub(u, p));
+          }
+          const double nlen = norm(normal);
+          const uint32_t valence = nbStart[v + 1] - nbStart[v];
+          if (!(nlen > 0) || valence == 0) continue;
+          normal = scale(normal, 1.0 / nlen);
+          c = scale(c, 1.0 / valence);
+          const double h = edgeSum / valence;
+          // A tangent frame.
+          Vec3 t1 = std::abs(normal[0]) < 0.9 ? cross(normal, Vec3{1, 0, 0}) : cross(normal, Vec3{0, 1, 0});
+          t1 = scale(t1, 1.0 / norm(t1));
+          const Vec3 t2 = cross(normal, t1);
+          bool flips = false;
+          double best = worstAround(v, p, normal, flips);
+          Vec3 bestP = p;
+          auto consider = [&](const Vec3& raw) {
+            const Vec3 q = project(v, raw);
+            if (!finite(q)) return;
+            bool f = false;
+            const double w = worstAround(v, q, normal, f);
+            if (!f && w > best + 1e-9) {
+              best = w;
+              bestP = q;
+            }
+          };
+          consider(c);
+          for (double r : {1.0, 0.5, 0.25, 0.1, 0.03})
+            for (int k = 0; k < 16; ++k) {
+              const double a = 2 * 3.14159265358979323846 * k / 16;
+              consider(add(p, add(scale(t1, r * h * std::cos(a)), scale(t2, r * h * std::sin(a)))));
+            }
+          if (bestP[0] != p[0] || bestP[1] != p[1] || bestP[2] != p[2]) {
+            set(v, bestP);
+            moved = true;
+          }
+        }
+        if (!moved) break;
+      }
+    }
   };
   iterate(0, opts.iterations);
   untangleAll();

@@ -42,6 +42,15 @@ Mesh refineCoarseMesh(const Mesh& mesh, long minVertices, int& levels) {
   return fine;
 }
 
+RelaxOptions relaxOptionsOf(const RemeshParams& params) {
+  RelaxOptions ro;
+  ro.iterations = params.relax;
+  ro.fixExtraordinary = params.fixExtraordinary;
+  ro.step = params.relaxStep;
+  ro.repairIterations = params.relaxRepair;
+  return ro;
+}
+
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
   if (params.field < 1) return Error{ErrorCode::InvalidArgument, "the eigenfield index must be >= 1 (field 0 is the constant)"};
@@ -81,13 +90,8 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   const Mesh& input = *pipeline.mesh();
   if (params.relax > 0) {
     const auto t0 = Clock::now();
-    RelaxOptions ro;
-    ro.iterations = params.relax;
-    ro.fixExtraordinary = params.fixExtraordinary;
-    ro.step = params.relaxStep;
-    ro.repairIterations = params.relaxRepair;
     RelaxStats rs;
-    auto relaxed = relaxQuadMesh(out.mesh, input, {}, ro, &rs);
+    auto relaxed = relaxQuadMesh(out.mesh, input, {}, relaxOptionsOf(params), &rs);
     if (!relaxed) return relaxed.error();
     out.mesh = std::move(relaxed.value());
     out.relaxExtra = rs.extraIterations;
@@ -273,11 +277,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
     o.targetDoublings = attempt;
     res.mesh = std::move(reopened.value());
     if (options.params.relax > 0) {
-      RelaxOptions ro;
-      ro.iterations = options.params.relax;
-      ro.fixExtraordinary = options.params.fixExtraordinary;
-      ro.step = options.params.relaxStep;
-      ro.repairIterations = options.params.relaxRepair;
+      RelaxOptions ro = relaxOptionsOf(options.params);
       ro.slideBoundary = true;
       auto relaxed = relaxQuadMesh(res.mesh, fine, {}, ro);
       if (!relaxed) return relaxed.error();

@@ -26,6 +26,7 @@
 
 #include "eigenquad/mesh.hpp"
 #include "eigenquad/pipeline.hpp"
+#include "eigenquad/quad_ops.hpp"
 #include "eigenquad/quad_quality.hpp"
 #include "eigenquad/result.hpp"
 
@@ -63,6 +64,10 @@ struct RemeshResult {
 };
 
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params);
+
+// The relaxation a remesh runs: the params' iterations, step, fixed extraordinary vertices and
+// repair iterations (shared by remesh, open components and the web page's quad mesh).
+RelaxOptions relaxOptionsOf(const RemeshParams& params);
 
 // The base complex's counts and optimizer statistics as JSON text (an object with `cells`,
 // `critical_points` {minima, saddles, maxima, merged_saddles} and `optimize` {...}), the part
