@@ -24,6 +24,32 @@ void pushReduced(std::vector<int32_t>& path, int32_t n) {
   else path.push_back(n);
 }
 
+// An axis-aligned box of subdivision nodes (empty until a point is added).
+struct Box {
+  double lo[3] = {std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity(), std::numeric_limits<double>::infinity()};
+  double hi[3] = {-std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity(), -std::numeric_limits<double>::infinity()};
+  void add(const double* p) {
+    for (int k = 0; k < 3; ++k) {
+      lo[k] = std::min(lo[k], p[k]);
+      hi[k] = std::max(hi[k], p[k]);
+    }
+  }
+  static Box everything() {
+    Box b;
+    for (int k = 0; k < 3; ++k) b.lo[k] = -std::numeric_limits<double>::infinity(), b.hi[k] = std::numeric_limits<double>::infinity();
+    return b;
+  }
+  double distance(const double* p) const {  // 0 inside; infinity when empty
+    double d2 = 0;
+    for (int k = 0; k < 3; ++k) {
+      if (!(lo[k] <= hi[k])) return std::numeric_limits<double>::infinity();
+      const double d = p[k] < lo[k] ? lo[k] - p[k] : (p[k] > hi[k] ? p[k] - hi[k] : 0.0);
+      d2 += d * d;
+    }
+    return std::sqrt(d2);
+  }
+};
+
 // A set of at most four cell labels: the cells a path search or a flood fill may enter.
 struct Labels {
   int32_t id[4] = {-1, -1, -1, -1};
@@ -117,11 +143,43 @@ class Optimizer {
     arcEdge_.assign(o_.triangles.size(), 0);
     std::fill(nodeUse_.begin(), nodeUse_.end(), 0);
     for (const BaseArc& a : o_.arcs) mark(a.nodes, +1);
-    recountShared();
   }
 
-  // Node stars and per-node scratch, after the work mesh changed.
+  // Node stars, arc use and per-node scratch, after the critical points or arcs changed.
   void rebuild() {
+    rebuildStars();
+    // Every per-node and per-triangle array afresh (capacity kept), then arc use and critical points.
+    nodeUse_.clear(), critical_.clear(), scratch_.clear(), stamp_.clear(), nodeStamp_.clear(), dist_.clear();
+    prev_.clear(), allowed_.clear(), boundaryStamp_.clear(), inCell_.clear(), nodeCount_.clear();
+    grow();
+    for (const BaseArc& a : o_.arcs)
+      for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) ++nodeUse_[a.nodes[i]];
+    for (std::size_t p = 0; p < o_.criticalPoints.size(); ++p) critical_[o_.criticalPoints[p].node] = static_cast<int32_t>(p);
+    boundaryEpoch_ = 0;
+    epoch_ = 0;
+    sidesValid_ = false;
+  }
+
+  // After splits appended nodes and triangles: the per-node and per-triangle arrays grow, the
+  // new entries neutral (a midpoint is on no arc and no critical point; stamps below the
+  // epoch). Arc use, shared nodes and each cell's arcs do not change in a split.
+  void grow() {
+    const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
+    nodeUse_.resize(nodes, 0);
+    critical_.resize(nodes, kNone);
+    scratch_.resize(tris, -1);
+    stamp_.resize(tris, 0);
+    nodeStamp_.resize(nodes, 0);
+    dist_.resize(nodes, 0);
+    prev_.resize(nodes, kNone);
+    allowed_.resize(nodes, 0);
+    boundaryStamp_.resize(nodes, 0);
+    inCell_.resize(tris, 0);
+    nodeCount_.resize(nodes, 0);
+  }
+
+  // The sub-triangles around every node (CSR).
+  void rebuildStars() {
     const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
     starStart_.assign(nodes + 1, 0);
     for (int32_t v : o_.triangles) ++starStart_[v + 1];
@@ -130,25 +188,15 @@ class Optimizer {
     std::vector<int32_t> fill(starStart_.begin(), starStart_.end() - 1);
     for (std::size_t t = 0; t < tris; ++t)
       for (int i = 0; i < 3; ++i) star_[fill[o_.triangles[3 * t + i]]++] = static_cast<int32_t>(t);
-    nodeUse_.assign(nodes, 0);
-    for (const BaseArc& a : o_.arcs)
-      for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) ++nodeUse_[a.nodes[i]];
-    critical_.assign(nodes, kNone);
-    for (std::size_t p = 0; p < o_.criticalPoints.size(); ++p) critical_[o_.criticalPoints[p].node] = static_cast<int32_t>(p);
-    scratch_.assign(tris, -1);
-    stamp_.assign(tris, 0);
-    nodeStamp_.assign(nodes, 0);
-    dist_.assign(nodes, 0);
-    prev_.assign(nodes, kNone);
-    allowed_.assign(nodes, 0);
-    boundaryStamp_.assign(nodes, 0);
-    boundaryEpoch_ = 0;
-    inCell_.assign(tris, 0);
-    nodeCount_.assign(nodes, 0);
-    epoch_ = 0;
-    ++meshVersion_;
-    recountShared();
-    sidesValid_ = false;
+  }
+
+  // A fresh stamp for the flood fills and searches (all stamps cleared when it wraps).
+  void nextEpoch() {
+    if (++epoch_ == 0) {
+      std::fill(stamp_.begin(), stamp_.end(), 0u);
+      std::fill(nodeStamp_.begin(), nodeStamp_.end(), 0u);
+      epoch_ = 1;
+    }
   }
 
   // Splits, in every sub-triangle around `node`, the edge opposite the node at its midpoint
@@ -164,7 +212,8 @@ class Optimizer {
           splitEdge(t, i);
           break;
         }
-    rebuild();
+    grow();
+    rebuildStars();
   }
 
   // Splits every edge that is on no arc but joins two nodes on arcs (or critical points): in
@@ -174,23 +223,47 @@ class Optimizer {
   // Returns the number of edges split.
   int splitBridges() {
     int total = 0;
+    // A split makes no new bridge (its midpoint is on no arc), but each sweep splits a triangle
+    // once: the bridges left for the next sweep lie in triangles a split changed or made, or
+    // beside them. The first sweep looks at every triangle, the next ones at those.
+    std::vector<int32_t> look;
     for (int sweep = 0; sweep < 6; ++sweep) {
+      grow();
       const std::size_t tris = o_.triangles.size() / 3;
+      if (sweep == 0) {
+        look.resize(tris);
+        for (std::size_t t = 0; t < tris; ++t) look[t] = static_cast<int32_t>(t);
+      }
       std::vector<char> touched(tris, 0);
+      std::vector<int32_t> next;
       int splits = 0;
       auto onArc = [&](int32_t n) { return nodeUse_[n] > 0 || critical_[n] != kNone; };
-      for (std::size_t t = 0; t < tris; ++t)
+      for (const int32_t t : look)
         for (int i = 0; i < 3 && !touched[t]; ++i) {
           const int32_t n = o_.adjacency[3 * t + i];
           if (n < 0 || static_cast<std::size_t>(n) >= tris || touched[n] || arcEdge_[3 * t + i] > 0) continue;
           if (!onArc(o_.triangles[3 * t + i]) || !onArc(o_.triangles[3 * t + (i + 1) % 3])) continue;
-          splitEdge(static_cast<int32_t>(t), i);
+          const auto made = static_cast<int32_t>(o_.triangles.size() / 3);
+          splitEdge(t, i);
           touched[t] = touched[n] = 1;
+          const bool split = static_cast<int32_t>(o_.triangles.size() / 3) > made;
+          for (int32_t x : {t, n, made, made + 1}) {
+            if (x >= made && !split) continue;
+            next.push_back(x);
+            for (int k = 0; k < 3; ++k)
+              if (o_.adjacency[3 * x + k] >= 0) next.push_back(o_.adjacency[3 * x + k]);
+          }
           ++splits;
         }
       if (splits == 0) break;
       total += splits;
-      rebuild();
+      std::sort(next.begin(), next.end());
+      next.erase(std::unique(next.begin(), next.end()), next.end());
+      look = std::move(next);
+    }
+    if (total > 0) {
+      grow();
+      rebuildStars();
     }
     return total;
   }
@@ -236,8 +309,13 @@ class Optimizer {
     };
     redirect(tq, t, t2);
     redirect(np, n, n2);
-    cellSize_[o_.cellOfTriangle[t]] += 1;
-    cellSize_[o_.cellOfTriangle[n]] += 1;
+    // The cells' graphs changed here: arcs whose search could reach it are searched again.
+    Box box;
+    for (int32_t v : {p, q, r, s}) box.add(&o_.positions[3 * static_cast<std::size_t>(v)]);
+    for (int32_t c : {o_.cellOfTriangle[t], o_.cellOfTriangle[n]}) {
+      cellSize_[c] += 1;
+      changed(c, box);
+    }
   }
 
   double length(const std::vector<int32_t>& p) const {
@@ -269,6 +347,7 @@ class Optimizer {
       cellSize_.push_back(static_cast<int32_t>(queue.size()));
     }
     cellVersion_.assign(cellSize_.size(), 0);
+    changes_.assign(cellSize_.size(), {});
     ++meshVersion_;
     sidesValid_ = false;
     // Every cell has two saddle corners and every saddle of valence v is a corner of v cells.
@@ -294,38 +373,72 @@ class Optimizer {
     const int32_t L = o_.cellOfTriangle[lt], R = o_.cellOfTriangle[rt];
     if (L == R) return false;  // a slit: nothing to move into
     // Nothing around the arc changed since its last attempt: the same search, the same answer.
+    // Neither when the changes since then (cells relabelled by other moves, triangles split)
+    // all lie where the search cannot go: A* (a consistent heuristic) settles only nodes v with
+    // |S - v| + |v - X| <= the shortest length, and the current path, the last answer, bounds
+    // it. Not after a rejected move or a failed search, whose outcome depends on more.
     if (tried_.size() < o_.arcs.size()) tried_.resize(o_.arcs.size(), Attempt{});
     Attempt& last = tried_[ai];
-    if (last.L == L && last.R == R && last.versionL == cellVersion_[L] && last.versionR == cellVersion_[R] && last.mesh == meshVersion_)
-      return false;
-    const bool moved = rerouteIn(ai, L, R);
-    last = Attempt{L, R, cellVersion_[L], cellVersion_[R], meshVersion_};
-    return moved;
+    if (last.L == L && last.R == R && last.mesh == meshVersion_) {
+      const bool same = last.versionL == cellVersion_[L] && last.versionR == cellVersion_[R];
+      if (same || (last.optimal && farFrom(a, L, last.versionL) && farFrom(a, R, last.versionR))) {
+        last.versionL = cellVersion_[L];
+        last.versionR = cellVersion_[R];
+        return false;
+      }
+    }
+    const Outcome outcome = rerouteIn(ai, L, R);
+    last = Attempt{L, R, cellVersion_[L], cellVersion_[R], meshVersion_, outcome == Outcome::Moved || outcome == Outcome::SamePath};
+    return outcome == Outcome::Moved;
   }
 
-  bool rerouteIn(std::size_t ai, int32_t L, int32_t R) {
+  // Whether every change of `cell` after version `since` lies outside the region a search for
+  // arc a's path could reach (see reroute).
+  bool farFrom(const BaseArc& a, int32_t cell, uint32_t since) const {
+    const std::vector<CellChange>& list = changes_[cell];
+    const double bound = length(a.nodes) * (1 + 1e-9);
+    const double* S = &o_.positions[3 * static_cast<std::size_t>(a.nodes.front())];
+    const double* X = &o_.positions[3 * static_cast<std::size_t>(a.nodes.back())];
+    for (auto it = list.rbegin(); it != list.rend() && it->version > since; ++it)
+      if (it->box.distance(S) + it->box.distance(X) <= bound) return false;
+    return true;
+  }
+
+  // A cell's triangles changed inside `box`: a new version.
+  void changed(int32_t cell, const Box& box) {
+    ++cellVersion_[cell];
+    changes_[cell].push_back({cellVersion_[cell], box});
+  }
+
+  enum class Outcome { Moved, SamePath, NoPath, Rejected };
+
+  Outcome rerouteIn(std::size_t ai, int32_t L, int32_t R) {
     BaseArc& a = o_.arcs[ai];
     const int32_t S = a.nodes.front(), X = a.nodes.back();
-    // The shortcut needs no arc sharing a node before the move, this one included (its own
-    // shared nodes no longer count once it is unmarked).
-    const bool noSharedNodes = sharedCount_ == 0;
+    // The shortcut needs arcs that share no node, this one included (checked before it is
+    // unmarked: its shared nodes no longer count then), the others in splitInPlace.
+    const bool ownNodes = sharedNode(a) == kNone;
     mark(a.nodes, -1);
     std::vector<int32_t> path = shortestPath(S, X, Labels{L, R});
     if (path.empty() || path == a.nodes) {
       mark(a.nodes, +1);
-      return false;
+      return path.empty() ? Outcome::NoPath : Outcome::SamePath;
     }
     mark(path, +1);
-    if (quickMoves_ && noSharedNodes && splitInPlace(ai, L, R, path)) {
-      ++cellVersion_[L];
-      ++cellVersion_[R];
+    // Where the cells change: the triangles that change sides, and both paths.
+    Box box;
+    for (const std::vector<int32_t>* p : {&a.nodes, &path})
+      for (int32_t n : *p) box.add(&o_.positions[3 * static_cast<std::size_t>(n)]);
+    if (quickMoves_ && ownNodes && splitInPlace(ai, L, R, path, box)) {
+      changed(L, box);
+      changed(R, box);
       a.nodes = std::move(path);
       ++o_.stats.movedArcs;
       ++o_.stats.quickMoves;
-      return true;
+      return Outcome::Moved;
     }
     // Relabel L u R as the two sides of the new path.
-    ++epoch_;
+    nextEpoch();
     std::vector<int32_t> left = component(leftTriangle(path[0], path[1]), Labels{L, R});
     std::vector<int32_t> right = component(leftTriangle(path[1], path[0]), Labels{L, R});
     bool ok = !left.empty() && !right.empty() && left.size() + right.size() == static_cast<std::size_t>(cellSize_[L] + cellSize_[R]);
@@ -342,29 +455,40 @@ class Optimizer {
       mark(path, -1);
       mark(a.nodes, +1);
       ++o_.stats.rejectedMoves;
-      return false;
+      return Outcome::Rejected;
     }
-    for (int32_t t : left) o_.cellOfTriangle[t] = L;
-    for (int32_t t : right) o_.cellOfTriangle[t] = R;
+    for (int32_t t : left)
+      if (o_.cellOfTriangle[t] != L) addTriangle(box, t), o_.cellOfTriangle[t] = L;
+    for (int32_t t : right)
+      if (o_.cellOfTriangle[t] != R) addTriangle(box, t), o_.cellOfTriangle[t] = R;
     cellSize_[L] = static_cast<int32_t>(left.size());
     cellSize_[R] = static_cast<int32_t>(right.size());
     isQuad_[L] = leftQuad;
     isQuad_[R] = rightQuad;
-    ++cellVersion_[L];
-    ++cellVersion_[R];
+    changed(L, box);
+    changed(R, box);
     a.nodes = std::move(path);
     ++o_.stats.movedArcs;
     sidesValid_ = false;
-    return true;
+    return Outcome::Moved;
   }
 
-  // The common case of a move, without flooding and cutting up both cells: when no two arcs
-  // shared a node before the move (the caller checks) and L and R are quad disks whose
-  // boundaries meet only along arc ai (and at its ends), L u R is a disk and the new path, simple and inside it from S to X, cuts it
-  // into two disks with the corners L and R had, so both stay quad disks. Only the triangles
-  // between the old and the new path change sides; they are flooded from the new path,
-  // fenced by both. Returns false, with nothing changed, when the conditions do not hold.
-  bool splitInPlace(std::size_t ai, int32_t L, int32_t R, const std::vector<int32_t>& path) {
+  void addTriangle(Box& box, int32_t t) const {
+    for (int k = 0; k < 3; ++k) box.add(&o_.positions[3 * static_cast<std::size_t>(o_.triangles[3 * t + k])]);
+  }
+
+  // The common case of a move, without flooding and cutting up both cells: when L and R are
+  // quad disks bounded by four arcs each that share no node (arc ai checked by the caller
+  // before the move) and their boundaries meet only along arc ai (and at its ends), L u R is
+  // a disk and the new path, simple and inside it from S to X, cuts it into two disks with
+  // the corners L and R had, so both stay quad disks. Only the triangles between the old and
+  // the new path change sides; they are flooded from the new path, fenced by both. Returns
+  // false, with nothing changed, when the conditions do not hold.
+  // Why the arcs' own nodes suffice when arcs elsewhere still share nodes: an arc that shares
+  // no node has the same cell on each side along its whole length (sides change only where
+  // arcs meet), so the four arcs listed for L (by the side of their first segment) border L
+  // from end to end; a quad disk's one boundary loop with four corners has room for no other.
+  bool splitInPlace(std::size_t ai, int32_t L, int32_t R, const std::vector<int32_t>& path, Box& box) {
     if (!isQuad_[L] || !isQuad_[R]) return false;
     if (!sidesValid_) computeSides();
     const BaseArc& a = o_.arcs[ai];
@@ -377,6 +501,7 @@ class Optimizer {
       for (int32_t b : cellArcs_[cell]) {
         if (static_cast<std::size_t>(b) == ai) continue;
         const BaseArc& arc = o_.arcs[b];
+        if (sharedNode(arc) != kNone) return false;
         atS += (arc.nodes.front() == S) + (arc.nodes.back() == S);
         atX += (arc.nodes.front() == X) + (arc.nodes.back() == X);
       }
@@ -396,7 +521,7 @@ class Optimizer {
     }
     // Fence: the old path too (the new one is marked).
     mark(a.nodes, +1);
-    ++epoch_;
+    nextEpoch();
     int32_t toL = 0, toR = 0;
     std::vector<int32_t> queue;
     auto flood = [&](int32_t seed, int32_t from, int32_t to, int32_t& count) {
@@ -406,6 +531,7 @@ class Optimizer {
       for (std::size_t q = 0; q < queue.size(); ++q) {
         const int32_t t = queue[q];
         o_.cellOfTriangle[t] = to;
+        addTriangle(box, t);
         ++count;
         for (int i = 0; i < 3; ++i) {
           const int32_t nb = o_.adjacency[3 * t + i];
@@ -425,8 +551,8 @@ class Optimizer {
     return true;
   }
 
-  // The cells on the two sides of every arc (valid while no arc shares a node: an arc's
-  // sides are then the same along its length), and each cell's arcs.
+  // The cells on the two sides of every arc's first segment, and each cell's arcs by them (an
+  // arc that shares no node has these cells along its whole length; see splitInPlace).
   void computeSides() {
     cellArcs_.assign(cellSize_.size(), {});
     for (std::size_t b = 0; b < o_.arcs.size(); ++b) {
@@ -441,15 +567,6 @@ class Optimizer {
     }
     sidesValid_ = true;
   }
-
-  // sharedCount_: the nodes that make some arc fail sharedNode() (isShared: used inside arcs
-  // more than once, or a critical point inside an arc).
-  void recountShared() {
-    sharedCount_ = 0;
-    for (std::size_t n = 0; n < nodeUse_.size(); ++n) sharedCount_ += isShared(static_cast<int32_t>(n));
-  }
-
-  bool isShared(int32_t n) const { return nodeUse_[n] > 1 || (nodeUse_[n] == 1 && critical_[n] != kNone); }
 
   // An interior node of an arc that another arc or a critical point also uses, or -1.
   int32_t sharedNode(const BaseArc& a) const {
@@ -590,11 +707,7 @@ class Optimizer {
   }
 
   void mark(const std::vector<int32_t>& p, int delta) {
-    for (std::size_t i = 1; i + 1 < p.size(); ++i) {
-      const bool before = isShared(p[i]);
-      nodeUse_[p[i]] += delta;
-      sharedCount_ += static_cast<int64_t>(isShared(p[i])) - static_cast<int64_t>(before);
-    }
+    for (std::size_t i = 1; i + 1 < p.size(); ++i) nodeUse_[p[i]] += delta;
     for (std::size_t i = 1; i < p.size(); ++i) {
       const int32_t u = p[i - 1], v = p[i];
       for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
@@ -701,7 +814,7 @@ class Optimizer {
   // A* over the allowed nodes: Euclidean edge lengths, the straight distance to X as the
   // (consistent) heuristic, so the search stays near the line from S to X.
   std::vector<int32_t> shortestPath(int32_t S, int32_t X, const Labels& cells) {
-    ++epoch_;
+    nextEpoch();
     using Item = std::pair<double, int32_t>;
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
     touch(S);
@@ -792,7 +905,7 @@ class Optimizer {
     mark(p2, +1);
     critical_[o_.criticalPoints[sB].node] = kNone;
     // The union must now fall into exactly three quad disks.
-    ++epoch_;
+    nextEpoch();
     const Labels four{C, E1, E2, E3};
     std::vector<std::vector<int32_t>> parts;
     for (const auto& [u, v] : {std::pair{p1[0], p1[1]}, std::pair{p1[1], p1[0]}, std::pair{p2[0], p2[1]}, std::pair{p2[1], p2[0]}}) {
@@ -812,7 +925,7 @@ class Optimizer {
     }
     cellSize_[C] = 0;
     isQuad_[C] = 0;
-    for (int32_t id : {C, E1, E2, E3}) ++cellVersion_[id];
+    for (int32_t id : {C, E1, E2, E3}) changed(id, Box::everything());
     std::vector<int32_t> nd(p1);
     nd.insert(nd.end(), arcD.nodes.begin() + 2, arcD.nodes.end());
     arcD.nodes = std::move(nd);
@@ -828,7 +941,13 @@ class Optimizer {
   struct Attempt {
     int32_t L = kNone, R = kNone;
     uint32_t versionL = 0, versionR = 0, mesh = 0;
+    bool optimal = false;  // the search's answer was the arc's path (or its move): a shortest path
   };
+  struct CellChange {
+    uint32_t version;
+    Box box;
+  };
+  std::vector<std::vector<CellChange>> changes_;  // per cell, since labelCells, oldest first
   std::vector<Attempt> tried_;
   std::vector<uint32_t> cellVersion_;
   uint32_t meshVersion_ = 0;
@@ -838,9 +957,8 @@ class Optimizer {
   std::vector<uint32_t> stamp_, nodeStamp_;
   std::vector<double> dist_;
   uint32_t epoch_ = 0;
-  // splitInPlace: whether it may be used, the count of shared nodes, each cell's arcs, a node stamp.
+  // splitInPlace: whether it may be used, each cell's arcs, a node stamp.
   bool quickMoves_ = true;
-  int64_t sharedCount_ = 0;
   bool sidesValid_ = false;
   std::vector<std::vector<int32_t>> cellArcs_;
   std::vector<uint32_t> boundaryStamp_;
@@ -980,11 +1098,14 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     out.stats.refinedNodes += static_cast<int>(refine.size());
   }
   // Sliver merging, once the complex is valid; then the merged arcs are straightened.
+  bool assembled = false;  // out.cells match the arcs (no merge since they were assembled)
   if (options.sliverRatio > 0 && opt.assembleCells()) {
+    assembled = true;
     out.stats.mergedSlivers =
         opt.mergeSlivers(options.sliverRatio, out.stats.smallestSliverRatio, options.keepSnapshots ? &out.snapshots.mergedAway : nullptr);
     snapshot(out.snapshots.afterMerging);
     if (out.stats.mergedSlivers > 0) {
+      assembled = false;
       if (auto st = opt.labelCells(); !st) return st.error();
       runPasses(true);
     }
@@ -1000,7 +1121,8 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
                                                str(n) + ": the mesh is too coarse there for this many cells; choose a lower field or a larger persistence"};
     }
   }
-  if (auto st = opt.assembleCells(); !st) return st.error();
+  if (!assembled)
+    if (auto st = opt.assembleCells(); !st) return st.error();
   out.arcEdge = opt.arcEdges();
   return out;
 }
