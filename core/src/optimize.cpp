@@ -139,10 +139,31 @@ int cleanupValence(Combinatorial& c, int minValence) {
 class Optimizer {
  public:
   Optimizer(OptimizedComplex& out, bool quickMoves) : o_(out), quickMoves_(quickMoves) {
+    reserveRoom();
     rebuild();
     arcEdge_.assign(o_.triangles.size(), 0);
     std::fill(nodeUse_.begin(), nodeUse_.end(), 0);
     for (const BaseArc& a : o_.arcs) mark(a.nodes, +1);
+  }
+
+  // Splits append a few nodes and triangles (hundreds on a mesh of 10^5): room for them, so
+  // that the first split does not double and copy every array of the work mesh.
+  void reserveRoom() {
+    const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
+    const std::size_t moreNodes = nodes + nodes / 16 + 1024, moreTris = tris + tris / 16 + 2048;
+    o_.positions.reserve(3 * moreNodes);
+    o_.triangles.reserve(3 * moreTris);
+    o_.adjacency.reserve(3 * moreTris);
+    o_.cellOfTriangle.reserve(moreTris);
+    arcEdge_.reserve(3 * moreTris);
+    for (auto* v : {&nodeUse_, &critical_, &prev_, &nodeCount_, &starStart_}) v->reserve(moreNodes + 1);
+    for (auto* v : {&nodeStamp_, &boundaryStamp_}) v->reserve(moreNodes);
+    dist_.reserve(moreNodes);
+    allowed_.reserve(moreNodes);
+    scratch_.reserve(moreTris);
+    inCell_.reserve(moreTris);
+    stamp_.reserve(moreTris);
+    star_.reserve(3 * moreTris);
   }
 
   // Node stars, arc use and per-node scratch, after the critical points or arcs changed.
@@ -178,9 +199,10 @@ class Optimizer {
     nodeCount_.resize(nodes, 0);
   }
 
-  // The sub-triangles around every node (CSR).
+  // The sub-triangles around every node (CSR), and whether the work mesh is closed.
   void rebuildStars() {
     const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
+    closed_ = std::find(o_.adjacency.begin(), o_.adjacency.end(), kNone) == o_.adjacency.end();
     starStart_.assign(nodes + 1, 0);
     for (int32_t v : o_.triangles) ++starStart_[v + 1];
     for (std::size_t i = 0; i < nodes; ++i) starStart_[i + 1] += starStart_[i];
@@ -815,31 +837,43 @@ class Optimizer {
   // (consistent) heuristic, so the search stays near the line from S to X.
   std::vector<int32_t> shortestPath(int32_t S, int32_t X, const Labels& cells) {
     nextEpoch();
-    using Item = std::pair<double, int32_t>;
+    struct Item {
+      double f, g;  // estimated total length, length so far
+      int32_t v;
+      bool operator>(const Item& o) const { return f > o.f; }
+    };
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
     touch(S);
     dist_[S] = 0;
-    heap.push({dist(S, X), S});
+    heap.push({dist(S, X), 0.0, S});
+    auto relax = [&](int32_t u, int32_t v, double d) {
+      if (v == S) return;
+      touch(v);
+      if (v != X && !allowedNode(v, cells)) return;
+      if ((u == S || u == X) && v == X && !edgeInside(u, v, cells)) return;
+      const double nd = d + dist(u, v);
+      if (nd < dist_[v]) {
+        dist_[v] = nd;
+        prev_[v] = u;
+        heap.push({nd + dist(v, X), nd, v});
+      }
+    };
     while (!heap.empty()) {
-      const auto [f, u] = heap.top();
+      const Item top = heap.top();
       heap.pop();
+      const int32_t u = top.v;
       const double d = dist_[u];
-      if (f > d + dist(u, X) * (1 + 1e-12) + 1e-300) continue;  // stale entry
+      if (top.g > d) continue;  // stale entry
       if (u == X) break;
+      // On a closed work mesh each neighbour of u follows u in exactly one triangle of its
+      // star (the edge's two triangles run it both ways); otherwise every corner is looked at.
       for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k) {
-        const int32_t t = star_[k];
-        for (int j = 0; j < 3; ++j) {
-          const int32_t v = o_.triangles[3 * t + j];
-          if (v == u || v == S) continue;
-          touch(v);
-          if (v != X && !allowedNode(v, cells)) continue;
-          if ((u == S || u == X) && v == X && !edgeInside(u, v, cells)) continue;
-          const double nd = d + dist(u, v);
-          if (nd < dist_[v]) {
-            dist_[v] = nd;
-            prev_[v] = u;
-            heap.push({nd + dist(v, X), v});
-          }
+        const int32_t* t = &o_.triangles[3 * static_cast<std::size_t>(star_[k])];
+        if (closed_) {
+          relax(u, t[0] == u ? t[1] : t[1] == u ? t[2] : t[0], d);
+        } else {
+          for (int j = 0; j < 3; ++j)
+            if (t[j] != u) relax(u, t[j], d);
         }
       }
     }
@@ -954,6 +988,7 @@ class Optimizer {
   OptimizedComplex& o_;
   std::vector<int32_t> starStart_, star_, arcEdge_, nodeUse_, critical_, scratch_, cellSize_, prev_;
   std::vector<char> isQuad_, allowed_;
+  bool closed_ = false;  // no sub-triangle edge without a neighbour
   std::vector<uint32_t> stamp_, nodeStamp_;
   std::vector<double> dist_;
   uint32_t epoch_ = 0;
