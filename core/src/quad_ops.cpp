@@ -311,6 +311,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   std::vector<std::array<Vec3, 3>> tris(reference.faceCount());
   for (std::size_t t = 0; t < tris.size(); ++t)
     for (int k = 0; k < 3; ++k) tris[t][k] = reference.position(reference.corner(t, k));
+  detail::SurfaceWalk walk(tris, reference.indices);
   TriangleGrid grid(std::move(tris));
   // Sliding boundary vertices move along the reference's boundary polylines (segments as
   // degenerate triangles), except those on one of its corners (boundaryCorners at the quad mesh's boundary edge length).
@@ -343,8 +344,19 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   if (!segments.empty()) wire.emplace(std::move(segments));
   // Each vertex remembers its last triangle (or segment): the next query starts there.
   std::vector<std::size_t> lastHit(nv, static_cast<std::size_t>(-1));
-  auto project = [&](std::size_t v, const Vec3& p) {
-    const TriangleGrid::Hit hit = sliding[v] ? wire->closest(p, lastHit[v]) : grid.closest(p, lastHit[v]);
+  // Vertices on the surface take the local descent from their last triangle (one or a few
+  // tests); the grid's global search when there is none yet, or when the descent ends farther
+  // from p than the vertex's present position `from` (a surface point, so the nearest point is
+  // no farther).
+  auto project = [&](std::size_t v, const Vec3& p, const Vec3& from) {
+    TriangleGrid::Hit hit;
+    if (sliding[v]) {
+      hit = wire->closest(p, lastHit[v]);
+    } else {
+      const bool local = lastHit[v] < reference.faceCount();
+      if (local) hit = walk.descend(p, lastHit[v]);
+      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) hit = grid.closest(p, lastHit[v]);
+    }
     lastHit[v] = hit.triangle;
     return hit.point;
   };
@@ -391,7 +403,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
         }
         Vec3 move = scale(sub(c, p), step);
         move = sub(move, scale(normal, dot(move, normal)));
-        const Vec3 target = project(v, add(p, move));
+        const Vec3 target = project(v, add(p, move), p);
         if (!finite(target)) continue;
         bool accept = true;
         newShapes.clear();
@@ -467,7 +479,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
           double best = worstAround(v, p, normal, flips);
           Vec3 bestP = p;
           auto consider = [&](const Vec3& raw) {
-            const Vec3 q = project(v, raw);
+            const Vec3 q = project(v, raw, p);
             if (!finite(q)) return;
             bool f = false;
             const double w = worstAround(v, q, normal, f);

@@ -13,6 +13,7 @@
 #include "eigenquad/generate.hpp"
 #include "eigenquad/quad_ops.hpp"
 #include "eigenquad/quad_quality.hpp"
+#include "../../core/src/detail/triangle_grid.hpp"
 
 using namespace eigenquad;
 
@@ -428,4 +429,66 @@ TEST(QuadOpsRelax, Errors) {
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, 0.0}), "step");
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, std::nan("")}), "step");
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, 2.0}), "step");
+}
+
+namespace {
+std::vector<std::array<detail::Vec3, 3>> trianglesOfMesh(const Mesh& m) {
+  std::vector<std::array<detail::Vec3, 3>> t(m.faceCount());
+  for (std::size_t f = 0; f < t.size(); ++f)
+    for (int k = 0; k < 3; ++k) t[f][k] = m.position(m.corner(f, k));
+  return t;
+}
+}  // namespace
+
+// The relaxation's local projection: on a convex surface the distance from a point outside it
+// has one local minimum over the surface, so the descent from the triangle a point moved away
+// from (by up to a few triangles, across edges and corners) must find the grid's global answer.
+// (From inside, a point can project into several faces: local minima the descent may stop at.)
+TEST(QuadOpsRelax, SurfaceWalkFindsTheClosestPointOnAConvexSurface) {
+  const Mesh sphere = makeIcosphere(3);  // 1280 triangles
+  detail::TriangleGrid grid(trianglesOfMesh(sphere));
+  detail::SurfaceWalk walk(trianglesOfMesh(sphere), sphere.indices);
+  std::uint64_t state = 12345;
+  auto uniform = [&]() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) / 9007199254740992.0;
+  };
+  int moved = 0, corners = 0;
+  for (int i = 0; i < 500; ++i) {
+    const std::size_t start = static_cast<std::size_t>(uniform() * sphere.faceCount());
+    // A point inside triangle `start`, moved by up to ~3 triangle sizes and off the surface.
+    detail::Vec3 p{0, 0, 0};
+    double w[3] = {uniform() + 0.1, uniform() + 0.1, uniform() + 0.1};
+    const double ws = w[0] + w[1] + w[2];
+    for (int k = 0; k < 3; ++k) p = detail::add(p, detail::scale(sphere.position(sphere.corner(start, k)), w[k] / ws));
+    for (int a = 0; a < 3; ++a) p[a] += (uniform() - 0.5) * 0.3;
+    p = detail::scale(p, (1.0 + 0.03 * uniform()) / detail::norm(p));  // outside: the vertices are on the unit sphere
+    const detail::TriangleGrid::Hit global = grid.closest(p);
+    const detail::TriangleGrid::Hit local = walk.descend(p, start);
+    EXPECT_NEAR(std::sqrt(local.distance2), std::sqrt(global.distance2), 1e-12) << "query " << i;
+    EXPECT_LT(detail::dist2(local.point, global.point), 1e-20) << "query " << i;
+    moved += local.triangle != start;
+    int feature = 0;
+    detail::closestOnTriangle(p, sphere.position(sphere.corner(start, 0)), sphere.position(sphere.corner(start, 1)),
+                              sphere.position(sphere.corner(start, 2)), &feature);
+    corners += feature >= detail::kCorner;
+  }
+  EXPECT_GT(moved, 400);   // most queries left their start triangle
+  EXPECT_GT(corners, 20);  // and some went around a corner
+}
+
+// Two parallel sheets closer to each other than a point moves: the descent stays on the sheet
+// it started from, where the global search jumps to the other one.
+TEST(QuadOpsRelax, SurfaceWalkStaysOnItsSheet) {
+  Mesh sheets = concatenate(makeGridDisk(4), makeGridDisk(4), 0.0);
+  for (std::size_t v = sheets.vertexCount() / 2; v < sheets.vertexCount(); ++v) sheets.positions[3 * v + 2] = 0.01;
+  detail::TriangleGrid grid(trianglesOfMesh(sheets));
+  detail::SurfaceWalk walk(trianglesOfMesh(sheets), sheets.indices);
+  const detail::Vec3 p{0.6, 0.4, 0.008};  // nearer the upper sheet
+  const detail::TriangleGrid::Hit global = grid.closest(p);
+  EXPECT_NEAR(global.point[2], 0.01, 1e-12);
+  const detail::TriangleGrid::Hit local = walk.descend(p, 0);  // triangle 0 is on the lower sheet
+  EXPECT_NEAR(local.point[2], 0.0, 1e-12);
+  EXPECT_NEAR(local.point[0], 0.6, 1e-12);
+  EXPECT_NEAR(local.point[1], 0.4, 1e-12);
 }

@@ -29,8 +29,12 @@
 //     p' = project(p + step * T(c - p))
 // where c is the centroid of its distinct edge neighbours (the uniform "umbrella" Laplacian),
 // T removes the component along the vertex normal (the normalized sum of the vector areas of
-// the incident quads), and project() is the closest point on the reference triangle mesh,
-// found with a uniform grid over the reference triangles built once. The tangential move
+// the incident quads), and project() is the nearest point on the reference triangle mesh:
+// the first time a vertex moves, the closest point (a uniform grid over the reference
+// triangles, built once); after that a local descent from the vertex's last triangle across
+// the edge or around the corner its closest point lies on, while the distance falls (one or a
+// few point-triangle tests; it stays on the vertex's sheet of a thin part), and the grid
+// again when the descent ends farther away than the vertex was. The tangential move
 // evens out edge lengths and pulls corner angles towards 90 degrees without shrinking the
 // surface; the projection removes what the tangent-plane approximation adds.
 // A move is rejected (the vertex keeps its position for that iteration) when p' is not
@@ -43,7 +47,7 @@
 // edge with one face) unless opts.slideBoundary (then they move along the reference's
 // boundary polylines, see RelaxOptions); with opts.fixExtraordinary, vertices whose valence (distinct incident
 // edges) is not 4; and vertices no face references.
-// Complexity: O(iterations * (F + V * k)), k the triangles near a vertex in the grid.
+// Complexity: O(iterations * (F + V * k)), k the triangles a projection tests (a few).
 // Preconditions (else InvalidArgument with a sentence): quads as for catmullClark (an edge
 // shared by more than 2 faces is NonManifold); reference has
 // degree 3, at least one face, indices in range, finite positions; fixed is empty or has

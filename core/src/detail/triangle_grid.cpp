@@ -13,34 +13,43 @@ Vec3 closestOnSegment(const Vec3& p, const Vec3& a, const Vec3& b) {
   return add(a, scale(ab, t));
 }
 
-Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c) {
-  const Vec3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
-  const Vec3 n = cross(ab, ac);
-  if (dot(n, n) <= 1e-30 * std::max(dot(ab, ab) * dot(ac, ac), 1e-300)) {
-    const std::array<Vec3, 3> q{closestOnSegment(p, a, b), closestOnSegment(p, b, c), closestOnSegment(p, c, a)};
-    std::size_t best = 0;
-    for (std::size_t k = 1; k < 3; ++k)
-      if (dist2(p, q[k]) < dist2(p, q[best])) best = k;
-    return q[best];
-  }
-  const double d1 = dot(ab, ap), d2 = dot(ac, ap);
-  if (d1 <= 0 && d2 <= 0) return a;
-  const Vec3 bp = sub(p, b);
-  const double d3 = dot(ab, bp), d4 = dot(ac, bp);
-  if (d3 >= 0 && d4 <= d3) return b;
-  const double vc = d1 * d4 - d3 * d2;
-  if (vc <= 0 && d1 >= 0 && d3 <= 0) return add(a, scale(ab, d1 / (d1 - d3)));
-  const Vec3 cp = sub(p, c);
-  const double d5 = dot(ab, cp), d6 = dot(ac, cp);
-  if (d6 >= 0 && d5 <= d6) return c;
-  const double vb = d5 * d2 - d1 * d6;
-  if (vb <= 0 && d2 >= 0 && d6 <= 0) return add(a, scale(ac, d2 / (d2 - d6)));
-  const double va = d3 * d6 - d5 * d4;
-  if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
-    return add(b, scale(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6))));
-  const double denom = 1.0 / (va + vb + vc);
-  const double v = vb * denom, w = vc * denom;
-  return add(a, add(scale(ab, v), scale(ac, w)));
+Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, int* feature) {
+  int where = kFace;
+  auto at = [&](int f, const Vec3& q) {
+    where = f;
+    return q;
+  };
+  const Vec3 q = [&]() -> Vec3 {
+    const Vec3 ab = sub(b, a), ac = sub(c, a), ap = sub(p, a);
+    const Vec3 n = cross(ab, ac);
+    if (dot(n, n) <= 1e-30 * std::max(dot(ab, ab) * dot(ac, ac), 1e-300)) {
+      const std::array<Vec3, 3> e{closestOnSegment(p, a, b), closestOnSegment(p, b, c), closestOnSegment(p, c, a)};
+      int best = 0;
+      for (int k = 1; k < 3; ++k)
+        if (dist2(p, e[k]) < dist2(p, e[best])) best = k;
+      return at(kEdge + best, e[best]);
+    }
+    const double d1 = dot(ab, ap), d2 = dot(ac, ap);
+    if (d1 <= 0 && d2 <= 0) return at(kCorner + 0, a);
+    const Vec3 bp = sub(p, b);
+    const double d3 = dot(ab, bp), d4 = dot(ac, bp);
+    if (d3 >= 0 && d4 <= d3) return at(kCorner + 1, b);
+    const double vc = d1 * d4 - d3 * d2;
+    if (vc <= 0 && d1 >= 0 && d3 <= 0) return at(kEdge + 0, add(a, scale(ab, d1 / (d1 - d3))));
+    const Vec3 cp = sub(p, c);
+    const double d5 = dot(ab, cp), d6 = dot(ac, cp);
+    if (d6 >= 0 && d5 <= d6) return at(kCorner + 2, c);
+    const double vb = d5 * d2 - d1 * d6;
+    if (vb <= 0 && d2 >= 0 && d6 <= 0) return at(kEdge + 2, add(a, scale(ac, d2 / (d2 - d6))));
+    const double va = d3 * d6 - d5 * d4;
+    if (va <= 0 && (d4 - d3) >= 0 && (d5 - d6) >= 0)
+      return at(kEdge + 1, add(b, scale(sub(c, b), (d4 - d3) / ((d4 - d3) + (d5 - d6)))));
+    const double denom = 1.0 / (va + vb + vc);
+    const double v = vb * denom, w = vc * denom;
+    return add(a, add(scale(ab, v), scale(ac, w)));
+  }();
+  if (feature) *feature = where;
+  return q;
 }
 
 TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles) : tris_(std::move(triangles)) {
@@ -181,6 +190,62 @@ int TriangleGrid::cellOf(double x, int axis) const {
   const double f = std::floor((x - lo_[axis]) / h_);
   if (!(f >= 0)) return 0;
   return static_cast<int>(std::min(f, static_cast<double>(dims_[axis] - 1)));
+}
+
+SurfaceWalk::SurfaceWalk(std::vector<std::array<Vec3, 3>> triangles, std::vector<int32_t> corners)
+    : tris_(std::move(triangles)), corners_(std::move(corners)) {
+  const std::size_t t = tris_.size();
+  int32_t vertices = 0;
+  for (int32_t v : corners_) vertices = std::max(vertices, v + 1);
+  ringStart_.assign(static_cast<std::size_t>(vertices) + 1, 0);
+  for (int32_t v : corners_) ++ringStart_[static_cast<std::size_t>(v) + 1];
+  for (std::size_t v = 0; v < static_cast<std::size_t>(vertices); ++v) ringStart_[v + 1] += ringStart_[v];
+  ring_.resize(corners_.size());
+  std::vector<uint32_t> fill(ringStart_.begin(), ringStart_.end() - 1);
+  for (std::size_t i = 0; i < t; ++i)
+    for (int k = 0; k < 3; ++k) ring_[fill[corners_[3 * i + k]]++] = static_cast<uint32_t>(i);
+  // Across edge (u, w) of triangle i: another triangle of u's ring that has w too.
+  across_.assign(3 * t, -1);
+  for (std::size_t i = 0; i < t; ++i)
+    for (int k = 0; k < 3; ++k) {
+      const int32_t u = corners_[3 * i + k], w = corners_[3 * i + (k + 1) % 3];
+      for (uint32_t r = ringStart_[u]; r < ringStart_[u + 1] && across_[3 * i + k] < 0; ++r) {
+        const uint32_t j = ring_[r];
+        if (j == i) continue;
+        for (int m = 0; m < 3; ++m)
+          if (corners_[3 * j + m] == w) across_[3 * i + k] = static_cast<int32_t>(j);
+      }
+    }
+}
+
+TriangleGrid::Hit SurfaceWalk::descend(const Vec3& p, std::size_t start, int maxSteps) const {
+  auto test = [&](std::size_t i, int& feature) {
+    const Vec3 q = closestOnTriangle(p, tris_[i][0], tris_[i][1], tris_[i][2], &feature);
+    return TriangleGrid::Hit{q, dist2(p, q), i};
+  };
+  int feature = kFace;
+  TriangleGrid::Hit best = test(start, feature);
+  for (int step = 0; step < maxSteps && feature != kFace; ++step) {
+    TriangleGrid::Hit next = best;
+    int nextFeature = feature;
+    auto consider = [&](std::size_t j) {
+      if (j == best.triangle) return;
+      int f = kFace;
+      const TriangleGrid::Hit h = test(j, f);
+      if (h.distance2 < next.distance2) next = h, nextFeature = f;
+    };
+    if (feature < kCorner) {
+      const int32_t j = across_[3 * best.triangle + (feature - kEdge)];
+      if (j >= 0) consider(static_cast<std::size_t>(j));
+    } else {
+      const int32_t v = corners_[3 * best.triangle + (feature - kCorner)];
+      for (uint32_t r = ringStart_[v]; r < ringStart_[v + 1]; ++r) consider(ring_[r]);
+    }
+    if (!(next.distance2 < best.distance2)) break;  // a local minimum
+    best = next;
+    feature = nextFeature;
+  }
+  return best;
 }
 
 }  // namespace eigenquad::detail

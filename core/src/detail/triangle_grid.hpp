@@ -30,7 +30,10 @@ Vec3 closestOnSegment(const Vec3& p, const Vec3& a, const Vec3& b);
 
 // Closest point to p on the triangle abc (Ericson 5.1.5, by Voronoi regions of the vertices,
 // edges and face). A degenerate (zero-area) triangle falls back to the nearest of its edges.
-Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c);
+// `feature`, when given, receives where the point lies: kFace, an edge kEdge + i (edge i runs
+// from corner i to corner i + 1) or a corner kCorner + i.
+enum TriangleFeature { kFace = 0, kEdge = 1, kCorner = 4 };
+Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, int* feature = nullptr);
 
 // Triangles in a uniform grid: each triangle is listed in every cell its bounding box overlaps
 // (CSR layout). A query searches growing boxes of cells around the sample's cell and stops as
@@ -72,6 +75,27 @@ class TriangleGrid {
   std::vector<uint32_t> stamp_;
   std::vector<std::array<double, 4>> sphere_;  // per triangle: centroid and bounding radius
   uint32_t query_ = 0;
+};
+
+// Local projection onto an indexed triangle mesh, for points that move a little from a known
+// triangle (a relaxation step): from that triangle, while the closest point lies on an edge or
+// a corner, the triangle across that edge or around that corner that comes closer is taken, as
+// long as the distance falls. The answer is a local minimum of the distance, on the same sheet
+// of the surface as the start (a point that moves across a thin part stays on its side), with
+// one or a few point-triangle tests instead of a grid search. Queries are const.
+class SurfaceWalk {
+ public:
+  // `corners`: 3 vertex indices per triangle of `triangles` (the same triangles).
+  SurfaceWalk(std::vector<std::array<Vec3, 3>> triangles, std::vector<int32_t> corners);
+  // The descent from triangle `start` (< the triangle count), at most `maxSteps` moves.
+  TriangleGrid::Hit descend(const Vec3& p, std::size_t start, int maxSteps = 32) const;
+
+ private:
+  std::vector<std::array<Vec3, 3>> tris_;
+  std::vector<int32_t> corners_;
+  std::vector<int32_t> across_;      // 3 per triangle: the triangle across edge i, -1 if none
+  std::vector<uint32_t> ringStart_;  // triangles around each vertex (CSR)
+  std::vector<uint32_t> ring_;
 };
 
 }  // namespace eigenquad::detail
