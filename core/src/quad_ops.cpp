@@ -311,8 +311,8 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   std::vector<std::array<Vec3, 3>> tris(reference.faceCount());
   for (std::size_t t = 0; t < tris.size(); ++t)
     for (int k = 0; k < 3; ++k) tris[t][k] = reference.position(reference.corner(t, k));
-  detail::SurfaceWalk walk(tris, reference.indices);
   TriangleGrid grid(std::move(tris));
+  const detail::SurfaceWalk walk(grid.triangles(), reference.indices);
   // Sliding boundary vertices move along the reference's boundary polylines (segments as
   // degenerate triangles), except those on one of its corners (boundaryCorners at the quad mesh's boundary edge length).
   std::vector<std::array<Vec3, 3>> segments;

@@ -447,7 +447,7 @@ std::vector<std::array<detail::Vec3, 3>> trianglesOfMesh(const Mesh& m) {
 TEST(QuadOpsRelax, SurfaceWalkFindsTheClosestPointOnAConvexSurface) {
   const Mesh sphere = makeIcosphere(3);  // 1280 triangles
   detail::TriangleGrid grid(trianglesOfMesh(sphere));
-  detail::SurfaceWalk walk(trianglesOfMesh(sphere), sphere.indices);
+  detail::SurfaceWalk walk(grid.triangles(), sphere.indices);
   std::uint64_t state = 12345;
   auto uniform = [&]() {
     state = state * 6364136223846793005ull + 1442695040888963407ull;
@@ -483,7 +483,7 @@ TEST(QuadOpsRelax, SurfaceWalkStaysOnItsSheet) {
   Mesh sheets = concatenate(makeGridDisk(4), makeGridDisk(4), 0.0);
   for (std::size_t v = sheets.vertexCount() / 2; v < sheets.vertexCount(); ++v) sheets.positions[3 * v + 2] = 0.01;
   detail::TriangleGrid grid(trianglesOfMesh(sheets));
-  detail::SurfaceWalk walk(trianglesOfMesh(sheets), sheets.indices);
+  detail::SurfaceWalk walk(grid.triangles(), sheets.indices);
   const detail::Vec3 p{0.6, 0.4, 0.008};  // nearer the upper sheet
   const detail::TriangleGrid::Hit global = grid.closest(p);
   EXPECT_NEAR(global.point[2], 0.01, 1e-12);

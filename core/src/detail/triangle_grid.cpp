@@ -192,8 +192,8 @@ int TriangleGrid::cellOf(double x, int axis) const {
   return static_cast<int>(std::min(f, static_cast<double>(dims_[axis] - 1)));
 }
 
-SurfaceWalk::SurfaceWalk(std::vector<std::array<Vec3, 3>> triangles, std::vector<int32_t> corners)
-    : tris_(std::move(triangles)), corners_(std::move(corners)) {
+SurfaceWalk::SurfaceWalk(const std::vector<std::array<Vec3, 3>>& triangles, std::vector<int32_t> corners)
+    : tris_(triangles), corners_(std::move(corners)) {
   const std::size_t t = tris_.size();
   int32_t vertices = 0;
   for (int32_t v : corners_) vertices = std::max(vertices, v + 1);

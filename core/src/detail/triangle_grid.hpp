@@ -59,6 +59,7 @@ class TriangleGrid {
   Hit closest(const Vec3& p, std::size_t hint = static_cast<std::size_t>(-1));
   // Distance from p to the nearest triangle.
   double distance(const Vec3& p) { return std::sqrt(closest(p).distance2); }
+  const std::vector<std::array<Vec3, 3>>& triangles() const { return tris_; }
 
  private:
   int cellOf(double x, int axis) const;
@@ -85,13 +86,14 @@ class TriangleGrid {
 // one or a few point-triangle tests instead of a grid search. Queries are const.
 class SurfaceWalk {
  public:
-  // `corners`: 3 vertex indices per triangle of `triangles` (the same triangles).
-  SurfaceWalk(std::vector<std::array<Vec3, 3>> triangles, std::vector<int32_t> corners);
+  // `corners`: 3 vertex indices per triangle of `triangles` (kept by reference: e.g. a
+  // TriangleGrid's, which must outlive the walk).
+  SurfaceWalk(const std::vector<std::array<Vec3, 3>>& triangles, std::vector<int32_t> corners);
   // The descent from triangle `start` (< the triangle count), at most `maxSteps` moves.
   TriangleGrid::Hit descend(const Vec3& p, std::size_t start, int maxSteps = 32) const;
 
  private:
-  std::vector<std::array<Vec3, 3>> tris_;
+  const std::vector<std::array<Vec3, 3>>& tris_;
   std::vector<int32_t> corners_;
   std::vector<int32_t> across_;      // 3 per triangle: the triangle across edge i, -1 if none
   std::vector<uint32_t> ringStart_;  // triangles around each vertex (CSR)
