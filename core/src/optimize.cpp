@@ -138,7 +138,8 @@ int cleanupValence(Combinatorial& c, int minValence) {
 
 class Optimizer {
  public:
-  Optimizer(OptimizedComplex& out, bool quickMoves) : o_(out), quickMoves_(quickMoves) {
+  Optimizer(OptimizedComplex& out, bool quickMoves, bool reuseSearches)
+      : o_(out), quickMoves_(quickMoves), reuseSearches_(reuseSearches) {
     reserveRoom();
     rebuild();
     arcEdge_.assign(o_.triangles.size(), 0);
@@ -403,12 +404,13 @@ class Optimizer {
     Attempt& last = tried_[ai];
     if (last.L == L && last.R == R && last.mesh == meshVersion_) {
       const bool same = last.versionL == cellVersion_[L] && last.versionR == cellVersion_[R];
-      if (same || (last.optimal && farFrom(a, L, last.versionL) && farFrom(a, R, last.versionR))) {
+      if (same || (reuseSearches_ && last.optimal && farFrom(a, L, last.versionL) && farFrom(a, R, last.versionR))) {
         last.versionL = cellVersion_[L];
         last.versionR = cellVersion_[R];
         return false;
       }
     }
+    ++o_.stats.searches;
     const Outcome outcome = rerouteIn(ai, L, R);
     last = Attempt{L, R, cellVersion_[L], cellVersion_[R], meshVersion_, outcome == Outcome::Moved || outcome == Outcome::SamePath};
     return outcome == Outcome::Moved;
@@ -994,6 +996,7 @@ class Optimizer {
   uint32_t epoch_ = 0;
   // splitInPlace: whether it may be used, each cell's arcs, a node stamp.
   bool quickMoves_ = true;
+  bool reuseSearches_ = true;  // reroute: skip searches that far changes cannot affect
   bool sidesValid_ = false;
   std::vector<std::vector<int32_t>> cellArcs_;
   std::vector<uint32_t> boundaryStamp_;
@@ -1086,7 +1089,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     out.adjacency[3 * t + 2] = sd.neighbour(sub, firstHalf ? 2 : 1);
   }
 
-  Optimizer opt(out, options.quickMoves);
+  Optimizer opt(out, options.quickMoves, options.reuseSearches);
   if (auto st = opt.labelCells(); !st) return st.error();
   out.stats.splitEdges += opt.splitBridges();
   for (BaseArc& a : out.arcs) out.stats.lengthBefore += opt.length(a.nodes);

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <functional>
 #include <set>
 
 #include "../../core/src/detail/cell_disk.hpp"
@@ -264,42 +265,73 @@ TEST(Remesh, ParameterizationTilesEachCellOneToOne) {
   EXPECT_GT(checkedCells, 20);
 }
 
-// The optimizer's shortcut for moves between two simple quad cells (relabel only between the
-// old and the new path) gives exactly what the general move gives: the same arcs, the same
-// cell of every sub-triangle, the same counts, over surfaces of genus 0-3 and several fields.
-TEST(Remesh, QuickMovesGiveTheGeneralMovesResult) {
-  int compared = 0, quickTotal = 0;
+// Two optimizer settings that must give the same base complex, on surfaces of genus 0-3 at
+// several fields: the same cell of every sub-triangle, the same arcs, moves and cells. `also`
+// checks more on each pair; returns how many pairs were compared.
+int expectSameOptimization(const OptimizeOptions& x, const OptimizeOptions& y,
+                           const std::function<void(const OptimizedComplex&, const OptimizedComplex&, const std::string&)>& also) {
+  int compared = 0;
   for (const Surface& s : surfaces()) {
     Pipeline p;
-    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    EXPECT_TRUE(p.setMesh(s.mesh).ok());
     for (int field : {6, 9, 12, 16}) {
       EigenParams ep;
       ep.k = 17;
-      ASSERT_TRUE(p.complex(ep, field).ok());
-      const std::size_t steps = autoSteps(*p.hierarchy()).steps;
-      OptimizeOptions quick, general;
-      general.quickMoves = false;
       auto complex = p.complex(ep, field);
-      auto level = p.level(steps);
-      ASSERT_TRUE(complex.ok() && level.ok());
-      auto a = optimizeComplex(*complex.value(), level.value(), quick);
-      auto b = optimizeComplex(*complex.value(), level.value(), general);
+      if (!complex) {
+        ADD_FAILURE() << complex.error().message;
+        continue;
+      }
+      auto level = p.level(autoSteps(*p.hierarchy()).steps);
+      if (!level) {
+        ADD_FAILURE() << level.error().message;
+        continue;
+      }
+      auto a = optimizeComplex(*complex.value(), level.value(), x);
+      auto b = optimizeComplex(*complex.value(), level.value(), y);
       const std::string what = std::string(s.name) + " field " + std::to_string(field);
-      ASSERT_EQ(a.ok(), b.ok()) << what;
-      if (!a) continue;
+      EXPECT_EQ(a.ok(), b.ok()) << what;
+      if (!a || !b) continue;
       EXPECT_EQ(a->cellOfTriangle, b->cellOfTriangle) << what;
-      ASSERT_EQ(a->arcs.size(), b->arcs.size()) << what;
-      for (std::size_t i = 0; i < a->arcs.size(); ++i) EXPECT_EQ(a->arcs[i].nodes, b->arcs[i].nodes) << what << " arc " << i;
+      EXPECT_EQ(a->arcs.size(), b->arcs.size()) << what;
+      for (std::size_t i = 0; i < std::min(a->arcs.size(), b->arcs.size()); ++i) EXPECT_EQ(a->arcs[i].nodes, b->arcs[i].nodes) << what << " arc " << i;
       EXPECT_EQ(a->stats.movedArcs, b->stats.movedArcs) << what;
       EXPECT_EQ(a->stats.rejectedMoves, b->stats.rejectedMoves) << what;
       EXPECT_EQ(a->cells.size(), b->cells.size()) << what;
-      EXPECT_EQ(b->stats.quickMoves, 0) << what;
-      quickTotal += a->stats.quickMoves;
+      also(*a, *b, what);
       ++compared;
     }
   }
+  return compared;
+}
+
+// The optimizer's shortcut for moves between two simple quad cells (relabel only between the
+// old and the new path) gives exactly what the general move gives.
+TEST(Remesh, QuickMovesGiveTheGeneralMovesResult) {
+  OptimizeOptions quick, general;
+  general.quickMoves = false;
+  int quickTotal = 0;
+  const int compared = expectSameOptimization(quick, general, [&](const OptimizedComplex& a, const OptimizedComplex& b, const std::string& what) {
+    EXPECT_EQ(b.stats.quickMoves, 0) << what;
+    quickTotal += a.stats.quickMoves;
+  });
   EXPECT_GT(compared, 10);
   EXPECT_GT(quickTotal, 10) << "the shortcut was hardly taken: the comparison says little";
+}
+
+// Skipping the searches of arcs whose cells changed only out of the search's reach
+// (OptimizeOptions::reuseSearches) gives the arcs that searching them again gives.
+TEST(Remesh, ReusedSearchesGiveTheSearchedResult) {
+  OptimizeOptions reuse, search;
+  search.reuseSearches = false;
+  int fewer = 0;
+  const int compared = expectSameOptimization(reuse, search, [&](const OptimizedComplex& a, const OptimizedComplex& b, const std::string& what) {
+    EXPECT_EQ(a.stats.passes, b.stats.passes) << what;
+    EXPECT_LE(a.stats.searches, b.stats.searches) << what;
+    fewer += a.stats.searches < b.stats.searches;
+  });
+  EXPECT_GT(compared, 10);
+  EXPECT_GT(fewer, 3) << "no search was saved: the comparison says little";
 }
 
 // traceCell (the optimizer's quick disk test) gives buildCellDisk's answer: on every cell of

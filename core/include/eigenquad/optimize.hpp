@@ -79,6 +79,10 @@ struct OptimizeOptions {
   // between the old and the new path (the same labels as the general flood). false: every
   // move the general way (for tests that compare the two).
   bool quickMoves = true;
+  // An arc is searched again only when a change of its two cells since its last search lies
+  // where that search could reach (see reroute in optimize.cpp); the answer would be the
+  // same. false: searched whenever its cells changed at all (for tests that compare the two).
+  bool reuseSearches = true;
 };
 
 struct BaseCriticalPoint {
@@ -111,6 +115,7 @@ struct OptimizeStats {
   int movedArcs = 0;             // accepted moves over all passes
   int quickMoves = 0;            // of them, by the shortcut between two simple quads (OptimizeOptions::quickMoves)
   int rejectedMoves = 0;
+  int searches = 0;              // shortest-path searches run (OptimizeOptions::reuseSearches skips some)
   int refinedNodes = 0;          // extrema whose star was split to make room (see step 3)
   int splitEdges = 0;            // bridges split (see step 3)
   double lengthBefore = 0;       // total arc length after step 1 (merged parts counted per arc)
