@@ -497,8 +497,9 @@ class Session {
   // levels (neither cached: milliseconds), and the quality report of the result against the
   // input. spec: {level (steps, integer in 0..hierarchy length; absent: the auto level),
   // d (integer 1..256), relax (0..100000, default 0), subdivide (0..6, default 0),
-  // fixExtraordinary (boolean, default false)}. progress: a function or undefined, told when
-  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'subdivide' |
+  // fixExtraordinary (boolean, default false), snap (feature snapping tolerance, 0..0.1 of the
+  // bounding-box diagonal, default 0: off; remesh.hpp)}. progress: a function or undefined, told when
+  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'snap' | 'subdivide' |
   // 'quality', operations: 0, seconds}); a cached stage is announced too and takes no time.
   val quadMesh(const val& spec, const val& progress) {
     return guarded("computing the quad mesh", [&] {
@@ -547,6 +548,19 @@ class Session {
         result = std::move(relaxed.value());
         t["relax"] = since(tr);
       }
+      eq::SnapStats snapStats;
+      if (s->snap > 0) {
+        stageNotice(progress, "snap", t0);
+        const auto tn = Clock::now();
+        eq::RemeshParams p;
+        p.relax = s->relax;
+        p.fixExtraordinary = s->fixExtraordinary;
+        p.snap = s->snap;
+        auto snapped = eq::snapToFeatures(result, input, eq::snapOptionsOf(p), &snapStats);
+        if (!snapped) return errorValue(snapped.error());
+        result = std::move(snapped.value());
+        t["snap"] = since(tn);
+      }
       if (s->subdivide > 0) {
         stageNotice(progress, "subdivide", t0);
         const auto ts = Clock::now();
@@ -569,6 +583,8 @@ class Session {
       j["d"] = s->d;
       j["relax"] = s->relax;
       j["relax_extra"] = relaxStats.extraIterations;
+      j["snap"] = s->snap;
+      j["snapped"] = snapStats.snapped;
       j["subdivide"] = s->subdivide;
       j["collapsed_doublets"] = q.collapsedDoublets;
       j["cleanup"] = cleanup_;
@@ -788,6 +804,7 @@ class Session {
     int relax = 0;
     int subdivide = 0;
     bool fixExtraordinary = false;
+    double snap = 0;
   };
 
   // An integer key of the quad spec in [lo, hi], or `fallback` when absent.
@@ -814,9 +831,9 @@ class Session {
     const int count = keys["length"].as<int>();
     for (int i = 0; i < count; ++i) {
       const std::string key = keys[i].as<std::string>();
-      if (key != "level" && key != "d" && key != "relax" && key != "subdivide" && key != "fixExtraordinary")
+      if (key != "level" && key != "d" && key != "relax" && key != "subdivide" && key != "fixExtraordinary" && key != "snap")
         return eq::Error{eq::ErrorCode::InvalidArgument,
-                         "unknown quad mesh parameter '" + key + "' (known: level, d, relax, subdivide, fixExtraordinary)"};
+                         "unknown quad mesh parameter '" + key + "' (known: level, d, relax, subdivide, fixExtraordinary, snap)"};
     }
     QuadSpec q;
     const std::size_t m = h.cancellations.size();
@@ -835,6 +852,14 @@ class Session {
       if (!fix.isTrue() && !fix.isFalse())
         return eq::Error{eq::ErrorCode::InvalidArgument, "quad mesh parameter 'fixExtraordinary' must be a boolean, got " + typeName(fix)};
       q.fixExtraordinary = fix.isTrue();
+    }
+    const val snap = spec["snap"];
+    if (!snap.isUndefined()) {
+      const double t = snap.isNumber() ? snap.as<double>() : -1;
+      if (!(t >= 0 && t <= 0.1))
+        return eq::Error{eq::ErrorCode::InvalidArgument, "quad mesh parameter 'snap' must be a number in 0..0.1 (a fraction of the bounding-box diagonal), got " +
+                                                             (snap.isNumber() ? val(t).call<std::string>("toString") : typeName(snap))};
+      q.snap = t;
     }
     q.steps = static_cast<std::size_t>(*level);
     q.d = *d;

@@ -89,7 +89,7 @@ export class EigenquadError extends Error {
  * @typedef {object} SolverProgress  what the progress callback receives: from the eigensolver
  *   (about every 8 solves: 'factorization', 'iterations'), and once when each later stage starts
  *   (complex(): 'complex'; quadMesh(): 'optimize', 'parameterize', 'resample', 'relax',
- *   'subdivide', 'quality'; operations 0 for those)
+ *   'snap' (when asked for), 'subdivide', 'quality'; operations 0 for those)
  * @property {string} phase
  * @property {number} operations   triangular solves so far
  * @property {number} seconds      since the solve started
@@ -219,6 +219,8 @@ export class EigenquadError extends Error {
  * @property {number} [relax]      tangential relaxation iterations onto the input mesh, 0..100000 (default 0)
  * @property {number} [subdivide]  Catmull-Clark levels applied after relaxing, 0..6 (default 0)
  * @property {boolean} [fixExtraordinary]  relaxation keeps vertices of valence != 4 in place (default false)
+ * @property {number} [snap]       feature snapping after relaxing: input vertices farther than this fraction of the
+ *   bounding-box diagonal from the quads pull the nearest corner onto them (core's snapToFeatures), 0..0.1 (default 0: off)
  */
 
 /**
@@ -493,7 +495,7 @@ function checkLevelSpec(spec) {
   return /** @type {LevelSpec} */ ({ [key]: value });
 }
 
-const QUAD_KEYS = ['level', 'd', 'relax', 'subdivide', 'fixExtraordinary'];
+const QUAD_KEYS = ['level', 'd', 'relax', 'subdivide', 'fixExtraordinary', 'snap'];
 
 /**
  * Checks a components quad mesh spec: {targetQuads?: 100..200000, relax?: 0..1000}.
@@ -547,6 +549,11 @@ function checkQuadSpec(spec) {
   if (s.fixExtraordinary !== undefined) {
     if (typeof s.fixExtraordinary !== 'boolean') throw new TypeError(`quadMesh: 'fixExtraordinary' must be a boolean, got ${typeof s.fixExtraordinary}`);
     out.fixExtraordinary = s.fixExtraordinary;
+  }
+  if (s.snap !== undefined) {
+    if (typeof s.snap !== 'number') throw new TypeError(`quadMesh: 'snap' must be a number, got ${typeof s.snap}`);
+    if (!(s.snap >= 0 && s.snap <= 0.1)) throw new EigenquadError('invalidArgument', `quad mesh parameter 'snap' must be a fraction in 0..0.1 of the bounding-box diagonal, got ${s.snap}`);
+    out.snap = s.snap;
   }
   return /** @type {QuadMeshSpec} */ (out);
 }

@@ -445,6 +445,7 @@ struct RemeshArgs {
   double relaxStep = eq::RemeshParams{}.relaxStep;
   bool fixExtraordinary = false;
   int subdivide = 0;
+  double snap = 0;
   double sliverRatio = eq::OptimizeOptions{}.sliverRatio;
   long minVertices = 3000;
   std::string reportOut;
@@ -534,6 +535,7 @@ int runRemesh(const RemeshArgs& a) {
   params.relaxStep = a.relaxStep;
   params.fixExtraordinary = a.fixExtraordinary;
   params.subdivide = a.subdivide;
+  params.snap = a.snap;
   params.optimize.sliverRatio = a.sliverRatio;
   params.eigen.laplacian = *kind;
   eq::Pipeline pipeline;
@@ -567,14 +569,14 @@ int runRemesh(const RemeshArgs& a) {
                          {"skipped", x.error}});
     r = std::move(t.value().best);
     for (const auto& e : r.timings)
-      if (e.stage == "relax" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
+      if (e.stage == "relax" || e.stage == "snap" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   } else {
     auto one = eq::remesh(pipeline, params);
     for (const auto& e : pipeline.log()) progress(e.stage, e.seconds, e.detail);
     if (!one) return fail(one.error());
     r = std::move(one.value());
     for (const auto& e : r.timings)
-      if (e.stage == "relax" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
+      if (e.stage == "relax" || e.stage == "snap" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   }
   if (auto st = eq::writeMeshFile(r.mesh, a.out); !st) return fail(st.error());
 
@@ -586,6 +588,8 @@ int runRemesh(const RemeshArgs& a) {
     j["d"] = r.d;
     j["relax"] = a.relax;
     j["relax_extra"] = r.relaxExtra;
+    j["snap"] = a.snap;
+    j["snapped"] = r.snapped;
     j["subdivide"] = a.subdivide;
     j["threshold"] = r.threshold;
     j["sliver_ratio"] = a.sliverRatio;
@@ -685,6 +689,11 @@ int main(int argc, char** argv) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   remeshCmd->add_flag("--fix-extraordinary", rm.fixExtraordinary, "relaxation keeps vertices of valence != 4 in place");
+  remeshCmd->add_option("--snap", rm.snap,
+                         "after the relaxation, pull quad corners onto input vertices farther than this fraction of the bounding-box "
+                         "diagonal from the quads (tips and rims the quads cut), e.g. 0.005 (0: off; closed components only)")
+      ->check(CLI::Range(0.0, 0.1))
+      ->capture_default_str();
   remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();
   remeshCmd->add_option("--min-vertices", rm.minVertices, "refine coarser inputs by midpoint subdivision (same surface) to this many vertices first")->capture_default_str();
   remeshCmd->add_option("--report", rm.reportOut, "write the quality report and timings as JSON")->type_name("OUT.json");

@@ -528,4 +528,86 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   return m;
 }
 
+Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats) {
+  if (!(opts.tolerance > 0) || !std::isfinite(opts.tolerance))
+    return Error{ErrorCode::InvalidArgument, "the snapping tolerance must be a positive fraction of the bounding-box diagonal, not " + std::to_string(opts.tolerance)};
+  if (opts.rounds < 1 || opts.rounds > 100) return Error{ErrorCode::InvalidArgument, "snapping rounds must lie in [1, 100], not " + std::to_string(opts.rounds)};
+  if (!(opts.minScaledJacobian >= 0 && opts.minScaledJacobian < 1))
+    return Error{ErrorCode::InvalidArgument, "the snapping's smallest scaled Jacobian must lie in [0, 1), not " + std::to_string(opts.minScaledJacobian)};
+  if (Status st = validateMesh(quads, "the quad mesh", 4); !st) return st.error();
+  if (Status st = validateMesh(reference, "the reference mesh", 3); !st) return st.error();
+  Vec3 lo = reference.position(0), hi = lo;
+  for (std::size_t v = 1; v < reference.vertexCount(); ++v) {
+    const Vec3 p = reference.position(v);
+    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
+  }
+  const double limit = opts.tolerance * norm(sub(hi, lo));
+  Mesh m = quads;
+  const std::size_t nv = m.vertexCount(), nf = m.faceCount();
+  std::vector<uint32_t> faceStart(nv + 1, 0), vf(4 * nf);
+  for (int32_t v : m.indices) ++faceStart[static_cast<std::size_t>(v) + 1];
+  for (std::size_t v = 0; v < nv; ++v) faceStart[v + 1] += faceStart[v];
+  {
+    std::vector<uint32_t> fill(faceStart.begin(), faceStart.end() - 1);
+    for (std::size_t c = 0; c < 4 * nf; ++c) vf[fill[m.indices[c]]++] = static_cast<uint32_t>(c / 4);
+  }
+  auto worstAround = [&](std::size_t v) {
+    double worst = 1;
+    for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
+      std::array<Vec3, 4> q;
+      for (int k = 0; k < 4; ++k) q[k] = m.position(static_cast<std::size_t>(m.corner(vf[i], k)));
+      worst = std::min(worst, detail::quadShape(q).sjMin);
+    }
+    return worst;
+  };
+  std::vector<char> locked(nv, 0);
+  SnapStats s;
+  for (int round = 0; round < opts.rounds; ++round) {
+    ++s.rounds;
+    std::vector<std::array<Vec3, 3>> tris(2 * nf);  // each quad as 2 triangles (its 0-2 diagonal, as the quality report)
+    for (std::size_t f = 0; f < nf; ++f) {
+      std::array<Vec3, 4> q;
+      for (int k = 0; k < 4; ++k) q[k] = m.position(static_cast<std::size_t>(m.corner(f, k)));
+      tris[2 * f] = {q[0], q[1], q[2]};
+      tris[2 * f + 1] = {q[0], q[2], q[3]};
+    }
+    TriangleGrid grid(std::move(tris));
+    std::vector<std::pair<double, std::size_t>> far;
+    for (std::size_t v = 0; v < reference.vertexCount(); ++v) {
+      const double d2 = grid.closest(reference.position(v)).distance2;
+      if (d2 > limit * limit) far.push_back({d2, v});
+    }
+    std::sort(far.begin(), far.end(), [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+    int moved = 0;
+    for (const auto& [d2, r] : far) {
+      const Vec3 p = reference.position(r);
+      const std::size_t f = grid.closest(p).triangle / 2;
+      std::size_t best = nv;
+      double bestD2 = std::numeric_limits<double>::infinity();
+      for (int k = 0; k < 4; ++k) {
+        const auto v = static_cast<std::size_t>(m.corner(f, k));
+        if (!locked[v] && detail::dist2(m.position(v), p) < bestD2) bestD2 = detail::dist2(m.position(v), p), best = v;
+      }
+      if (best == nv) continue;
+      const Vec3 old = m.position(best);
+      for (int a = 0; a < 3; ++a) m.positions[3 * best + a] = p[a];
+      if (worstAround(best) < opts.minScaledJacobian) {
+        for (int a = 0; a < 3; ++a) m.positions[3 * best + a] = old[a];
+        continue;
+      }
+      locked[best] = 1;
+      ++moved;
+    }
+    s.snapped += moved;
+    if (moved == 0) break;
+    if (opts.relax.iterations > 0) {
+      auto relaxed = relaxQuadMesh(m, reference, locked, opts.relax);
+      if (!relaxed) return relaxed.error();
+      m = std::move(relaxed.value());
+    }
+  }
+  if (stats) *stats = s;
+  return m;
+}
+
 }  // namespace eigenquad

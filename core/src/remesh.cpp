@@ -51,6 +51,16 @@ RelaxOptions relaxOptionsOf(const RemeshParams& params) {
   return ro;
 }
 
+SnapOptions snapOptionsOf(const RemeshParams& params) {
+  SnapOptions so;
+  so.tolerance = params.snap;
+  so.rounds = 5;
+  so.minScaledJacobian = 0.05;
+  so.relax = relaxOptionsOf(params);
+  so.relax.iterations = 20;
+  return so;
+}
+
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
   if (params.field < 1) return Error{ErrorCode::InvalidArgument, "the eigenfield index must be >= 1 (field 0 is the constant)"};
@@ -58,6 +68,9 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     return Error{ErrorCode::InvalidArgument, "relax must lie in [0, 10000], not " + std::to_string(params.relax)};
   if (params.subdivide < 0 || params.subdivide > 6)
     return Error{ErrorCode::InvalidArgument, "subdivide must lie in [0, 6], not " + std::to_string(params.subdivide)};
+  if (!(params.snap >= 0 && params.snap <= 0.1))
+    return Error{ErrorCode::InvalidArgument, "the snapping tolerance must lie in [0, 0.1] (a fraction of the bounding-box diagonal), not " +
+                                                 std::to_string(params.snap)};
   if (!params.autoLevel && !(params.persistence >= 0 && params.persistence <= 1))
     return Error{ErrorCode::InvalidArgument, "the persistence threshold is a fraction of the field's range and must lie in [0, 1]"};
   const std::size_t logStart = pipeline.log().size();
@@ -97,6 +110,15 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     out.relaxExtra = rs.extraIterations;
     out.timings.push_back({"relax", since(t0), std::to_string(params.relax) + " iterations" +
                                                    (rs.extraIterations > 0 ? " + " + std::to_string(rs.extraIterations) + " to undo inverted quads" : "")});
+  }
+  if (params.snap > 0) {
+    const auto t0 = Clock::now();
+    SnapStats ss;
+    auto snapped = snapToFeatures(out.mesh, input, snapOptionsOf(params), &ss);
+    if (!snapped) return snapped.error();
+    out.mesh = std::move(snapped.value());
+    out.snapped = ss.snapped;
+    out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
   }
   if (params.subdivide > 0) {
     const auto t0 = Clock::now();
@@ -166,6 +188,7 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     p.field = o.field;
     p.d = o.d;
     p.eigen = eigen;
+    p.snap = 0;  // candidates compete unsnapped; the winner is snapped below
     auto r = remesh(pipeline, p);
     auto& t = *std::find_if(out.tried.begin(), out.tried.end(), [&](const TargetResult::Tried& x) { return x.field == o.field; });
     if (!r) {
@@ -210,6 +233,15 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     }
   }
   out.best = std::move(results[pick]);
+  if (base.snap > 0) {
+    RemeshParams p = base;
+    p.field = out.best.field;
+    p.d = out.best.d;
+    p.eigen = eigen;
+    auto snapped = remesh(pipeline, p);
+    if (!snapped) return snapped.error();
+    out.best = std::move(snapped.value());
+  }
   return out;
 }
 
@@ -266,6 +298,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
   };
   RemeshParams params = options.params;
   if (open) params.subdivide = 0;  // the reopened mesh is subdivided below
+  if (open) params.snap = 0;       // snapping would pull corners onto the caps (closed components only)
   // An open component's quad mesh of the capped surface: reopened, relaxed against the open
   // input (boundary vertices sliding along it), subdivided, measured.
   auto finishOpen = [&](RemeshResult res, int attempt) -> Result<RemeshResult> {

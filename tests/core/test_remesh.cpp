@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,6 +19,7 @@
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/optimize.hpp"
 #include "eigenquad/pipeline.hpp"
+#include "eigenquad/quad_ops.hpp"
 #include "eigenquad/quad_quality.hpp"
 #include "eigenquad/quadrangulate.hpp"
 #include "eigenquad/remesh.hpp"
@@ -507,6 +509,62 @@ TEST(Remesh, BadParametersAreErrors) {
   TargetOptions t;
   t.targetQuads = 0;
   EXPECT_EQ(remeshToTarget(p, t, RemeshParams{}).error().code, ErrorCode::InvalidArgument);
+  r = RemeshParams{};
+  r.snap = 0.2;
+  EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
+  r.snap = std::nan("");
+  EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
+}
+
+// Feature snapping: on a slab of cubes (sharp edges and corners, which a quad grid laid over
+// the surface cuts), pulling the nearest corners onto the input vertices the quads miss brings
+// the surface closer to the input, and the mesh stays valid with the same connectivity.
+TEST(Remesh, SnappingPullsCornersOntoTheFeaturesTheQuadsCut) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeGenusSurface(1, 6, 0)).ok());
+  int improved = 0;
+  for (int field : {8, 12}) {
+    RemeshParams params;
+    params.field = field;
+    params.d = 6;
+    auto plain = remesh(p, params);
+    ASSERT_TRUE(plain.ok()) << plain.error().message;
+    params.snap = 0.003;
+    auto snapped = remesh(p, params);
+    ASSERT_TRUE(snapped.ok()) << snapped.error().message;
+    const std::string what = "field " + std::to_string(field);
+    EXPECT_TRUE(snapped->valid) << what;
+    EXPECT_EQ(snapped->mesh.indices, plain->mesh.indices) << what;
+    EXPECT_EQ(plain->snapped, 0) << what;
+    EXPECT_GT(snapped->snapped, 0) << what;
+    // Every snapped corner sits exactly on an input vertex (they are locked afterwards).
+    const Mesh& input = *p.mesh();
+    std::set<std::array<double, 3>> inputPoints;
+    for (std::size_t v = 0; v < input.vertexCount(); ++v) inputPoints.insert(input.position(v));
+    int onInput = 0;
+    for (std::size_t v = 0; v < snapped->mesh.vertexCount(); ++v) onInput += inputPoints.count(snapped->mesh.position(v)) > 0;
+    EXPECT_GE(onInput, snapped->snapped) << what;
+    const double before = *plain->quality.inputToOutputMax, after = *snapped->quality.inputToOutputMax;
+    EXPECT_LE(after, before) << what;
+    improved += after < 0.8 * before;
+  }
+  EXPECT_GE(improved, 1) << "snapping brought no field's quads closer to the cube's edges";
+}
+
+// Bad snapping options are errors with a sentence.
+TEST(Remesh, SnappingOptionsAreChecked) {
+  const Mesh reference = makeIcosphere(2);
+  const Mesh quads;  // checked options come first
+  SnapOptions o;
+  o.tolerance = 0;
+  auto r = snapToFeatures(quads, reference, o);
+  ASSERT_FALSE(r.ok());
+  EXPECT_NE(r.error().message.find("tolerance"), std::string::npos) << r.error().message;
+  o = SnapOptions{};
+  o.rounds = 0;
+  EXPECT_EQ(snapToFeatures(quads, reference, o).error().code, ErrorCode::InvalidArgument);
+  o = SnapOptions{};
+  EXPECT_EQ(snapToFeatures(reference, reference, o).error().code, ErrorCode::InvalidArgument);  // not a quad mesh
 }
 
 // A sphere's first fields leave one minimum and one maximum once slits are removed: a clear

@@ -25,7 +25,7 @@ const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'ge
   'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
-  'mesh', 'field', 'd', 'relax', 'relax_extra', 'subdivide', 'sliver_ratio',
+  'mesh', 'field', 'd', 'relax', 'relax_extra', 'snap', 'snapped', 'subdivide', 'sliver_ratio',
   'collapsed_doublets', 'cleanup', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
@@ -150,6 +150,26 @@ test('subdivide: 4^levels quads per quad, kinds and cells carried over', () => {
     for (let f = 0; f < sub.faceCell.length; ++f) assert.equal(sub.faceCell[f], base.faceCell[f >> 2]);
     assert.equal(typeof sub.report.timings.subdivide, 'number');
     checkArrays(sub, 'subdivided');
+  });
+});
+
+test('snap: corners pulled onto the input where the quads cut it, the same connectivity, closer to the input; a bad tolerance is an error', () => {
+  withSession(meshes[1].off, meshes[1].file, (session) => {
+    const level = complexOf(session);
+    const plain = session.quadMesh({ level: level.steps, d: 3, relax: 10 });
+    const snapped = session.quadMesh({ level: level.steps, d: 3, relax: 10, snap: 0.002 });
+    assert.equal(plain.report.snap, 0);
+    assert.equal(plain.report.snapped, 0);
+    assert.equal(snapped.report.snap, 0.002);
+    assert.ok(snapped.report.snapped > 0, `snapped ${snapped.report.snapped} corners`);
+    assert.deepEqual(snapped.quads, plain.quads, 'the same quads');
+    assert.ok(snapped.report.input_to_output_max < plain.report.input_to_output_max,
+      `input to output ${snapped.report.input_to_output_max} < ${plain.report.input_to_output_max}`);
+    assert.equal(snapped.report.pure_quad, true);
+    assert.ok(snapped.report.scaled_jacobian_min > 0);
+    assert.equal(typeof snapped.report.timings.snap, 'number');
+    assert.throws(() => session.quadMesh({ level: level.steps, d: 3, snap: 0.5 }), /snap/);
+    assert.throws(() => session.quadMesh({ level: level.steps, d: 3, snap: 'yes' }), /snap/);
   });
 });
 

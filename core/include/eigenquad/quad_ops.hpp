@@ -99,4 +99,26 @@ struct RelaxStats {
 Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
                            const RelaxOptions& opts = {}, RelaxStats* stats = nullptr);
 
+// Feature snapping (after the relaxation): a quad mesh laid over a surface cuts its tips and
+// rims between vertices, and that is where the reference's vertices lie farthest from it. In
+// each round, the reference vertices farther from the quad mesh than `tolerance` (a fraction of
+// the reference's bounding-box diagonal) are taken farthest first; the corner of the quad
+// nearest each, if that corner is still free, moves onto it, kept only when every quad around
+// it keeps a smallest corner scaled Jacobian >= minScaledJacobian; moved corners stay locked
+// while `relax` (its iterations; its other settings as a relaxation's) evens out the quads
+// around them. Rounds stop when none moved. The connectivity is unchanged.
+// Errors as relaxQuadMesh's; InvalidArgument unless tolerance > 0, rounds in [1, 100] and
+// minScaledJacobian in [0, 1).
+struct SnapOptions {
+  double tolerance = 0.005;
+  int rounds = 5;
+  double minScaledJacobian = 0.05;
+  RelaxOptions relax;  // e.g. relaxOptionsOf(params) with iterations = 20
+};
+struct SnapStats {
+  int snapped = 0;  // corners moved onto reference vertices
+  int rounds = 0;
+};
+Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats = nullptr);
+
 }  // namespace eigenquad

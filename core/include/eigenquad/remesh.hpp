@@ -44,6 +44,9 @@ struct RemeshParams {
   bool fixExtraordinary = false;
   int relaxRepair = 60;      // then up to this many more while a quad is inverted (RelaxOptions::repairIterations)
   int subdivide = 0;         // Catmull-Clark levels
+  // Feature snapping after the relaxation (snapToFeatures, quad_ops.hpp): the tolerance, a
+  // fraction of the input's bounding-box diagonal (0: off); snapOptionsOf gives the rest.
+  double snap = 0;
   OptimizeOptions optimize;  // base complex: straightening passes, sliver merging
   EigenParams eigen;         // its band/k are set from `field` unless k covers it
 };
@@ -58,6 +61,7 @@ struct RemeshResult {
   std::size_t cells = 0;
   int collapsedDoublets = 0;
   int relaxExtra = 0;        // iterations the relaxation added to undo inverted quads
+  int snapped = 0;           // corners feature snapping moved onto input vertices
   std::shared_ptr<const OptimizedComplex> base;  // the base complex the mesh was laid on
   bool valid = false;        // pure quad, closed, manifold, oriented, no valence 2, scaled Jacobian > 0
   std::vector<StageLogEntry> timings;  // the stages this call ran (pipeline log + relax, subdivide, quality)
@@ -68,6 +72,10 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params);
 // The relaxation a remesh runs: the params' iterations, step, fixed extraordinary vertices and
 // repair iterations (shared by remesh, open components and the web page's quad mesh).
 RelaxOptions relaxOptionsOf(const RemeshParams& params);
+
+// The feature snapping a remesh runs when params.snap > 0: that tolerance, 5 rounds, corners
+// kept at scaled Jacobian >= 0.05, 20 relaxation iterations (relaxOptionsOf's settings) a round.
+SnapOptions snapOptionsOf(const RemeshParams& params);
 
 // The base complex's counts and optimizer statistics as JSON text (an object with `cells`,
 // `critical_points` {minima, saddles, maxima, merged_saddles} and `optimize` {...}), the part
