@@ -263,6 +263,29 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.deepEqual(log.map((e) => e.stage), ['resample'], `a new d only resamples: ${JSON.stringify(log)}`);
     await page.screenshot({ path: path.join(screenshotDir, 'quad-mesh-d8.png') });
 
+    // Snap: the same quads, corners pulled onto the input where the grid cut it; then off again.
+    const snapToggle = page.locator('[data-testid=snap-toggle]');
+    await snapToggle.check();
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      const report = document.querySelector('[data-testid=report]').textContent;
+      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).snap > 0;
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    const snapped = await readReport(page);
+    checkQuadReport(snapped, 0, 'd = 8, snapped');
+    assert.equal(snapped.faces, eight.faces, 'snapping keeps the quads');
+    assert.ok(snapped.snapped > 0, `snapped ${snapped.snapped} corners`);
+    assert.ok(snapped.input_to_output_max < eight.input_to_output_max,
+      `input to output ${snapped.input_to_output_max} < ${eight.input_to_output_max} without snapping`);
+    assert.match(await page.locator('#quad-table').textContent(), /Snapped corners/);
+    await page.screenshot({ path: path.join(screenshotDir, 'quad-mesh-d8-snapped.png') });
+    await snapToggle.uncheck();
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      const report = document.querySelector('[data-testid=report]').textContent;
+      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).snap === 0;
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+
     // Exports: quads stay quads.
     const [objDownload] = await Promise.all([page.waitForEvent('download'), page.locator('[data-testid=export-obj]').click()]);
     const obj = fs.readFileSync(await objDownload.path(), 'utf8');

@@ -116,6 +116,7 @@ const quadPanel = new QuadPanel(
     d: /** @type {HTMLInputElement} */ ($('[data-testid="d-slider"]')),
     dValue: $('[data-testid="d-value"]'),
     relax: /** @type {HTMLInputElement} */ ($('[data-testid="relax-input"]')),
+    snap: /** @type {HTMLInputElement} */ ($('[data-testid="snap-toggle"]')),
     remesh: /** @type {HTMLButtonElement} */ ($('[data-testid="remesh-button"]')),
     exportObj: /** @type {HTMLButtonElement} */ ($('[data-testid="export-obj"]')),
     exportPly: /** @type {HTMLButtonElement} */ ($('[data-testid="export-ply"]')),
@@ -126,6 +127,7 @@ const quadPanel = new QuadPanel(
   },
   {
     onD: () => requestQuads({ level: quadLevel }),
+    onSnap: () => requestQuads({ level: quadLevel }),
     onRemesh: () => requestQuads({ level: Number(complexPanel.el.slider.value) }),
     onExport: (format) => exportQuads(format),
   },
@@ -528,6 +530,7 @@ let quadStep = 'quads';
 /** @param {number} steps */
 function quadSpec(steps) {
   const spec = { level: steps, d: quadPanel.d, relax: quadPanel.relax };
+  if (quadPanel.snap > 0) spec.snap = quadPanel.snap;
   if (quadStep === 'subdivided') spec.subdivide = 1;
   return spec;
 }
