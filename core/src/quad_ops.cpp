@@ -584,11 +584,14 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
       const std::size_t f = grid.closest(p).triangle / 2;
       std::size_t best = nv;
       double bestD2 = std::numeric_limits<double>::infinity();
+      bool covered = false;  // a corner snapped before (this round) is already within the tolerance
       for (int k = 0; k < 4; ++k) {
         const auto v = static_cast<std::size_t>(m.corner(f, k));
-        if (!locked[v] && detail::dist2(m.position(v), p) < bestD2) bestD2 = detail::dist2(m.position(v), p), best = v;
+        const double d2v = detail::dist2(m.position(v), p);
+        if (locked[v] && d2v <= limit * limit) covered = true;
+        if (!locked[v] && d2v < bestD2) bestD2 = d2v, best = v;
       }
-      if (best == nv) continue;
+      if (covered || best == nv) continue;
       const Vec3 old = m.position(best);
       for (int a = 0; a < 3; ++a) m.positions[3 * best + a] = p[a];
       if (worstAround(best) < opts.minScaledJacobian) {

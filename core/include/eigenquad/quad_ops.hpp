@@ -102,8 +102,9 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
 // Feature snapping (after the relaxation): a quad mesh laid over a surface cuts its tips and
 // rims between vertices, and that is where the reference's vertices lie farthest from it. In
 // each round, the reference vertices farther from the quad mesh than `tolerance` (a fraction of
-// the reference's bounding-box diagonal) are taken farthest first; the corner of the quad
-// nearest each, if that corner is still free, moves onto it, kept only when every quad around
+// the reference's bounding-box diagonal) are taken farthest first; unless a corner of its
+// closest quad snapped before is already within the tolerance of it, the corner of that quad
+// nearest it, if that corner is still free, moves onto it, kept only when every quad around
 // it keeps a smallest corner scaled Jacobian >= minScaledJacobian; moved corners stay locked
 // while `relax` (its iterations; its other settings as a relaxation's) evens out the quads
 // around them. Rounds stop when none moved. The connectivity is unchanged.
