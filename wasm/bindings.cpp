@@ -536,13 +536,14 @@ class Session {
       auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
       nlohmann::ordered_json t;
       for (const auto& [stage, seconds] : timings_) t[stage] = seconds;
+      eq::RemeshParams p;  // the CLI's relaxation step and repair, and its snapping settings
+      p.relax = s->relax;
+      p.fixExtraordinary = s->fixExtraordinary;
+      p.snap = s->snap;
       eq::RelaxStats relaxStats;
       if (s->relax > 0) {
         stageNotice(progress, "relax", t0);
         const auto tr = Clock::now();
-        eq::RemeshParams p;  // the CLI's step and repair
-        p.relax = s->relax;
-        p.fixExtraordinary = s->fixExtraordinary;
         auto relaxed = eq::relaxQuadMesh(result, input, {}, eq::relaxOptionsOf(p), &relaxStats);
         if (!relaxed) return errorValue(relaxed.error());
         result = std::move(relaxed.value());
@@ -552,10 +553,6 @@ class Session {
       if (s->snap > 0) {
         stageNotice(progress, "snap", t0);
         const auto tn = Clock::now();
-        eq::RemeshParams p;
-        p.relax = s->relax;
-        p.fixExtraordinary = s->fixExtraordinary;
-        p.snap = s->snap;
         auto snapped = eq::snapToFeatures(result, input, eq::snapOptionsOf(p), &snapStats);
         if (!snapped) return errorValue(snapped.error());
         result = std::move(snapped.value());
@@ -856,8 +853,9 @@ class Session {
     const val snap = spec["snap"];
     if (!snap.isUndefined()) {
       const double t = snap.isNumber() ? snap.as<double>() : -1;
-      if (!(t >= 0 && t <= 0.1))
-        return eq::Error{eq::ErrorCode::InvalidArgument, "quad mesh parameter 'snap' must be a number in 0..0.1 (a fraction of the bounding-box diagonal), got " +
+      if (!(t >= 0 && t <= eq::kMaxSnapTolerance))
+        return eq::Error{eq::ErrorCode::InvalidArgument, "quad mesh parameter 'snap' must be a number in 0.." + val(eq::kMaxSnapTolerance).call<std::string>("toString") +
+                                                             " (a fraction of the bounding-box diagonal), got " +
                                                              (snap.isNumber() ? val(t).call<std::string>("toString") : typeName(snap))};
       q.snap = t;
     }

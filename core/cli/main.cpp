@@ -568,16 +568,15 @@ int runRemesh(const RemeshArgs& a) {
                          {"hausdorff", x.hausdorff},
                          {"skipped", x.error}});
     r = std::move(t.value().best);
-    for (const auto& e : r.timings)
-      if (e.stage == "relax" || e.stage == "snap" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   } else {
     auto one = eq::remesh(pipeline, params);
     for (const auto& e : pipeline.log()) progress(e.stage, e.seconds, e.detail);
     if (!one) return fail(one.error());
     r = std::move(one.value());
-    for (const auto& e : r.timings)
-      if (e.stage == "relax" || e.stage == "snap" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   }
+  // The stages after the pipeline's (the pipeline log above has the others).
+  for (const auto& e : r.timings)
+    if (e.stage == "relax" || e.stage == "snap" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   if (auto st = eq::writeMeshFile(r.mesh, a.out); !st) return fail(st.error());
 
   if (!a.reportOut.empty()) {
@@ -692,7 +691,7 @@ int main(int argc, char** argv) {
   remeshCmd->add_option("--snap", rm.snap,
                          "after the relaxation, pull quad corners onto input vertices farther than this fraction of the bounding-box "
                          "diagonal from the quads (tips and rims the quads cut), e.g. 0.005 (0: off; closed components only)")
-      ->check(CLI::Range(0.0, 0.1))
+      ->check(CLI::Range(0.0, eq::kMaxSnapTolerance))
       ->capture_default_str();
   remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();
   remeshCmd->add_option("--min-vertices", rm.minVertices, "refine coarser inputs by midpoint subdivision (same surface) to this many vertices first")->capture_default_str();

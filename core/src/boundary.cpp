@@ -7,6 +7,7 @@
 #include <unordered_map>
 
 #include "detail/triangle_grid.hpp"
+#include "detail/vertex_faces.hpp"
 
 namespace eigenquad {
 namespace {
@@ -261,22 +262,10 @@ Result<Mesh> reopenBoundaries(const Mesh& quads, const CappedMesh& capped, Reope
       edgeSum += detail::norm(detail::sub(positionOf(quads, a), positionOf(quads, b)));
     }
   const double h = edgeSum / static_cast<double>(4 * nf);
-  std::vector<uint32_t> vfStart(nv + 1, 0), vfItems(4 * nf);
-  for (int32_t v : quads.indices) ++vfStart[static_cast<std::size_t>(v) + 1];
-  for (std::size_t v = 0; v < nv; ++v) vfStart[v + 1] += vfStart[v];
-  {
-    std::vector<uint32_t> fill(vfStart.begin(), vfStart.end() - 1);
-    for (std::size_t f = 0; f < nf; ++f)
-      for (int k = 0; k < 4; ++k) vfItems[fill[static_cast<std::size_t>(quads.corner(f, k))]++] = static_cast<uint32_t>(f);
-  }
+  const detail::VertexFaces facesOf = detail::vertexFaces(quads);
 
   // Which cap (if any) each quad vertex lies on.
-  std::vector<std::array<Vec3, 3>> tris;
-  tris.reserve(capped.mesh.faceCount());
-  for (std::size_t f = 0; f < capped.mesh.faceCount(); ++f)
-    tris.push_back({positionOf(capped.mesh, capped.mesh.corner(f, 0)), positionOf(capped.mesh, capped.mesh.corner(f, 1)),
-                    positionOf(capped.mesh, capped.mesh.corner(f, 2))});
-  detail::TriangleGrid surface(std::move(tris));
+  detail::TriangleGrid surface(detail::trianglesOf(capped.mesh));
   std::vector<int32_t> capOf(nv, -1);
   std::vector<char> referenced(nv, 0);
   for (int32_t v : quads.indices) referenced[v] = 1;
@@ -346,7 +335,7 @@ Result<Mesh> reopenBoundaries(const Mesh& quads, const CappedMesh& capped, Reope
     bool changed = false;
     for (std::size_t v = 0; v < nv; ++v)
       if (boundaryDegree[v] > 2) {
-        for (uint32_t i = vfStart[v]; i < vfStart[v + 1]; ++i) removed[vfItems[i]] = 1;
+        for (uint32_t i = facesOf.start[v]; i < facesOf.start[v + 1]; ++i) removed[facesOf.faces[i]] = 1;
         changed = true;
       }
     if (changed) continue;

@@ -157,22 +157,33 @@ class Optimizer {
     o_.adjacency.reserve(3 * moreTris);
     o_.cellOfTriangle.reserve(moreTris);
     arcEdge_.reserve(3 * moreTris);
-    for (auto* v : {&nodeUse_, &critical_, &prev_, &nodeCount_, &starStart_}) v->reserve(moreNodes + 1);
-    for (auto* v : {&nodeStamp_, &boundaryStamp_}) v->reserve(moreNodes);
-    dist_.reserve(moreNodes);
-    allowed_.reserve(moreNodes);
-    scratch_.reserve(moreTris);
-    inCell_.reserve(moreTris);
-    stamp_.reserve(moreTris);
+    starStart_.reserve(moreNodes + 1);
     star_.reserve(3 * moreTris);
+    eachScratchArray([&](auto& array, bool perNode, auto) { array.reserve(perNode ? moreNodes : moreTris); });
+  }
+
+  // The per-node and per-triangle arrays that follow the work mesh's size: fn(array, perNode,
+  // the neutral entry a new node or triangle gets).
+  template <typename Fn>
+  void eachScratchArray(Fn&& fn) {
+    fn(nodeUse_, true, int32_t{0});
+    fn(critical_, true, kNone);
+    fn(prev_, true, kNone);
+    fn(nodeCount_, true, int32_t{0});
+    fn(nodeStamp_, true, uint32_t{0});
+    fn(boundaryStamp_, true, uint32_t{0});
+    fn(dist_, true, 0.0);
+    fn(allowed_, true, char{0});
+    fn(scratch_, false, int32_t{-1});
+    fn(stamp_, false, uint32_t{0});
+    fn(inCell_, false, char{0});
   }
 
   // Node stars, arc use and per-node scratch, after the critical points or arcs changed.
   void rebuild() {
     rebuildStars();
     // Every per-node and per-triangle array afresh (capacity kept), then arc use and critical points.
-    nodeUse_.clear(), critical_.clear(), scratch_.clear(), stamp_.clear(), nodeStamp_.clear(), dist_.clear();
-    prev_.clear(), allowed_.clear(), boundaryStamp_.clear(), inCell_.clear(), nodeCount_.clear();
+    eachScratchArray([](auto& array, bool, auto) { array.clear(); });
     grow();
     for (const BaseArc& a : o_.arcs)
       for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) ++nodeUse_[a.nodes[i]];
@@ -187,17 +198,7 @@ class Optimizer {
   // epoch). Arc use, shared nodes and each cell's arcs do not change in a split.
   void grow() {
     const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
-    nodeUse_.resize(nodes, 0);
-    critical_.resize(nodes, kNone);
-    scratch_.resize(tris, -1);
-    stamp_.resize(tris, 0);
-    nodeStamp_.resize(nodes, 0);
-    dist_.resize(nodes, 0);
-    prev_.resize(nodes, kNone);
-    allowed_.resize(nodes, 0);
-    boundaryStamp_.resize(nodes, 0);
-    inCell_.resize(tris, 0);
-    nodeCount_.resize(nodes, 0);
+    eachScratchArray([&](auto& array, bool perNode, auto neutral) { array.resize(perNode ? nodes : tris, neutral); });
   }
 
   // The sub-triangles around every node (CSR), and whether the work mesh is closed.

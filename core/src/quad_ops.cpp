@@ -12,6 +12,7 @@
 
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
+#include "detail/vertex_faces.hpp"
 #include "eigenquad/boundary.hpp"
 
 namespace eigenquad {
@@ -276,7 +277,10 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   const std::size_t ne = edges.edgeCount();
 
   // Edge neighbours and incident faces per vertex (CSR).
-  std::vector<uint32_t> nbStart(nv + 1, 0), faceStart(nv + 1, 0);
+  const detail::VertexFaces facesOf = detail::vertexFaces(quads);
+  const std::vector<uint32_t>& faceStart = facesOf.start;
+  const std::vector<uint32_t>& vf = facesOf.faces;
+  std::vector<uint32_t> nbStart(nv + 1, 0);
   std::vector<char> locked(nv, 0), sliding(nv, 0);
   for (std::size_t e = 0; e < ne; ++e) {
     ++nbStart[edges.ends[2 * e] + 1];
@@ -284,13 +288,8 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
     if (edges.faceCount[e] == 1) (opts.slideBoundary ? sliding : locked)[edges.ends[2 * e]] = 1,
                                  (opts.slideBoundary ? sliding : locked)[edges.ends[2 * e + 1]] = 1;
   }
-  for (int32_t v : quads.indices) ++faceStart[v + 1];
-  for (std::size_t v = 0; v < nv; ++v) {
-    nbStart[v + 1] += nbStart[v];
-    faceStart[v + 1] += faceStart[v];
-  }
+  for (std::size_t v = 0; v < nv; ++v) nbStart[v + 1] += nbStart[v];
   std::vector<int32_t> nb(nbStart[nv]);
-  std::vector<uint32_t> vf(faceStart[nv]);
   {
     std::vector<uint32_t> fill(nbStart.begin(), nbStart.end() - 1);
     for (std::size_t e = 0; e < ne; ++e) {
@@ -298,8 +297,6 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       nb[fill[a]++] = b;
       nb[fill[b]++] = a;
     }
-    fill.assign(faceStart.begin(), faceStart.end() - 1);
-    for (std::size_t c = 0; c < 4 * nf; ++c) vf[fill[quads.indices[c]]++] = static_cast<uint32_t>(c / 4);
   }
   for (std::size_t v = 0; v < nv; ++v) {
     const uint32_t valence = nbStart[v + 1] - nbStart[v];
@@ -308,10 +305,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
     if (!fixed.empty() && fixed[v] != 0) locked[v] = 1;
   }
 
-  std::vector<std::array<Vec3, 3>> tris(reference.faceCount());
-  for (std::size_t t = 0; t < tris.size(); ++t)
-    for (int k = 0; k < 3; ++k) tris[t][k] = reference.position(reference.corner(t, k));
-  TriangleGrid grid(std::move(tris));
+  TriangleGrid grid(detail::trianglesOf(reference));
   const detail::SurfaceWalk walk(grid.triangles(), reference.indices);
   // Sliding boundary vertices move along the reference's boundary polylines (segments as
   // degenerate triangles), except those on one of its corners (boundaryCorners at the quad mesh's boundary edge length).
@@ -543,19 +537,13 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
   }
   const double limit = opts.tolerance * norm(sub(hi, lo));
   Mesh m = quads;
-  const std::size_t nv = m.vertexCount(), nf = m.faceCount();
-  std::vector<uint32_t> faceStart(nv + 1, 0), vf(4 * nf);
-  for (int32_t v : m.indices) ++faceStart[static_cast<std::size_t>(v) + 1];
-  for (std::size_t v = 0; v < nv; ++v) faceStart[v + 1] += faceStart[v];
-  {
-    std::vector<uint32_t> fill(faceStart.begin(), faceStart.end() - 1);
-    for (std::size_t c = 0; c < 4 * nf; ++c) vf[fill[m.indices[c]]++] = static_cast<uint32_t>(c / 4);
-  }
+  const std::size_t nv = m.vertexCount();
+  const detail::VertexFaces facesOf = detail::vertexFaces(m);
   auto worstAround = [&](std::size_t v) {
     double worst = 1;
-    for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
+    for (uint32_t i = facesOf.start[v]; i < facesOf.start[v + 1]; ++i) {
       std::array<Vec3, 4> q;
-      for (int k = 0; k < 4; ++k) q[k] = m.position(static_cast<std::size_t>(m.corner(vf[i], k)));
+      for (int k = 0; k < 4; ++k) q[k] = m.position(static_cast<std::size_t>(m.corner(facesOf.faces[i], k)));
       worst = std::min(worst, detail::quadShape(q).sjMin);
     }
     return worst;
@@ -564,27 +552,24 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
   SnapStats s;
   for (int round = 0; round < opts.rounds; ++round) {
     ++s.rounds;
-    std::vector<std::array<Vec3, 3>> tris(2 * nf);  // each quad as 2 triangles (its 0-2 diagonal, as the quality report)
-    for (std::size_t f = 0; f < nf; ++f) {
-      std::array<Vec3, 4> q;
-      for (int k = 0; k < 4; ++k) q[k] = m.position(static_cast<std::size_t>(m.corner(f, k)));
-      tris[2 * f] = {q[0], q[1], q[2]};
-      tris[2 * f + 1] = {q[0], q[2], q[3]};
-    }
-    TriangleGrid grid(std::move(tris));
-    std::vector<std::pair<double, std::size_t>> far;
+    TriangleGrid grid(detail::trianglesOf(m));  // quad f is triangles 2f and 2f + 1
+    struct Far {
+      double distance2;
+      std::size_t vertex, quad;  // the reference vertex, its closest quad at the round's start
+    };
+    std::vector<Far> far;
     for (std::size_t v = 0; v < reference.vertexCount(); ++v) {
-      const double d2 = grid.closest(reference.position(v)).distance2;
-      if (d2 > limit * limit) far.push_back({d2, v});
+      const TriangleGrid::Hit hit = grid.closest(reference.position(v));
+      if (hit.distance2 > limit * limit) far.push_back({hit.distance2, v, hit.triangle / 2});
     }
-    std::sort(far.begin(), far.end(), [](const auto& a, const auto& b) { return a.first > b.first || (a.first == b.first && a.second < b.second); });
+    std::sort(far.begin(), far.end(), [](const Far& a, const Far& b) { return a.distance2 > b.distance2 || (a.distance2 == b.distance2 && a.vertex < b.vertex); });
     int moved = 0;
-    for (const auto& [d2, r] : far) {
-      const Vec3 p = reference.position(r);
-      const std::size_t f = grid.closest(p).triangle / 2;
+    for (const Far& x : far) {
+      const Vec3 p = reference.position(x.vertex);
+      const std::size_t f = x.quad;
       std::size_t best = nv;
       double bestD2 = std::numeric_limits<double>::infinity();
-      bool covered = false;  // a corner snapped before (this round) is already within the tolerance
+      bool covered = false;  // a corner snapped before (in this round or an earlier one) is already within the tolerance
       for (int k = 0; k < 4; ++k) {
         const auto v = static_cast<std::size_t>(m.corner(f, k));
         const double d2v = detail::dist2(m.position(v), p);

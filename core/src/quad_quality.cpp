@@ -23,6 +23,7 @@ using detail::norm;
 using detail::scale;
 using detail::sub;
 using detail::TriangleGrid;
+using detail::trianglesOf;
 using detail::Vec3;
 
 constexpr double kPi = 3.14159265358979323846;
@@ -51,16 +52,6 @@ Status validate(const Mesh& m, const char* what, bool triangleOnly) {
     if (!std::isfinite(m.positions[i]))
       return Status{ErrorCode::InvalidArgument, name + ": vertex " + std::to_string(i / 3) + " has a non-finite coordinate"};
   return Status::success();
-}
-
-// The mesh's faces as triangles (a quad split along its 0-2 diagonal).
-std::vector<std::array<Vec3, 3>> trianglesOf(const Mesh& m) {
-  std::vector<std::array<Vec3, 3>> out;
-  out.reserve(m.faceCount() * static_cast<std::size_t>(m.degree - 2));
-  for (std::size_t f = 0; f < m.faceCount(); ++f)
-    for (int k = 1; k + 1 < m.degree; ++k)
-      out.push_back({m.position(m.corner(f, 0)), m.position(m.corner(f, k)), m.position(m.corner(f, k + 1))});
-  return out;
 }
 
 std::vector<bool> referencedVertices(const Mesh& m) {

@@ -32,6 +32,8 @@
 
 namespace eigenquad {
 
+constexpr double kMaxSnapTolerance = 0.1;  // RemeshParams::snap, the CLI's --snap, the worker's {snap}
+
 struct RemeshParams {
   int field = 10;
   bool autoLevel = true;     // the largest gap in log persistence
@@ -45,7 +47,8 @@ struct RemeshParams {
   int relaxRepair = 60;      // then up to this many more while a quad is inverted (RelaxOptions::repairIterations)
   int subdivide = 0;         // Catmull-Clark levels
   // Feature snapping after the relaxation (snapToFeatures, quad_ops.hpp): the tolerance, a
-  // fraction of the input's bounding-box diagonal (0: off); snapOptionsOf gives the rest.
+  // fraction of the input's bounding-box diagonal in [0, kMaxSnapTolerance] (0: off);
+  // snapOptionsOf gives the rest.
   double snap = 0;
   OptimizeOptions optimize;  // base complex: straightening passes, sliver merging
   EigenParams eigen;         // its band/k are set from `field` unless k covers it

@@ -11,6 +11,8 @@
 #include <cstdint>
 #include <vector>
 
+#include "eigenquad/mesh.hpp"
+
 namespace eigenquad::detail {
 
 using Vec3 = std::array<double, 3>;
@@ -34,6 +36,17 @@ Vec3 closestOnSegment(const Vec3& p, const Vec3& a, const Vec3& b);
 // from corner i to corner i + 1) or a corner kCorner + i.
 enum TriangleFeature { kFace = 0, kEdge = 1, kCorner = 4 };
 Vec3 closestOnTriangle(const Vec3& p, const Vec3& a, const Vec3& b, const Vec3& c, int* feature = nullptr);
+
+// A mesh's faces as triangles, in face order: each face fanned from its corner 0 (a quad split
+// along its 0-2 diagonal, as the quality report measures it).
+inline std::vector<std::array<Vec3, 3>> trianglesOf(const Mesh& m) {
+  std::vector<std::array<Vec3, 3>> out;
+  out.reserve(m.faceCount() * static_cast<std::size_t>(m.degree - 2));
+  for (std::size_t f = 0; f < m.faceCount(); ++f)
+    for (int k = 1; k + 1 < m.degree; ++k)
+      out.push_back({m.position(m.corner(f, 0)), m.position(m.corner(f, k)), m.position(m.corner(f, k + 1))});
+  return out;
+}
 
 // Triangles in a uniform grid: each triangle is listed in every cell its bounding box overlaps
 // (CSR layout). A query searches growing boxes of cells around the sample's cell and stops as
