@@ -1,6 +1,7 @@
 #include "eigenquad/remesh.hpp"
 
 #include <algorithm>
+#include <sstream>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -69,8 +70,9 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (params.subdivide < 0 || params.subdivide > 6)
     return Error{ErrorCode::InvalidArgument, "subdivide must lie in [0, 6], not " + std::to_string(params.subdivide)};
   if (!(params.snap >= 0 && params.snap <= kMaxSnapTolerance))
-    return Error{ErrorCode::InvalidArgument, "the snapping tolerance must lie in [0, " + std::to_string(kMaxSnapTolerance) +
-                                                 "] (a fraction of the bounding-box diagonal), not " + std::to_string(params.snap)};
+    return Error{ErrorCode::InvalidArgument, (std::ostringstream{} << "the snapping tolerance must lie in [0, " << kMaxSnapTolerance
+                                                                   << "] (a fraction of the bounding-box diagonal), not " << params.snap)
+                                                 .str()};
   if (!params.autoLevel && !(params.persistence >= 0 && params.persistence <= 1))
     return Error{ErrorCode::InvalidArgument, "the persistence threshold is a fraction of the field's range and must lie in [0, 1]"};
   const std::size_t logStart = pipeline.log().size();
