@@ -2,7 +2,7 @@
 # Side by side on the same matrices and tolerance (1e-10): eigenquad (full k = 60, band 60)
 # against scipy's ARPACK shift-invert eigsh(L, 60, M, sigma) — the issue-3 performance check.
 #   bench/compare_arpack.sh [RUNS] [INPUT...]     (inputs: mesh files or gen:... names)
-# Prints the JSON lines of both and a summary with the speed-up ratios (medians of RUNS).
+# Prints the JSON lines of both and a summary with the speed-up ratios (medians of RUNS rounds).
 # Needs build/native (make cli) and Debian's python3-scipy.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -18,23 +18,30 @@ if ((${#inputs[@]} == 0)); then
 fi
 dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
+# Rounds alternate the two solvers (one run of each per round), so drift in this shared
+# machine's speed (often 1.5x within minutes) hits both alike; medians over the rounds.
 for input in "${inputs[@]}"; do
-  ours=$(build/native/bench/eq_bench_eigs --runs "$runs" --k 60 --band 60 --export "$dir" "$input")
-  echo "$ours"
-  name=$(echo "$ours" | head -1 | python3 -c 'import json,sys; print(json.loads(sys.stdin.readline())["input"])')
-  theirs=$(/usr/bin/python3 bench/arpack_compare.py "$dir" "$name" --k 60 --runs "$runs")
-  echo "$theirs"
-  python3 - "$ours" "$theirs" <<'PY'
-import json, sys
-ours = [json.loads(l) for l in sys.argv[1].splitlines()]
-arpack = json.loads(sys.argv[2])
-full = next(d for d in ours if d["mode"] == "full")
-band = next(d for d in ours if d["mode"] == "band")
-print(json.dumps({"summary": full["input"], "vertices": full["vertices"], "arpack_k60_s": round(arpack["solve_s"], 3),
-                  "eigenquad_k60_s": round(full["solve_s"], 3), "eigenquad_band60_s": round(band["solve_s"], 3),
-                  "speedup_k60": round(arpack["solve_s"] / full["solve_s"], 2),
-                  "speedup_band60_vs_arpack_k60": round(arpack["solve_s"] / band["solve_s"], 2),
-                  "max_residual_ours": max(full["max_residual"], band["max_residual"]),
-                  "max_residual_arpack": arpack["max_residual"]}))
+  ours_all=""; theirs_all=""
+  for ((r = 0; r < runs; ++r)); do
+    ours=$(build/native/bench/eq_bench_eigs --runs 1 --k 60 --band 60 --export "$dir" "$input")
+    name=$(echo "$ours" | head -1 | python3 -c 'import json,sys; print(json.loads(sys.stdin.readline())["input"])')
+    theirs=$(/usr/bin/python3 bench/arpack_compare.py "$dir" "$name" --k 60 --runs 1)
+    ours_all+="$ours"$'\n'; theirs_all+="$theirs"$'\n'
+  done
+  echo -n "$ours_all"
+  echo -n "$theirs_all"
+  python3 - "$ours_all" "$theirs_all" <<'PY'
+import json, statistics, sys
+ours = [json.loads(l) for l in sys.argv[1].splitlines() if l.strip()]
+arpack = [json.loads(l) for l in sys.argv[2].splitlines() if l.strip()]
+full = [d for d in ours if d["mode"] == "full"]
+band = [d for d in ours if d["mode"] == "band"]
+med = lambda ds: statistics.median(d["solve_s"] for d in ds)
+a, f, b = med(arpack), med(full), med(band)
+print(json.dumps({"summary": full[0]["input"], "vertices": full[0]["vertices"], "rounds": len(arpack),
+                  "arpack_k60_s": round(a, 3), "eigenquad_k60_s": round(f, 3), "eigenquad_band60_s": round(b, 3),
+                  "speedup_k60": round(a / f, 2), "speedup_band60_vs_arpack_k60": round(a / b, 2),
+                  "max_residual_ours": max(d["max_residual"] for d in ours),
+                  "max_residual_arpack": max(d["max_residual"] for d in arpack)}))
 PY
 done

@@ -309,8 +309,15 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           if (windowRetries > 10)
             return Error{ErrorCode::NumericalFailure, "the eigensolver kept missing eigenvalues below index " + std::to_string(o.k) +
                                                           " (checked by the inertia of L - sigma M)"};
-          const int want = std::min(width, o.k - found);
-          const int nev = std::min(n - 1, want + margin);
+          // A window stops early at a cluster end; when what is left after it would be a
+          // short window (less than half a slice: two more factorizations and a Lanczos run
+          // for a few pairs), this window takes all that is left instead.
+          const int want = o.k - found <= width + width / 2 ? o.k - found : width;
+          // The last window gets twice the margin: its shift is placed by the mean spacing
+          // of the windows before, and where the spectrum thins out (cow, genus-3 slab) it
+          // otherwise sees too few values above the boundary and leaves a window of 1-2 pairs.
+          const bool lastWindow = want == o.k - found && found > 0;
+          const int nev = std::min(n - 1, want + (lastWindow ? 2 * margin : margin));
           // Centred on the `want` values to find; a retry widens the window around the same
           // centre, so it reaches further down towards the boundary.
           const double sigma = found == 0 ? -1e-8 * scale : boundary + kSliceCentre * want * spacing;
@@ -356,7 +363,12 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             // from its boundary).
             const int top = static_cast<int>(v.size()) - 1;
             last = std::min(first + want - 1, top);
-            if (clusterEnd(v, last) != last || (last == top && nev < n - 1)) {
+            if (clusterEnd(v, last) != last && clusterEnd(v, last) < top) {
+              // The cluster at `last` ends inside the window, with a gap after it: take it
+              // whole (a few more than `want`; cutting it instead left the last window of
+              // k = 60 on the symmetric torus a single pair, two factorizations for one value).
+              last = clusterEnd(v, last);
+            } else if (clusterEnd(v, last) != last || (last == top && nev < n - 1)) {
               // Prefer an earlier cluster end with a gap after it; if the candidates are all
               // one cluster, take the whole cluster (more than `want`).
               int back = std::min(last, top - 1);

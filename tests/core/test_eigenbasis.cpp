@@ -301,6 +301,30 @@ TEST(Eigenbasis, SlicedFullSolveKeepsExactIndicesThroughMultipleEigenvalues) {
   for (int j = 0; j < 70; ++j) EXPECT_NEAR(c->values[j], discrete[j], 1e-7 * std::max(1.0, discrete[j])) << "index " << j;
 }
 
+TEST(Eigenbasis, SlicesTakeWholeClustersInsteadOfLeavingAShortLastWindow) {
+  // k = 60 on the flat torus: two slices of 30, but index 29 and 59 lie inside clusters
+  // (multiplicities 4 and 8). A slice takes a cluster that ends inside its window whole, and the
+  // last slice has room for what is left, so two windows do: 2 Lanczos factorizations + 2
+  // inertia checks (cutting the clusters left a third window for 1-2 pairs: 6 factorizations).
+  const int N = 48;
+  auto op = flatTorus(N);
+  ASSERT_TRUE(op.ok());
+  EigenOptions o;
+  o.k = 60;
+  auto b = computeEigenbasis(*op, o);
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  std::vector<double> discrete;
+  for (int p = -6; p <= 6; ++p)
+    for (int q = -6; q <= 6; ++q) {
+      const double s = std::sin(kPi * p / N), t = std::sin(kPi * q / N);
+      discrete.push_back(4.0 * N * N * (s * s + t * t));
+    }
+  std::sort(discrete.begin(), discrete.end());
+  for (int j = 0; j < 60; ++j) EXPECT_NEAR(b->values[j], discrete[j], 1e-7 * std::max(1.0, discrete[j])) << "index " << j;
+  EXPECT_EQ(b->factorizations, 4);
+  EXPECT_EQ(b->retries, 0);
+}
+
 TEST(Eigenbasis, SlicedAndSingleWindowAgreeOnTheSphere) {
   const Operators op = operatorsOf(makeIcosphere(4));
   EigenOptions o;
