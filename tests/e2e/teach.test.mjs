@@ -147,11 +147,12 @@ test('Cancel stops a long eigensolve, the worker is replaced, and the page keeps
     await cancel.click();
     assert.match(await waitForStage(page, 'cancelled'), /^Cancelled during eigenfield/);
 
-    // The quad mesh stage of a 50k-vertex mesh takes seconds too: cancel that.
-    await input.setInputFiles({ name: 'torus-50k.obj', mimeType: 'text/plain', buffer: Buffer.from(bumpyTorusObj(320, 160)) });
+    // The quad mesh stage of the 200k-vertex mesh takes seconds too: cancel that. (A 50k mesh's
+    // remesh now ends in under a second, sometimes before the click lands.)
+    await input.setInputFiles({ name: 'torus-200k.obj', mimeType: 'text/plain', buffer: Buffer.from(big) });
     await waitForStage(page, 'remesh');
     await cancel.click();
-    assert.match(await waitForStage(page, 'cancelled'), /^Cancelled during remesh \(\d+\.\d s\): torus-50k\.obj is still loaded/);
+    assert.match(await waitForStage(page, 'cancelled'), /^Cancelled during remesh \(\d+\.\d s\): torus-200k\.obj is still loaded/);
     assert.equal((await page.locator('[data-testid=report]').textContent()).trim(), '', 'no quad mesh after a cancelled remesh');
     assert.equal(await page.locator('[data-testid=persistence-slider]').isDisabled(), true, 'no complex in the new worker: the slider is off');
 
