@@ -43,6 +43,26 @@ Result<Operators> flatTorus(int N, LaplacianKind kind = LaplacianKind::Cotan) {
   return buildOperatorsFromLengths(tri, static_cast<std::size_t>(N) * N, len, kind);
 }
 
+// The flat torus grid's exact discrete spectrum, ascending: its cotan Laplacian is the 5-point
+// stencil, with eigenvalues (4/h^2)(sin^2(pi p/N) + sin^2(pi q/N)), here for |p|, |q| <= range.
+std::vector<double> flatTorusSpectrum(int N, int range) {
+  std::vector<double> values;
+  for (int p = -range; p <= range; ++p)
+    for (int q = -range; q <= range; ++q) {
+      const double s = std::sin(kPi * p / N), t = std::sin(kPi * q / N);
+      values.push_back(4.0 * N * N * (s * s + t * t));
+    }
+  std::sort(values.begin(), values.end());
+  return values;
+}
+
+// The first `count` computed values are the flat torus's exact ones (|p|, |q| <= 6 covers 70).
+void expectFlatTorusValues(const Eigen::VectorXd& values, int N, int count) {
+  const std::vector<double> exact = flatTorusSpectrum(N, 6);
+  ASSERT_GE(values.size(), count);
+  for (int j = 0; j < count; ++j) EXPECT_NEAR(values[j], exact[j], 1e-7 * std::max(1.0, exact[j])) << "index " << j;
+}
+
 Mesh jittered(Mesh m, double amount, unsigned seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> u(-amount, amount);
@@ -107,16 +127,11 @@ TEST(Eigenbasis, FlatTorusMatchesTheAnalyticSpectrum) {
   ASSERT_TRUE(op.ok()) << op.error().message;
   EXPECT_EQ(op->negativeWeightsBefore, 0u);
   const Eigenbasis b = solve(*op, 21);
-  // Discrete: the cotan Laplacian of this grid is the 5-point stencil, with eigenvalues
-  // (4/h^2)(sin^2(pi p/N) + sin^2(pi q/N)) exactly; continuous: 4 pi^2 (p^2 + q^2).
-  std::vector<double> discrete, continuous;
+  // Discrete: exact (flatTorusSpectrum); continuous: 4 pi^2 (p^2 + q^2).
+  const std::vector<double> discrete = flatTorusSpectrum(N, 3);
+  std::vector<double> continuous;
   for (int p = -3; p <= 3; ++p)
-    for (int q = -3; q <= 3; ++q) {
-      const double s = std::sin(kPi * p / N), t = std::sin(kPi * q / N);
-      discrete.push_back(4.0 * N * N * (s * s + t * t));
-      continuous.push_back(4 * kPi * kPi * (p * p + q * q));
-    }
-  std::sort(discrete.begin(), discrete.end());
+    for (int q = -3; q <= 3; ++q) continuous.push_back(4 * kPi * kPi * (p * p + q * q));
   std::sort(continuous.begin(), continuous.end());
   // Multiplicities 1, 4, 4, 4, 8 (p^2+q^2 = 0, 1, 2, 4, 5): 21 values.
   for (int j = 0; j < 21; ++j) {
@@ -282,14 +297,7 @@ TEST(Eigenbasis, SlicedFullSolveKeepsExactIndicesThroughMultipleEigenvalues) {
   o.k = 70;
   auto b = computeEigenbasis(*op, o);
   ASSERT_TRUE(b.ok()) << b.error().message;
-  std::vector<double> discrete;
-  for (int p = -6; p <= 6; ++p)
-    for (int q = -6; q <= 6; ++q) {
-      const double s = std::sin(kPi * p / N), t = std::sin(kPi * q / N);
-      discrete.push_back(4.0 * N * N * (s * s + t * t));
-    }
-  std::sort(discrete.begin(), discrete.end());
-  for (int j = 0; j < 70; ++j) EXPECT_NEAR(b->values[j], discrete[j], 1e-7 * std::max(1.0, discrete[j])) << "index " << j;
+  expectFlatTorusValues(b->values, N, 70);
   EXPECT_LT(b->maxResidual, 1e-8);
   EXPECT_GE(b->factorizations, 3);  // more than one slice
   const Eigen::MatrixXd G = b->vectors.transpose() * op->mass.asDiagonal() * b->vectors;
@@ -298,7 +306,7 @@ TEST(Eigenbasis, SlicedFullSolveKeepsExactIndicesThroughMultipleEigenvalues) {
   o.sliceWidth = 7;
   auto c = computeEigenbasis(*op, o);
   ASSERT_TRUE(c.ok()) << c.error().message;
-  for (int j = 0; j < 70; ++j) EXPECT_NEAR(c->values[j], discrete[j], 1e-7 * std::max(1.0, discrete[j])) << "index " << j;
+  expectFlatTorusValues(c->values, N, 70);
 }
 
 TEST(Eigenbasis, SlicesTakeWholeClustersInsteadOfLeavingAShortLastWindow) {
@@ -313,14 +321,7 @@ TEST(Eigenbasis, SlicesTakeWholeClustersInsteadOfLeavingAShortLastWindow) {
   o.k = 60;
   auto b = computeEigenbasis(*op, o);
   ASSERT_TRUE(b.ok()) << b.error().message;
-  std::vector<double> discrete;
-  for (int p = -6; p <= 6; ++p)
-    for (int q = -6; q <= 6; ++q) {
-      const double s = std::sin(kPi * p / N), t = std::sin(kPi * q / N);
-      discrete.push_back(4.0 * N * N * (s * s + t * t));
-    }
-  std::sort(discrete.begin(), discrete.end());
-  for (int j = 0; j < 60; ++j) EXPECT_NEAR(b->values[j], discrete[j], 1e-7 * std::max(1.0, discrete[j])) << "index " << j;
+  expectFlatTorusValues(b->values, N, 60);
   EXPECT_EQ(b->factorizations, 4);
   EXPECT_EQ(b->retries, 0);
 }
