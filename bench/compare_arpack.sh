@@ -21,10 +21,14 @@ trap 'rm -rf "$dir"' EXIT
 # Rounds alternate the two solvers (one run of each per round), so drift in this shared
 # machine's speed (often 1.5x within minutes) hits both alike; medians over the rounds.
 for input in "${inputs[@]}"; do
-  ours_all=""; theirs_all=""
+  ours_all=""; theirs_all=""; name=""
   for ((r = 0; r < runs; ++r)); do
-    ours=$(build/native/bench/eq_bench_eigs --runs 1 --k 60 --band 60 --export "$dir" "$input")
-    name=$(echo "$ours" | head -1 | python3 -c 'import json,sys; print(json.loads(sys.stdin.readline())["input"])')
+    if [[ -z $name ]]; then  # the first round writes the matrices ARPACK reads
+      ours=$(build/native/bench/eq_bench_eigs --runs 1 --k 60 --band 60 --export "$dir" "$input")
+      name=$(echo "$ours" | head -1 | python3 -c 'import json,sys; print(json.loads(sys.stdin.readline())["input"])')
+    else
+      ours=$(build/native/bench/eq_bench_eigs --runs 1 --k 60 --band 60 "$input")
+    fi
     theirs=$(/usr/bin/python3 bench/arpack_compare.py "$dir" "$name" --k 60 --runs 1)
     ours_all+="$ours"$'\n'; theirs_all+="$theirs"$'\n'
   done
