@@ -81,7 +81,7 @@ export class EigenquadError extends Error {
  * @property {number} [k]          full mode: spectrum indices 0..k-1; integer, 1 <= k < #V (default 20)
  * @property {number} [band]       >= 0: band mode, a window of eigenpairs around this index
  *                                 (k is then ignored); -1 or absent: full mode
- * @property {number} [bandWidth]  band mode: eigenpairs per window, integer >= 1 (default 12)
+ * @property {number} [bandWidth]  band mode: eigenpairs per window, integer >= 1 (default 8)
  * @property {number} [tolerance]  Spectra's relative tolerance on Ritz values, in (0, 1) (default 1e-10)
  */
 

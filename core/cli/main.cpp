@@ -147,7 +147,7 @@ struct EigsArgs {
   int k = 20;
   std::string laplacian = "cotan";
   int band = -1;
-  int bandWidth = 12;
+  int bandWidth = eigenquad::EigenOptions{}.bandWidth;
   double tolerance = 1e-10;
   std::string jsonOut;
   int field = -1;

@@ -131,10 +131,11 @@ struct Window {
 };
 
 // The nev eigenpairs nearest the current factorization's shift, ascending.
-Result<Window> lanczosWindow(ShiftInvertLdlt& op, DiagonalProduct& bop, int nev, unsigned seed, const EigenOptions& o) {
+Result<Window> lanczosWindow(ShiftInvertLdlt& op, DiagonalProduct& bop, int nev, unsigned seed, const EigenOptions& o,
+                             int minExtra = 20) {
   const auto n = static_cast<int>(op.rows());
   Window w;
-  w.ncv = o.ncv > nev ? std::min(n, o.ncv) : std::min(n, std::max(2 * nev + 1, nev + 20));
+  w.ncv = o.ncv > nev ? std::min(n, o.ncv) : std::min(n, std::max(2 * nev + 1, nev + minExtra));
   Spectra::SymGEigsShiftSolver<ShiftInvertLdlt, DiagonalProduct, Spectra::GEigsMode::ShiftInvert> solver(op, bop, nev, w.ncv,
                                                                                                          op.sigma());
   // A seeded pseudo-random start (deterministic; a retry uses another seed).
@@ -215,6 +216,12 @@ constexpr int kSliceWidth = 30;
 // A slice's shift sits this fraction of its width above the boundary (0.4 was tried: shorter
 // slices, more of them, slower on bunny00).
 constexpr double kSliceCentre = 0.5;
+// Band mode's Krylov space: max(2 nev + 1, nev + kBandMinExtra) vectors (full mode: nev + 20).
+// Band 30/60/100 on five meshes of 26k-46k vertices (eq_bench_eigs, 2026-12-21): a window of 8
+// with 12 extra takes 656 solves and the minimum 30 factorizations in all; windows of 4-6 more
+// factorizations (they miss the index more often), 10-12 more solves; the fixed window of 12
+// with 20 extra used before took 809 solves and 31 factorizations.
+constexpr int kBandMinExtra = 12;
 
 }  // namespace
 
@@ -439,11 +446,27 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         int width = std::min(o.bandWidth, n - 1);
         bool found = false;
         unsigned seed = 0;
+        int aims = 0;
         for (int attempt = 0; attempt < 16 && !found; ++attempt) {
-          if (auto st = factorAt(sigma); !st) return st.error();
+          // A window widened at the same shift reuses the factorization it already has.
+          if (b.factorizations == 0 || shiftOp.sigma() != sigma) {
+            if (auto st = factorAt(sigma); !st) return st.error();
+            sigma = shiftOp.sigma();  // factorAt may have nudged a singular shift
+          }
           const long below = shiftOp.negatives();
+          // The inertia tells how far lambda_j lies from sigma in index: `steps` eigenvalues.
+          // Within two windows the window grows to reach it (a longer Lanczos run costs less
+          // than another factorization); farther, sigma moves first, by the count (eigenvalues
+          // grow about linearly with their index, Weyl's law).
+          const long steps = o.band < below ? below - o.band : o.band - below + 1;
+          if (steps > 2 * width && sigma > 0 && aims < 4) {
+            ++aims;
+            sigma *= below > 0 ? (o.band + 0.5) / static_cast<double>(below) : 2.0;
+            continue;
+          }
+          const int nev = static_cast<int>(std::min<long>(n - 1, width + 2 * std::min<long>(steps - 1, 2 * width)));
           const auto t0 = Clock::now();
-          auto w = lanczosWindow(shiftOp, massOp, width, seed, o);
+          auto w = lanczosWindow(shiftOp, massOp, nev, seed, o, kBandMinExtra);
           b.timings.iterations += since(t0);
           if (!w) return w.error();
           b.iterations += w->iterations;
@@ -455,9 +478,15 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           const long first = below - computedBelow;
           const long last = first + v.size() - 1;
           if (o.band < first || o.band > last) {
-            // Move sigma by the index distance, using the window's mean eigenvalue spacing.
+            // Move sigma by the index distance, using the window's mean eigenvalue spacing, and
+            // at least out of the window: the window holds the eigenvalues nearest sigma, so
+            // lambda_j lies farther from sigma than all of them. (Inside a cluster the spacing
+            // is ~0: the sphere's band 80 sat in the gap between l = 8 and l = 9, found only
+            // l = 9's copies and crept towards them 16 times.)
             const double spacing = v.size() > 1 ? (v[v.size() - 1] - v[0]) / (v.size() - 1) : scale * 1e-3;
-            const double target = o.band < first ? v[0] - (first - o.band) * spacing : v[v.size() - 1] + (o.band - last) * spacing;
+            const double radius = std::max(std::abs(v[0] - sigma), std::abs(v[v.size() - 1] - sigma));
+            const double target = o.band < first ? std::min(v[0] - (first - o.band) * spacing, sigma - 1.05 * radius)
+                                                  : std::max(v[v.size() - 1] + (o.band - last) * spacing, sigma + 1.05 * radius);
             sigma = std::max(target, -1e-8 * scale);
             continue;
           }

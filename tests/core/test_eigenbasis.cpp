@@ -217,6 +217,41 @@ TEST(Eigenbasis, BandModeLabelsAreExactInsideANearlyMultipleEigenspace) {
   EXPECT_NEAR(band->values[band->column(40)], 42.0, 0.02 * 42.0);
 }
 
+TEST(Eigenbasis, BandModeReachesIndicesAcrossTheGapsBetweenSphereClusters) {
+  // Index 80 is the top of l = 8 (~72), 98 and 106 lie in l = 9 (~90) and l = 10 (~110):
+  // Weyl's shift for 80 sits in the gap below l = 9, whose copies are all nearer than lambda_80.
+  // The shift must leave the window whole; moving it by the window's spacing (~0 inside a
+  // cluster) crept towards l = 9 for 16 attempts and gave up.
+  const Operators op = operatorsOf(makeIcosphere(4));
+  const Eigenbasis full = solve(op, 110);
+  for (int j : {80, 98, 106}) {
+    SCOPED_TRACE("index " + std::to_string(j));
+    EigenOptions o;
+    o.band = j;
+    auto band = computeEigenbasis(op, o);
+    ASSERT_TRUE(band.ok()) << band.error().message;
+    ASSERT_GE(band->column(j), 0);
+    EXPECT_NEAR(band->values[band->column(j)], full.values[j], 1e-8 * full.values[j]);
+    EXPECT_LT(band->maxResidual, 1e-8);
+  }
+}
+
+TEST(Eigenbasis, BandModeGrowsItsWindowToTheIndexTheInertiaCounts) {
+  // Index 56 (l = 7, ~56 on the unit sphere): Weyl's shift counts 64 values below it, 8 indices
+  // from 56. The window grows to reach it at that shift, so one factorization for the shift and
+  // one for the check suffice (a fixed window of 12 at the cluster's edge took 4).
+  const Operators op = operatorsOf(makeIcosphere(4));
+  const Eigenbasis full = solve(op, 70);
+  EigenOptions o;
+  o.band = 56;
+  auto band = computeEigenbasis(op, o);
+  ASSERT_TRUE(band.ok()) << band.error().message;
+  ASSERT_GE(band->column(56), 0);
+  EXPECT_NEAR(band->values[band->column(56)], full.values[56], 1e-8 * full.values[56]);
+  EXPECT_EQ(band->factorizations, 2);
+  EXPECT_EQ(band->retries, 0);
+}
+
 TEST(Eigenbasis, SmallMeshesUseTheDensePath) {
   const Operators op = operatorsOf(makeIcosphere(2));  // 162 vertices
   const Eigenbasis b = solve(op, 9);

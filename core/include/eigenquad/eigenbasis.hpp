@@ -39,7 +39,8 @@ using ProgressCallback = std::function<bool(const SolverProgress&)>;
 struct EigenOptions {
   int k = 20;               // full mode: eigenpairs 0 .. k-1
   int band = -1;            // >= 0: band mode around this index (k is then ignored)
-  int bandWidth = 12;       // band mode: eigenpairs computed per window (grown for clusters)
+  int bandWidth = 8;        // band mode: at least this many eigenpairs per window (grown to reach
+                            // the index the shift's inertia points to, and for clusters)
   double tolerance = 1e-10; // Spectra's relative tolerance on Ritz values
   int maxIterations = 1000; // Lanczos restarts
   int ncv = 0;              // Krylov subspace size; 0: automatic (see eigenbasis.cpp)

@@ -30,7 +30,7 @@ struct EigenParams {
   LaplacianKind laplacian = LaplacianKind::Cotan;
   int k = 20;          // full mode: indices 0..k-1
   int band = -1;       // >= 0: band mode around this index
-  int bandWidth = 12;
+  int bandWidth = EigenOptions{}.bandWidth;
   double tolerance = 1e-10;
 
   bool operator==(const EigenParams& o) const {
