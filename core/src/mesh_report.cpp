@@ -53,6 +53,28 @@ bool isZeroArea(const Mesh& m, std::size_t f, double area) {
 
 }  // namespace
 
+BoundingBox boundingBox(const Mesh& m) {
+  const std::size_t nv = m.vertexCount();
+  std::vector<char> referenced(nv, 0);
+  for (int32_t v : m.indices)
+    if (v >= 0 && static_cast<std::size_t>(v) < nv) referenced[static_cast<std::size_t>(v)] = 1;
+  BoundingBox box;
+  bool anyPoint = false;
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (!referenced[v]) continue;
+    const auto p = m.position(v);
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
+    for (int c = 0; c < 3; ++c) {
+      box.min[c] = anyPoint ? std::min(box.min[c], p[c]) : p[c];
+      box.max[c] = anyPoint ? std::max(box.max[c], p[c]) : p[c];
+    }
+    anyPoint = true;
+  }
+  box.diagonal = std::sqrt((box.max[0] - box.min[0]) * (box.max[0] - box.min[0]) + (box.max[1] - box.min[1]) * (box.max[1] - box.min[1]) +
+                           (box.max[2] - box.min[2]) * (box.max[2] - box.min[2]));
+  return box;
+}
+
 Result<MeshReport> analyzeMesh(const Mesh& m) {
   if (m.degree < 3) return Error{ErrorCode::InvalidArgument, "mesh degree must be at least 3, got " + std::to_string(m.degree)};
   if (m.positions.size() % 3 != 0)
@@ -85,20 +107,10 @@ Result<MeshReport> analyzeMesh(const Mesh& m) {
   }
 
   // Bounding box and degenerate faces.
-  bool anyPoint = false;
-  for (std::size_t v = 0; v < nv; ++v) {
-    if (!referenced[v]) continue;
-    const auto p = m.position(v);
-    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
-    for (int c = 0; c < 3; ++c) {
-      r.bboxMin[c] = anyPoint ? std::min(r.bboxMin[c], p[c]) : p[c];
-      r.bboxMax[c] = anyPoint ? std::max(r.bboxMax[c], p[c]) : p[c];
-    }
-    anyPoint = true;
-  }
-  r.bboxDiagonal = std::sqrt((r.bboxMax[0] - r.bboxMin[0]) * (r.bboxMax[0] - r.bboxMin[0]) +
-                             (r.bboxMax[1] - r.bboxMin[1]) * (r.bboxMax[1] - r.bboxMin[1]) +
-                             (r.bboxMax[2] - r.bboxMin[2]) * (r.bboxMax[2] - r.bboxMin[2]));
+  const BoundingBox box = boundingBox(m);
+  r.bboxMin = box.min;
+  r.bboxMax = box.max;
+  r.bboxDiagonal = box.diagonal;
   for (std::size_t f = 0; f < nf; ++f) {
     bool repeated = false;
     for (int a = 0; a < deg && !repeated; ++a)

@@ -14,6 +14,7 @@
 #include "detail/triangle_grid.hpp"
 #include "detail/vertex_faces.hpp"
 #include "eigenquad/boundary.hpp"
+#include "eigenquad/mesh_report.hpp"
 
 namespace eigenquad {
 namespace {
@@ -530,12 +531,7 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
     return Error{ErrorCode::InvalidArgument, "the snapping's smallest scaled Jacobian must lie in [0, 1), not " + std::to_string(opts.minScaledJacobian)};
   if (Status st = validateMesh(quads, "the quad mesh", 4); !st) return st.error();
   if (Status st = validateMesh(reference, "the reference mesh", 3); !st) return st.error();
-  Vec3 lo = reference.position(0), hi = lo;
-  for (std::size_t v = 1; v < reference.vertexCount(); ++v) {
-    const Vec3 p = reference.position(v);
-    for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], p[a]), hi[a] = std::max(hi[a], p[a]);
-  }
-  const double limit = opts.tolerance * norm(sub(hi, lo));
+  const double limit = opts.tolerance * boundingBox(reference).diagonal;
   Mesh m = quads;
   const std::size_t nv = m.vertexCount();
   const detail::VertexFaces facesOf = detail::vertexFaces(m);

@@ -170,9 +170,7 @@ Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference) {
   }
 
   if (reference != nullptr) {
-    auto refReport = analyzeMesh(*reference);
-    if (!refReport) return refReport.error();
-    const double diag = refReport->bboxDiagonal;
+    const double diag = boundingBox(*reference).diagonal;
     if (!(diag > 0)) return Error{ErrorCode::InvalidArgument, "the reference mesh has a zero bounding-box diagonal"};
 
     std::vector<Vec3> quadSamples;

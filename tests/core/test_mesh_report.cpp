@@ -68,6 +68,21 @@ TEST(MeshReport, IcosphereIsGenusZero) {
   EXPECT_NEAR(r.bboxDiagonal, std::sqrt(12.0), 1e-9);
 }
 
+TEST(MeshReport, BoundingBoxCountsOnlyReferencedFiniteVertices) {
+  Mesh m = makeIcosphere(2);  // the box [-1, 1]^3
+  const auto nan = static_cast<int32_t>(m.vertexCount() + 1);
+  m.positions.insert(m.positions.end(), {50.0, 50.0, 50.0});  // unreferenced
+  m.positions.insert(m.positions.end(), {std::nan(""), 0.0, 0.0});
+  m.indices.insert(m.indices.end(), {0, 1, nan});  // referenced, not finite
+  const BoundingBox box = boundingBox(m);
+  EXPECT_NEAR(box.diagonal, std::sqrt(12.0), 1e-9);
+  for (int c = 0; c < 3; ++c) {
+    EXPECT_NEAR(box.min[c], -1.0, 1e-9);
+    EXPECT_NEAR(box.max[c], 1.0, 1e-9);
+  }
+  EXPECT_EQ(boundingBox(Mesh{}).diagonal, 0.0);
+}
+
 TEST(MeshReport, TorusIsGenusOne) {
   const MeshReport r = reportOf(makeTorus(24, 12));
   EXPECT_EQ(r.vertices, 288u);

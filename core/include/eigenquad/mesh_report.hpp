@@ -73,6 +73,16 @@ struct MeshReport {
 // InvalidArgument error, not undefined behaviour.
 Result<MeshReport> analyzeMesh(const Mesh& mesh);
 
+// The axis-aligned bounding box of the vertices that faces reference, skipping non-finite
+// coordinates and out-of-range indices (all zero when no vertex qualifies): the box of
+// MeshReport, without the rest of analyzeMesh. O(V + F).
+struct BoundingBox {
+  std::array<double, 3> min{0, 0, 0};
+  std::array<double, 3> max{0, 0, 0};
+  double diagonal = 0;
+};
+BoundingBox boundingBox(const Mesh& mesh);
+
 struct SurfaceRequirements {
   bool closed = true;
   bool manifold = true;
