@@ -447,6 +447,19 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         bool found = false;
         unsigned seed = 0;
         int aims = 0;
+        // lambda_j lies in (lower, upper), as the inertia counts at the shifts tried say; a new
+        // shift outside is pulled inside (the midpoint once both are known), so the shifts
+        // cannot cycle between two counts.
+        double lower = -std::numeric_limits<double>::infinity(), upper = std::numeric_limits<double>::infinity();
+        auto inBracket = [&](double s) {
+          const bool closed = std::isfinite(lower) && std::isfinite(upper);
+          // A step under a tenth of a known bracket (the window all within a cluster on the far
+          // side of sigma, where its spacing and radius are ~0) bisects instead.
+          if (s > lower && s < upper && !(closed && std::abs(s - sigma) < 0.1 * (upper - lower))) return s;
+          if (closed) return 0.5 * (lower + upper);
+          const double margin = 1e-3 * scale;
+          return s <= lower ? lower + (lower - s) + margin : upper - (s - upper) - margin;
+        };
         for (int attempt = 0; attempt < 16 && !found; ++attempt) {
           // A window widened at the same shift reuses the factorization it already has.
           if (b.factorizations == 0 || shiftOp.sigma() != sigma) {
@@ -454,6 +467,8 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             sigma = shiftOp.sigma();  // factorAt may have nudged a singular shift
           }
           const long below = shiftOp.negatives();
+          if (o.band < below) upper = std::min(upper, sigma);
+          else lower = std::max(lower, sigma);
           // The inertia tells how far lambda_j lies from sigma in index: `steps` eigenvalues.
           // Within two windows the window grows to reach it (a longer Lanczos run costs less
           // than another factorization); farther, sigma moves first, by the count (eigenvalues
@@ -461,10 +476,12 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           const long steps = o.band < below ? below - o.band : o.band - below + 1;
           if (steps > 2 * width && sigma > 0 && aims < 4) {
             ++aims;
-            sigma *= below > 0 ? (o.band + 0.5) / static_cast<double>(below) : 2.0;
+            sigma = inBracket(sigma * (below > 0 ? (o.band + 0.5) / static_cast<double>(below) : 2.0));
             continue;
           }
-          const int nev = static_cast<int>(std::min<long>(n - 1, width + 2 * std::min<long>(steps - 1, 2 * width)));
+          // At least 2 steps + 1, so a target next to sigma is in reach on either side.
+          const long reach = std::min<long>(steps, 2 * width);
+          const int nev = static_cast<int>(std::min<long>(n - 1, std::max<long>(width + 2 * (reach - 1), 2 * reach + 1)));
           const auto t0 = Clock::now();
           auto w = lanczosWindow(shiftOp, massOp, nev, seed, o, kBandMinExtra);
           b.timings.iterations += since(t0);
@@ -487,7 +504,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             const double radius = std::max(std::abs(v[0] - sigma), std::abs(v[v.size() - 1] - sigma));
             const double target = o.band < first ? std::min(v[0] - (first - o.band) * spacing, sigma - 1.05 * radius)
                                                   : std::max(v[v.size() - 1] + (o.band - last) * spacing, sigma + 1.05 * radius);
-            sigma = std::max(target, -1e-8 * scale);
+            sigma = std::max(inBracket(target), -1e-8 * scale);
             continue;
           }
           // The labels are exact if nothing was missed between sigma and lambda_j's cluster:
@@ -501,15 +518,38 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             width = std::min(2 * width, n - 1);
             continue;
           }
+          // The check goes to the window's last gap on j's side (before its outermost
+          // cluster, which may continue outside), so the labels of everything from sigma up to
+          // there are proven; if it fails, the gap next to j's cluster is checked too, and the
+          // result is trimmed to that.
+          int keepLo = above ? static_cast<int>(computedBelow) : lo, keepHi = above ? hi : static_cast<int>(computedBelow) - 1;
           bool ok = true;
           if (above && hi + 1 < v.size()) {
-            auto r = verifyBelow(0.5 * (v[hi] + v[hi + 1]), first + hi + 1);
+            const int far = std::max(hi, clusterStart(v, static_cast<int>(v.size()) - 1) - 1);
+            auto r = verifyBelow(0.5 * (v[far] + v[far + 1]), first + far + 1);
             if (!r) return r.error();
             ok = *r;
-          } else if (!above && lo > 0) {
-            auto r = verifyBelow(0.5 * (v[lo - 1] + v[lo]), first + lo);
+            if (ok) keepHi = far;
+            if (!ok && far > hi) {
+              r = verifyBelow(0.5 * (v[hi] + v[hi + 1]), first + hi + 1);
+              if (!r) return r.error();
+              ok = *r;
+            }
+          } else if (above) {
+            keepHi = static_cast<int>(v.size()) - 1;  // the top of the spectrum: all counted
+          } else if (lo > 0) {
+            const int far = std::min(lo, clusterEnd(v, 0) + 1);
+            auto r = verifyBelow(0.5 * (v[far - 1] + v[far]), first + far);
             if (!r) return r.error();
             ok = *r;
+            if (ok) keepLo = far;
+            if (!ok && far < lo) {
+              r = verifyBelow(0.5 * (v[lo - 1] + v[lo]), first + lo);
+              if (!r) return r.error();
+              ok = *r;
+            }
+          } else {
+            keepLo = 0;  // index 0 upwards: all counted
           }
           if (!ok) {  // a copy was missed: more room, another start
             width = std::min(2 * width, n - 1);
@@ -517,9 +557,11 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             ++b.retries;
             continue;
           }
-          b.values = v;
-          b.vectors = w->vectors;
-          b.firstIndex = static_cast<int>(first);
+          // Only values between sigma and the check carry proven labels (a copy missed
+          // elsewhere in the window would shift the labels past it): the result is that range.
+          b.values = v.segment(keepLo, keepHi - keepLo + 1);
+          b.vectors = w->vectors.middleCols(keepLo, keepHi - keepLo + 1);
+          b.firstIndex = static_cast<int>(first) + keepLo;
           b.shift = sigma;
           found = true;
         }

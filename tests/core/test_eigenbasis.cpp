@@ -70,6 +70,32 @@ Mesh jittered(Mesh m, double amount, unsigned seed) {
   return m;
 }
 
+// Every value a band solve returns carries the label of the full solve's value (the labels
+// of a window are proven only between its shift and its check; the result is that range).
+void expectLabelsOfTheFullSolve(const Eigenbasis& band, const Eigenbasis& full) {
+  ASSERT_GT(band.count(), 0);
+  for (int i = 0; i < band.count(); ++i) {
+    const int j = band.firstIndex + i;
+    ASSERT_LT(j, full.count());
+    EXPECT_NEAR(band.values[i], full.values[j], 1e-8 * full.values[j]) << "index " << j;
+  }
+}
+
+// Band mode at index j (width 0: the default) holds j and only labels of the full solve.
+Eigenbasis expectBandOf(const Operators& op, const Eigenbasis& full, int j, int width = 0) {
+  SCOPED_TRACE("band " + std::to_string(j));
+  EigenOptions o;
+  o.band = j;
+  if (width > 0) o.bandWidth = width;
+  auto band = computeEigenbasis(op, o);
+  EXPECT_TRUE(band.ok()) << band.error().message;
+  if (!band.ok()) return {};
+  EXPECT_GE(band->column(j), 0);
+  expectLabelsOfTheFullSolve(*band, full);
+  EXPECT_LT(band->maxResidual, 1e-8);
+  return std::move(band.value());
+}
+
 }  // namespace
 
 TEST(Operators, LaplacianIsSymmetricPsdWithConstantKernel) {
@@ -210,10 +236,7 @@ TEST(Eigenbasis, BandModeLabelsAreExactInsideANearlyMultipleEigenspace) {
   auto band = computeEigenbasis(op, o);
   ASSERT_TRUE(band.ok()) << band.error().message;
   ASSERT_GE(band->column(40), 0);
-  for (int i = 0; i < band->count(); ++i) {
-    const int j = band->firstIndex + i;
-    if (j < full.count()) EXPECT_NEAR(band->values[i], full.values[j], 1e-8 * full.values[j]) << "index " << j;
-  }
+  expectLabelsOfTheFullSolve(*band, full);
   EXPECT_NEAR(band->values[band->column(40)], 42.0, 0.02 * 42.0);
 }
 
@@ -223,17 +246,26 @@ TEST(Eigenbasis, BandModeReachesIndicesAcrossTheGapsBetweenSphereClusters) {
   // The shift must leave the window whole; moving it by the window's spacing (~0 inside a
   // cluster) crept towards l = 9 for 16 attempts and gave up.
   const Operators op = operatorsOf(makeIcosphere(4));
-  const Eigenbasis full = solve(op, 110);
-  for (int j : {80, 98, 106}) {
-    SCOPED_TRACE("index " + std::to_string(j));
-    EigenOptions o;
-    o.band = j;
-    auto band = computeEigenbasis(op, o);
-    ASSERT_TRUE(band.ok()) << band.error().message;
-    ASSERT_GE(band->column(j), 0);
-    EXPECT_NEAR(band->values[band->column(j)], full.values[j], 1e-8 * full.values[j]);
-    EXPECT_LT(band->maxResidual, 1e-8);
-  }
+  const Eigenbasis full = solve(op, 125);
+  for (int j : {80, 98, 106}) expectBandOf(op, full, j);
+}
+
+TEST(Eigenbasis, BandModeReturnsOnlyValuesWhoseLabelsTheInertiaProves) {
+  // A window of 8 or more around a cluster can miss a copy away from the index asked for; the
+  // values past it would carry labels one off (band 1 gave lambda_9 as lambda_6, band 40
+  // mislabelled index 33). Only the range between the shift and the check is returned.
+  const Operators op = operatorsOf(makeIcosphere(4));
+  const Eigenbasis full = solve(op, 60);
+  for (int j : {1, 33, 40, 50}) expectBandOf(op, full, j);
+}
+
+TEST(Eigenbasis, BandModeShiftsStayInsideTheBracketTheCountsGive) {
+  // A window of 1 on the sphere: the shifts bounced between two counts (49 and 64, the ends of
+  // l = 7) or crept through a cluster, and ran out of attempts. Each count bounds lambda_j from
+  // one side; a new shift outside the bounds, or one that barely moves, bisects them.
+  const Operators op = operatorsOf(makeIcosphere(4));
+  const Eigenbasis full = solve(op, 75);
+  for (int j : {54, 70}) expectBandOf(op, full, j, 1);
 }
 
 TEST(Eigenbasis, BandModeGrowsItsWindowToTheIndexTheInertiaCounts) {
@@ -242,14 +274,9 @@ TEST(Eigenbasis, BandModeGrowsItsWindowToTheIndexTheInertiaCounts) {
   // one for the check suffice (a fixed window of 12 at the cluster's edge took 4).
   const Operators op = operatorsOf(makeIcosphere(4));
   const Eigenbasis full = solve(op, 70);
-  EigenOptions o;
-  o.band = 56;
-  auto band = computeEigenbasis(op, o);
-  ASSERT_TRUE(band.ok()) << band.error().message;
-  ASSERT_GE(band->column(56), 0);
-  EXPECT_NEAR(band->values[band->column(56)], full.values[56], 1e-8 * full.values[56]);
-  EXPECT_EQ(band->factorizations, 2);
-  EXPECT_EQ(band->retries, 0);
+  const Eigenbasis band = expectBandOf(op, full, 56);
+  EXPECT_EQ(band.factorizations, 2);
+  EXPECT_EQ(band.retries, 0);
 }
 
 TEST(Eigenbasis, SmallMeshesUseTheDensePath) {

@@ -219,7 +219,9 @@ test('the spectrum strip plots the computed eigenvalues against Weyl\'s law; cli
     const points = await strip.locator('circle[data-index]').evaluateAll((cs) => cs.map((c) => ({
       index: Number(c.dataset.index), value: Number(c.dataset.value), chosen: c.classList.contains('chosen'), pickable: c.classList.contains('pickable'),
     })));
-    assert.ok(points.length >= 8, `a band of eigenvalues: ${points.length}`);
+    // A band solve returns the values whose labels its inertia checks prove: from its shift to
+    // the last gap checked on field 12's side (a few values; the rest of its window is dropped).
+    assert.ok(points.length >= 3, `a band of eigenvalues: ${points.length}`);
     assert.equal(Number(await strip.getAttribute('data-count')), points.length);
     const indices = points.map((p) => p.index);
     assert.ok(indices.includes(12), `the band holds field 12: ${indices}`);
