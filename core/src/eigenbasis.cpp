@@ -507,9 +507,9 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             sigma = std::max(inBracket(target), -1e-8 * scale);
             continue;
           }
-          // The labels are exact if nothing was missed between sigma and lambda_j's cluster:
-          // check at the gap on the far side of that cluster. A cluster that reaches the
-          // window's edge may continue outside it: widen.
+          // The labels are exact if nothing was missed between sigma and lambda_j's cluster,
+          // which an inertia count at a gap on the far side of that cluster proves. A cluster
+          // that reaches the window's edge may continue outside it: widen.
           const int c = static_cast<int>(o.band - first);
           const int lo = clusterStart(v, c), hi = clusterEnd(v, c);
           const bool above = v[c] >= sigma;
@@ -518,46 +518,42 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             width = std::min(2 * width, n - 1);
             continue;
           }
-          // The check goes to the window's last gap on j's side (before its outermost
-          // cluster, which may continue outside), so the labels of everything from sigma up to
-          // there are proven; if it fails, the gap next to j's cluster is checked too, and the
-          // result is trimmed to that.
-          int keepLo = above ? static_cast<int>(computedBelow) : lo, keepHi = above ? hi : static_cast<int>(computedBelow) - 1;
+          // Gap g lies between window positions g - 1 and g. The check goes first to the
+          // window's last gap on j's side (before its outermost cluster, which may continue
+          // outside), proving the labels of everything from sigma to there; if that fails, to
+          // the gap next to j's cluster. Returns the proven gap, or -1 when both fail.
+          auto proveGap = [&](int farGap, int nearGap) -> Result<int> {
+            for (int g : {farGap, nearGap}) {
+              auto r = verifyBelow(0.5 * (v[g - 1] + v[g]), first + g);
+              if (!r) return r.error();
+              if (*r) return g;
+              if (farGap == nearGap) break;
+            }
+            return -1;
+          };
+          const int s0 = static_cast<int>(computedBelow);  // the first position >= sigma
+          int keepLo = 0, keepHi = static_cast<int>(v.size()) - 1;  // no gap to check: counted to the spectrum's end
           bool ok = true;
           if (above && hi + 1 < v.size()) {
-            const int far = std::max(hi, clusterStart(v, static_cast<int>(v.size()) - 1) - 1);
-            auto r = verifyBelow(0.5 * (v[far] + v[far + 1]), first + far + 1);
-            if (!r) return r.error();
-            ok = *r;
-            if (ok) keepHi = far;
-            if (!ok && far > hi) {
-              r = verifyBelow(0.5 * (v[hi] + v[hi + 1]), first + hi + 1);
-              if (!r) return r.error();
-              ok = *r;
-            }
-          } else if (above) {
-            keepHi = static_cast<int>(v.size()) - 1;  // the top of the spectrum: all counted
-          } else if (lo > 0) {
-            const int far = std::min(lo, clusterEnd(v, 0) + 1);
-            auto r = verifyBelow(0.5 * (v[far - 1] + v[far]), first + far);
-            if (!r) return r.error();
-            ok = *r;
-            if (ok) keepLo = far;
-            if (!ok && far < lo) {
-              r = verifyBelow(0.5 * (v[lo - 1] + v[lo]), first + lo);
-              if (!r) return r.error();
-              ok = *r;
-            }
-          } else {
-            keepLo = 0;  // index 0 upwards: all counted
+            auto g = proveGap(std::max(hi, clusterStart(v, static_cast<int>(v.size()) - 1) - 1) + 1, hi + 1);
+            if (!g) return g.error();
+            ok = *g >= 0;
+            keepHi = *g - 1;
+          } else if (!above && lo > 0) {
+            auto g = proveGap(std::min(lo, clusterEnd(v, 0) + 1), lo);
+            if (!g) return g.error();
+            ok = *g >= 0;
+            keepLo = *g;
           }
+          if (above) keepLo = s0;
+          else keepHi = s0 - 1;
           if (!ok) {  // a copy was missed: more room, another start
             width = std::min(2 * width, n - 1);
             ++seed;
             ++b.retries;
             continue;
           }
-          // Only values between sigma and the check carry proven labels (a copy missed
+          // Only values between sigma and the proven gap carry proven labels (a copy missed
           // elsewhere in the window would shift the labels past it): the result is that range.
           b.values = v.segment(keepLo, keepHi - keepLo + 1);
           b.vectors = w->vectors.middleCols(keepLo, keepHi - keepLo + 1);
