@@ -149,6 +149,7 @@ struct EigsArgs {
   int band = -1;
   int bandWidth = eigenquad::EigenOptions{}.bandWidth;
   double tolerance = 1e-10;
+  int threads = 0;
   std::string jsonOut;
   int field = -1;
   std::string fieldOut;
@@ -188,6 +189,7 @@ int runEigs(const EigsArgs& a) {
   o.band = a.band;
   o.bandWidth = a.bandWidth;
   o.tolerance = a.tolerance;
+  o.threads = a.threads;
   double lastPrint = -1;
   if (!a.quiet) {
     o.progress = [&](const eq::SolverProgress& p) {
@@ -234,6 +236,7 @@ int runEigs(const EigsArgs& a) {
                    {"tolerance", a.tolerance},
                    {"shift", b.shift},
                    {"ncv", b.ncv},
+                   {"threads", b.threads},
                    {"dense", b.dense}};
   j["solver"] = {{"factorizations", b.factorizations}, {"restarts", b.iterations}, {"operations", b.operations}, {"retries", b.retries}, {"repairs", b.repairs}};
   j["operator"] = {{"area", op->area},
@@ -646,6 +649,9 @@ int main(int argc, char** argv) {
   eigsCmd->add_option("--band", eigs.band, "band mode: only the eigenpairs around index J")->type_name("J");
   eigsCmd->add_option("--band-width", eigs.bandWidth, "band mode: eigenpairs per window")->capture_default_str();
   eigsCmd->add_option("--tolerance", eigs.tolerance, "Lanczos convergence tolerance")->capture_default_str();
+  eigsCmd->add_option("--threads", eigs.threads, "solver threads for k >= 20 (1 or 2; 0: 2 on a machine with two cores)")
+      ->check(CLI::Range(0, 2))
+      ->capture_default_str();
   eigsCmd->add_option("--json", eigs.jsonOut, "write eigenvalues, residuals, timings and settings as JSON")->type_name("OUT");
   eigsCmd->add_option("--field", eigs.field, "eigenfield index to write with --field-out")->type_name("J");
   eigsCmd->add_option("--field-out", eigs.fieldOut, "write eigenfield J, one value per vertex (17 digits)")->type_name("F.txt");

@@ -6,11 +6,17 @@
 #include <Eigen/SparseCholesky>
 #include <Spectra/SymGEigsShiftSolver.h>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <new>
+#include <future>
+#include <optional>
 #include <sstream>
+#include <system_error>
+#include <thread>
 #include <vector>
 
 #include "detail/union_find.hpp"
@@ -37,6 +43,7 @@ class ShiftInvertLdlt {
       : L_(L), mass_(mass), progress_(progress), start_(start) {}
 
   Status factor(double sigma) {
+    factored_ = false;
     SpMat A = L_;
     for (Eigen::Index i = 0; i < A.rows(); ++i) A.coeffRef(i, i) -= sigma * mass_[i];
     if (!analysed_) {
@@ -55,8 +62,10 @@ class ShiftInvertLdlt {
       if (std::abs(D[i]) <= 1e-15 * maxAbs) return Status{ErrorCode::NumericalFailure, "L - sigma M is singular at this shift"};
     }
     sigma_ = sigma;
+    factored_ = true;
     return Status::success();
   }
+  bool factoredAt(double sigma) const { return factored_ && sigma == sigma_; }
 
   Eigen::Index rows() const { return L_.rows(); }
   Eigen::Index cols() const { return L_.cols(); }
@@ -87,6 +96,7 @@ class ShiftInvertLdlt {
   Clock::time_point start_;
   Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
   bool analysed_ = false;
+  bool factored_ = false;
   long negatives_ = 0;
   double sigma_ = 0;
   mutable long operations_ = 0;
@@ -216,12 +226,249 @@ constexpr int kSliceWidth = 30;
 // A slice's shift sits this fraction of its width above the boundary (0.4 was tried: shorter
 // slices, more of them, slower on bunny00).
 constexpr double kSliceCentre = 0.5;
+// With two solver threads full mode splits k >= kSplitMin in two halves. k = 20 / 30 / 60 on
+// bunny00 (2026-12-21, two cores): 0.43 -> 0.34 s, 0.61 -> 0.43 s, 1.45 -> 0.86 s; below 20
+// the two more factorizations a split costs outweigh the shorter Lanczos runs.
+constexpr int kSplitMin = 20;
 // Band mode's Krylov space: max(2 nev + 1, nev + kBandMinExtra) vectors (full mode: nev + 20).
 // Band 30/60/100 on five meshes of 26k-46k vertices (eq_bench_eigs, 2026-12-21): a window of 8
 // with 12 extra takes 656 solves and the minimum 30 factorizations in all; windows of 4-6 more
 // factorizations (they miss the index more often), 10-12 more solves; the fixed window of 12
 // with 20 extra used before took 809 solves and 31 factorizations.
 constexpr int kBandMinExtra = 12;
+
+// Index of the last value of the cluster that contains v[i] (relative gap below 1e-8).
+int clusterEnd(const Eigen::VectorXd& v, int i) {
+  while (i + 1 < v.size() && v[i + 1] - v[i] <= 1e-8 * std::max(std::abs(v[i]), std::abs(v[i + 1]))) ++i;
+  return i;
+}
+int clusterStart(const Eigen::VectorXd& v, int i) {
+  while (i > 0 && v[i] - v[i - 1] <= 1e-8 * std::max(std::abs(v[i]), std::abs(v[i - 1]))) --i;
+  return i;
+}
+
+// Solver threads full mode uses: the request, or 2 where the machine has two cores; 1 in a
+// WebAssembly build without pthreads (std::thread would fail there).
+int solverThreads(int requested) {
+#if defined(__EMSCRIPTEN__) && !defined(__EMSCRIPTEN_PTHREADS__)
+  (void)requested;
+  return 1;
+#else
+  if (requested > 0) return requested;
+  return std::thread::hardware_concurrency() >= 2 ? 2 : 1;
+#endif
+}
+
+// The work and counters of one run of spectrum slices (one thread's share of full mode).
+struct SliceStats {
+  int factorizations = 0;
+  long iterations = 0;
+  int retries = 0;
+  int repairs = 0;
+  int ncv = 0;
+  double factorSeconds = 0;
+  double iterationSeconds = 0;
+};
+
+// Eigenpairs `begin` .. `end` - 1 of full mode. The inertia count at `boundary` is `begin`
+// (boundary = -inf when begin = 0); a finite `top` is a shift whose count is already known to
+// be `end`, which then proves the last window without a check of its own.
+struct SliceRange {
+  int begin = 0;
+  int end = 0;
+  double boundary = -std::numeric_limits<double>::infinity();
+  double top = std::numeric_limits<double>::infinity();
+  double spacing = 0;  // first estimate of the mean eigenvalue gap
+  unsigned seed = 0;
+};
+
+struct SliceSettings {
+  int width = 0;       // eigenpairs per slice
+  int baseMargin = 0;  // pairs computed beyond a window to find a gap after it
+  double scale = 0;    // a typical eigenvalue magnitude
+};
+
+struct SliceResult {
+  Eigen::VectorXd values;
+  Eigen::MatrixXd vectors;
+  SliceStats stats;
+};
+
+// Spectrum slicing: windows of about `width` eigenpairs, each a shift-invert solve centred on
+// the eigenvalues it is to find, so the Krylov space stays small (the orthogonalization cost
+// grows with its square). Consecutive windows meet at a boundary in a gap of the spectrum whose
+// inertia count proves nothing in between was missed, so the indices are exact. `progress`
+// (may be null: a worker thread) is told of each factorization.
+Result<SliceResult> solveSliceRange(ShiftInvertLdlt& shiftOp, DiagonalProduct& massOp, const EigenOptions& o, const SliceSettings& set,
+                                    const SliceRange& range, const ProgressCallback* progress, Clock::time_point start) {
+  const auto n = static_cast<int>(shiftOp.rows());
+  const int width = set.width;
+  const double scale = set.scale;
+  SliceResult out;
+  SliceStats& st = out.stats;
+  auto factorAt = [&](double sigma) -> Status {
+    if (shiftOp.factoredAt(sigma)) return Status::success();  // already (the worker's first shift)
+    if (progress && *progress && !(*progress)({"factorization", shiftOp.operations(), since(start)}))
+      return Status{ErrorCode::Cancelled, "cancelled"};
+    const auto t0 = Clock::now();
+    Status fs = shiftOp.factor(sigma);
+    if (!fs) fs = shiftOp.factor(sigma + 1e-7 * scale);  // an exactly singular shift: nudge once
+    st.factorSeconds += since(t0);
+    ++st.factorizations;
+    return fs;
+  };
+  const int count = range.end - range.begin;
+  out.values.resize(count);
+  out.vectors.resize(n, count);
+  double spacing = range.spacing;  // mean eigenvalue gap, refined per window
+  int found = range.begin;
+  double boundary = range.boundary;
+  int margin = set.baseMargin;
+  unsigned seed = range.seed;
+  int windowRetries = 0;
+  while (found < range.end) {  // every accepted window adds at least one pair
+    if (windowRetries > 10)
+      return Error{ErrorCode::NumericalFailure, "the eigensolver kept missing eigenvalues below index " + std::to_string(range.end) +
+                                                    " (checked by the inertia of L - sigma M)"};
+    // A window stops early at a cluster end; when what is left after it would be a
+    // short window (less than half a slice: two more factorizations and a Lanczos run
+    // for a few pairs), this window takes all that is left instead.
+    const int want = range.end - found <= width + width / 2 ? range.end - found : width;
+    // The last window gets twice the margin: its shift is placed by the mean spacing
+    // of the windows before, and where the spectrum thins out (cow, genus-3 slab) it
+    // otherwise sees too few values above the boundary and leaves a window of 1-2 pairs
+    // (a window proven by a known count at `top` needs no gap after it).
+    const bool lastWindow = want == range.end - found && found > 0 && !std::isfinite(range.top);
+    const int nev = std::min(n - 1, want + (lastWindow ? 2 * margin : margin));
+    // Centred on the `want` values to find; a retry widens the window around the same
+    // centre, so it reaches further down towards the boundary.
+    const double sigma = found == 0 ? -1e-8 * scale : boundary + kSliceCentre * want * spacing;
+    if (auto fs = factorAt(sigma); !fs) return fs.error();
+    const long belowSigma = shiftOp.negatives();
+    const auto t0 = Clock::now();
+    auto w = lanczosWindow(shiftOp, massOp, nev, seed, o);
+    st.iterationSeconds += since(t0);
+    if (!w) return w.error();
+    st.iterations += w->iterations;
+    st.ncv = w->ncv;
+    Eigen::VectorXd v = w->values;
+    Eigen::MatrixXd X = w->vectors;
+    auto retry = [&] {
+      margin = std::min(2 * margin, n);
+      ++seed;
+      ++st.retries;
+      ++windowRetries;
+    };
+    // Checks the window; on success sets first/last/nextBoundary. `missing` > 0 means the
+    // inertia counts that many eigenvalues the window lacks inside its range.
+    int first = 0, last = 0;
+    long missing = 0;
+    double nextBoundary = std::numeric_limits<double>::infinity();
+    enum class Verdict { Ok, Missing, Widen };
+    auto evaluate = [&]() -> Result<Verdict> {
+      missing = 0;
+      // Values below the boundary belong to earlier windows; every eigenvalue between
+      // the boundary and sigma must be in this window.
+      first = 0;
+      while (first < v.size() && v[first] < boundary) ++first;
+      long computedBelow = 0;
+      for (int i = first; i < v.size(); ++i)
+        if (v[i] < sigma) ++computedBelow;
+      if (computedBelow < belowSigma - found && first > 0) {
+        missing = belowSigma - found - computedBelow;  // copies between boundary and sigma
+        return Verdict::Missing;
+      }
+      if (computedBelow != belowSigma - found) return Verdict::Widen;  // the window stops short of the boundary
+      if (first >= v.size()) return Verdict::Widen;
+      if (std::isfinite(range.top)) {
+        // The count at `top` is known: the window is proven when it holds exactly that many
+        // values below `top` (more would be a spurious copy: solve again).
+        int below = 0;
+        for (int i = first; i < v.size(); ++i)
+          if (v[i] < range.top) ++below;
+        if (below > range.end - found) return Verdict::Widen;
+        if (below == range.end - found) {
+          last = first + below - 1;
+          nextBoundary = range.top;
+          return Verdict::Ok;
+        }
+      }
+      // Take up to `want` values from `first`, ending at a cluster end with a gap after
+      // it inside the window (a short window is taken as it is; the next one continues
+      // from its boundary).
+      const int topIndex = static_cast<int>(v.size()) - 1;
+      last = std::min(first + want - 1, topIndex);
+      if (clusterEnd(v, last) != last && clusterEnd(v, last) < topIndex) {
+        // The cluster at `last` ends inside the window, with a gap after it: take it
+        // whole (a few more than `want`; cutting it instead left the last window of
+        // k = 60 on the symmetric torus a single pair, two factorizations for one value).
+        last = clusterEnd(v, last);
+      } else if (clusterEnd(v, last) != last || (last == topIndex && nev < n - 1)) {
+        // Prefer an earlier cluster end with a gap after it; if the candidates are all
+        // one cluster, take the whole cluster (more than `want`).
+        int back = std::min(last, topIndex - 1);
+        while (back >= first && clusterEnd(v, back) != back) --back;
+        last = back >= first ? back : clusterEnd(v, first);
+      }
+      if (last == topIndex && nev < n - 1) return Verdict::Widen;  // a cluster reaches the edge
+      nextBoundary = std::numeric_limits<double>::infinity();
+      if (last + 1 < v.size()) {
+        nextBoundary = 0.5 * (v[last] + v[last + 1]);
+        if (auto fs = factorAt(nextBoundary); !fs) return fs.error();
+        missing = shiftOp.negatives() - (found + (last - first + 1));
+        if (missing != 0) return missing > 0 ? Verdict::Missing : Verdict::Widen;
+      }
+      return Verdict::Ok;
+    };
+    auto verdict = evaluate();
+    if (!verdict) return verdict.error();
+    // Missing copies of multiple eigenvalues: find them with the window deflated, at the
+    // same shift, instead of solving a wider window from scratch.
+    for (int repair = 0; repair < 3 && *verdict == Verdict::Missing && X.cols() + missing + 2 < n; ++repair) {
+      if (auto fs = factorAt(sigma); !fs) return fs.error();
+      shiftOp.setDeflation(&X);
+      const auto t1 = Clock::now();
+      auto extra = lanczosWindow(shiftOp, massOp, static_cast<int>(missing) + 2, seed + 101 + repair, o);
+      shiftOp.setDeflation(nullptr);
+      st.iterationSeconds += since(t1);
+      if (!extra) return extra.error();
+      st.iterations += extra->iterations;
+      ++st.repairs;
+      // Merge, keeping the ascending order.
+      Eigen::VectorXd mv(v.size() + extra->values.size());
+      Eigen::MatrixXd mx(n, X.cols() + extra->vectors.cols());
+      std::vector<std::pair<double, int>> order;
+      for (int i = 0; i < v.size(); ++i) order.push_back({v[i], i});
+      for (int i = 0; i < extra->values.size(); ++i) order.push_back({extra->values[i], static_cast<int>(v.size()) + i});
+      std::sort(order.begin(), order.end());
+      for (std::size_t i = 0; i < order.size(); ++i) {
+        mv[static_cast<Eigen::Index>(i)] = order[i].first;
+        const int src = order[i].second;
+        if (src < v.size())
+          mx.col(static_cast<Eigen::Index>(i)) = X.col(src);
+        else
+          mx.col(static_cast<Eigen::Index>(i)) = extra->vectors.col(src - v.size());
+      }
+      v = std::move(mv);
+      X = std::move(mx);
+      verdict = evaluate();
+      if (!verdict) return verdict.error();
+    }
+    if (*verdict != Verdict::Ok) {
+      retry();
+      continue;
+    }
+    const int take = std::min(last - first + 1, range.end - found);
+    out.values.segment(found - range.begin, take) = v.segment(first, take);
+    out.vectors.middleCols(found - range.begin, take) = X.middleCols(first, take);
+    if (last > first) spacing = (v[last] - v[first]) / (last - first);
+    found += take;
+    boundary = nextBoundary;
+    margin = set.baseMargin;
+    windowRetries = 0;
+  }
+  return out;
+}
 
 }  // namespace
 
@@ -262,7 +509,11 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
     b = std::move(dense.value());
     b.timings.iterations = since(t0);
   } else {
-    ShiftInvertLdlt shiftOp(op.L, op.mass, o.progress, start);
+    // Set when one solver thread fails, so the other stops at its next solve.
+    std::atomic<bool> stop{false};
+    const ProgressCallback mainProgress = [&](const SolverProgress& p) { return !stop.load() && (!o.progress || o.progress(p)); };
+    const ProgressCallback workerProgress = [&](const SolverProgress&) { return !stop.load(); };
+    ShiftInvertLdlt shiftOp(op.L, op.mass, mainProgress, start);
     DiagonalProduct massOp(op.mass);
     const double scale = op.L.diagonal().sum() / op.mass.sum();  // a typical eigenvalue magnitude
     auto factorAt = [&](double sigma) -> Status {
@@ -283,161 +534,117 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
       if (auto st = factorAt(s); !st) return st.error();
       return shiftOp.negatives() == expected;
     };
-    // Index of the last value of the cluster that contains v[i] (relative gap below 1e-8).
-    auto clusterEnd = [](const Eigen::VectorXd& v, int i) {
-      while (i + 1 < v.size() && v[i + 1] - v[i] <= 1e-8 * std::max(std::abs(v[i]), std::abs(v[i + 1]))) ++i;
-      return i;
-    };
-    auto clusterStart = [](const Eigen::VectorXd& v, int i) {
-      while (i > 0 && v[i] - v[i - 1] <= 1e-8 * std::max(std::abs(v[i]), std::abs(v[i - 1]))) --i;
-      return i;
-    };
     try {
       if (!band) {
-        // Spectrum slicing: windows of about `width` eigenpairs, each a shift-invert solve
-        // centred on the eigenvalues it is to find, so the Krylov space stays small (the
-        // orthogonalization cost grows with its square). Consecutive windows meet at a
-        // boundary in a gap of the spectrum whose inertia count proves nothing in between
-        // was missed, so the indices are exact.
         // Equal slices of at most kSliceWidth (k = 60: two of 30; k = 100: four of 25).
         const int slices = o.k <= kSliceMin ? 1 : (o.k + kSliceWidth - 1) / kSliceWidth;
-        const int width = o.sliceWidth > 0 ? o.sliceWidth : (o.k + slices - 1) / slices;
-        const int baseMargin = o.extra >= 0 ? std::max(1, o.extra) : std::max(4, width / 6);  // tuned on bunny00, k = 60
+        SliceSettings set;
+        set.width = o.sliceWidth > 0 ? o.sliceWidth : (o.k + slices - 1) / slices;
+        set.baseMargin = o.extra >= 0 ? std::max(1, o.extra) : std::max(4, set.width / 6);  // tuned on bunny00, k = 60
+        set.scale = scale;
         const double area = op.identityMass ? static_cast<double>(n) : op.mass.sum();
-        double spacing = weylEstimate(1, area);  // mean eigenvalue gap, refined per window
         b.values.resize(o.k);
         b.vectors.resize(n, o.k);
-        int found = 0;
-        double boundary = -std::numeric_limits<double>::infinity();
-        int margin = baseMargin;
-        unsigned seed = 0;
-        int windowRetries = 0;
-        while (found < o.k) {  // every accepted window adds at least one pair
-          if (windowRetries > 10)
-            return Error{ErrorCode::NumericalFailure, "the eigensolver kept missing eigenvalues below index " + std::to_string(o.k) +
-                                                          " (checked by the inertia of L - sigma M)"};
-          // A window stops early at a cluster end; when what is left after it would be a
-          // short window (less than half a slice: two more factorizations and a Lanczos run
-          // for a few pairs), this window takes all that is left instead.
-          const int want = o.k - found <= width + width / 2 ? o.k - found : width;
-          // The last window gets twice the margin: its shift is placed by the mean spacing
-          // of the windows before, and where the spectrum thins out (cow, genus-3 slab) it
-          // otherwise sees too few values above the boundary and leaves a window of 1-2 pairs.
-          const bool lastWindow = want == o.k - found && found > 0;
-          const int nev = std::min(n - 1, want + (lastWindow ? 2 * margin : margin));
-          // Centred on the `want` values to find; a retry widens the window around the same
-          // centre, so it reaches further down towards the boundary.
-          const double sigma = found == 0 ? -1e-8 * scale : boundary + kSliceCentre * want * spacing;
-          if (auto st = factorAt(sigma); !st) return st.error();
-          const long belowSigma = shiftOp.negatives();
-          const auto t0 = Clock::now();
-          auto w = lanczosWindow(shiftOp, massOp, nev, seed, o);
-          b.timings.iterations += since(t0);
-          if (!w) return w.error();
-          b.iterations += w->iterations;
-          b.ncv = w->ncv;
-          Eigen::VectorXd v = w->values;
-          Eigen::MatrixXd X = w->vectors;
-          auto retry = [&] {
-            margin = std::min(2 * margin, n);
-            ++seed;
-            ++b.retries;
-            ++windowRetries;
+        auto keep = [&](const SliceResult& part, int at) {
+          b.values.segment(at, part.values.size()) = part.values;
+          b.vectors.middleCols(at, part.vectors.cols()) = part.vectors;
+          b.factorizations += part.stats.factorizations;
+          b.iterations += part.stats.iterations;
+          b.retries += part.stats.retries;
+          b.repairs += part.stats.repairs;
+          b.ncv = std::max(b.ncv, part.stats.ncv);
+          b.timings.factorization += part.stats.factorSeconds;
+          b.timings.iterations += part.stats.iterationSeconds;
+        };
+        // With two threads the spectrum splits at a shift s, Weyl's estimate of lambda_{k/2}:
+        // the inertia count c at s proves the split wherever s falls (no gap is needed), and the
+        // two halves, indices 0 .. c-1 below s and c .. k-1 above, are independent solves with
+        // a factorization each: a worker thread takes the lower, this thread the upper.
+        int split = 0;
+        if (solverThreads(o.threads) >= 2 && o.k >= kSplitMin) {
+          ShiftInvertLdlt workerOp(op.L, op.mass, workerProgress, start);
+          std::promise<std::pair<int, double>> splitAt;  // (c, s); c = 0: no split, the worker stops
+          auto splitKnown = splitAt.get_future();
+          std::optional<Result<SliceResult>> low, high;
+          auto guarded = [](auto&& solve) -> Result<SliceResult> {
+            try {
+              return solve();
+            } catch (const CancelSignal&) {
+              return Error{ErrorCode::Cancelled, "the eigensolve was cancelled"};
+            } catch (const std::bad_alloc&) {
+              return Error{ErrorCode::TooLarge, "out of memory in the eigensolver"};
+            }
           };
-          // Checks the window; on success sets first/last/nextBoundary. `missing` > 0 means the
-          // inertia counts that many eigenvalues the window lacks inside its range.
-          int first = 0, last = 0;
-          long missing = 0;
-          double nextBoundary = std::numeric_limits<double>::infinity();
-          enum class Verdict { Ok, Missing, Widen };
-          auto evaluate = [&]() -> Result<Verdict> {
-            missing = 0;
-            // Values below the boundary belong to earlier windows; every eigenvalue between
-            // the boundary and sigma must be in this window.
-            first = 0;
-            while (first < v.size() && v[first] < boundary) ++first;
-            long computedBelow = 0;
-            for (int i = first; i < v.size(); ++i)
-              if (v[i] < sigma) ++computedBelow;
-            if (computedBelow < belowSigma - found && first > 0) {
-              missing = belowSigma - found - computedBelow;  // copies between boundary and sigma
-              return Verdict::Missing;
-            }
-            if (computedBelow != belowSigma - found) return Verdict::Widen;  // the window stops short of the boundary
-            if (first >= v.size()) return Verdict::Widen;
-            // Take up to `want` values from `first`, ending at a cluster end with a gap after
-            // it inside the window (a short window is taken as it is; the next one continues
-            // from its boundary).
-            const int top = static_cast<int>(v.size()) - 1;
-            last = std::min(first + want - 1, top);
-            if (clusterEnd(v, last) != last && clusterEnd(v, last) < top) {
-              // The cluster at `last` ends inside the window, with a gap after it: take it
-              // whole (a few more than `want`; cutting it instead left the last window of
-              // k = 60 on the symmetric torus a single pair, two factorizations for one value).
-              last = clusterEnd(v, last);
-            } else if (clusterEnd(v, last) != last || (last == top && nev < n - 1)) {
-              // Prefer an earlier cluster end with a gap after it; if the candidates are all
-              // one cluster, take the whole cluster (more than `want`).
-              int back = std::min(last, top - 1);
-              while (back >= first && clusterEnd(v, back) != back) --back;
-              last = back >= first ? back : clusterEnd(v, first);
-            }
-            if (last == top && nev < n - 1) return Verdict::Widen;  // a cluster reaches the edge
-            nextBoundary = std::numeric_limits<double>::infinity();
-            if (last + 1 < v.size()) {
-              nextBoundary = 0.5 * (v[last] + v[last + 1]);
-              if (auto st = factorAt(nextBoundary); !st) return st.error();
-              missing = shiftOp.negatives() - (found + (last - first + 1));
-              if (missing != 0) return missing > 0 ? Verdict::Missing : Verdict::Widen;
-            }
-            return Verdict::Ok;
-          };
-          auto verdict = evaluate();
-          if (!verdict) return verdict.error();
-          // Missing copies of multiple eigenvalues: find them with the window deflated, at the
-          // same shift, instead of solving a wider window from scratch.
-          for (int repair = 0; repair < 3 && *verdict == Verdict::Missing && X.cols() + missing + 2 < n; ++repair) {
-            if (auto st = factorAt(sigma); !st) return st.error();
-            shiftOp.setDeflation(&X);
-            const auto t1 = Clock::now();
-            auto extra = lanczosWindow(shiftOp, massOp, static_cast<int>(missing) + 2, seed + 101 + repair, o);
-            shiftOp.setDeflation(nullptr);
-            b.timings.iterations += since(t1);
-            if (!extra) return extra.error();
-            b.iterations += extra->iterations;
-            ++b.repairs;
-            // Merge, keeping the ascending order.
-            Eigen::VectorXd mv(v.size() + extra->values.size());
-            Eigen::MatrixXd mx(n, X.cols() + extra->vectors.cols());
-            std::vector<std::pair<double, int>> order;
-            for (int i = 0; i < v.size(); ++i) order.push_back({v[i], i});
-            for (int i = 0; i < extra->values.size(); ++i) order.push_back({extra->values[i], static_cast<int>(v.size()) + i});
-            std::sort(order.begin(), order.end());
-            for (std::size_t i = 0; i < order.size(); ++i) {
-              mv[static_cast<Eigen::Index>(i)] = order[i].first;
-              const int src = order[i].second;
-              if (src < v.size())
-                mx.col(static_cast<Eigen::Index>(i)) = X.col(src);
-              else
-                mx.col(static_cast<Eigen::Index>(i)) = extra->vectors.col(src - v.size());
-            }
-            v = std::move(mv);
-            X = std::move(mx);
-            verdict = evaluate();
-            if (!verdict) return verdict.error();
+          const double lowShift = -1e-8 * scale;  // the lower half's first shift (as one thread's)
+          std::thread worker;
+          try {
+            worker = std::thread([&] {
+              low = guarded([&]() -> Result<SliceResult> {
+                // Factored while the other thread factors at the split shift.
+                const auto t0 = Clock::now();
+                const bool pre = static_cast<bool>(workerOp.factor(lowShift));
+                const double preSeconds = since(t0);
+                const auto [c, s] = splitKnown.get();
+                if (c == 0) return Error{ErrorCode::Cancelled, "not split"};
+                SliceRange lower;
+                lower.end = c;
+                lower.top = s;
+                lower.spacing = s / c;  // mean gap of the values below s
+                auto part = solveSliceRange(workerOp, massOp, o, set, lower, nullptr, start);
+                if (part && pre) {
+                  ++part.value().stats.factorizations;
+                  part.value().stats.factorSeconds += preSeconds;
+                }
+                return part;
+              });
+              if (!low->ok()) stop = true;
+            });
+          } catch (const std::system_error&) {
+            // no thread to be had: one thread solves it all below
           }
-          if (*verdict != Verdict::Ok) {
-            retry();
-            continue;
+          if (worker.joinable()) {
+            Status splitStatus = Status::success();
+            double s = weylEstimate(o.k / 2, area);
+            try {
+              splitStatus = factorAt(s);
+            } catch (const std::bad_alloc&) {
+              splitStatus = Status{ErrorCode::TooLarge, "out of memory in the eigensolver"};
+            }
+            s = shiftOp.sigma();
+            const long c = splitStatus ? shiftOp.negatives() : 0;
+            if (c >= 2 && c <= o.k - 2) split = static_cast<int>(c);  // else Weyl is far off here: one thread
+            splitAt.set_value({split, s});
+            if (split > 0) {
+              SliceRange upper;
+              upper.begin = split;
+              upper.end = o.k;
+              upper.boundary = s;
+              upper.spacing = s / split;
+              upper.seed = 1;
+              high = guarded([&] { return solveSliceRange(shiftOp, massOp, o, set, upper, &o.progress, start); });
+              if (!high->ok()) stop = true;  // the worker ends at its next solve
+            }
+            worker.join();
+            if (!splitStatus) return splitStatus.error();
+            if (split > 0) {
+              // The first cause: a failed half stops the other with "cancelled".
+              if (!low->ok() && (low->error().code != ErrorCode::Cancelled || high->ok())) return low->error();
+              if (!high->ok()) return high->error();
+              if (!low->ok()) return low->error();
+              keep(**low, 0);
+              keep(**high, split);
+              b.operations += workerOp.operations();
+              b.threads = 2;
+            }
           }
-          const int take = std::min(last - first + 1, o.k - found);
-          b.values.segment(found, take) = v.segment(first, take);
-          b.vectors.middleCols(found, take) = X.middleCols(first, take);
-          if (last > first) spacing = (v[last] - v[first]) / (last - first);
-          found += take;
-          boundary = nextBoundary;
-          margin = baseMargin;
-          windowRetries = 0;
+        }
+        if (split == 0) {
+          SliceRange all;
+          all.end = o.k;
+          all.spacing = weylEstimate(1, area);
+          auto part = solveSliceRange(shiftOp, massOp, o, set, all, &o.progress, start);
+          if (!part) return part.error();
+          keep(*part, 0);
         }
         b.firstIndex = 0;
       } else {
@@ -567,7 +774,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
     } catch (const CancelSignal&) {
       return Error{ErrorCode::Cancelled, "the eigensolve was cancelled"};
     }
-    b.operations = shiftOp.operations();
+    b.operations += shiftOp.operations();
     if (!band) b.shift = -1e-8 * scale;
   }
 

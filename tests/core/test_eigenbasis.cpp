@@ -1,6 +1,8 @@
 // Operators and eigenbasis: analytic checks that can fail (paper Sec. 3.2, 4.1).
 #include <gtest/gtest.h>
 
+#include <Eigen/SVD>
+
 #include <cmath>
 #include <random>
 
@@ -355,20 +357,25 @@ TEST(Eigenbasis, SlicedFullSolveKeepsExactIndicesThroughMultipleEigenvalues) {
   const int N = 48;
   auto op = flatTorus(N);
   ASSERT_TRUE(op.ok());
-  EigenOptions o;
-  o.k = 70;
-  auto b = computeEigenbasis(*op, o);
-  ASSERT_TRUE(b.ok()) << b.error().message;
-  expectFlatTorusValues(b->values, N, 70);
-  EXPECT_LT(b->maxResidual, 1e-8);
-  EXPECT_GE(b->factorizations, 3);  // more than one slice
-  const Eigen::MatrixXd G = b->vectors.transpose() * op->mass.asDiagonal() * b->vectors;
-  EXPECT_LT((G - Eigen::MatrixXd::Identity(70, 70)).lpNorm<Eigen::Infinity>(), 1e-8);
-  // The same with a fixed slice width that cuts through clusters.
-  o.sliceWidth = 7;
-  auto c = computeEigenbasis(*op, o);
-  ASSERT_TRUE(c.ok()) << c.error().message;
-  expectFlatTorusValues(c->values, N, 70);
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("threads " + std::to_string(threads));
+    EigenOptions o;
+    o.k = 70;
+    o.threads = threads;
+    auto b = computeEigenbasis(*op, o);
+    ASSERT_TRUE(b.ok()) << b.error().message;
+    EXPECT_EQ(b->threads, threads);
+    expectFlatTorusValues(b->values, N, 70);
+    EXPECT_LT(b->maxResidual, 1e-8);
+    EXPECT_GE(b->factorizations, 3);  // more than one slice
+    const Eigen::MatrixXd G = b->vectors.transpose() * op->mass.asDiagonal() * b->vectors;
+    EXPECT_LT((G - Eigen::MatrixXd::Identity(70, 70)).lpNorm<Eigen::Infinity>(), 1e-8);
+    // The same with a fixed slice width that cuts through clusters.
+    o.sliceWidth = 7;
+    auto c = computeEigenbasis(*op, o);
+    ASSERT_TRUE(c.ok()) << c.error().message;
+    expectFlatTorusValues(c->values, N, 70);
+  }
 }
 
 TEST(Eigenbasis, SlicesTakeWholeClustersInsteadOfLeavingAShortLastWindow) {
@@ -379,13 +386,50 @@ TEST(Eigenbasis, SlicesTakeWholeClustersInsteadOfLeavingAShortLastWindow) {
   const int N = 48;
   auto op = flatTorus(N);
   ASSERT_TRUE(op.ok());
-  EigenOptions o;
-  o.k = 60;
-  auto b = computeEigenbasis(*op, o);
-  ASSERT_TRUE(b.ok()) << b.error().message;
-  expectFlatTorusValues(b->values, N, 60);
-  EXPECT_EQ(b->factorizations, 4);
-  EXPECT_EQ(b->retries, 0);
+  // Two threads: the split shift's count, then each half's shift, and one inertia check for the
+  // upper half (the lower one is proven by the split's count): 4 too.
+  for (int threads : {1, 2}) {
+    EigenOptions o;
+    o.k = 60;
+    o.threads = threads;
+    auto b = computeEigenbasis(*op, o);
+    ASSERT_TRUE(b.ok()) << b.error().message;
+    expectFlatTorusValues(b->values, N, 60);
+    EXPECT_EQ(b->factorizations, 4) << "threads " << threads;
+    EXPECT_EQ(b->retries, 0) << "threads " << threads;
+  }
+}
+
+TEST(Eigenbasis, TwoThreadsSplitTheSpectrumAndAgreeWithOne) {
+  // Two threads split full mode at a shift whose inertia count proves the split wherever it
+  // falls, also inside a cluster of equal eigenvalues: the same values and eigenspaces as one
+  // thread, on the sphere (k = 64 ends at a cluster end) and a symmetric torus (k = 30).
+  struct Case {
+    Operators op;
+    int k;
+  };
+  auto torus = flatTorus(40);
+  ASSERT_TRUE(torus.ok());
+  std::vector<Case> cases = {{operatorsOf(makeIcosphere(4)), 64}, {*torus, 30}, {operatorsOf(makeGenusSurface(2, 10, 2)), 45}};
+  for (const Case& c : cases) {
+    EigenOptions o;
+    o.k = c.k;
+    o.threads = 1;
+    auto one = computeEigenbasis(c.op, o);
+    o.threads = 2;
+    auto two = computeEigenbasis(c.op, o);
+    ASSERT_TRUE(one.ok() && two.ok());
+    EXPECT_EQ(one->threads, 1);
+    ASSERT_EQ(two->threads, 2);
+    EXPECT_LT(two->maxResidual, 1e-8);
+    for (int j = 1; j < c.k; ++j) EXPECT_NEAR(two->values[j], one->values[j], 1e-9 * one->values[j]) << "index " << j;
+    // The spans agree up to the last gap below index k (a cluster cut at k may differ).
+    int m = c.k - 1;
+    while (m > 0 && one->values[m] - one->values[m - 1] < 1e-6 * one->values[m]) --m;
+    const Eigen::MatrixXd C = two->vectors.leftCols(m).transpose() * c.op.mass.asDiagonal() * one->vectors.leftCols(m);
+    Eigen::JacobiSVD<Eigen::MatrixXd> svd(C);
+    EXPECT_GT(svd.singularValues().minCoeff(), 1 - 1e-8) << m << " vectors";
+  }
 }
 
 TEST(Eigenbasis, SlicedAndSingleWindowAgreeOnTheSphere) {
@@ -408,9 +452,11 @@ TEST(Eigenbasis, DeflationRepairsMissedCopiesOfMultipleEigenvalues) {
   // The icosphere keeps icosahedral symmetry, so some eigenvalues are exactly multiple; for
   // k = 20 a single Lanczos run misses a copy, which the inertia check catches and a deflated
   // solve (the window's vectors projected out) recovers.
+  // (One thread: split in two halves, the windows are shorter and happen to miss nothing.)
   const Operators op = operatorsOf(makeIcosphere(4));
   EigenOptions o;
   o.k = 20;
+  o.threads = 1;
   auto b = computeEigenbasis(op, o);
   ASSERT_TRUE(b.ok()) << b.error().message;
   EXPECT_GE(b->repairs, 1);

@@ -46,14 +46,16 @@ struct EigenOptions {
   int ncv = 0;              // Krylov subspace size; 0: automatic (see eigenbasis.cpp)
   int extra = -1;           // full mode: pairs computed beyond each window to find a gap; -1: automatic
   int sliceWidth = 0;       // full mode: eigenpairs per spectrum slice; 0: automatic
+  int threads = 0;          // full mode with k > 40: 1 or 2 solver threads; 0: 2 where the machine
+                            // has two cores and the build has threads (not the WebAssembly one)
   ProgressCallback progress;
 };
 
 struct EigenTimings {
-  double factorization = 0;  // seconds, all factorizations
-  double iterations = 0;     // Lanczos (or dense solve)
+  double factorization = 0;  // seconds, all factorizations (summed over solver threads)
+  double iterations = 0;     // Lanczos (or dense solve; summed over solver threads)
   double residuals = 0;
-  double total = 0;
+  double total = 0;         // wall clock
 };
 
 struct Eigenbasis {
@@ -70,6 +72,7 @@ struct Eigenbasis {
   int retries = 0;            // windows solved again after a failed inertia check
   int repairs = 0;            // deflated solves that found copies a window had missed
   bool dense = false;         // solved by the dense path
+  int threads = 1;            // solver threads that ran (full mode splits k > 40 in two)
   EigenTimings timings;
 
   int count() const { return static_cast<int>(values.size()); }
