@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <new>
 #include <future>
@@ -66,6 +67,12 @@ class ShiftInvertLdlt {
     return Status::success();
   }
   bool factoredAt(double sigma) const { return factored_ && sigma == sigma_; }
+  // The ordering and symbolic analysis (L's pattern, the diagonal included, is that of any
+  // L - sigma M), ahead of the first factorization.
+  void prepare() {
+    if (!analysed_) ldlt_.analyzePattern(L_);
+    analysed_ = true;
+  }
 
   Eigen::Index rows() const { return L_.rows(); }
   Eigen::Index cols() const { return L_.cols(); }
@@ -667,6 +674,51 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           const double margin = 1e-3 * scale;
           return s <= lower ? lower + (lower - s) + margin : upper - (s - upper) - margin;
         };
+        // With two threads a helper factors at a second shift tau on j's side while this thread
+        // runs the first Lanczos window: the inertia counts at sigma and tau then prove the labels
+        // of the values between them, instead of a check factorization after the window.
+        std::optional<ShiftInvertLdlt> helperOp;
+        std::promise<double> tauAt;  // NaN: nothing to factor
+        auto tauKnown = tauAt.get_future();
+        bool tauSent = false;
+        double tauFactored = 0, helperSeconds = 0;
+        long tauCount = -1;  // the inertia count at tau, once factored
+        std::thread helper;
+        if (solverThreads(o.threads) >= 2 && o.band > 0) {
+          helperOp.emplace(op.L, op.mass, workerProgress, start);
+          try {
+            helper = std::thread([&] {
+              try {
+                helperOp->prepare();  // while this thread factors at sigma
+                const double tau = tauKnown.get();
+                if (std::isnan(tau)) return;
+                const auto t0 = Clock::now();
+                if (helperOp->factor(tau)) {
+                  tauFactored = helperOp->sigma();
+                  tauCount = helperOp->negatives();
+                }
+                helperSeconds = since(t0);
+              } catch (const std::bad_alloc&) {
+                // no speculation: the check factorization as with one thread
+              }
+            });
+          } catch (const std::system_error&) {
+            // no thread to be had: the check factorization as with one thread
+          }
+          if (helper.joinable()) b.threads = 2;
+        }
+        auto sendTau = [&](double tau) {
+          if (!tauSent) tauAt.set_value(tau);
+          tauSent = true;
+        };
+        // Every way out of the loop (errors, a cancel's exception) joins the helper first.
+        struct JoinOnExit {
+          std::function<void()> join;
+          ~JoinOnExit() { join(); }
+        } joinHelper{[&] {
+          sendTau(std::numeric_limits<double>::quiet_NaN());
+          if (helper.joinable()) helper.join();
+        }};
         for (int attempt = 0; attempt < 16 && !found; ++attempt) {
           // A window widened at the same shift reuses the factorization it already has.
           if (b.factorizations == 0 || shiftOp.sigma() != sigma) {
@@ -688,10 +740,23 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           }
           // At least 2 steps + 1, so a target next to sigma is in reach on either side.
           const long reach = std::min<long>(steps, 2 * width);
+          // The helper's tau lies `reach` + 2 mean spacings (Weyl: sigma / below) from sigma on
+          // j's side, so that lambda_j and a neighbour or two fall between. Bands 20, 30, .., 120
+          // on the five benchmark meshes: 2 of 55 windows miss (the torus), none with 2 more
+          // pairs in the window, but those cost 10 % more solves; 1.5 spacings miss 4, 3 miss 8.
+          const bool speculate = helper.joinable() && !tauSent && sigma > 0 && below > 0;
+          if (speculate) sendTau(sigma + (o.band < below ? -1.0 : 1.0) * static_cast<double>(reach + 2) * sigma / static_cast<double>(below));
           const int nev = static_cast<int>(std::min<long>(n - 1, std::max<long>(width + 2 * (reach - 1), 2 * reach + 1)));
           const auto t0 = Clock::now();
           auto w = lanczosWindow(shiftOp, massOp, nev, seed, o, kBandMinExtra);
           b.timings.iterations += since(t0);
+          if (speculate) {
+            helper.join();
+            if (tauCount >= 0) {
+              ++b.factorizations;
+              b.timings.factorization += helperSeconds;
+            }
+          }
           if (!w) return w.error();
           b.iterations += w->iterations;
           b.ncv = w->ncv;
@@ -699,6 +764,32 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           long computedBelow = 0;
           for (int i = 0; i < v.size(); ++i)
             if (v[i] < sigma) ++computedBelow;
+          if (speculate && tauCount >= 0) {
+            // Proven when the window holds as many values between sigma and tau as the counts
+            // say are there (and none so near tau that its side is in doubt), with j among them.
+            const double tau = tauFactored;
+            const bool up = tau > sigma;
+            long inside = 0;
+            int lo = -1;
+            bool doubt = false;
+            for (int i = 0; i < v.size(); ++i) {
+              if (std::abs(v[i] - tau) <= 1e-9 * std::abs(tau)) doubt = true;
+              if (up ? v[i] >= sigma && v[i] < tau : v[i] >= tau && v[i] < sigma) {
+                if (lo < 0) lo = i;
+                ++inside;
+              }
+            }
+            const long firstLabel = up ? below : tauCount;
+            if (!doubt && inside > 0 && inside == (up ? tauCount - below : below - tauCount) && o.band >= firstLabel &&
+                o.band < firstLabel + inside) {
+              b.values = v.segment(lo, inside);
+              b.vectors = w->vectors.middleCols(lo, inside);
+              b.firstIndex = static_cast<int>(firstLabel);
+              b.shift = sigma;
+              found = true;
+              continue;
+            }
+          }
           const long first = below - computedBelow;
           const long last = first + v.size() - 1;
           if (o.band < first || o.band > last) {

@@ -84,18 +84,27 @@ void expectLabelsOfTheFullSolve(const Eigenbasis& band, const Eigenbasis& full) 
 }
 
 // Band mode at index j (width 0: the default) holds j and only labels of the full solve.
+// Band j with one thread, and with two (a helper factors at a second shift during the first
+// window, whose inertia count then proves the labels): both must carry the full solve's labels.
+// Returns the one-thread result.
 Eigenbasis expectBandOf(const Operators& op, const Eigenbasis& full, int j, int width = 0) {
-  SCOPED_TRACE("band " + std::to_string(j));
-  EigenOptions o;
-  o.band = j;
-  if (width > 0) o.bandWidth = width;
-  auto band = computeEigenbasis(op, o);
-  EXPECT_TRUE(band.ok()) << band.error().message;
-  if (!band.ok()) return {};
-  EXPECT_GE(band->column(j), 0);
-  expectLabelsOfTheFullSolve(*band, full);
-  EXPECT_LT(band->maxResidual, 1e-8);
-  return std::move(band.value());
+  Eigenbasis one;
+  for (int threads : {1, 2}) {
+    SCOPED_TRACE("band " + std::to_string(j) + ", threads " + std::to_string(threads));
+    EigenOptions o;
+    o.band = j;
+    o.threads = threads;
+    if (width > 0) o.bandWidth = width;
+    auto band = computeEigenbasis(op, o);
+    EXPECT_TRUE(band.ok()) << band.error().message;
+    if (!band.ok()) return {};
+    EXPECT_EQ(band->threads, threads);
+    EXPECT_GE(band->column(j), 0);
+    expectLabelsOfTheFullSolve(*band, full);
+    EXPECT_LT(band->maxResidual, 1e-8);
+    if (threads == 1) one = std::move(band.value());
+  }
+  return one;
 }
 
 }  // namespace
@@ -205,25 +214,28 @@ TEST(Eigenbasis, BandModeMatchesTheFullSolve) {
   const Operators op = operatorsOf(makeGenusSurface(2, 6, 3));
   const Eigenbasis full = solve(op, 45);
   for (int j : {7, 20, 40}) {
-    SCOPED_TRACE("index " + std::to_string(j));
-    EigenOptions o;
-    o.band = j;
-    auto band = computeEigenbasis(op, o);
-    ASSERT_TRUE(band.ok()) << band.error().message;
-    const int c = band->column(j);
-    ASSERT_GE(c, 0);
-    EXPECT_NEAR(band->values[c], full.values[j], 1e-8 * full.values[j]);
-    // The band vector lies in the full solve's eigenspace of lambda_j (up to sign/rotation).
-    const Eigen::VectorXd x = band->vectors.col(c);
-    double inSpace = 0;
-    for (int i = 0; i < full.count(); ++i)
-      if (std::abs(full.values[i] - full.values[j]) < 1e-6 * full.values[j]) {
-        const double p = full.vectors.col(i).dot(op.mass.cwiseProduct(x));
-        inSpace += p * p;
-      }
-    EXPECT_NEAR(inSpace, 1.0, 1e-6);
-    EXPECT_LT(band->maxResidual, 1e-8);
-    EXPECT_LT(band->count(), 40);
+    for (int threads : {1, 2}) {
+      SCOPED_TRACE("index " + std::to_string(j) + ", threads " + std::to_string(threads));
+      EigenOptions o;
+      o.band = j;
+      o.threads = threads;
+      auto band = computeEigenbasis(op, o);
+      ASSERT_TRUE(band.ok()) << band.error().message;
+      const int c = band->column(j);
+      ASSERT_GE(c, 0);
+      EXPECT_NEAR(band->values[c], full.values[j], 1e-8 * full.values[j]);
+      // The band vector lies in the full solve's eigenspace of lambda_j (up to sign/rotation).
+      const Eigen::VectorXd x = band->vectors.col(c);
+      double inSpace = 0;
+      for (int i = 0; i < full.count(); ++i)
+        if (std::abs(full.values[i] - full.values[j]) < 1e-6 * full.values[j]) {
+          const double p = full.vectors.col(i).dot(op.mass.cwiseProduct(x));
+          inSpace += p * p;
+        }
+      EXPECT_NEAR(inSpace, 1.0, 1e-6);
+      EXPECT_LT(band->maxResidual, 1e-8);
+      EXPECT_LT(band->count(), 40);
+    }
   }
 }
 

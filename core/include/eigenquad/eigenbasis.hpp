@@ -46,8 +46,10 @@ struct EigenOptions {
   int ncv = 0;              // Krylov subspace size; 0: automatic (see eigenbasis.cpp)
   int extra = -1;           // full mode: pairs computed beyond each window to find a gap; -1: automatic
   int sliceWidth = 0;       // full mode: eigenpairs per spectrum slice; 0: automatic
-  int threads = 0;          // full mode with k > 40: 1 or 2 solver threads; 0: 2 where the machine
-                            // has two cores and the build has threads (not the WebAssembly one)
+  int threads = 0;          // 1 or 2 solver threads (full mode with k >= 20 splits the spectrum in
+                            // two; band mode factors its check shift during the first window);
+                            // 0: 2 where the machine has two cores and the build has threads
+                            // (not the WebAssembly one)
   ProgressCallback progress;
 };
 
@@ -72,7 +74,7 @@ struct Eigenbasis {
   int retries = 0;            // windows solved again after a failed inertia check
   int repairs = 0;            // deflated solves that found copies a window had missed
   bool dense = false;         // solved by the dense path
-  int threads = 1;            // solver threads that ran (full mode splits k > 40 in two)
+  int threads = 1;            // solver threads that ran
   EigenTimings timings;
 
   int count() const { return static_cast<int>(values.size()); }
