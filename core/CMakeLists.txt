@@ -20,6 +20,11 @@ add_library(eigenquad_core STATIC
 target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(eigenquad_core PUBLIC eq_thirdparty)
+if(NOT EMSCRIPTEN)
+  # the eigensolver's second thread (std::thread); the WebAssembly build runs one
+  find_package(Threads REQUIRED)
+  target_link_libraries(eigenquad_core PUBLIC Threads::Threads)
+endif()
 target_compile_options(eigenquad_core PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter>)
 
