@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <deque>
+#include <optional>
 #include <vector>
 
 #include "eigenquad/mesh_report.hpp"
@@ -239,7 +240,7 @@ Result<LaplacianKind> parseLaplacianKind(const std::string& name) {
   return Error{ErrorCode::InvalidArgument, "unknown Laplacian '" + name + "' (use cotan, intrinsic, plain or graph)"};
 }
 
-Result<Operators> buildOperators(const Mesh& m, LaplacianKind kind) {
+Result<Operators> buildOperators(const Mesh& m, LaplacianKind kind, const MeshReport* report) {
   if (m.degree != 3) return Error{ErrorCode::InvalidArgument, "the Laplacian needs a triangle mesh"};
   for (int32_t v : m.indices)
     if (v < 0 || static_cast<std::size_t>(v) >= m.vertexCount())
@@ -254,18 +255,25 @@ Result<Operators> buildOperators(const Mesh& m, LaplacianKind kind) {
       const auto a = m.position(m.corner(f, k)), b = m.position(m.corner(f, (k + 1) % 3));
       sides[3 * f + k] = std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
     }
-  return buildOperatorsFromLengths(m.indices, m.vertexCount(), sides, kind);
+  return buildOperatorsFromLengths(m.indices, m.vertexCount(), sides, kind, report);
 }
 
 Result<Operators> buildOperatorsFromLengths(const std::vector<int32_t>& triangles, std::size_t vertexCount,
-                                            const std::vector<double>& sideLengths, LaplacianKind kind) {
+                                            const std::vector<double>& sideLengths, LaplacianKind kind,
+                                            const MeshReport* known) {
   if (triangles.size() % 3 != 0 || sideLengths.size() != triangles.size())
     return Error{ErrorCode::InvalidArgument, "triangles and side lengths must both have 3 entries per face"};
   Mesh m;  // connectivity only: the topology checks need no positions
   m.indices = triangles;
   m.positions.assign(3 * vertexCount, 0.0);
-  auto report = analyzeMesh(m);
-  if (!report) return report.error();
+  std::optional<MeshReport> own;
+  const MeshReport* report = known;
+  if (!report) {
+    auto analysed = analyzeMesh(m);
+    if (!analysed) return analysed.error();
+    own = std::move(analysed.value());
+    report = &*own;
+  }
   if (report->faces == 0) return Error{ErrorCode::Empty, "the mesh has no faces"};
   if (report->unreferencedVertices > 0) {
     std::vector<char> used(m.vertexCount(), 0);

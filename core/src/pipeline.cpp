@@ -30,13 +30,13 @@ Result<std::shared_ptr<const Operators>> Pipeline::operators(LaplacianKind kind)
   if (!mesh_) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
   if (operators_ && operatorsAsked_ == kind) return operators_;
   const auto t0 = Clock::now();
-  auto op = buildOperators(*mesh_, kind);
+  auto op = buildOperators(*mesh_, kind, report_.get());
   std::string detail = laplacianName(kind);
   if (!op && op.error().code == ErrorCode::BadFace && kind == LaplacianKind::Cotan) {
     // Zero-area faces have no cotangents; the intrinsic Delaunay triangulation of the same
     // surface has none of them (issue 7: degenerate input is handled, and said so).
     detail = "intrinsic Delaunay instead of cotan (" + op.error().message.substr(0, op.error().message.find(';')) + ")";
-    op = buildOperators(*mesh_, LaplacianKind::IntrinsicDelaunay);
+    op = buildOperators(*mesh_, LaplacianKind::IntrinsicDelaunay, report_.get());
   }
   if (!op) return op.error();
   operators_ = std::make_shared<const Operators>(std::move(op.value()));

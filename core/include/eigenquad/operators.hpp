@@ -50,12 +50,17 @@ struct Operators {
   std::size_t flips = 0;                  // intrinsic edge flips performed
 };
 
-Result<Operators> buildOperators(const Mesh& mesh, LaplacianKind kind);
+struct MeshReport;
+
+// `report`, when the caller has one (analyzeMesh of this mesh, as the Pipeline keeps), saves
+// computing it again (~0.05 s at 40k vertices).
+Result<Operators> buildOperators(const Mesh& mesh, LaplacianKind kind, const MeshReport* report = nullptr);
 
 // The same from intrinsic data only: triangle corners (#F*3) and the length of every side,
 // sideLengths[3f+k] = |corner k -> corner k+1| of face f (both faces of an edge must agree).
 // Lets tests use metrics no 3D mesh has, such as the flat torus.
 Result<Operators> buildOperatorsFromLengths(const std::vector<int32_t>& triangles, std::size_t vertexCount,
-                                            const std::vector<double>& sideLengths, LaplacianKind kind);
+                                            const std::vector<double>& sideLengths, LaplacianKind kind,
+                                            const MeshReport* report = nullptr);
 
 }  // namespace eigenquad
