@@ -10,10 +10,11 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <exception>
 #include <functional>
+#include <future>
 #include <limits>
 #include <new>
-#include <future>
 #include <optional>
 #include <sstream>
 #include <system_error>
@@ -254,6 +255,23 @@ int clusterStart(const Eigen::VectorXd& v, int i) {
   return i;
 }
 
+// Runs `join` once: explicitly, or at the latest when the scope is left (an error's return, an
+// exception), so no joinable std::thread is ever destroyed.
+class JoinOnExit {
+ public:
+  explicit JoinOnExit(std::function<void()> join) : join_(std::move(join)) {}
+  JoinOnExit(const JoinOnExit&) = delete;
+  JoinOnExit& operator=(const JoinOnExit&) = delete;
+  ~JoinOnExit() { join(); }
+  void join() {
+    if (join_) join_();
+    join_ = nullptr;
+  }
+
+ private:
+  std::function<void()> join_;
+};
+
 // Solver threads full mode uses: the request, or 2 where the machine has two cores; 1 in a
 // WebAssembly build without pthreads (std::thread would fail there).
 int solverThreads(int requested) {
@@ -387,7 +405,10 @@ Result<SliceResult> solveSliceRange(ShiftInvertLdlt& shiftOp, DiagonalProduct& m
       }
       if (computedBelow != belowSigma - found) return Verdict::Widen;  // the window stops short of the boundary
       if (first >= v.size()) return Verdict::Widen;
-      if (std::isfinite(range.top)) {
+      bool nearTop = false;  // a value so near `top` that its side is in doubt: prove by a gap instead
+      for (int i = first; i < v.size() && std::isfinite(range.top); ++i)
+        nearTop = nearTop || std::abs(v[i] - range.top) <= 1e-9 * std::abs(range.top);
+      if (std::isfinite(range.top) && !nearTop) {
         // The count at `top` is known: the window is proven when it holds exactly that many
         // values below `top` (more would be a spurious copy: solve again).
         int below = 0;
@@ -572,7 +593,15 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           ShiftInvertLdlt workerOp(op.L, op.mass, workerProgress, start);
           std::promise<std::pair<int, double>> splitAt;  // (c, s); c = 0: no split, the worker stops
           auto splitKnown = splitAt.get_future();
+          bool splitSent = false;
+          auto sendSplit = [&](int c, double s) {
+            if (!splitSent) splitAt.set_value({c, s});
+            splitSent = true;
+          };
           std::optional<Result<SliceResult>> low, high;
+          // Exceptions other than a cancel or a failed allocation (Spectra's, a callback's) cross
+          // back to this thread after the join, as they would leave a one-thread solve.
+          std::exception_ptr workerThrew, mainThrew;
           auto guarded = [](auto&& solve) -> Result<SliceResult> {
             try {
               return solve();
@@ -584,27 +613,33 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           };
           const double lowShift = -1e-8 * scale;  // the lower half's first shift (as one thread's)
           std::thread worker;
+          // Every way out of here joins the worker first, telling it "no split" if it still waits.
+          JoinOnExit joinWorker{[&] {
+            sendSplit(0, 0.0);
+            if (worker.joinable()) worker.join();
+          }};
           try {
             worker = std::thread([&] {
-              low = guarded([&]() -> Result<SliceResult> {
+              try {
                 // Factored while the other thread factors at the split shift.
                 const auto t0 = Clock::now();
                 const bool pre = static_cast<bool>(workerOp.factor(lowShift));
                 const double preSeconds = since(t0);
                 const auto [c, s] = splitKnown.get();
-                if (c == 0) return Error{ErrorCode::Cancelled, "not split"};
+                if (c == 0) return;  // no split: the other thread solves it all
                 SliceRange lower;
                 lower.end = c;
                 lower.top = s;
                 lower.spacing = s / c;  // mean gap of the values below s
-                auto part = solveSliceRange(workerOp, massOp, o, set, lower, nullptr, start);
-                if (part && pre) {
-                  ++part.value().stats.factorizations;
-                  part.value().stats.factorSeconds += preSeconds;
+                low = guarded([&] { return solveSliceRange(workerOp, massOp, o, set, lower, nullptr, start); });
+                if (low->ok() && pre) {
+                  ++low->value().stats.factorizations;
+                  low->value().stats.factorSeconds += preSeconds;
                 }
-                return part;
-              });
-              if (!low->ok()) stop = true;
+              } catch (...) {
+                workerThrew = std::current_exception();
+              }
+              if (workerThrew || (low && !low->ok())) stop = true;  // the other half ends at its next solve
             });
           } catch (const std::system_error&) {
             // no thread to be had: one thread solves it all below
@@ -619,8 +654,9 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             }
             s = shiftOp.sigma();
             const long c = splitStatus ? shiftOp.negatives() : 0;
-            if (c >= 2 && c <= o.k - 2) split = static_cast<int>(c);  // else Weyl is far off here: one thread
-            splitAt.set_value({split, s});
+            // Weyl's estimate far off (a long thin shape), or no factorization at s: one thread.
+            if (c >= 2 && c <= o.k - 2) split = static_cast<int>(c);
+            sendSplit(split, s);
             if (split > 0) {
               SliceRange upper;
               upper.begin = split;
@@ -628,11 +664,18 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
               upper.boundary = s;
               upper.spacing = s / split;
               upper.seed = 1;
-              high = guarded([&] { return solveSliceRange(shiftOp, massOp, o, set, upper, &o.progress, start); });
-              if (!high->ok()) stop = true;  // the worker ends at its next solve
+              try {
+                high = guarded([&] { return solveSliceRange(shiftOp, massOp, o, set, upper, &o.progress, start); });
+              } catch (...) {
+                mainThrew = std::current_exception();
+              }
+              if (mainThrew || !high->ok()) stop = true;  // the worker ends at its next solve
             }
-            worker.join();
-            if (!splitStatus) return splitStatus.error();
+            joinWorker.join();
+            if (mainThrew) std::rethrow_exception(mainThrew);
+            if (workerThrew) std::rethrow_exception(workerThrew);
+            if (!splitStatus && (splitStatus.error().code == ErrorCode::Cancelled || splitStatus.error().code == ErrorCode::TooLarge))
+              return splitStatus.error();
             if (split > 0) {
               // The first cause: a failed half stops the other with "cancelled".
               if (!low->ok() && (low->error().code != ErrorCode::Cancelled || high->ok())) return low->error();
@@ -712,10 +755,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           tauSent = true;
         };
         // Every way out of the loop (errors, a cancel's exception) joins the helper first.
-        struct JoinOnExit {
-          std::function<void()> join;
-          ~JoinOnExit() { join(); }
-        } joinHelper{[&] {
+        JoinOnExit joinHelper{[&] {
           sendTau(std::numeric_limits<double>::quiet_NaN());
           if (helper.joinable()) helper.join();
         }};

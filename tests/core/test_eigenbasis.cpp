@@ -352,15 +352,20 @@ TEST(Eigenbasis, ZeroAreaTriangleIsAnErrorForCotanAndHandledByIntrinsic) {
 }
 
 TEST(Eigenbasis, ProgressCanCancel) {
+  // With two threads the callback runs on the calling thread only; its "stop" ends the worker's
+  // half too, and the solve returns Cancelled (no hang, no partial result).
   const Operators op = operatorsOf(makeIcosphere(5));
-  EigenOptions o;
-  o.k = 30;
-  int calls = 0;
-  o.progress = [&](const SolverProgress& p) { return ++calls < 3; };
-  auto r = computeEigenbasis(op, o);
-  ASSERT_FALSE(r.ok());
-  EXPECT_EQ(r.error().code, ErrorCode::Cancelled);
-  EXPECT_EQ(calls, 3);
+  for (int threads : {1, 2}) {
+    EigenOptions o;
+    o.k = 30;
+    o.threads = threads;
+    int calls = 0;
+    o.progress = [&](const SolverProgress& p) { return ++calls < 3; };
+    auto r = computeEigenbasis(op, o);
+    ASSERT_FALSE(r.ok()) << "threads " << threads;
+    EXPECT_EQ(r.error().code, ErrorCode::Cancelled) << "threads " << threads;
+    EXPECT_EQ(calls, 3) << "threads " << threads;
+  }
 }
 
 TEST(Eigenbasis, SlicedFullSolveKeepsExactIndicesThroughMultipleEigenvalues) {
@@ -442,6 +447,23 @@ TEST(Eigenbasis, TwoThreadsSplitTheSpectrumAndAgreeWithOne) {
     Eigen::JacobiSVD<Eigen::MatrixXd> svd(C);
     EXPECT_GT(svd.singularValues().minCoeff(), 1 - 1e-8) << m << " vectors";
   }
+}
+
+TEST(Eigenbasis, TwoThreadsFallBackToOneWhenTheSplitCountIsOutOfRange) {
+  // A long thin torus: Weyl's estimate of lambda_10 counts more than k - 2 values below it, so
+  // there is no split; the solve goes on with one thread (it returned "cancelled" before: the
+  // worker's "no work" stopped the calling thread's solve).
+  const Operators op = operatorsOf(makeTorus(200, 8, 1.0, 0.025));
+  EigenOptions o;
+  o.k = 20;
+  o.threads = 1;
+  auto one = computeEigenbasis(op, o);
+  o.threads = 2;
+  auto two = computeEigenbasis(op, o);
+  ASSERT_TRUE(one.ok()) << one.error().message;
+  ASSERT_TRUE(two.ok()) << two.error().message;
+  EXPECT_EQ(two->threads, 1);
+  for (int j = 1; j < 20; ++j) EXPECT_NEAR(two->values[j], one->values[j], 1e-9 * one->values[j]) << "index " << j;
 }
 
 TEST(Eigenbasis, SlicedAndSingleWindowAgreeOnTheSphere) {
