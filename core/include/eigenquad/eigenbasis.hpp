@@ -2,12 +2,16 @@
 // (paper Sec. 4.1).
 //
 // Full mode computes indices 0 .. k-1: shift-invert Lanczos (Spectra SymGEigsShiftSolver)
-// with one sparse LDLT factorization of L - sigma M, sigma slightly below 0, so the constant
-// vector (lambda = 0) comes first and every eigenvalue is transformed to a well separated
-// 1 / (lambda - sigma). Band mode computes a few eigenpairs around index j only: sigma is put
-// at Weyl's estimate lambda_j ~ 4 pi j / area, the eigenvalues below sigma are counted exactly
-// by the inertia of the LDLT factor (Sylvester's law), and sigma moves until index j is inside
-// the computed window; the result is labelled with true spectrum indices.
+// over sparse LDLT factorizations of L - sigma M, the first sigma slightly below 0, so the
+// constant vector (lambda = 0) comes first and every eigenvalue is transformed to a well
+// separated 1 / (lambda - sigma); k > 40 in spectrum slices that meet at inertia-checked gaps.
+// With two threads (EigenOptions::threads) k >= 20 splits at a shift whose inertia count
+// proves the split, and the two halves are solved at once. Band mode computes a few eigenpairs
+// around index j only: sigma is put at Weyl's estimate lambda_j ~ 4 pi j / area, the
+// eigenvalues below sigma are counted exactly by the inertia of the LDLT factor (Sylvester's
+// law), and sigma moves until index j is inside the computed window; the result is labelled
+// with true spectrum indices, proven by a second count (with two threads, taken on a helper
+// thread during the first window). The callback is only ever called on the calling thread.
 // Small problems (n <= 600) use a dense generalized solver instead.
 //
 // Eigenvectors are M-orthonormal (x_i^T M x_j = delta_ij); each carries its residual
@@ -15,7 +19,7 @@
 // Errors: k < 1 or k >= n (InvalidArgument), a disconnected operator (Unsupported, naming the
 // components' sizes), a failed factorization or no convergence (NumericalFailure),
 // cancellation by the progress callback (Cancelled). Never a partial result.
-// Cost: one factorization (nnz fill ~ n log n for these meshes) + O(iterations * ncv * n).
+// Cost: a few factorizations (nnz fill ~ n log n for these meshes) + O(iterations * ncv * n).
 #pragma once
 
 #include <Eigen/Core>
