@@ -262,6 +262,7 @@ struct ComplexArgs {
   std::string mesh;
   int field = 10;
   std::string laplacian = "cotan";
+  int threads = 0;
   std::string jsonOut;
   std::string fieldOut;
   bool quiet = false;
@@ -355,6 +356,7 @@ int runComplex(const ComplexArgs& a) {
   if (auto st = pipeline.setMesh(std::move(read->mesh)); !st) return fail(st.error());
   eq::EigenParams params;
   params.laplacian = *kind;
+  params.threads = a.threads;
   params.band = a.field;
   auto complex = pipeline.complex(params, a.field);
   if (!complex) return fail(complex.error());
@@ -441,6 +443,7 @@ struct RemeshArgs {
   long targetQuads = 0;
   bool byTarget = false;
   std::string laplacian = "cotan";
+  int threads = 0;
   double persistence = 0;
   bool byPersistence = false;
   int d = 8;
@@ -541,6 +544,7 @@ int runRemesh(const RemeshArgs& a) {
   params.snap = a.snap;
   params.optimize.sliverRatio = a.sliverRatio;
   params.eigen.laplacian = *kind;
+  params.eigen.threads = a.threads;
   eq::Pipeline pipeline;
   if (auto st = pipeline.setMesh(input); !st) return fail(st.error());
   if (pipeline.report()->components > 1 || pipeline.report()->boundaryLoops > 0)
@@ -662,6 +666,9 @@ int main(int argc, char** argv) {
   complexCmd->add_option("MESH", cx.mesh, "closed triangle mesh")->required();
   complexCmd->add_option("--field", cx.field, "eigenfield index (0 is the constant)")->capture_default_str();
   complexCmd->add_option("--laplacian", cx.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
+  complexCmd->add_option("--threads", cx.threads, "eigensolver threads (1 or 2; 0: 2 on a machine with two cores; 1 for batch runs in parallel)")
+      ->check(CLI::Range(0, 2))
+      ->capture_default_str();
   complexCmd->add_option("--json", cx.jsonOut, "write the raw and the simplified complex (critical points, arcs, cells, cancelled pairs) as JSON (- for stdout, instead of the summary)")->type_name("OUT");
   complexCmd->add_option("--field-out", cx.fieldOut, "write the field used, one value per vertex (17 digits)")->type_name("F.txt");
   complexCmd->add_flag("--quiet", cx.quiet, "print nothing on success");
@@ -681,6 +688,9 @@ int main(int argc, char** argv) {
   auto* rmTarget = remeshCmd->add_option("--target-quads", rm.targetQuads, "choose the eigenfield and d to land near N quads (best valid mesh of a few candidates)")->type_name("N");
   rmField->excludes(rmTarget);
   remeshCmd->add_option("--laplacian", rm.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
+  remeshCmd->add_option("--threads", rm.threads, "eigensolver threads (1 or 2; 0: 2 on a machine with two cores; 1 for batch runs in parallel)")
+      ->check(CLI::Range(0, 2))
+      ->capture_default_str();
   auto* rmPersistence = remeshCmd->add_option("--persistence", rm.persistence, "cancel pairs of persistence <= P (0..1)")->type_name("P");
   auto* rmAuto = remeshCmd->add_flag("--auto", "simplify at the largest gap in log persistence (the default)");
   rmPersistence->excludes(rmAuto);

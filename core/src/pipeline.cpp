@@ -58,6 +58,7 @@ Result<std::shared_ptr<const Eigenbasis>> Pipeline::eigenbasis(const EigenParams
   o.band = params.band;
   o.bandWidth = params.bandWidth;
   o.tolerance = params.tolerance;
+  o.threads = params.threads;
   o.progress = progress;
   const auto t0 = Clock::now();
   auto b = computeEigenbasis(*op.value(), o);

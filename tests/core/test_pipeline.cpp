@@ -43,6 +43,24 @@ TEST(Pipeline, CachesEachStageByItsParameters) {
   EXPECT_EQ(stages(p), (std::vector<std::string>{"operators", "eigenbasis"}));
 }
 
+TEST(Pipeline, PassesTheSolverThreadsOnAndCachesByThem) {
+  // Batch users running several CLI processes at once ask for one thread each (--threads 1).
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeTorus(40, 20)).ok());  // 800 vertices: the sparse solver
+  EigenParams params;
+  params.k = 24;
+  params.threads = 1;
+  auto one = p.eigenbasis(params);
+  ASSERT_TRUE(one.ok()) << one.error().message;
+  EXPECT_EQ(one.value()->threads, 1);
+  params.threads = 2;
+  auto two = p.eigenbasis(params);
+  ASSERT_TRUE(two.ok()) << two.error().message;
+  EXPECT_NE(one.value().get(), two.value().get());  // a new solve
+  EXPECT_EQ(two.value()->threads, 2);
+  for (int j = 1; j < 24; ++j) EXPECT_NEAR(two.value()->values[j], one.value()->values[j], 1e-9 * one.value()->values[j]);
+}
+
 TEST(Pipeline, FailuresCacheNothing) {
   Pipeline p;
   EXPECT_FALSE(p.eigenbasis({}).ok());  // no mesh

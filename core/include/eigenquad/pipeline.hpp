@@ -32,9 +32,11 @@ struct EigenParams {
   int band = -1;       // >= 0: band mode around this index
   int bandWidth = EigenOptions{}.bandWidth;
   double tolerance = 1e-10;
+  int threads = 0;     // solver threads, EigenOptions::threads (0: automatic)
 
   bool operator==(const EigenParams& o) const {
-    return laplacian == o.laplacian && k == o.k && band == o.band && bandWidth == o.bandWidth && tolerance == o.tolerance;
+    return laplacian == o.laplacian && k == o.k && band == o.band && bandWidth == o.bandWidth && tolerance == o.tolerance &&
+           threads == o.threads;
   }
 };
 
