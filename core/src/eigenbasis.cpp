@@ -127,6 +127,39 @@ class DiagonalProduct {
   const Eigen::VectorXd& d_;
 };
 
+// One counted factorization at sigma: `progress` (null on a worker thread) may cancel first; an
+// exactly singular shift is nudged once. Adds the time to `seconds` and 1 to `factorizations`.
+Status factorCounted(ShiftInvertLdlt& op, double sigma, double scale, const ProgressCallback* progress, Clock::time_point start,
+                     double& seconds, int& factorizations) {
+  if (progress && *progress && !(*progress)({"factorization", op.operations(), since(start)}))
+    return Status{ErrorCode::Cancelled, "cancelled"};
+  const auto t0 = Clock::now();
+  Status st = op.factor(sigma);
+  if (!st) st = op.factor(sigma + 1e-7 * scale);
+  seconds += since(t0);
+  ++factorizations;
+  return st;
+}
+
+Error outOfMemory() { return Error{ErrorCode::TooLarge, "out of memory in the eigensolver"}; }
+
+// A std::promise whose value is sent at most once: by the code that knows it, or by the join
+// guard when an early exit leaves the waiting thread without it.
+template <class T>
+class SendOnce {
+ public:
+  std::future<T> future() { return promise_.get_future(); }
+  void send(T value) {
+    if (!sent_) promise_.set_value(std::move(value));
+    sent_ = true;
+  }
+  bool sent() const { return sent_; }
+
+ private:
+  std::promise<T> promise_;
+  bool sent_ = false;
+};
+
 // Component sizes of the graph of L's off-diagonal entries.
 std::vector<std::size_t> componentSizes(const SpMat& L) {
   detail::UnionFind uf(static_cast<std::size_t>(L.rows()));
@@ -333,14 +366,7 @@ Result<SliceResult> solveSliceRange(ShiftInvertLdlt& shiftOp, DiagonalProduct& m
   SliceStats& st = out.stats;
   auto factorAt = [&](double sigma) -> Status {
     if (shiftOp.factoredAt(sigma)) return Status::success();  // already (the worker's first shift)
-    if (progress && *progress && !(*progress)({"factorization", shiftOp.operations(), since(start)}))
-      return Status{ErrorCode::Cancelled, "cancelled"};
-    const auto t0 = Clock::now();
-    Status fs = shiftOp.factor(sigma);
-    if (!fs) fs = shiftOp.factor(sigma + 1e-7 * scale);  // an exactly singular shift: nudge once
-    st.factorSeconds += since(t0);
-    ++st.factorizations;
-    return fs;
+    return factorCounted(shiftOp, sigma, scale, progress, start, st.factorSeconds, st.factorizations);
   };
   const int count = range.end - range.begin;
   out.values.resize(count);
@@ -405,10 +431,11 @@ Result<SliceResult> solveSliceRange(ShiftInvertLdlt& shiftOp, DiagonalProduct& m
       }
       if (computedBelow != belowSigma - found) return Verdict::Widen;  // the window stops short of the boundary
       if (first >= v.size()) return Verdict::Widen;
-      bool nearTop = false;  // a value so near `top` that its side is in doubt: prove by a gap instead
-      for (int i = first; i < v.size() && std::isfinite(range.top); ++i)
-        nearTop = nearTop || std::abs(v[i] - range.top) <= 1e-9 * std::abs(range.top);
-      if (std::isfinite(range.top) && !nearTop) {
+      // A value so near `top` that its side is in doubt: prove by a gap instead.
+      bool topProves = std::isfinite(range.top);
+      for (int i = first; i < v.size() && topProves; ++i)
+        if (std::abs(v[i] - range.top) <= 1e-9 * std::abs(range.top)) topProves = false;
+      if (topProves) {
         // The count at `top` is known: the window is proven when it holds exactly that many
         // values below `top` (more would be a spurious copy: solve again).
         int below = 0;
@@ -544,14 +571,8 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
     ShiftInvertLdlt shiftOp(op.L, op.mass, mainProgress, start);
     DiagonalProduct massOp(op.mass);
     const double scale = op.L.diagonal().sum() / op.mass.sum();  // a typical eigenvalue magnitude
-    auto factorAt = [&](double sigma) -> Status {
-      if (o.progress && !o.progress({"factorization", shiftOp.operations(), since(start)})) return Status{ErrorCode::Cancelled, "cancelled"};
-      const auto t0 = Clock::now();
-      Status st = shiftOp.factor(sigma);
-      if (!st) st = shiftOp.factor(sigma + 1e-7 * scale);  // an exactly singular shift: nudge once
-      b.timings.factorization += since(t0);
-      ++b.factorizations;
-      return st;
+    auto factorAt = [&](double sigma) {
+      return factorCounted(shiftOp, sigma, scale, &o.progress, start, b.timings.factorization, b.factorizations);
     };
     // Lanczos finds one vector per distinct eigenvalue in exact arithmetic, so copies of an
     // exactly multiple eigenvalue (symmetric meshes) can be missed. Every window is therefore
@@ -591,13 +612,8 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         int split = 0;
         if (solverThreads(o.threads) >= 2 && o.k >= kSplitMin) {
           ShiftInvertLdlt workerOp(op.L, op.mass, workerProgress, start);
-          std::promise<std::pair<int, double>> splitAt;  // (c, s); c = 0: no split, the worker stops
-          auto splitKnown = splitAt.get_future();
-          bool splitSent = false;
-          auto sendSplit = [&](int c, double s) {
-            if (!splitSent) splitAt.set_value({c, s});
-            splitSent = true;
-          };
+          SendOnce<std::pair<int, double>> splitAt;  // (c, s); c = 0: no split, the worker stops
+          auto splitKnown = splitAt.future();
           std::optional<Result<SliceResult>> low, high;
           // Exceptions other than a cancel or a failed allocation (Spectra's, a callback's) cross
           // back to this thread after the join, as they would leave a one-thread solve.
@@ -608,14 +624,14 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             } catch (const CancelSignal&) {
               return Error{ErrorCode::Cancelled, "the eigensolve was cancelled"};
             } catch (const std::bad_alloc&) {
-              return Error{ErrorCode::TooLarge, "out of memory in the eigensolver"};
+              return outOfMemory();
             }
           };
           const double lowShift = -1e-8 * scale;  // the lower half's first shift (as one thread's)
           std::thread worker;
           // Every way out of here joins the worker first, telling it "no split" if it still waits.
           JoinOnExit joinWorker{[&] {
-            sendSplit(0, 0.0);
+            splitAt.send({0, 0.0});
             if (worker.joinable()) worker.join();
           }};
           try {
@@ -650,13 +666,13 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
             try {
               splitStatus = factorAt(s);
             } catch (const std::bad_alloc&) {
-              splitStatus = Status{ErrorCode::TooLarge, "out of memory in the eigensolver"};
+              splitStatus = outOfMemory();
             }
             s = shiftOp.sigma();
             const long c = splitStatus ? shiftOp.negatives() : 0;
             // Weyl's estimate far off (a long thin shape), or no factorization at s: one thread.
             if (c >= 2 && c <= o.k - 2) split = static_cast<int>(c);
-            sendSplit(split, s);
+            splitAt.send({split, s});
             if (split > 0) {
               SliceRange upper;
               upper.begin = split;
@@ -721,9 +737,8 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         // runs the first Lanczos window: the inertia counts at sigma and tau then prove the labels
         // of the values between them, instead of a check factorization after the window.
         std::optional<ShiftInvertLdlt> helperOp;
-        std::promise<double> tauAt;  // NaN: nothing to factor
-        auto tauKnown = tauAt.get_future();
-        bool tauSent = false;
+        SendOnce<double> tauAt;  // NaN: nothing to factor
+        auto tauKnown = tauAt.future();
         double tauFactored = 0, helperSeconds = 0;
         long tauCount = -1;  // the inertia count at tau, once factored
         std::thread helper;
@@ -750,13 +765,9 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           }
           if (helper.joinable()) b.threads = 2;
         }
-        auto sendTau = [&](double tau) {
-          if (!tauSent) tauAt.set_value(tau);
-          tauSent = true;
-        };
         // Every way out of the loop (errors, a cancel's exception) joins the helper first.
         JoinOnExit joinHelper{[&] {
-          sendTau(std::numeric_limits<double>::quiet_NaN());
+          tauAt.send(std::numeric_limits<double>::quiet_NaN());
           if (helper.joinable()) helper.join();
         }};
         for (int attempt = 0; attempt < 16 && !found; ++attempt) {
@@ -784,8 +795,8 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
           // j's side, so that lambda_j and a neighbour or two fall between. Bands 20, 30, .., 120
           // on the five benchmark meshes: 2 of 55 windows miss (the torus), none with 2 more
           // pairs in the window, but those cost 10 % more solves; 1.5 spacings miss 4, 3 miss 8.
-          const bool speculate = helper.joinable() && !tauSent && sigma > 0 && below > 0;
-          if (speculate) sendTau(sigma + (o.band < below ? -1.0 : 1.0) * static_cast<double>(reach + 2) * sigma / static_cast<double>(below));
+          const bool speculate = helper.joinable() && !tauAt.sent() && sigma > 0 && below > 0;
+          if (speculate) tauAt.send(sigma + (o.band < below ? -1.0 : 1.0) * static_cast<double>(reach + 2) * sigma / static_cast<double>(below));
           const int nev = static_cast<int>(std::min<long>(n - 1, std::max<long>(width + 2 * (reach - 1), 2 * reach + 1)));
           const auto t0 = Clock::now();
           auto w = lanczosWindow(shiftOp, massOp, nev, seed, o, kBandMinExtra);
