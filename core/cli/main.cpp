@@ -61,6 +61,13 @@ eq::Result<eq::ReadResult> readInput(const std::string& path) {
   return read;
 }
 
+// --threads, shared by the subcommands that solve for eigenfields.
+void addThreadsOption(CLI::App* cmd, int& threads) {
+  cmd->add_option("--threads", threads, "eigensolver threads (1 or 2; 0: 2 on a machine with two cores; 1 for batch runs in parallel)")
+      ->check(CLI::Range(0, 2))
+      ->capture_default_str();
+}
+
 void addLimitOptions(CLI::App* cmd) {
   cmd->add_option("--max-vertices", gLimits.maxVertices, "refuse a mesh file of more than N vertices (and 2N triangles)")
       ->type_name("N")
@@ -653,9 +660,7 @@ int main(int argc, char** argv) {
   eigsCmd->add_option("--band", eigs.band, "band mode: only the eigenpairs around index J")->type_name("J");
   eigsCmd->add_option("--band-width", eigs.bandWidth, "band mode: eigenpairs per window")->capture_default_str();
   eigsCmd->add_option("--tolerance", eigs.tolerance, "Lanczos convergence tolerance")->capture_default_str();
-  eigsCmd->add_option("--threads", eigs.threads, "solver threads for k >= 20 (1 or 2; 0: 2 on a machine with two cores)")
-      ->check(CLI::Range(0, 2))
-      ->capture_default_str();
+  addThreadsOption(eigsCmd, eigs.threads);
   eigsCmd->add_option("--json", eigs.jsonOut, "write eigenvalues, residuals, timings and settings as JSON")->type_name("OUT");
   eigsCmd->add_option("--field", eigs.field, "eigenfield index to write with --field-out")->type_name("J");
   eigsCmd->add_option("--field-out", eigs.fieldOut, "write eigenfield J, one value per vertex (17 digits)")->type_name("F.txt");
@@ -666,9 +671,7 @@ int main(int argc, char** argv) {
   complexCmd->add_option("MESH", cx.mesh, "closed triangle mesh")->required();
   complexCmd->add_option("--field", cx.field, "eigenfield index (0 is the constant)")->capture_default_str();
   complexCmd->add_option("--laplacian", cx.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
-  complexCmd->add_option("--threads", cx.threads, "eigensolver threads (1 or 2; 0: 2 on a machine with two cores; 1 for batch runs in parallel)")
-      ->check(CLI::Range(0, 2))
-      ->capture_default_str();
+  addThreadsOption(complexCmd, cx.threads);
   complexCmd->add_option("--json", cx.jsonOut, "write the raw and the simplified complex (critical points, arcs, cells, cancelled pairs) as JSON (- for stdout, instead of the summary)")->type_name("OUT");
   complexCmd->add_option("--field-out", cx.fieldOut, "write the field used, one value per vertex (17 digits)")->type_name("F.txt");
   complexCmd->add_flag("--quiet", cx.quiet, "print nothing on success");
@@ -688,9 +691,7 @@ int main(int argc, char** argv) {
   auto* rmTarget = remeshCmd->add_option("--target-quads", rm.targetQuads, "choose the eigenfield and d to land near N quads (best valid mesh of a few candidates)")->type_name("N");
   rmField->excludes(rmTarget);
   remeshCmd->add_option("--laplacian", rm.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
-  remeshCmd->add_option("--threads", rm.threads, "eigensolver threads (1 or 2; 0: 2 on a machine with two cores; 1 for batch runs in parallel)")
-      ->check(CLI::Range(0, 2))
-      ->capture_default_str();
+  addThreadsOption(remeshCmd, rm.threads);
   auto* rmPersistence = remeshCmd->add_option("--persistence", rm.persistence, "cancel pairs of persistence <= P (0..1)")->type_name("P");
   auto* rmAuto = remeshCmd->add_flag("--auto", "simplify at the largest gap in log persistence (the default)");
   rmPersistence->excludes(rmAuto);
