@@ -16,6 +16,7 @@ endif()
 option(EIGENQUAD_BUILD_TESTS "Build the gtest suite" ON)
 option(EIGENQUAD_BUILD_BENCH "Build the benchmarks" ON)
 option(EIGENQUAD_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(EIGENQUAD_WASM_THREADS "Emscripten only: build with pthreads, so the eigensolver runs two threads (preset wasm-threads)" OFF)
 option(EIGENQUAD_FUZZ "Build the libFuzzer targets in tests/fuzz (clang only; see preset fuzz)" OFF)
 
 if(EIGENQUAD_SANITIZE)
@@ -42,8 +43,17 @@ if(EMSCRIPTEN)
   target_include_directories(eq_thirdparty SYSTEM INTERFACE ${EQ_HOST_HEADERS})
   # Exceptions are off by default under Emscripten (a throw aborts even inside try): the
   # core does not throw, but the allocator and the JSON library can, so keep them catchable.
-  add_compile_options(-fwasm-exceptions -msimd128)
-  add_link_options(-fwasm-exceptions)
+  if(EIGENQUAD_WASM_THREADS)
+    # Every object of a shared-memory module must be built with atomics: the whole build.
+    # Emscripten 3.1.6's prebuilt threaded C++ runtime (libc++abi-mt-except) matches a throw
+    # to its catch by type only under JavaScript-based exceptions: with -fwasm-exceptions
+    # every exception reaches catch (...) alone (a cancel would read "unknown exception").
+    add_compile_options(-pthread -fexceptions -msimd128)
+    add_link_options(-pthread -fexceptions)
+  else()
+    add_compile_options(-fwasm-exceptions -msimd128)
+    add_link_options(-fwasm-exceptions)
+  endif()
 else()
   find_package(Eigen3 3.3 REQUIRED NO_MODULE)
   find_package(spectra REQUIRED)

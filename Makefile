@@ -77,9 +77,13 @@ bench: native
 deps-wasm:
 	@scripts/ensure-packages.sh wasm
 
+# Two builds of the module: build/wasm (one solver thread, any page) and build/wasm-threads
+# (pthreads: two solver threads where the page is cross-origin isolated, and under node).
 wasm: deps-wasm
 	cmake --preset wasm >/dev/null
 	cmake --build --preset wasm -j $(JOBS)
+	cmake --preset wasm-threads >/dev/null
+	cmake --build --preset wasm-threads -j $(JOBS)
 
 # ---- web app -------------------------------------------------------------------------
 deps-web: deps-wasm
@@ -92,6 +96,7 @@ web: wasm deps-web
 
 test-wasm: wasm deps-web
 	node --test tests/wasm/
+	EIGENQUAD_WASM_DIR=build/wasm-threads node --test tests/wasm/
 
 deps-browser:
 	@scripts/ensure-packages.sh browser

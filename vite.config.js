@@ -10,13 +10,18 @@ import { defineConfig } from 'vite';
 
 const repoRoot = path.dirname(fileURLToPath(import.meta.url));
 const wasmDir = path.resolve(repoRoot, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');
+// The build with threads (preset wasm-threads), loaded instead where the page is
+// cross-origin isolated.
+const wasmThreadsDir = path.resolve(repoRoot, process.env.EIGENQUAD_WASM_THREADS_DIR ?? 'build/wasm-threads');
+// Shared memory (the threads' SharedArrayBuffer) needs a cross-origin-isolated page.
+const isolation = { 'Cross-Origin-Opener-Policy': 'same-origin', 'Cross-Origin-Embedder-Policy': 'require-corp' };
 
 export default defineConfig({
   root: path.join(repoRoot, 'web'),
   // Relative asset URLs, so web/dist works from any path (a static server, a sub-folder).
   base: './',
   resolve: {
-    alias: { 'eigenquad-wasm': wasmDir },
+    alias: { 'eigenquad-wasm-threads': wasmThreadsDir, 'eigenquad-wasm': wasmDir },
   },
   worker: {
     // wasm/worker.js is a module worker; its chunks must stay ES modules.
@@ -27,8 +32,10 @@ export default defineConfig({
     emptyOutDir: true,
     target: 'es2022',
     // The .wasm must always be a file of its own (fetched and streamed by the worker),
-    // never a data: URI, however small a test build makes it.
-    assetsInlineLimit: (file) => (file.endsWith('.wasm') ? false : undefined),
+    // never a data: URI, however small a test build makes it; so must the threaded build's
+    // glue and pthread worker script (a worker from a data: URI has an opaque origin and
+    // could not import the glue).
+    assetsInlineLimit: (file) => (/\.(wasm|mjs)$|\.worker\.js$/.test(file) ? false : undefined),
     // three.js alone is about 570 kB minified; warn only beyond that.
     chunkSizeWarningLimit: 800,
   },
@@ -39,6 +46,8 @@ export default defineConfig({
   },
   server: {
     // The worker (wasm/) and the module (build/wasm/) live outside the Vite root.
-    fs: { allow: [repoRoot, wasmDir] },
+    fs: { allow: [repoRoot, wasmDir, wasmThreadsDir] },
+    headers: isolation,
   },
+  preview: { headers: isolation },
 });

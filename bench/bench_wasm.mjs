@@ -1,24 +1,26 @@
 // Eigensolver benchmark of the WebAssembly build under node: the twin of eq_bench_eigs (same
 // cases, same JSON keys, one object per line, medians over --runs), so the two can be put side
 // by side. Never fails on time.
-//   node bench/bench_wasm.mjs [--runs N] [--k 20,60,100] [--band 60] [--laplacian cotan] [--no-warmup] [MESH...]
+//   node bench/bench_wasm.mjs [--runs N] [--k 20,60,100] [--band 60] [--laplacian cotan] [--threads 0|1|2] [--no-warmup] [MESH...]
 // Without meshes: icospheres of 10k, 40k and 160k vertices (5, 6, 7 subdivisions, the same
 // vertex order as the core's makeIcosphere), made here and read through an OFF file in memory.
 // Each run loads the mesh into a fresh pipeline (a Session caches a repeated solve), so every
 // run builds the operators (assembly_s, from the session's stage log) and solves from scratch.
 // The module is warmed up first: V8 tiers the wasm code up during the first solves, which
-// would otherwise be charged to the first case. Needs build/wasm (or $EIGENQUAD_WASM_DIR).
-import { existsSync, readFileSync } from 'node:fs';
+// would otherwise be charged to the first case. Needs build/wasm (or $EIGENQUAD_WASM_DIR, e.g.
+// build/wasm-threads, the build whose solver runs two threads; JSON keys build, threads).
+import { readFileSync } from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { createEigenquad } from '../wasm/eigenquad.js';
 import { icosphere, toOff } from '../tests/wasm/meshes.mjs';
+import { importFactory } from '../tests/wasm/helpers.mjs';
 
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
-const wasmDir = process.env.EIGENQUAD_WASM_DIR ?? path.join(root, 'build/wasm');
+const wasmDir = path.resolve(root, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');
 
 function parseArgs(argv) {
-  const o = { runs: 3, ks: [20, 60, 100], bands: [60], laplacian: 'cotan', warmup: true, files: [] };
+  const o = { runs: 3, ks: [20, 60, 100], bands: [60], laplacian: 'cotan', threads: 0, warmup: true, files: [] };
   const list = (s) => s.split(',').filter((x) => x !== '').map(Number);
   for (let i = 0; i < argv.length; ++i) {
     const a = argv[i];
@@ -26,6 +28,7 @@ function parseArgs(argv) {
     else if (a === '--k' && i + 1 < argv.length) o.ks = list(argv[++i]);
     else if (a === '--band' && i + 1 < argv.length) o.bands = list(argv[++i]);
     else if (a === '--laplacian' && i + 1 < argv.length) o.laplacian = argv[++i];
+    else if (a === '--threads' && i + 1 < argv.length) o.threads = Number.parseInt(argv[++i], 10);
     else if (a === '--no-warmup') o.warmup = false;
     else if (a.startsWith('--')) throw new Error(`unknown option ${a}`);
     else o.files.push(a);
@@ -46,8 +49,8 @@ function median(v) {
 const fixed = (x, d = 4) => Number(x.toFixed(d));
 
 /** One case: `runs` fresh solves of params on the mesh; prints one JSON line. */
-function runCase(eq, name, bytes, fileName, laplacian, mode, kOrBand, runs) {
-  const params = mode === 'band' ? { laplacian, band: kOrBand } : { laplacian, k: kOrBand };
+function runCase(eq, name, bytes, fileName, laplacian, threads, mode, kOrBand, runs) {
+  const params = mode === 'band' ? { laplacian, threads, band: kOrBand } : { laplacian, threads, k: kOrBand };
   const assembly = [], fact = [], iter = [], total = [];
   let last, vertices = 0;
   for (let r = 0; r < runs; ++r) {
@@ -73,22 +76,20 @@ function runCase(eq, name, bytes, fileName, laplacian, mode, kOrBand, runs) {
     solve_s: fixed(median(total)), total_s: fixed(median(assembly) + median(total)),
     factorizations: last.factorizations, operations: last.operations, ncv: last.ncv,
     max_residual: Number(last.maxResidual.toExponential(2)), first_index: last.firstIndex, count: last.values.length,
-    engine: 'wasm',
+    engine: 'wasm', build: path.basename(wasmDir), threads: last.threads,
   }));
 }
 
 async function main() {
   const o = parseArgs(process.argv.slice(2));
-  const glue = path.join(wasmDir, 'eigenquad.mjs');
-  if (!existsSync(glue)) throw new Error(`${glue} is missing: run "make wasm" first`);
-  const { default: factory } = await import(glue);
+  const factory = await importFactory(wasmDir);
   const eq = await createEigenquad(factory, { wasmBinary: readFileSync(path.join(wasmDir, 'eigenquad.wasm')) });
 
   if (o.warmup) {
     // Shift-invert full and band solves on a 2.6k-vertex sphere run every hot loop once.
     const s = eq.createSession();
     s.load(icosphereOff(4), 'warmup.off');
-    for (const params of [{ k: 60 }, { band: 60 }, { k: 20, laplacian: o.laplacian }]) s.eigenbasis(params);
+    for (const params of [{ k: 60 }, { band: 60 }, { k: 20, laplacian: o.laplacian }]) s.eigenbasis({ ...params, threads: o.threads });
     s.delete();
   }
 
@@ -97,8 +98,8 @@ async function main() {
     ? o.files.map((f) => [path.basename(f).split('.')[0], readFileSync(f), path.basename(f)])
     : [5, 6, 7].map((s) => [`icosphere${s}`, icosphereOff(s), `icosphere${s}.off`]);
   for (const [name, bytes, fileName] of inputs) {
-    for (const k of o.ks) runCase(eq, name, bytes, fileName, o.laplacian, 'full', k, o.runs);
-    for (const j of o.bands) runCase(eq, name, bytes, fileName, o.laplacian, 'band', j, o.runs);
+    for (const k of o.ks) runCase(eq, name, bytes, fileName, o.laplacian, o.threads, 'full', k, o.runs);
+    for (const j of o.bands) runCase(eq, name, bytes, fileName, o.laplacian, o.threads, 'band', j, o.runs);
   }
 }
 

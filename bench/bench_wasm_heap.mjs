@@ -11,9 +11,10 @@ import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 import { createEigenquad } from '../wasm/eigenquad.js';
 import { toOff } from '../tests/wasm/meshes.mjs';
+import { importFactory } from '../tests/wasm/helpers.mjs';
 
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..');
-const wasmDir = process.env.EIGENQUAD_WASM_DIR ?? path.join(root, 'build/wasm');
+const wasmDir = path.resolve(root, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');
 
 /** A torus on an nu x nv grid (nu = 2 nv) with a deterministic bump, so no eigenvalue is repeated. */
 function bumpyTorus(vertices) {
@@ -39,7 +40,7 @@ function bumpyTorus(vertices) {
 const heap = (eq) => eq.heapBytes();
 
 async function runCase(n) {
-  const { default: factory } = await import(path.join(wasmDir, 'eigenquad.mjs'));
+  const factory = await importFactory(wasmDir);
   const eq = await createEigenquad(factory, { wasmBinary: readFileSync(path.join(wasmDir, 'eigenquad.wasm')) });
   const bytes = toOff(bumpyTorus(n));
   const out = { file_bytes: bytes.byteLength, heap_start: heap(eq) };

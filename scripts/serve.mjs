@@ -95,6 +95,10 @@ function handler(root) {
         'Content-Length': stat.size,
         'Cache-Control': 'no-cache',
         'X-Content-Type-Options': 'nosniff',
+        // Cross-origin isolation: the page may then use shared memory, which the WebAssembly
+        // build with threads needs (wasm/worker.js falls back to the one without elsewhere).
+        'Cross-Origin-Opener-Policy': 'same-origin',
+        'Cross-Origin-Embedder-Policy': 'require-corp',
       });
       if (req.method === 'HEAD') {
         res.end();

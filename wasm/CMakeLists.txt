@@ -12,3 +12,16 @@ target_link_options(eigenquad_wasm PRIVATE
   -sTOTAL_STACK=1MB
   -sFILESYSTEM=0
 )
+if(EIGENQUAD_WASM_THREADS)
+  # One pre-started worker for the solver's second thread (std::thread must find it ready: a
+  # worker started on demand needs the event loop the blocked caller holds). STRICT=2: a thread
+  # beyond the pool fails to start (the solver then runs on one) instead of waiting forever.
+  # node too, for the tests and the benchmark (eigenquad.worker.js runs under worker_threads).
+  target_link_options(eigenquad_wasm PRIVATE
+    -sPTHREAD_POOL_SIZE=1 -sPTHREAD_POOL_SIZE_STRICT=2 -sDEFAULT_PTHREAD_STACK_SIZE=1MB
+    -sENVIRONMENT=web,worker,node -Wno-pthreads-mem-growth
+  )
+  # eigenquad.worker.js is a classic script (CommonJS under node), not an ES module as the
+  # repository's package.json would make every .js below it.
+  file(WRITE ${CMAKE_BINARY_DIR}/package.json "{\"type\": \"commonjs\"}\n")
+endif()

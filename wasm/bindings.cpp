@@ -272,9 +272,15 @@ eq::Result<eq::EigenParams> eigenParamsFrom(const val& params) {
   if (!band) return band.error();
   auto width = intParam(params, "bandWidth", p.bandWidth);
   if (!width) return width.error();
+  auto threads = intParam(params, "threads", p.threads);
+  if (!threads) return threads.error();
+  if (*threads < 0 || *threads > 2)
+    return eq::Error{eq::ErrorCode::InvalidArgument, "eigenbasis parameter 'threads' must be 0 (automatic), 1 or 2, got " +
+                                                         std::to_string(*threads)};
   p.k = *k;
   p.band = *band;
   p.bandWidth = *width;
+  p.threads = *threads;
 
   const val tol = params["tolerance"];
   if (!tol.isUndefined()) {
@@ -371,7 +377,7 @@ class Session {
     });
   }
 
-  // params: {laplacian, k, band, bandWidth, tolerance}, any key may be missing (EigenParams
+  // params: {laplacian, k, band, bandWidth, tolerance, threads}, any key may be missing (EigenParams
   // defaults). progress: a function or undefined (see progressFrom).
   val eigenbasis(const val& params, const val& progress) {
     return guarded("computing the eigenbasis", [&] {
@@ -1106,6 +1112,7 @@ class Session {
     out.set("iterations", static_cast<double>(b.iterations));
     out.set("operations", static_cast<double>(b.operations));
     out.set("dense", b.dense);
+    out.set("threads", b.threads);
     val o = val::object();
     o.set("area", op.area);
     o.set("edges", static_cast<double>(op.edges));

@@ -83,6 +83,8 @@ export class EigenquadError extends Error {
  *                                 (k is then ignored); -1 or absent: full mode
  * @property {number} [bandWidth]  band mode: eigenpairs per window, integer >= 1 (default 8)
  * @property {number} [tolerance]  Spectra's relative tolerance on Ritz values, in (0, 1) (default 1e-10)
+ * @property {number} [threads]    solver threads: 0 (default) two where the build has threads
+ *                                 (build/wasm-threads) and the machine two cores, else 1; 1; 2
  */
 
 /**
@@ -126,6 +128,7 @@ export class EigenquadError extends Error {
  * @property {number} iterations     Lanczos restarts
  * @property {number} operations     triangular solves
  * @property {boolean} dense         solved by the dense path (small meshes)
+ * @property {number} threads        solver threads that ran (1 in the build without threads)
  * @property {OperatorInfo} operator
  */
 
@@ -343,6 +346,9 @@ export class EigenquadError extends Error {
  * @typedef {object} ModuleOptions
  * @property {Uint8Array | ArrayBuffer} [wasmBinary]  the .wasm bytes (required under node)
  * @property {(path: string, prefix: string) => string} [locateFile]  where the browser fetches the .wasm
+ *   (and, for the build with threads, eigenquad.worker.js)
+ * @property {string} [mainScriptUrlOrBlob]  the build with threads: the URL its pthread workers
+ *   import the glue (eigenquad.mjs) from, where a bundler renamed it
  */
 
 /**
@@ -425,7 +431,7 @@ function loadedMesh(r) {
 }
 
 const LAPLACIANS = ['cotan', 'intrinsic', 'plain', 'graph'];
-const EIGEN_KEYS = ['laplacian', 'k', 'band', 'bandWidth', 'tolerance'];
+const EIGEN_KEYS = ['laplacian', 'k', 'band', 'bandWidth', 'tolerance', 'threads'];
 const INT32_MAX = 2 ** 31 - 1;
 
 /**
@@ -462,6 +468,11 @@ function checkEigenParams(params) {
     if (typeof p.tolerance !== 'number') throw new TypeError(`eigenbasis: 'tolerance' must be a number, got ${typeof p.tolerance}`);
     if (!(p.tolerance > 0 && p.tolerance < 1)) throw new EigenquadError('invalidArgument', `eigenbasis parameter 'tolerance' must be in (0, 1), got ${p.tolerance}`);
     out.tolerance = p.tolerance;
+  }
+  if (p.threads !== undefined) {
+    checkInteger(p.threads, 'threads', 0);
+    if (/** @type {number} */ (p.threads) > 2) throw new EigenquadError('invalidArgument', `eigenbasis parameter 'threads' must be 0 (automatic), 1 or 2, got ${p.threads}`);
+    out.threads = /** @type {number} */ (p.threads);
   }
   return out;
 }
@@ -727,6 +738,7 @@ export async function createEigenquad(moduleFactory, options = {}) {
   const opts = {};
   if (options.wasmBinary) opts.wasmBinary = options.wasmBinary;
   if (options.locateFile) opts.locateFile = options.locateFile;
+  if (options.mainScriptUrlOrBlob) opts.mainScriptUrlOrBlob = options.mainScriptUrlOrBlob;
   const module = await moduleFactory(opts);
 
   return {

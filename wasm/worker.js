@@ -101,6 +101,8 @@
  * @typedef {object} ReadyMessage
  * @property {'ready'} type
  * @property {string} version       the core's version string
+ * @property {1 | 2} threads        the eigensolver's threads: 2 with the build with threads (a
+ *                                  cross-origin-isolated page) on a machine of two or more cores
  *
  * @typedef {object} FatalMessage
  * @property {'fatal'} type
@@ -235,6 +237,11 @@
  */
 import createModule from 'eigenquad-wasm/eigenquad.mjs';
 import wasmUrl from 'eigenquad-wasm/eigenquad.wasm?url';
+// The build with threads (build/wasm-threads), as files of their own: its glue is imported at
+// run time, and its pthread worker imports the same glue again by URL.
+import threadedGlueUrl from 'eigenquad-wasm-threads/eigenquad.mjs?url';
+import threadedWasmUrl from 'eigenquad-wasm-threads/eigenquad.wasm?url';
+import threadedWorkerUrl from 'eigenquad-wasm-threads/eigenquad.worker.js?url';
 import { createEigenquad, EigenquadError, isOutOfMemory } from './eigenquad.js';
 
 /** @param {WorkerMessage} message @param {Transferable[]} [transfer] */
@@ -247,12 +254,43 @@ function errorMessage(error) {
   return String(error);
 }
 
+/**
+ * The build with threads, where it can run: its shared memory needs a cross-origin-isolated
+ * page (scripts/serve.mjs sends the COOP/COEP headers), and the page may ask for one thread
+ * (the worker's name ends in ':single-thread', see web/src/main.js).
+ */
+const wantThreads = self.crossOriginIsolated === true && !self.name.endsWith(':single-thread');
+
+async function instantiateThreaded() {
+  const glue = new URL(threadedGlueUrl, self.location.href).href;
+  const { default: factory } = await import(/* @vite-ignore */ glue);
+  const files = { '.wasm': threadedWasmUrl, '.worker.js': threadedWorkerUrl };
+  return createEigenquad(factory, {
+    locateFile: (name) => {
+      const ext = Object.keys(files).find((e) => name.endsWith(e));
+      return ext ? new URL(files[ext], self.location.href).href : name;
+    },
+    mainScriptUrlOrBlob: glue,
+  });
+}
+
 /** The module and the worker's one session (the mesh and its stage results live there). */
 async function instantiate() {
-  const eq = await createEigenquad(createModule, {
+  let eq;
+  let threads = false;
+  if (wantThreads) {
+    try {
+      eq = await instantiateThreaded();
+      threads = true;
+    } catch (error) {
+      // A browser without WebAssembly threads: the build without them still works.
+      console.warn('eigenquad worker: the build with threads did not load; using the one without', error);
+    }
+  }
+  eq ??= await createEigenquad(createModule, {
     locateFile: (name) => (name.endsWith('.wasm') ? wasmUrl : name),
   });
-  return { eq, session: eq.createSession() };
+  return { eq, threads, session: eq.createSession() };
 }
 
 // The current instance. After an unexpected failure (a wasm trap leaves the instance in an
@@ -261,7 +299,8 @@ async function instantiate() {
 let instance = instantiate();
 
 instance.then(
-  ({ eq }) => post({ type: 'ready', version: String(eq.version) }),
+  ({ eq, threads }) =>
+    post({ type: 'ready', version: String(eq.version), threads: threads && navigator.hardwareConcurrency >= 2 ? 2 : 1 }),
   (error) => {
     console.error('eigenquad worker: could not load the WebAssembly module', error);
     post({ type: 'fatal', message: `Could not load the WebAssembly module: ${errorMessage(error)}` });

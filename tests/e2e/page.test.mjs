@@ -4,7 +4,8 @@
 // data-testid=report = its quality report); a broken file shows the core's error and the
 // page keeps working.
 //
-// Needs build/wasm/eigenquad.{mjs,wasm} (or $EIGENQUAD_WASM_DIR) and web/dist (`make web`), and /usr/bin/chromium.
+// Needs build/wasm/eigenquad.{mjs,wasm} (or $EIGENQUAD_WASM_DIR), build/wasm-threads and web/dist
+// (`make web`), and /usr/bin/chromium.
 // Screenshots go to test-output/screenshots/.
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
@@ -55,6 +56,28 @@ test('the default bunny is read by the wasm core and drawn', async () => {
   } finally {
     await page.close();
   }
+});
+
+test('the page is cross-origin isolated, so its worker runs the build with threads; ?threads=1 runs the other, to the same quad mesh', async () => {
+  const reports = [];
+  for (const query of ['', '?threads=1']) {
+    const { page, problems } = await openPage(query);
+    try {
+      await waitForStage(page, 'done');
+      // scripts/serve.mjs sends COOP/COEP: shared memory is allowed
+      assert.equal(await page.evaluate(() => self.crossOriginIsolated), true, 'crossOriginIsolated');
+      const cores = await page.evaluate(() => navigator.hardwareConcurrency);
+      const version = await page.locator('#version').textContent();
+      const threads = query === '' && cores >= 2 ? 2 : 1;
+      assert.match(version, new RegExp(`· ${threads} solver thread`), `${query || 'default'}: ${version} (${cores} cores)`);
+      reports.push(await readReport(page));
+      assert.deepEqual(problems, [], 'no console errors');
+    } finally {
+      await page.close();
+    }
+  }
+  const [a, b] = reports;
+  for (const key of ['faces', 'genus', 'pure_quad', 'closed', 'irregular_vertices']) assert.equal(a[key], b[key], key);
 });
 
 test('a broken file shows the core\'s error, and the page still loads the next file', async () => {

@@ -179,8 +179,11 @@ test('an error in the worker is shown in the page, the worker is recreated with 
   const { page, problems } = await openPage();
   try {
     await waitForStage(page, 'done');
-    assert.equal(page.workers().length, 1, 'one worker so far');
-    const first = page.workers()[0];
+    // The app's worker (wasm/worker.js); the build with threads adds its pthread worker
+    // (eigenquad.worker-*.js), a worker of that worker.
+    const appWorkers = page.workers().filter((w) => !/eigenquad\.worker/.test(w.url()));
+    assert.equal(appWorkers.length, 1, `one worker so far: ${page.workers().map((w) => w.url()).join(', ')}`);
+    const first = appWorkers[0];
     // An uncaught exception in the worker: its 'error' event reaches the page.
     await first.evaluate(() => {
       setTimeout(() => {

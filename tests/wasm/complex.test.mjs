@@ -210,7 +210,7 @@ for (const m of meshes) {
       assert.ok(a.steps >= 0 && a.steps <= c.steps);
       checkLevel(c, a, F, m.chi, 'auto');
       if (a.steps > 0) {
-        assert.equal(a.threshold, Math.max(eff[a.steps - 1], 1e-12));
+        assert.equal(a.threshold, eff[a.steps - 1]);
         assert.equal(s.level({ persistence: a.threshold }).steps, a.steps, 'auto cuts between runs of equal persistence');
         assert.ok(a.smallestRemaining >= a.threshold * 10 || a.smallestRemaining === 1 || a.steps === c.steps);
       } else {
@@ -470,10 +470,10 @@ test('error paths: no mesh, no complex, bad field, bad spec, stale complex, open
 
 test('the native bindings check their arguments on their own', async () => {
   // The wrapper validates first; the C++ side must stay safe when called directly.
-  const { wasmDir } = await import('./helpers.mjs');
+  const { wasmDir, importFactory } = await import('./helpers.mjs');
   const { readFileSync } = await import('node:fs');
   const path = await import('node:path');
-  const { default: factory } = await import(path.join(wasmDir, 'eigenquad.mjs'));
+  const factory = await importFactory();
   const module = await factory({ wasmBinary: readFileSync(path.join(wasmDir, 'eigenquad.wasm')) });
   const native = new module.Session();
   try {

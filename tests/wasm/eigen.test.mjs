@@ -4,10 +4,11 @@
 // test depends on nothing but the build.
 import test from 'node:test';
 import assert from 'node:assert/strict';
-import { readFileSync } from 'node:fs';
+import { existsSync, readFileSync } from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { EigenquadError } from '../../wasm/eigenquad.js';
-import { loadEigenquad, encode, wasmDir, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
+import { loadEigenquad, importFactory, encode, wasmDir, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
 import { icosphere, torus, concatenate, toOff } from './meshes.mjs';
 
 const eq = await loadEigenquad();
@@ -269,6 +270,46 @@ test('an exception in the progress callback cancels the solve and reaches the ca
 
 // ---- errors ------------------------------------------------------------------------------
 
+// build/wasm-threads (make test-wasm runs this file on both builds) splits the spectrum in two
+// threads, as the native build does; build/wasm always runs one.
+const threadedBuild = existsSync(path.join(wasmDir, 'eigenquad.worker.js'));
+
+test('threads: two split the spectrum where the build has threads, with the same eigenpairs as one', () => {
+  const bumpy = torus(48, 24); // bumped, so that few eigenvalues are multiple
+  for (let i = 0; i < bumpy.positions.length; i += 3) {
+    const [x, y, z] = bumpy.positions.slice(i, i + 3);
+    const scale = 1 + 0.05 * Math.sin(3 * x + 1) * Math.cos(2 * y + 0.5) + 0.03 * z;
+    for (let c = 0; c < 3; ++c) bumpy.positions[i + c] *= scale;
+  }
+  withSession(toOff(bumpy), 'bumpy.off', (s) => {
+    const one = s.eigenbasis({ k: 30, threads: 1 });
+    assert.equal(one.threads, 1);
+    const v1 = one.values.slice();
+    const fields1 = new Map();
+    const mass = lumpedMass(bumpy);
+    // isolated eigenvalues (relative gap > 1e-3 on both sides): their fields are unique up to sign
+    const isolated = [];
+    for (let i = 1; i < 29; ++i) {
+      const gap = Math.min(v1[i] - v1[i - 1], v1[i + 1] - v1[i]) / v1[i];
+      if (gap > 1e-3) isolated.push(i);
+    }
+    assert.ok(isolated.length >= 5, `isolated eigenvalues: ${isolated.join()}`);
+    for (const i of isolated) fields1.set(i, s.eigenfield(i).field.slice());
+
+    const two = s.eigenbasis({ k: 30, threads: 2 });
+    assert.equal(two.cached, false, 'another thread count is another solve');
+    assert.equal(two.threads, threadedBuild ? 2 : 1);
+    assert.ok(two.maxResidual < 1e-8, `residual ${two.maxResidual}`);
+    for (let i = 0; i < 30; ++i) assert.ok(Math.abs(two.values[i] - v1[i]) <= 1e-9 * Math.max(1, v1[i]), `value ${i}: ${two.values[i]} vs ${v1[i]}`);
+    for (const i of isolated) {
+      const a = fields1.get(i), b = s.eigenfield(i).field;
+      assert.ok(Math.abs(Math.abs(mDot(a, b, mass)) - 1) < 1e-8, `field ${i}: |<x1, x2>_M| = ${Math.abs(mDot(a, b, mass))}`);
+    }
+    // The automatic count is the build's: two on a machine of two cores or more.
+    assert.equal(s.eigenbasis({ k: 30 }).threads, threadedBuild && os.availableParallelism() >= 2 ? 2 : 1);
+  });
+});
+
 test('eigenbasis and eigenfield before anything is loaded', () => {
   withSession(null, '', (s) => {
     expectError(() => s.eigenbasis({ k: 5 }), 'invalidArgument', /no mesh is loaded/);
@@ -292,6 +333,10 @@ test('out-of-range and mistyped parameters', () => {
     expectError(() => s.eigenbasis({ tolerance: NaN }), 'invalidArgument', /tolerance/);
     expectError(() => s.eigenbasis({ laplacian: 'fem' }), 'invalidArgument', /unknown Laplacian 'fem'/);
     expectError(() => s.eigenbasis({ kk: 10 }), 'invalidArgument', /unknown eigenbasis parameter 'kk'/);
+    expectError(() => s.eigenbasis({ threads: 3 }), 'invalidArgument', /'threads' must be 0 \(automatic\), 1 or 2, got 3/);
+    expectError(() => s.eigenbasis({ threads: -1 }), 'invalidArgument', /'threads'/);
+    expectError(() => s.eigenbasis({ threads: 1.5 }), 'invalidArgument', /integer/);
+    assert.throws(() => s.eigenbasis({ threads: '2' }), TypeError);
     assert.throws(() => s.eigenbasis({ k: '10' }), TypeError);
     assert.throws(() => s.eigenbasis({ k: null }), TypeError);
     assert.throws(() => s.eigenbasis({ laplacian: 3 }), TypeError);
@@ -341,7 +386,7 @@ test('a non-manifold mesh is refused by the cotangent Laplacian', () => {
 });
 
 test('the bindings return error values for anything, without the wrapper', async () => {
-  const { default: factory } = await import(path.join(wasmDir, 'eigenquad.mjs'));
+  const factory = await importFactory();
   const module = await factory({ wasmBinary: readFileSync(path.join(wasmDir, 'eigenquad.wasm')) });
   const s = new module.Session();
   try {
@@ -352,6 +397,7 @@ test('the bindings return error values for anything, without the wrapper', async
       [{ k: Infinity }, /integer/], [{ band: NaN }, /integer/], [{ laplacian: 1 }, /'laplacian' must be a string/],
       [{ tolerance: -1 }, /tolerance/], [{ tolerance: 'x' }, /tolerance/], [{ band: -5 }, /'band'/], [5, /must be an object/],
       [[1, 2], /must be an object, got an array/], [{ k: 0 }, /k must be at least 1/],
+      [{ threads: 5 }, /'threads' must be 0 \(automatic\), 1 or 2, got 5/], [{ threads: '1' }, /'threads' must be a number/],
     ];
     for (const [params, message] of bad) {
       const r = s.eigenbasis(params, undefined);

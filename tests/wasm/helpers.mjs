@@ -1,19 +1,42 @@
 // Loads the real WASM build (build/wasm) under node through the public JS wrapper.
 import { readFileSync, existsSync } from 'node:fs';
+import { createRequire } from 'node:module';
 import { fileURLToPath } from 'node:url';
 import path from 'node:path';
 import assert from 'node:assert/strict';
 import { createEigenquad, EigenquadError } from '../../wasm/eigenquad.js';
 
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
-export const wasmDir = process.env.EIGENQUAD_WASM_DIR ?? path.join(root, 'build/wasm');
+export const wasmDir = path.resolve(root, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');
 export const dataDir = path.join(root, 'tests/data');
 
-export async function loadEigenquad() {
-  const glue = path.join(wasmDir, 'eigenquad.mjs');
+/**
+ * The module factory of the build in `dir` (build/wasm, or build/wasm-threads, whose pthread
+ * glue of Emscripten 3.1.6 reads `__dirname` and `require` even as an ES module: given here).
+ */
+export async function importFactory(dir = wasmDir) {
+  dir = path.resolve(dir);
+  const glue = path.join(dir, 'eigenquad.mjs');
   if (!existsSync(glue)) throw new Error(`${glue} is missing: run "make wasm" first`);
-  const { default: factory } = await import(glue);
-  return createEigenquad(factory, { wasmBinary: readFileSync(path.join(wasmDir, 'eigenquad.wasm')) });
+  const threaded = existsSync(path.join(dir, 'eigenquad.worker.js'));
+  if (threaded) {
+    globalThis.__dirname ??= dir;
+    globalThis.require ??= createRequire(glue);
+  }
+  const factory = (await import(glue)).default;
+  if (!threaded) return factory;
+  // Its pool of pthread workers (node worker_threads) would keep the process alive after the
+  // last test: unref them (a running thread is always joined by the call that started it).
+  return async (options) => {
+    const module = await factory(options);
+    for (const worker of module.PThread.unusedWorkers) worker.unref();
+    return module;
+  };
+}
+
+export async function loadEigenquad(dir = wasmDir) {
+  const factory = await importFactory(dir);
+  return createEigenquad(factory, { wasmBinary: readFileSync(path.resolve(dir, 'eigenquad.wasm')) });
 }
 
 export const encode = (text) => new TextEncoder().encode(text);

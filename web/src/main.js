@@ -143,14 +143,18 @@ let client = startWorker();
 
 function startWorker() {
   const worker = new WorkerClient(
-    () => new Worker(new URL('../../wasm/worker.js', import.meta.url), { type: 'module', name: 'eigenquad' }),
+    // ?threads=1 asks the worker for the build without threads (comparisons, old browsers).
+    () => new Worker(new URL('../../wasm/worker.js', import.meta.url), {
+      type: 'module',
+      name: new URLSearchParams(location.search).get('threads') === '1' ? 'eigenquad:single-thread' : 'eigenquad',
+    }),
     { onDeath: handleWorkerDeath },
   );
-  worker.ready.then(({ version }) => {
+  worker.ready.then(({ version, threads }) => {
     // Only a worker that has shown a mesh counts as healthy: one that starts but then
     // dies on the default mesh must not restart forever.
     if (hasMesh) startFailures = 0;
-    ui.version.textContent = `core ${version}`;
+    ui.version.textContent = `core ${version} · ${threads === 2 ? '2 solver threads' : '1 solver thread'}`;
   }, () => {});
   return worker;
 }

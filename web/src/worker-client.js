@@ -52,7 +52,7 @@ export class WorkerClient {
     this.pending = new Map();
     this.dead = null;
 
-    /** Resolves with {version} when the module is loaded; rejects if it never will be. */
+    /** Resolves with {version, threads} when the module is loaded; rejects if it never will be. */
     this.ready = new Promise((resolve, reject) => {
       this.resolveReady = resolve;
       this.rejectReady = reject;
@@ -121,7 +121,7 @@ export class WorkerClient {
   /** @param {import('../../wasm/worker.js').WorkerMessage} message */
   handleMessage(message) {
     if (message.type === 'ready') {
-      this.resolveReady({ version: message.version });
+      this.resolveReady({ version: message.version, threads: message.threads });
       return;
     }
     if (message.type === 'fatal') {
