@@ -3,7 +3,9 @@
 // The WebAssembly module is not part of web/: the CMake/Emscripten build writes it to
 // build/wasm/ and the app imports it through the alias 'eigenquad-wasm'. Set
 // EIGENQUAD_WASM_DIR to point the alias elsewhere (another build folder, or a mock module
-// while the real one is being rebuilt).
+// while the real one is being rebuilt). The build with threads (build/wasm-threads, alias
+// 'eigenquad-wasm-threads', EIGENQUAD_WASM_THREADS_DIR) must exist too: `make wasm` makes both.
+import fs from 'node:fs';
 import { fileURLToPath } from 'node:url';
 import path from 'node:path';
 import { defineConfig } from 'vite';
@@ -16,7 +18,31 @@ const wasmThreadsDir = path.resolve(repoRoot, process.env.EIGENQUAD_WASM_THREADS
 // Shared memory (the threads' SharedArrayBuffer) needs a cross-origin-isolated page.
 const isolation = { 'Cross-Origin-Opener-Policy': 'same-origin', 'Cross-Origin-Embedder-Policy': 'require-corp' };
 
+// The dev server transforms the JavaScript it serves (it prepends an import of its client):
+// the pthread worker script (a classic worker) and the glue it imports must reach the browser
+// as they are, like the files the build copies.
+function rawThreadedModule() {
+  const prefix = `/@fs${wasmThreadsDir}/`;
+  return {
+    name: 'eigenquad-raw-threaded-module',
+    configureServer(server) {
+      server.middlewares.use((req, res, next) => {
+        // only the runtime's own fetches (no query); '?url' imports of them stay Vite's
+        if (!req.url || req.url.includes('?')) return next();
+        const url = decodeURIComponent(req.url);
+        if (!url.startsWith(prefix) || !/^eigenquad\.(mjs|worker\.js)$/.test(url.slice(prefix.length))) return next();
+        fs.readFile(path.join(wasmThreadsDir, url.slice(prefix.length)), (error, data) => {
+          if (error) return next();
+          res.writeHead(200, { 'Content-Type': 'text/javascript', 'Cache-Control': 'no-cache', ...isolation });
+          res.end(data);
+        });
+      });
+    },
+  };
+}
+
 export default defineConfig({
+  plugins: [rawThreadedModule()],
   root: path.join(repoRoot, 'web'),
   // Relative asset URLs, so web/dist works from any path (a static server, a sub-folder).
   base: './',

@@ -20,6 +20,8 @@ if(EIGENQUAD_WASM_THREADS)
   target_link_options(eigenquad_wasm PRIVATE
     -sPTHREAD_POOL_SIZE=1 -sPTHREAD_POOL_SIZE_STRICT=2 -sDEFAULT_PTHREAD_STACK_SIZE=1MB
     -sENVIRONMENT=web,worker,node -Wno-pthreads-mem-growth
+    # under node: leave uncaught exceptions and rejections to the embedder (node:test)
+    -sNODEJS_CATCH_EXIT=0 -sNODEJS_CATCH_REJECTION=0
   )
   # eigenquad.worker.js is a classic script (CommonJS under node), not an ES module as the
   # repository's package.json would make every .js below it.

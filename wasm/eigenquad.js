@@ -785,7 +785,16 @@ export async function createEigenquad(moduleFactory, options = {}) {
      * @returns {number}
      */
     heapBytes() {
-      return module.HEAPU8.buffer.byteLength;
+      // the memory itself: HEAPU8 can lag behind a growth made by another thread
+      return (module.wasmMemory ?? module.HEAPU8).buffer.byteLength;
+    },
+
+    /**
+     * Ends the build with threads' pthread workers (they hold the shared heap): call it on an
+     * instance that is being replaced. Nothing to do for the build without threads.
+     */
+    dispose() {
+      module.PThread?.terminateAllThreads();
     },
 
     /** The most the heap can grow to (MAXIMUM_MEMORY, 4 GB). @type {number} */

@@ -261,17 +261,51 @@ function errorMessage(error) {
  */
 const wantThreads = self.crossOriginIsolated === true && !self.name.endsWith(':single-thread');
 
+/** How long the build with threads may take to load before the worker gives up on it. */
+const THREADED_LOAD_MS = 30_000;
+
+/**
+ * The build with threads. Emscripten's module promise resolves once its pool worker has
+ * loaded, and never rejects when that worker fails (a missing or broken eigenquad.worker.js,
+ * a host that serves it without the isolation headers): an error of the pool worker, an
+ * uncaught error while loading, or the time limit rejects here instead, after ending the
+ * pool worker.
+ */
 async function instantiateThreaded() {
   const glue = new URL(threadedGlueUrl, self.location.href).href;
   const { default: factory } = await import(/* @vite-ignore */ glue);
   const files = { '.wasm': threadedWasmUrl, '.worker.js': threadedWorkerUrl };
-  return createEigenquad(factory, {
-    locateFile: (name) => {
-      const ext = Object.keys(files).find((e) => name.endsWith(e));
-      return ext ? new URL(files[ext], self.location.href).href : name;
-    },
-    mainScriptUrlOrBlob: glue,
-  });
+  /** @type {any} */
+  let module;  // the options object, which the glue makes its Module
+  let fail = (/** @type {unknown} */ _error) => {};
+  const failed = new Promise((_, reject) => { fail = reject; });
+  const onError = (/** @type {ErrorEvent} */ event) => {
+    event.preventDefault?.();
+    fail(new Error(`the build with threads failed to load: ${event.message ?? 'its pthread worker reported an error'}`));
+  };
+  self.addEventListener('error', onError);
+  const timer = setTimeout(() => fail(new Error(`the build with threads did not load in ${THREADED_LOAD_MS / 1000} s`)), THREADED_LOAD_MS);
+  try {
+    const loading = createEigenquad((/** @type {object} */ options) => {
+      module = options;
+      const promise = factory(options);
+      for (const worker of module.PThread?.unusedWorkers ?? []) worker.addEventListener('error', onError);
+      return promise;
+    }, {
+      locateFile: (name) => {
+        const ext = Object.keys(files).find((e) => name.endsWith(e));
+        return ext ? new URL(files[ext], self.location.href).href : name;
+      },
+      mainScriptUrlOrBlob: glue,
+    });
+    return await Promise.race([loading, failed]);
+  } catch (error) {
+    module?.PThread?.terminateAllThreads();
+    throw error;
+  } finally {
+    clearTimeout(timer);
+    self.removeEventListener('error', onError);
+  }
 }
 
 /** The module and the worker's one session (the mesh and its stage results live there). */
@@ -660,8 +694,10 @@ async function handleMessage(event) {
     // Not the core's orderly error: a bug or a trap. Report it, and start a fresh instance.
     console.error('eigenquad worker: unexpected failure', error);
     post({ id, type: 'error', code: 'internal', message: `Internal error in the worker: ${errorMessage(error)}` });
+    const old = instance;
     instance = instantiate();
     instance.catch(() => {}); // the next request reports it
+    old.then(({ eq }) => eq.dispose(), () => {}); // its pthread worker holds the old heap
   }
 }
 

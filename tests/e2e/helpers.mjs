@@ -16,6 +16,7 @@ export const repoRoot = path.resolve(path.dirname(fileURLToPath(import.meta.url)
 const distDir = path.join(repoRoot, 'web/dist');
 // The same override as vite.config.js: where the built wasm module is.
 const wasmDir = path.resolve(repoRoot, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');
+const wasmThreadsDir = path.resolve(repoRoot, process.env.EIGENQUAD_WASM_THREADS_DIR ?? 'build/wasm-threads');
 export const screenshotDir = path.join(repoRoot, 'test-output/screenshots');
 const CHROMIUM = '/usr/bin/chromium';
 export const STAGE_TIMEOUT_MS = 60_000;
@@ -33,6 +34,7 @@ export function useBrowser() {
     const missing = [
       path.join(wasmDir, 'eigenquad.mjs'),
       path.join(wasmDir, 'eigenquad.wasm'),
+      path.join(wasmThreadsDir, 'eigenquad.worker.js'),
       path.join(distDir, 'index.html'),
     ].filter((file) => !fs.existsSync(file));
     assert.deepEqual(missing, [], `missing ${missing.join(', ')}: run \`make web\` first (it builds the wasm module and the web app)`);

@@ -10,13 +10,15 @@
 import { test } from 'node:test';
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import bunny from 'bunny';
 import { torus, icosphere, concatenate, toOff, tube } from '../wasm/meshes.mjs';
 import {
   useBrowser, openPage, waitForStage, readReport, readMeshReport, frames, checkQuadReport, coveredFraction,
-  readCounts, moveSlider, distinctHues, decodePng, screenshotDir, STAGE_TIMEOUT_MS,
+  readCounts, moveSlider, distinctHues, decodePng, screenshotDir, STAGE_TIMEOUT_MS, env, repoRoot,
 } from './helpers.mjs';
+import { startServer } from '../../scripts/serve.mjs';
 
 useBrowser();
 
@@ -69,7 +71,7 @@ test('the page is cross-origin isolated, so its worker runs the build with threa
       const cores = await page.evaluate(() => navigator.hardwareConcurrency);
       const version = await page.locator('#version').textContent();
       const threads = query === '' && cores >= 2 ? 2 : 1;
-      assert.match(version, new RegExp(`· ${threads} solver thread`), `${query || 'default'}: ${version} (${cores} cores)`);
+      assert.match(version, new RegExp(`· ${threads} threads?$`), `${query || 'default'}: ${version} (${cores} cores)`);
       reports.push(await readReport(page));
       assert.deepEqual(problems, [], 'no console errors');
     } finally {
@@ -78,6 +80,36 @@ test('the page is cross-origin isolated, so its worker runs the build with threa
   }
   const [a, b] = reports;
   for (const key of ['faces', 'genus', 'pure_quad', 'closed', 'irregular_vertices']) assert.equal(a[key], b[key], key);
+});
+
+test('where the build with threads cannot start (a broken pthread worker script), the worker falls back to the one without', async () => {
+  // A copy of the app whose eigenquad.worker-*.js throws, served like the real one.
+  const dist = path.join(repoRoot, 'web/dist');
+  const copy = fs.mkdtempSync(path.join(os.tmpdir(), 'eigenquad-dist-'));
+  fs.cpSync(dist, copy, { recursive: true });
+  const scripts = fs.readdirSync(path.join(copy, 'assets')).filter((f) => /^eigenquad\.worker-.*\.js$/.test(f));
+  assert.equal(scripts.length, 1, `the build has one pthread worker script: ${scripts}`);
+  fs.writeFileSync(path.join(copy, 'assets', scripts[0]), 'throw new Error("simulated broken pthread worker");\n');
+  const server = await startServer({ root: copy, port: 0 });
+  const page = await env.context.newPage();
+  const warnings = [];
+  const errors = [];
+  page.on('pageerror', (error) => errors.push(error.message));
+  page.on('console', (m) => (m.type() === 'error' ? errors : m.type() === 'warning' ? warnings : []).push(m.text()));
+  page.on('worker', (w) => w.on('console', (m) => (m.type() === 'error' ? errors : m.type() === 'warning' ? warnings : []).push(m.text())));
+  try {
+    await page.goto(server.url);
+    await waitForStage(page, 'done');
+    assert.match(await page.locator('#version').textContent(), /· 1 thread$/);
+    assert.ok(warnings.some((w) => /the build with threads did not load/.test(w)), `the worker says why: ${warnings.join(' | ')}`);
+    assert.deepEqual(errors, [], 'no errors: the failure is handled');
+    assert.equal(page.workers().filter((w) => /eigenquad\.worker/.test(w.url())).length, 0, 'the broken pool worker was ended');
+    assert.equal((await readReport(page)).pure_quad, true);
+  } finally {
+    await page.close();
+    await server.close();
+    fs.rmSync(copy, { recursive: true, force: true });
+  }
 });
 
 test('a broken file shows the core\'s error, and the page still loads the next file', async () => {

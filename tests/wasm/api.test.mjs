@@ -150,3 +150,12 @@ test('sampleMesh: the built-in torus, genus-2 surface and pillow are closed mesh
   expectError(() => eq.sampleMesh('cube'), 'invalidArgument', /unknown sample 'cube' \(known: torus, genus2, pillow\)/);
   assert.throws(() => eq.sampleMesh(3), TypeError);
 });
+
+test('a new instance leaves node\'s process-wide error handling alone, and dispose() ends its threads', async () => {
+  const events = ['uncaughtException', 'unhandledRejection', 'exit'];
+  const before = events.map((e) => process.listenerCount(e));
+  const other = await loadEigenquad();
+  assert.deepEqual(events.map((e) => process.listenerCount(e)), before, events.join(', '));
+  other.dispose();
+  other.dispose(); // again: nothing left to end
+});

@@ -305,8 +305,9 @@ test('threads: two split the spectrum where the build has threads, with the same
       const a = fields1.get(i), b = s.eigenfield(i).field;
       assert.ok(Math.abs(Math.abs(mDot(a, b, mass)) - 1) < 1e-8, `field ${i}: |<x1, x2>_M| = ${Math.abs(mDot(a, b, mass))}`);
     }
-    // The automatic count is the build's: two on a machine of two cores or more.
-    assert.equal(s.eigenbasis({ k: 30 }).threads, threadedBuild && os.availableParallelism() >= 2 ? 2 : 1);
+    // The automatic count is the build's: two on a machine of two cores or more (the glue's
+    // core count under node is os.cpus().length).
+    assert.equal(s.eigenbasis({ k: 30 }).threads, threadedBuild && os.cpus().length >= 2 ? 2 : 1);
   });
 });
 

@@ -136,6 +136,17 @@ const quadPanel = new QuadPanel(
 // ---- the worker -------------------------------------------------------------------------
 
 let startFailures = 0;
+// The worker uses the build with threads unless ?threads=1 asks for the one without, or a
+// worker has died (the next ones take the one-thread build: smaller, and the simpler one).
+let singleThread = new URLSearchParams(location.search).get('threads') === '1';
+/** The footer: the core's version and the solver threads (of the build, then of the last solve). */
+const versionLine = { version: '', threads: 1 };
+function showVersion() {
+  ui.version.textContent = `core ${versionLine.version} · ${versionLine.threads === 2 ? '2 threads' : '1 thread'}`;
+  ui.version.title = versionLine.threads === 2
+    ? 'the eigensolver runs two threads (the WebAssembly build with threads: the page is cross-origin isolated)'
+    : 'the eigensolver runs one thread (the WebAssembly build without threads, or a solve that does not split)';
+}
 let hasMesh = false;
 /** Increases with every load; a reply for an older load is dropped. */
 let loadSeq = 0;
@@ -143,10 +154,9 @@ let client = startWorker();
 
 function startWorker() {
   const worker = new WorkerClient(
-    // ?threads=1 asks the worker for the build without threads (comparisons, old browsers).
     () => new Worker(new URL('../../wasm/worker.js', import.meta.url), {
       type: 'module',
-      name: new URLSearchParams(location.search).get('threads') === '1' ? 'eigenquad:single-thread' : 'eigenquad',
+      name: singleThread ? 'eigenquad:single-thread' : 'eigenquad',
     }),
     { onDeath: handleWorkerDeath },
   );
@@ -154,7 +164,9 @@ function startWorker() {
     // Only a worker that has shown a mesh counts as healthy: one that starts but then
     // dies on the default mesh must not restart forever.
     if (hasMesh) startFailures = 0;
-    ui.version.textContent = `core ${version} · ${threads === 2 ? '2 solver threads' : '1 solver thread'}`;
+    versionLine.version = version;
+    versionLine.threads = threads;
+    showVersion();
   }, () => {});
   return worker;
 }
@@ -163,6 +175,7 @@ function startWorker() {
 function handleWorkerDeath(error) {
   console.warn('eigenquad: the worker stopped:', error.message);
   startFailures += 1;
+  singleThread = true;
   updateCancel();
   if (startFailures >= MAX_START_FAILURES) {
     ui.status.error(`${error.message} (gave up after ${MAX_START_FAILURES} attempts; reload the page to try again)`, error.code);
@@ -428,6 +441,8 @@ async function showComplex(field) {
     shownLevel = level;
     spectrum.addValues(basis.firstIndex, basis.values);
     spectrum.setField(field, { raw: complex.raw, level: countsOf(level) });
+    versionLine.threads = basis.threads;  // what the solve ran (1 where it did not split)
+    showVersion();
     diagram.setPairs(complex.pairs);
     diagram.setLevel(level.steps);
     stepper.setAvailable({ complex: true, quads: false });
