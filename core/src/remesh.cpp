@@ -179,7 +179,16 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     out.tried.push_back({j, cells, d, false, false, 0, 0, 0, distance <= target.tolerance ? "" : "quad count too far from the target"});
     if (distance <= target.tolerance) options.push_back({j, cells, d, distance});
   }
-  std::stable_sort(options.begin(), options.end(), [](const Option& a, const Option& b) { return a.distance < b.distance; });
+  // Coarse layouts last: a field of fewer than kPreferredCells cells needs a large d, and its
+  // big cells bend their grids over the surface's features (fandisk at 10k quads: field 4,
+  // 4 cells, d = 50, 10.8 deg; field 27, 34 cells, d = 17, 5.2 deg), however exactly its quad
+  // count meets the target. They stay candidates when no finer field is.
+  const int dPreferred = std::max(target.minD, static_cast<int>(std::lround(std::sqrt(static_cast<double>(target.targetQuads) / kPreferredCells))));
+  std::stable_sort(options.begin(), options.end(), [&](const Option& a, const Option& b) {
+    const bool coarseA = a.d > dPreferred, coarseB = b.d > dPreferred;
+    if (coarseA != coarseB) return coarseB;
+    return a.distance < b.distance;
+  });
   bool anyValid = false;
   std::vector<RemeshResult> results;
   int remeshed = 0;

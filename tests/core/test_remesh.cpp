@@ -168,6 +168,19 @@ TEST(Remesh, TargetSearchGivesAValidMeshNearTheTarget) {
     bool listed = false;
     for (const auto& x : r->tried) listed = listed || (x.field == best.field && x.remeshed);
     EXPECT_TRUE(listed) << s.name;
+    // Layouts of at least kPreferredCells cells come first: a coarser field (larger d) is
+    // remeshed only when fewer finer ones are in reach of the target, or none of those is valid.
+    const int dPreferred = std::max(t.minD, static_cast<int>(std::lround(std::sqrt(t.targetQuads / kPreferredCells))));
+    int finerInReach = 0, coarseRemeshed = 0;
+    bool finerValid = false;
+    for (const auto& x : r->tried) {
+      const bool finer = x.cells > 0 && x.d <= dPreferred;
+      if (finer && (x.error.empty() || x.remeshed)) ++finerInReach;
+      if (finer && x.remeshed && x.valid) finerValid = true;
+      if (!finer && x.remeshed) ++coarseRemeshed;
+    }
+    if (coarseRemeshed > 0) EXPECT_TRUE(finerInReach < t.candidates || !finerValid) << s.name << ": a coarse field was remeshed first";
+    if (finerValid) EXPECT_LE(best.d, dPreferred) << s.name;
   }
 }
 

@@ -10,8 +10,9 @@
 // field j in [firstField, lastField] the complex and its automatic level are computed (cheap:
 // no new eigensolve, one extraction each) and d_j = round(sqrt(N / cells_j)), clamped to
 // [minD, 64]; fields whose quad count cells_j * d_j^2 is within `tolerance` of N are ranked by
-// that distance and the first `candidates` of them are remeshed (up to 3 x `candidates` while
-// none of them is valid). The winner is, among the valid meshes (no inverted quad: scaled
+// that distance, those of at least kPreferredCells cells (d_j <= round(sqrt(N / 16))) before
+// the coarser ones, and the first `candidates` of them are remeshed (up to 3 x `candidates`
+// while none of them is valid). The winner is, among the valid meshes (no inverted quad: scaled
 // Jacobian > 0 everywhere, no valence-2 vertex) that are close to the input (Hausdorff
 // distance within 1.25 x the closest candidate's, or under 0.5 % of the diagonal), the one with
 // the smallest mean |angle - 90|; when no candidate is valid, the one with the largest minimum scaled
@@ -89,6 +90,9 @@ std::string baseComplexJson(const OptimizedComplex& base);
 // surface is unchanged, only its sampling) until it has `minVertices` vertices; `levels`
 // tells how many subdivisions were applied (0: the mesh is returned as is).
 Mesh refineCoarseMesh(const Mesh& mesh, long minVertices, int& levels);
+
+// remeshToTarget's fields of fewer cells come after the others (see above).
+constexpr double kPreferredCells = 16;
 
 struct TargetOptions {
   long targetQuads = 4000;
