@@ -277,6 +277,8 @@ async function instantiateThreaded() {
   const files = { '.wasm': threadedWasmUrl, '.worker.js': threadedWorkerUrl };
   /** @type {any} */
   let module;  // the options object, which the glue makes its Module
+  /** @type {Worker[]} */
+  let poolWorkers = [];
   let fail = (/** @type {unknown} */ _error) => {};
   const failed = new Promise((_, reject) => { fail = reject; });
   const onError = (/** @type {ErrorEvent} */ event) => {
@@ -289,7 +291,8 @@ async function instantiateThreaded() {
     const loading = createEigenquad((/** @type {object} */ options) => {
       module = options;
       const promise = factory(options);
-      for (const worker of module.PThread?.unusedWorkers ?? []) worker.addEventListener('error', onError);
+      poolWorkers = [...(module.PThread?.unusedWorkers ?? [])];
+      for (const worker of poolWorkers) worker.addEventListener('error', onError);
       return promise;
     }, {
       locateFile: (name) => {
@@ -303,8 +306,10 @@ async function instantiateThreaded() {
     module?.PThread?.terminateAllThreads();
     throw error;
   } finally {
+    // Loaded or given up: later errors of the threads are the instance's own (a crash).
     clearTimeout(timer);
     self.removeEventListener('error', onError);
+    for (const worker of poolWorkers) worker.removeEventListener('error', onError);
   }
 }
 
