@@ -274,9 +274,9 @@ eq::Result<eq::EigenParams> eigenParamsFrom(const val& params) {
   if (!width) return width.error();
   auto threads = intParam(params, "threads", p.threads);
   if (!threads) return threads.error();
-  if (*threads < 0 || *threads > 2)
-    return eq::Error{eq::ErrorCode::InvalidArgument, "eigenbasis parameter 'threads' must be 0 (automatic), 1 or 2, got " +
-                                                         std::to_string(*threads)};
+  if (*threads < 0 || *threads > eq::kMaxSolverThreads)
+    return eq::Error{eq::ErrorCode::InvalidArgument, "eigenbasis parameter 'threads' must be 0 (automatic), 1 or " +
+                                                         std::to_string(eq::kMaxSolverThreads) + ", got " + std::to_string(*threads)};
   p.k = *k;
   p.band = *band;
   p.bandWidth = *width;

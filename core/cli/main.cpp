@@ -64,7 +64,7 @@ eq::Result<eq::ReadResult> readInput(const std::string& path) {
 // --threads, shared by the subcommands that solve for eigenfields.
 void addThreadsOption(CLI::App* cmd, int& threads) {
   cmd->add_option("--threads", threads, "eigensolver threads (1 or 2; 0: 2 on a machine with two cores; 1 for batch runs in parallel)")
-      ->check(CLI::Range(0, 2))
+      ->check(CLI::Range(0, eq::kMaxSolverThreads))
       ->capture_default_str();
 }
 

@@ -543,6 +543,9 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
                                                  std::to_string(n) + " vertices (indices 0.." + std::to_string(n - 1) + ")"};
   if (band && o.bandWidth < 1) return Error{ErrorCode::InvalidArgument, "band width must be at least 1"};
   if (!(o.tolerance > 0) || o.maxIterations < 1) return Error{ErrorCode::InvalidArgument, "tolerance must be > 0 and iterations >= 1"};
+  if (o.threads < 0 || o.threads > kMaxSolverThreads)
+    return Error{ErrorCode::InvalidArgument, "solver threads must be 0 (automatic), 1 or " + std::to_string(kMaxSolverThreads) + ", got " +
+                                                 std::to_string(o.threads)};
 
   const auto sizes = componentSizes(op.L);
   if (sizes.size() > 1) {

@@ -138,6 +138,10 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   return out;
 }
 
+int preferredMaxD(const TargetOptions& target) {
+  return std::max(target.minD, static_cast<int>(std::lround(std::sqrt(static_cast<double>(target.targetQuads) / kPreferredCells))));
+}
+
 Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& target, const RemeshParams& base) {
   if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
   if (target.targetQuads < 1 || target.targetQuads > 50000000)
@@ -183,7 +187,7 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
   // big cells bend their grids over the surface's features (fandisk at 10k quads: field 4,
   // 4 cells, d = 50, 10.8 deg; field 27, 34 cells, d = 17, 5.2 deg), however exactly its quad
   // count meets the target. They stay candidates when no finer field is.
-  const int dPreferred = std::max(target.minD, static_cast<int>(std::lround(std::sqrt(static_cast<double>(target.targetQuads) / kPreferredCells))));
+  const int dPreferred = preferredMaxD(target);
   std::stable_sort(options.begin(), options.end(), [&](const Option& a, const Option& b) {
     const bool coarseA = a.d > dPreferred, coarseB = b.d > dPreferred;
     if (coarseA != coarseB) return coarseB;

@@ -315,6 +315,16 @@ TEST(Eigenbasis, BadInputGivesClearErrors) {
   ASSERT_FALSE(r.ok());
   EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
   EXPECT_NE(r.error().message.find("12 vertices"), std::string::npos) << r.error().message;
+  // a thread count out of 0 .. kMaxSolverThreads
+  for (int threads : {-1, kMaxSolverThreads + 1}) {
+    EigenOptions t;
+    t.k = 5;
+    t.threads = threads;
+    r = computeEigenbasis(small, t);
+    ASSERT_FALSE(r.ok()) << threads;
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(r.error().message.find("solver threads"), std::string::npos) << r.error().message;
+  }
   // several components
   const Operators two = operatorsOf(concatenate(makeIcosphere(3), makeIcosphere(3), 3.0));
   o.k = 5;

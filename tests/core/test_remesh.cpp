@@ -170,7 +170,7 @@ TEST(Remesh, TargetSearchGivesAValidMeshNearTheTarget) {
     EXPECT_TRUE(listed) << s.name;
     // Layouts of at least kPreferredCells cells come first: a coarser field (larger d) is
     // remeshed only when fewer finer ones are in reach of the target, or none of those is valid.
-    const int dPreferred = std::max(t.minD, static_cast<int>(std::lround(std::sqrt(t.targetQuads / kPreferredCells))));
+    const int dPreferred = preferredMaxD(t);
     int finerInReach = 0, coarseRemeshed = 0;
     bool finerValid = false;
     for (const auto& x : r->tried) {

@@ -4,11 +4,11 @@
 // test depends on nothing but the build.
 import test from 'node:test';
 import assert from 'node:assert/strict';
-import { existsSync, readFileSync } from 'node:fs';
+import { readFileSync } from 'node:fs';
 import os from 'node:os';
 import path from 'node:path';
 import { EigenquadError } from '../../wasm/eigenquad.js';
-import { loadEigenquad, importFactory, encode, wasmDir, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
+import { loadEigenquad, importFactory, isThreadedBuild, encode, wasmDir, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
 import { icosphere, torus, concatenate, toOff } from './meshes.mjs';
 
 const eq = await loadEigenquad();
@@ -272,7 +272,7 @@ test('an exception in the progress callback cancels the solve and reaches the ca
 
 // build/wasm-threads (make test-wasm runs this file on both builds) splits the spectrum in two
 // threads, as the native build does; build/wasm always runs one.
-const threadedBuild = existsSync(path.join(wasmDir, 'eigenquad.worker.js'));
+const threadedBuild = isThreadedBuild();
 
 test('threads: two split the spectrum where the build has threads, with the same eigenpairs as one', () => {
   const bumpy = torus(48, 24); // bumped, so that few eigenvalues are multiple

@@ -10,6 +10,9 @@ const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..')
 export const wasmDir = path.resolve(root, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');
 export const dataDir = path.join(root, 'tests/data');
 
+/** Whether the build in `dir` is the one with threads (it has a pthread worker script). */
+export const isThreadedBuild = (dir = wasmDir) => existsSync(path.join(path.resolve(dir), 'eigenquad.worker.js'));
+
 /**
  * The module factory of the build in `dir` (build/wasm, or build/wasm-threads, whose pthread
  * glue of Emscripten 3.1.6 reads `__dirname` and `require` even as an ES module: given here).
@@ -18,7 +21,7 @@ export async function importFactory(dir = wasmDir) {
   dir = path.resolve(dir);
   const glue = path.join(dir, 'eigenquad.mjs');
   if (!existsSync(glue)) throw new Error(`${glue} is missing: run "make wasm" first`);
-  const threaded = existsSync(path.join(dir, 'eigenquad.worker.js'));
+  const threaded = isThreadedBuild(dir);
   if (threaded) {
     globalThis.__dirname ??= dir;
     globalThis.require ??= createRequire(glue);

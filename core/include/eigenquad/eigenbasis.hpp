@@ -40,6 +40,9 @@ struct SolverProgress {
 // Return false to cancel; the solve then ends with ErrorCode::Cancelled.
 using ProgressCallback = std::function<bool(const SolverProgress&)>;
 
+// EigenOptions::threads lies in 0 .. kMaxSolverThreads (the CLI's and the bindings' --threads too).
+constexpr int kMaxSolverThreads = 2;
+
 struct EigenOptions {
   int k = 20;               // full mode: eigenpairs 0 .. k-1
   int band = -1;            // >= 0: band mode around this index (k is then ignored)
@@ -53,7 +56,7 @@ struct EigenOptions {
   int threads = 0;          // 1 or 2 solver threads (full mode with k >= 20 splits the spectrum in
                             // two; band mode factors its check shift during the first window);
                             // 0: 2 where the machine has two cores and the build has threads
-                            // (not the WebAssembly one)
+                            // (not the WebAssembly build without them); at most kMaxSolverThreads
   ProgressCallback progress;
 };
 

@@ -102,6 +102,9 @@ struct TargetOptions {
   int minD = 3;
 };
 
+// The largest d of a field remeshToTarget ranks first: max(minD, round(sqrt(N / kPreferredCells))).
+int preferredMaxD(const TargetOptions& target);
+
 struct TargetResult {
   RemeshResult best;
   EigenParams eigen;         // what the search solved (one eigenbasis for every field): remesh() with
