@@ -102,7 +102,12 @@ eq_cli_test(max_vertices_zero 105 "--max-vertices" info ${D}/torus.obj --max-ver
 if(NOT EIGENQUAD_SANITIZE)
   # An address-space limit cannot work under AddressSanitizer (its shadow memory is terabytes
   # of address space). The CLI's address space is ~75 MB before it reads anything.
-  eq_cli_test(max_memory_tiny_read 21 "out of memory (the --max-memory limit is 16 MB) while reading" eigs ${D}/torus.obj --k 6 --max-memory 16)
+  # A file of 100k vertices (800 KB): its read needs megabytes more than the heap has free once
+  # the cap is set (limitAddressSpace returns the heap's free top to the system first; before
+  # that, the tiny torus.obj used here read within the slack of some builds).
+  string(REPEAT "v 0 0 0\n" 100000 eq_many_vertices)
+  file(WRITE ${CMAKE_CURRENT_BINARY_DIR}/many_vertices.obj "${eq_many_vertices}f 1 2 3\n")
+  eq_cli_test(max_memory_tiny_read 21 "out of memory (the --max-memory limit is 16 MB) while reading" eigs ${CMAKE_CURRENT_BINARY_DIR}/many_vertices.obj --k 6 --max-memory 16)
   # The read fits; refining the 24-vertex torus to 2M vertices does not.
   eq_cli_test_no_output(max_memory_remesh 21 "out of memory (the --max-memory limit is 200 MB) while remeshing" ${CMAKE_CURRENT_BINARY_DIR}/oom_quads.obj
                         remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/oom_quads.obj --min-vertices 2000000 --max-memory 200)

@@ -39,6 +39,12 @@ Status limitAddressSpace(std::size_t bytes) {
     gBefore = now;
     gSaved = true;
   }
+  // The heap's free top (M_TOP_PAD keeps up to 64 MB there) would serve allocations past the
+  // cap for a while, by how much depending on what ran before: returned to the system first,
+  // so the cap holds from here on.
+#if defined(__GLIBC__)
+  malloc_trim(0);
+#endif
   struct rlimit capped = now;
   capped.rlim_cur = static_cast<rlim_t>(bytes);
   if (setrlimit(RLIMIT_AS, &capped) != 0)
