@@ -50,14 +50,18 @@ int main(int argc, char** argv) {
   configureAllocator();
   int runs = 5;
   long target = 10000;
+  double snap = 0;  // the CLI's --snap and --fit for the measured runs (the search runs without)
+  int fit = 0;
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--runs") == 0 && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (std::strcmp(argv[i], "--target-quads") == 0 && i + 1 < argc) target = std::max(1L, std::atol(argv[++i]));
+    else if (std::strcmp(argv[i], "--snap") == 0 && i + 1 < argc) snap = std::atof(argv[++i]);
+    else if (std::strcmp(argv[i], "--fit") == 0 && i + 1 < argc) fit = std::atoi(argv[++i]);
     else files.emplace_back(argv[i]);
   }
   if (files.empty()) {
-    std::fprintf(stderr, "usage: eq_bench_remesh [--runs 5] [--target-quads 10000] MESH...\n");
+    std::fprintf(stderr, "usage: eq_bench_remesh [--runs 5] [--target-quads 10000] [--snap 0.005] [--fit 3] MESH...\n");
     return 2;
   }
   for (const std::string& file : files) {
@@ -94,7 +98,11 @@ int main(int argc, char** argv) {
     RemeshParams params;
     params.field = chosen->best.field;
     params.d = chosen->best.d;
+    params.snap = snap;
+    params.fit = fit;
     out["target_quads"] = target;
+    out["snap"] = snap;
+    out["fit"] = fit;
     out["field"] = params.field;
     out["d"] = params.d;
     out["target_search_seconds"] = searchSeconds;
@@ -115,7 +123,7 @@ int main(int argc, char** argv) {
       std::map<std::string, double> sum;
       for (const auto& e : one->timings) sum[e.stage] += e.seconds;
       for (const auto& [name, s] : sum) stage[name].push_back(s);
-      remeshTimes.push_back(sum["optimize"] + sum["parameterize"] + sum["resample"] + sum["relax"]);
+      remeshTimes.push_back(sum["optimize"] + sum["parameterize"] + sum["resample"] + sum["relax"] + sum["snap"] + sum["fit"]);
       last = std::move(one.value());
     }
     if (out.contains("error")) {
@@ -126,7 +134,7 @@ int main(int argc, char** argv) {
     for (const auto& [name, v] : stage) med[name] = median(v);
     out["runs"] = runs;
     out["median_seconds"] = med;
-    out["median_remesh_after_eigenfield_seconds"] = median(remeshTimes);  // optimize + parameterize + resample + relax
+    out["median_remesh_after_eigenfield_seconds"] = median(remeshTimes);  // optimize + parameterize + resample + relax (+ snap, fit)
     out["median_total_seconds"] = median(totals);
     const QuadQuality& q = last.quality;
     out["quality"] = {{"valid", last.valid},

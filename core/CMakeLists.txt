@@ -15,6 +15,7 @@ add_library(eigenquad_core STATIC
   src/boundary.cpp
   src/remesh.cpp
   src/quad_ops.cpp
+  src/fit.cpp
   src/detail/triangle_grid.cpp
 )
 target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include

@@ -15,6 +15,7 @@ add_executable(eigenquad_tests
   core/test_quad_quality.cpp
   core/test_remesh.cpp
   core/test_quad_ops.cpp
+  core/test_fit.cpp
   core/test_boundary.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
@@ -87,6 +88,8 @@ eq_cli_test(remesh_open_mesh 0 "1 boundary loop kept" remesh ${D}/disk.obj -o ${
 eq_cli_test(remesh_non_manifold 23 "not manifold" remesh ${D}/bowtie.obj -o ${CMAKE_CURRENT_BINARY_DIR}/bowtie_quads.obj)
 eq_cli_test(remesh_repeated_faces 0 "removed 1 duplicate faces and 1 faces with a repeated vertex" remesh ${D}/torus_repeats.obj -o ${CMAKE_CURRENT_BINARY_DIR}/repeats_quads.obj --target-quads 300)
 eq_cli_test(remesh_two_components 0 "2 components (0 failed)" remesh ${D}/two_pieces.obj -o ${CMAKE_CURRENT_BINARY_DIR}/two_quads.obj --target-quads 800)
+eq_cli_test(remesh_fit 0 "3 rounds, RMS normal residual" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/torus_fit.obj --target-quads 500 --fit 3)
+eq_cli_test(remesh_bad_fit 105 "not in range" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/x.obj --fit 21)
 eq_cli_test(remesh_bad_sliver_ratio 105 "not in range" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/x.obj --sliver-ratio 2)
 eq_cli_test(remesh_bad_d 25 "--d must lie in [1, 256]" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/x.obj --d 0)
 # Limits (issue 7): --max-vertices reaches every reader, --max-memory caps the address space.

@@ -504,8 +504,9 @@ class Session {
   // input. spec: {level (steps, integer in 0..hierarchy length; absent: the auto level),
   // d (integer 1..256), relax (0..100000, default 0), subdivide (0..6, default 0),
   // fixExtraordinary (boolean, default false), snap (feature snapping tolerance, 0..0.1 of the
-  // bounding-box diagonal, default 0: off; remesh.hpp)}. progress: a function or undefined, told when
-  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'snap' | 'subdivide' |
+  // bounding-box diagonal, default 0: off; remesh.hpp), fit (rounds of fitting along the normals,
+  // integer 0..20, default 0: off; fit.hpp)}. progress: a function or undefined, told when
+  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'snap' | 'fit' | 'subdivide' |
   // 'quality', operations: 0, seconds}); a cached stage is announced too and takes no time.
   val quadMesh(const val& spec, const val& progress) {
     return guarded("computing the quad mesh", [&] {
@@ -546,6 +547,7 @@ class Session {
       p.relax = s->relax;
       p.fixExtraordinary = s->fixExtraordinary;
       p.snap = s->snap;
+      p.fit = s->fit;
       eq::RelaxStats relaxStats;
       if (s->relax > 0) {
         stageNotice(progress, "relax", t0);
@@ -563,6 +565,15 @@ class Session {
         if (!snapped) return errorValue(snapped.error());
         result = std::move(snapped.value());
         t["snap"] = since(tn);
+      }
+      eq::FitStats fitStats;
+      if (s->fit > 0) {
+        stageNotice(progress, "fit", t0);
+        const auto tf = Clock::now();
+        auto fitted = eq::fitToReference(result, input, eq::fitOptionsOf(p), &fitStats);
+        if (!fitted) return errorValue(fitted.error());
+        result = std::move(fitted.value());
+        t["fit"] = since(tf);
       }
       if (s->subdivide > 0) {
         stageNotice(progress, "subdivide", t0);
@@ -588,6 +599,9 @@ class Session {
       j["relax_extra"] = relaxStats.extraIterations;
       j["snap"] = s->snap;
       j["snapped"] = snapStats.snapped;
+      j["fit"] = s->fit;
+      if (fitStats.rounds > 0)
+        j["fitted"] = nlohmann::ordered_json::parse(eq::fitStatsJson(fitStats));
       j["subdivide"] = s->subdivide;
       j["collapsed_doublets"] = q.collapsedDoublets;
       j["cleanup"] = cleanup_;
@@ -808,6 +822,7 @@ class Session {
     int subdivide = 0;
     bool fixExtraordinary = false;
     double snap = 0;
+    int fit = 0;
   };
 
   // An integer key of the quad spec in [lo, hi], or `fallback` when absent.
@@ -834,9 +849,9 @@ class Session {
     const int count = keys["length"].as<int>();
     for (int i = 0; i < count; ++i) {
       const std::string key = keys[i].as<std::string>();
-      if (key != "level" && key != "d" && key != "relax" && key != "subdivide" && key != "fixExtraordinary" && key != "snap")
+      if (key != "level" && key != "d" && key != "relax" && key != "subdivide" && key != "fixExtraordinary" && key != "snap" && key != "fit")
         return eq::Error{eq::ErrorCode::InvalidArgument,
-                         "unknown quad mesh parameter '" + key + "' (known: level, d, relax, subdivide, fixExtraordinary, snap)"};
+                         "unknown quad mesh parameter '" + key + "' (known: level, d, relax, subdivide, fixExtraordinary, snap, fit)"};
     }
     QuadSpec q;
     const std::size_t m = h.cancellations.size();
@@ -850,6 +865,8 @@ class Session {
     if (!relax) return relax.error();
     auto subdivide = quadInt(spec, "subdivide", 0, 6, &zero);
     if (!subdivide) return subdivide.error();
+    auto fit = quadInt(spec, "fit", 0, eq::kMaxFitRounds, &zero);
+    if (!fit) return fit.error();
     const val fix = spec["fixExtraordinary"];
     if (!fix.isUndefined()) {
       if (!fix.isTrue() && !fix.isFalse())
@@ -869,6 +886,7 @@ class Session {
     q.d = *d;
     q.relax = *relax;
     q.subdivide = *subdivide;
+    q.fit = *fit;
     return q;
   }
 

@@ -91,7 +91,7 @@ export class EigenquadError extends Error {
  * @typedef {object} SolverProgress  what the progress callback receives: from the eigensolver
  *   (about every 8 solves: 'factorization', 'iterations'), and once when each later stage starts
  *   (complex(): 'complex'; quadMesh(): 'optimize', 'parameterize', 'resample', 'relax',
- *   'snap' (when asked for), 'subdivide', 'quality'; operations 0 for those)
+ *   'snap' and 'fit' (when asked for), 'subdivide', 'quality'; operations 0 for those)
  * @property {string} phase
  * @property {number} operations   triangular solves so far
  * @property {number} seconds      since the solve started
@@ -224,6 +224,8 @@ export class EigenquadError extends Error {
  * @property {boolean} [fixExtraordinary]  relaxation keeps vertices of valence != 4 in place (default false)
  * @property {number} [snap]       feature snapping after relaxing: input vertices farther than this fraction of the
  *   bounding-box diagonal from the quads pull the nearest corner onto them (core's snapToFeatures), 0..0.1 (default 0: off)
+ * @property {number} [fit]        then rounds of least-squares fitting along the vertex normals, so the quads come
+ *   closer to the input (core's fitToReference; vertices leave the surface by a fraction of an edge), 0..20 (default 0: off)
  */
 
 /**
@@ -506,7 +508,7 @@ function checkLevelSpec(spec) {
   return /** @type {LevelSpec} */ ({ [key]: value });
 }
 
-const QUAD_KEYS = ['level', 'd', 'relax', 'subdivide', 'fixExtraordinary', 'snap'];
+const QUAD_KEYS = ['level', 'd', 'relax', 'subdivide', 'fixExtraordinary', 'snap', 'fit'];
 
 /**
  * Checks a components quad mesh spec: {targetQuads?: 100..200000, relax?: 0..1000}.
@@ -545,7 +547,7 @@ function checkQuadSpec(spec) {
     if (!QUAD_KEYS.includes(key)) throw new EigenquadError('invalidArgument', `unknown quad mesh parameter '${key}' (known: ${QUAD_KEYS.join(', ')})`);
   }
   /** @type {Record<string, number>} */
-  const ranges = { level: INT32_MAX, d: 256, relax: 100000, subdivide: 6 };
+  const ranges = { level: INT32_MAX, d: 256, relax: 100000, subdivide: 6, fit: 20 };
   /** @type {Record<string, unknown>} */
   const out = {};
   if (s.d === undefined) throw new EigenquadError('invalidArgument', "quad mesh parameter 'd' is required (an integer in 1..256)");

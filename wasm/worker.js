@@ -79,7 +79,7 @@
  *   with the core's code; the session and its complex stay usable.
  * @property {number} id
  * @property {'quadMesh'} type
- * @property {import('./eigenquad.js').QuadMeshSpec} spec  {level, d, relax, subdivide, fixExtraordinary, snap}; d is required
+ * @property {import('./eigenquad.js').QuadMeshSpec} spec  {level, d, relax, subdivide, fixExtraordinary, snap, fit}; d is required
  *
  * @typedef {object} ParameterizationRequest  The unit-square map of each base cell of a level (the
  *   one behind its quad mesh: after a 'quadMesh' of that level nothing is recomputed). Errors as

@@ -459,6 +459,7 @@ struct RemeshArgs {
   bool fixExtraordinary = false;
   int subdivide = 0;
   double snap = 0;
+  int fit = 0;
   double sliverRatio = eq::OptimizeOptions{}.sliverRatio;
   long minVertices = 3000;
   std::string reportOut;
@@ -549,6 +550,7 @@ int runRemesh(const RemeshArgs& a) {
   params.fixExtraordinary = a.fixExtraordinary;
   params.subdivide = a.subdivide;
   params.snap = a.snap;
+  params.fit = a.fit;
   params.optimize.sliverRatio = a.sliverRatio;
   params.eigen.laplacian = *kind;
   params.eigen.threads = a.threads;
@@ -590,7 +592,7 @@ int runRemesh(const RemeshArgs& a) {
   }
   // The stages after the pipeline's (the pipeline log above has the others).
   for (const auto& e : r.timings)
-    if (e.stage == "relax" || e.stage == "snap" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
+    if (e.stage == "relax" || e.stage == "snap" || e.stage == "fit" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   if (auto st = eq::writeMeshFile(r.mesh, a.out); !st) return fail(st.error());
 
   if (!a.reportOut.empty()) {
@@ -603,6 +605,9 @@ int runRemesh(const RemeshArgs& a) {
     j["relax_extra"] = r.relaxExtra;
     j["snap"] = a.snap;
     j["snapped"] = r.snapped;
+    j["fit"] = a.fit;
+    if (r.fitted.rounds > 0)
+      j["fitted"] = nlohmann::ordered_json::parse(eq::fitStatsJson(r.fitted));
     j["subdivide"] = a.subdivide;
     j["threshold"] = r.threshold;
     j["sliver_ratio"] = a.sliverRatio;
@@ -709,6 +714,11 @@ int main(int argc, char** argv) {
                          "after the relaxation, pull quad corners onto input vertices farther than this fraction of the bounding-box "
                          "diagonal from the quads (tips and rims the quads cut), e.g. 0.005 (0: off; closed components only)")
       ->check(CLI::Range(0.0, eq::kMaxSnapTolerance))
+      ->capture_default_str();
+  remeshCmd->add_option("--fit", rm.fit,
+                         "then move the vertices along their normals, this many least-squares rounds, so the quads fit the input "
+                         "closer (vertices leave the surface by a fraction of an edge; e.g. 3; 0: off; closed components only)")
+      ->check(CLI::Range(0, eq::kMaxFitRounds))
       ->capture_default_str();
   remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();
   remeshCmd->add_option("--min-vertices", rm.minVertices, "refine coarser inputs by midpoint subdivision (same surface) to this many vertices first")->capture_default_str();

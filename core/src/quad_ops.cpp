@@ -12,6 +12,7 @@
 
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
+#include "detail/validate_mesh.hpp"
 #include "detail/vertex_faces.hpp"
 #include "eigenquad/boundary.hpp"
 #include "eigenquad/mesh_report.hpp"
@@ -27,44 +28,13 @@ using detail::scale;
 using detail::sub;
 using detail::TriangleGrid;
 using detail::Vec3;
+using detail::validateMesh;
 
 constexpr std::size_t kMaxSubdividedFaces = 50'000'000;
 constexpr int kMaxLevels = 6;
 constexpr int kMaxIterations = 100'000;
 constexpr int kPlainWarmup = 10;  // relaxation iterations at step <= 1 before over-relaxing
 constexpr int kRepairRound = 20;  // extra iterations per round while a quad is inverted
-
-// Degree, counts, index range, repeated corners and finite positions; `name` starts messages.
-Status validateMesh(const Mesh& m, const std::string& name, int degree) {
-  if (m.degree != degree)
-    return Status{ErrorCode::InvalidArgument,
-                  name + " must have face degree " + std::to_string(degree) + ", got " + std::to_string(m.degree)};
-  if (m.positions.size() % 3 != 0)
-    return Status{ErrorCode::InvalidArgument,
-                  name + " has " + std::to_string(m.positions.size()) + " coordinates, not a multiple of 3"};
-  if (m.indices.size() % static_cast<std::size_t>(degree) != 0)
-    return Status{ErrorCode::InvalidArgument, name + " has " + std::to_string(m.indices.size()) +
-                                                  " indices, not a multiple of the face degree " + std::to_string(degree)};
-  if (m.faceCount() == 0) return Status{ErrorCode::InvalidArgument, name + " has no faces"};
-  const std::size_t nv = m.vertexCount();
-  if (nv > static_cast<std::size_t>(std::numeric_limits<int32_t>::max()))
-    return Status{ErrorCode::InvalidArgument, name + " has " + std::to_string(nv) + " vertices, more than 32-bit indices allow"};
-  for (std::size_t f = 0; f < m.faceCount(); ++f)
-    for (int k = 0; k < degree; ++k) {
-      const int32_t v = m.corner(f, k);
-      if (v < 0 || static_cast<std::size_t>(v) >= nv)
-        return Status{ErrorCode::InvalidArgument, name + ": face " + std::to_string(f) + " references vertex " +
-                                                      std::to_string(v) + " but the mesh has " + std::to_string(nv) + " vertices"};
-      for (int j = 0; j < k; ++j)
-        if (m.corner(f, j) == v)
-          return Status{ErrorCode::InvalidArgument,
-                        name + ": face " + std::to_string(f) + " uses vertex " + std::to_string(v) + " twice"};
-    }
-  for (std::size_t i = 0; i < m.positions.size(); ++i)
-    if (!std::isfinite(m.positions[i]))
-      return Status{ErrorCode::InvalidArgument, name + ": vertex " + std::to_string(i / 3) + " has a non-finite coordinate"};
-  return Status::success();
-}
 
 // Quad connectivity with edges: cornerEdge[4f + k] is the edge from corner k to corner k+1 of
 // face f; edge e joins ends[2e] < ends[2e+1] and is used by faceCount[e] faces.

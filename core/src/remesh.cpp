@@ -62,6 +62,22 @@ SnapOptions snapOptionsOf(const RemeshParams& params) {
   return so;
 }
 
+FitOptions fitOptionsOf(const RemeshParams& params) {
+  FitOptions fo;
+  fo.rounds = params.fit;
+  return fo;
+}
+
+std::string fitStatsJson(const FitStats& s) {
+  nlohmann::ordered_json j;
+  j["rounds"] = s.rounds;
+  j["rms_before"] = s.rmsBefore;
+  j["rms_after"] = s.rmsAfter;
+  j["max_offset"] = s.maxOffset;
+  j["limited_vertices"] = s.limitedVertices;
+  return j.dump();
+}
+
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
   if (params.field < 1) return Error{ErrorCode::InvalidArgument, "the eigenfield index must be >= 1 (field 0 is the constant)"};
@@ -73,6 +89,8 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     return Error{ErrorCode::InvalidArgument, (std::ostringstream{} << "the snapping tolerance must lie in [0, " << kMaxSnapTolerance
                                                                    << "] (a fraction of the bounding-box diagonal), not " << params.snap)
                                                  .str()};
+  if (params.fit < 0 || params.fit > kMaxFitRounds)
+    return Error{ErrorCode::InvalidArgument, "fit must lie in [0, " + std::to_string(kMaxFitRounds) + "] rounds, not " + std::to_string(params.fit)};
   if (!params.autoLevel && !(params.persistence >= 0 && params.persistence <= 1))
     return Error{ErrorCode::InvalidArgument, "the persistence threshold is a fraction of the field's range and must lie in [0, 1]"};
   const std::size_t logStart = pipeline.log().size();
@@ -121,6 +139,16 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     out.mesh = std::move(snapped.value());
     out.snapped = ss.snapped;
     out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
+  }
+  if (params.fit > 0) {
+    const auto t0 = Clock::now();
+    auto fitted = fitToReference(out.mesh, input, fitOptionsOf(params), &out.fitted);
+    if (!fitted) return fitted.error();
+    out.mesh = std::move(fitted.value());
+    std::ostringstream detail;
+    detail << out.fitted.rounds << " rounds, RMS normal residual " << 100 * out.fitted.rmsBefore << " -> " << 100 * out.fitted.rmsAfter
+           << " % of the diagonal";
+    out.timings.push_back({"fit", since(t0), detail.str()});
   }
   if (params.subdivide > 0) {
     const auto t0 = Clock::now();
@@ -203,7 +231,8 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     p.field = o.field;
     p.d = o.d;
     p.eigen = eigen;
-    p.snap = 0;  // candidates compete unsnapped; the winner is snapped below
+    p.snap = 0;  // candidates compete unsnapped and unfitted; the winner is snapped and fitted below
+    p.fit = 0;
     auto r = remesh(pipeline, p);
     auto& t = *std::find_if(out.tried.begin(), out.tried.end(), [&](const TargetResult::Tried& x) { return x.field == o.field; });
     if (!r) {
@@ -248,7 +277,7 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     }
   }
   out.best = std::move(results[pick]);
-  if (base.snap > 0) {
+  if (base.snap > 0 || base.fit > 0) {
     RemeshParams p = base;
     p.field = out.best.field;
     p.d = out.best.d;
@@ -314,6 +343,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
   RemeshParams params = options.params;
   if (open) params.subdivide = 0;  // the reopened mesh is subdivided below
   if (open) params.snap = 0;       // snapping would pull corners onto the caps (closed components only)
+  if (open) params.fit = 0;        // so would fitting
   // An open component's quad mesh of the capped surface: reopened, relaxed against the open
   // input (boundary vertices sliding along it), subdivided, measured.
   auto finishOpen = [&](RemeshResult res, int attempt) -> Result<RemeshResult> {

@@ -14,8 +14,10 @@
 #include "eigenquad/quad_ops.hpp"
 #include "eigenquad/quad_quality.hpp"
 #include "../../core/src/detail/triangle_grid.hpp"
+#include "quad_meshes.hpp"
 
 using namespace eigenquad;
+using namespace eigenquad::testing;
 
 namespace {
 
@@ -33,28 +35,6 @@ Mesh subdivided(const Mesh& m, int levels) {
   return r.ok() ? *r : Mesh{};
 }
 
-// The cube [-1,1]^3: vertex x + 2y + 4z at (2x-1, 2y-1, 2z-1), faces counter-clockwise from outside.
-Mesh makeQuadCube() {
-  Mesh m;
-  m.degree = 4;
-  for (int v = 0; v < 8; ++v)
-    m.positions.insert(m.positions.end(), {2.0 * (v & 1) - 1, 2.0 * ((v >> 1) & 1) - 1, 2.0 * ((v >> 2) & 1) - 1});
-  m.indices = {0, 2, 3, 1, 4, 5, 7, 6, 0, 1, 5, 4, 2, 6, 7, 3, 0, 4, 6, 2, 1, 3, 7, 5};
-  return m;
-}
-
-// [0,1]^2 in z = 0 as n x n quads, counter-clockwise seen from +z; vertex (i, j) is i * (n+1) + j.
-Mesh makeQuadGrid(int n) {
-  Mesh m;
-  m.degree = 4;
-  for (int i = 0; i <= n; ++i)
-    for (int j = 0; j <= n; ++j) m.positions.insert(m.positions.end(), {double(i) / n, double(j) / n, 0.0});
-  auto id = [&](int i, int j) { return static_cast<int32_t>(i * (n + 1) + j); };
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) m.indices.insert(m.indices.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
-  return m;
-}
-
 double signedVolume(const Mesh& m) {
   double v = 0;
   for (std::size_t f = 0; f < m.faceCount(); ++f)
@@ -63,20 +43,6 @@ double signedVolume(const Mesh& m) {
       v += (a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])) / 6.0;
     }
   return v;
-}
-
-// Vertices on an edge used by one face.
-std::vector<bool> boundaryVertices(const Mesh& m) {
-  std::map<std::pair<int32_t, int32_t>, int> uses;
-  for (std::size_t f = 0; f < m.faceCount(); ++f)
-    for (int k = 0; k < 4; ++k) {
-      const int32_t a = m.corner(f, k), b = m.corner(f, (k + 1) % 4);
-      ++uses[{std::min(a, b), std::max(a, b)}];
-    }
-  std::vector<bool> out(m.vertexCount(), false);
-  for (const auto& [e, n] : uses)
-    if (n == 1) out[e.first] = out[e.second] = true;
-  return out;
 }
 
 double norm(const Vec3& p) { return std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]); }
@@ -96,16 +62,6 @@ Mesh makeJitteredGrid(int n, double amount, unsigned seed) {
       m.positions[3 * v] += amount / n * jitter(seed);
       m.positions[3 * v + 1] += amount / n * jitter(seed);
     }
-  return m;
-}
-
-// The cube subdivided `levels` times with every vertex pushed onto the unit sphere.
-Mesh makeQuadSphere(int levels) {
-  Mesh m = subdivided(makeQuadCube(), levels);
-  for (std::size_t v = 0; v < m.vertexCount(); ++v) {
-    const double r = norm(m.position(v));
-    for (int a = 0; a < 3; ++a) m.positions[3 * v + a] /= r;
-  }
   return m;
 }
 

@@ -8,8 +8,10 @@
 #include "eigenquad/generate.hpp"
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/quad_quality.hpp"
+#include "quad_meshes.hpp"
 
 using namespace eigenquad;
+using eigenquad::testing::makeQuadGrid;
 
 namespace {
 
@@ -36,18 +38,6 @@ Mesh makeQuadTorus(int nu, int nv) {
   auto id = [&](int i, int j) { return static_cast<int32_t>((i % nu) * nv + j % nv); };
   for (int i = 0; i < nu; ++i)
     for (int j = 0; j < nv; ++j) m.indices.insert(m.indices.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
-  return m;
-}
-
-// [0,1]^2 in z = 0 as n x n quads; vertex (i, j) is i * (n+1) + j.
-Mesh makeQuadGrid(int n) {
-  Mesh m;
-  m.degree = 4;
-  for (int i = 0; i <= n; ++i)
-    for (int j = 0; j <= n; ++j) m.positions.insert(m.positions.end(), {double(i) / n, double(j) / n, 0.0});
-  auto id = [&](int i, int j) { return static_cast<int32_t>(i * (n + 1) + j); };
-  for (int i = 0; i < n; ++i)
-    for (int j = 0; j < n; ++j) m.indices.insert(m.indices.end(), {id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1)});
   return m;
 }
 

@@ -564,6 +564,37 @@ TEST(Remesh, SnappingPullsCornersOntoTheFeaturesTheQuadsCut) {
   EXPECT_GE(improved, 1) << "snapping brought no field's quads closer to the cube's edges";
 }
 
+// Fitting (RemeshParams::fit) after the relaxation: same connectivity, still valid, the input's
+// farthest points closer on a smooth torus, where every quad is a chord of the surface; the
+// stage is logged; a fit outside [0, kMaxFitRounds] is an error.
+TEST(Remesh, FittingBringsTheQuadsCloserToTheInput) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeTorus(96, 48, 1.0, 0.4)).ok());
+  RemeshParams params;
+  params.field = 14;
+  params.d = 4;
+  auto plain = remesh(p, params);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  params.fit = 3;
+  auto fitted = remesh(p, params);
+  ASSERT_TRUE(fitted.ok()) << fitted.error().message;
+  EXPECT_TRUE(fitted->valid);
+  EXPECT_EQ(fitted->mesh.indices, plain->mesh.indices);
+  EXPECT_EQ(plain->fitted.rounds, 0);
+  EXPECT_EQ(fitted->fitted.rounds, 3);
+  const double before = *plain->quality.inputToOutputMax, after = *fitted->quality.inputToOutputMax;
+  EXPECT_LT(after, 0.8 * before) << "input -> output max " << before << " -> " << after;
+  EXPECT_LT(*fitted->quality.hausdorff, *plain->quality.hausdorff);
+  EXPECT_TRUE(std::any_of(fitted->timings.begin(), fitted->timings.end(), [](const StageLogEntry& e) { return e.stage == "fit"; }));
+  for (int bad : {-1, kMaxFitRounds + 1}) {
+    params.fit = bad;
+    auto r = remesh(p, params);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(r.error().message.find("fit must lie in [0, 20]"), std::string::npos) << r.error().message;
+  }
+}
+
 // Bad snapping options are errors with a sentence.
 TEST(Remesh, SnappingOptionsAreChecked) {
   const Mesh reference = makeIcosphere(2);

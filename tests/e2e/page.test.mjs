@@ -341,6 +341,29 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
       return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).snap === 0;
     }, null, { timeout: STAGE_TIMEOUT_MS });
 
+    // Fit: the same quads, vertices moved along their normals so the input comes closer; then off.
+    const fitToggle = page.locator('[data-testid=fit-toggle]');
+    await fitToggle.check();
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      const report = document.querySelector('[data-testid=report]').textContent;
+      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).fit > 0;
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+    const fitted = await readReport(page);
+    checkQuadReport(fitted, 0, 'd = 8, fitted');
+    assert.equal(fitted.faces, eight.faces, 'fitting keeps the quads');
+    assert.equal(fitted.fitted.rounds, 3);
+    assert.ok(fitted.input_to_output_max < eight.input_to_output_max,
+      `input to output ${fitted.input_to_output_max} < ${eight.input_to_output_max} without fitting`);
+    assert.match(await page.locator('#quad-table').textContent(), /Fitted offsets/);
+    await page.screenshot({ path: path.join(screenshotDir, 'quad-mesh-d8-fitted.png') });
+    await fitToggle.uncheck();
+    await page.waitForFunction(() => {
+      const status = document.querySelector('[data-testid=status]');
+      const report = document.querySelector('[data-testid=report]').textContent;
+      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).fit === 0;
+    }, null, { timeout: STAGE_TIMEOUT_MS });
+
     // Exports: quads stay quads.
     const [objDownload] = await Promise.all([page.waitForEvent('download'), page.locator('[data-testid=export-obj]').click()]);
     const obj = fs.readFileSync(await objDownload.path(), 'utf8');

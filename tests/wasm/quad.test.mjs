@@ -25,7 +25,7 @@ const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'ge
   'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
-  'mesh', 'field', 'd', 'relax', 'relax_extra', 'snap', 'snapped', 'subdivide', 'sliver_ratio',
+  'mesh', 'field', 'd', 'relax', 'relax_extra', 'snap', 'snapped', 'fit', 'subdivide', 'sliver_ratio',
   'collapsed_doublets', 'cleanup', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
@@ -170,6 +170,30 @@ test('snap: corners pulled onto the input where the quads cut it, the same conne
     assert.equal(typeof snapped.report.timings.snap, 'number');
     assert.throws(() => session.quadMesh({ level: level.steps, d: 3, snap: 0.5 }), /snap/);
     assert.throws(() => session.quadMesh({ level: level.steps, d: 3, snap: 'yes' }), /snap/);
+  });
+});
+
+test('fit: vertices moved along their normals, the same connectivity, the input closer; bad rounds are errors', () => {
+  withSession(meshes[1].off, meshes[1].file, (session) => {
+    const level = complexOf(session);
+    const plain = session.quadMesh({ level: level.steps, d: 3, relax: 10 });
+    const fitted = session.quadMesh({ level: level.steps, d: 3, relax: 10, fit: 3 });
+    assert.equal(plain.report.fit, 0);
+    assert.equal(plain.report.fitted, undefined);
+    assert.equal(fitted.report.fit, 3);
+    assert.equal(fitted.report.fitted.rounds, 3);
+    assert.ok(fitted.report.fitted.rms_after < fitted.report.fitted.rms_before,
+      `normal residual ${fitted.report.fitted.rms_before} -> ${fitted.report.fitted.rms_after}`);
+    assert.deepEqual(fitted.quads, plain.quads, 'the same quads');
+    assert.ok(fitted.report.input_to_output_max < plain.report.input_to_output_max,
+      `input to output ${fitted.report.input_to_output_max} < ${plain.report.input_to_output_max}`);
+    assert.notDeepEqual(fitted.positions, plain.positions, 'vertices moved');
+    assert.equal(fitted.report.pure_quad, true);
+    assert.ok(fitted.report.scaled_jacobian_min > 0);
+    assert.equal(typeof fitted.report.timings.fit, 'number');
+    assert.throws(() => session.quadMesh({ level: level.steps, d: 3, fit: 21 }), /fit/);
+    assert.throws(() => session.quadMesh({ level: level.steps, d: 3, fit: 1.5 }), /fit/);
+    assert.throws(() => session.quadMesh({ level: level.steps, d: 3, fit: 'yes' }), /fit/);
   });
 });
 

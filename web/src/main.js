@@ -117,6 +117,7 @@ const quadPanel = new QuadPanel(
     dValue: $('[data-testid="d-value"]'),
     relax: /** @type {HTMLInputElement} */ ($('[data-testid="relax-input"]')),
     snap: /** @type {HTMLInputElement} */ ($('[data-testid="snap-toggle"]')),
+    fit: /** @type {HTMLInputElement} */ ($('[data-testid="fit-toggle"]')),
     remesh: /** @type {HTMLButtonElement} */ ($('[data-testid="remesh-button"]')),
     exportObj: /** @type {HTMLButtonElement} */ ($('[data-testid="export-obj"]')),
     exportPly: /** @type {HTMLButtonElement} */ ($('[data-testid="export-ply"]')),
@@ -128,6 +129,7 @@ const quadPanel = new QuadPanel(
   {
     onD: () => requestQuads({ level: quadLevel }),
     onSnap: () => requestQuads({ level: quadLevel }),
+    onFit: () => requestQuads({ level: quadLevel }),
     onRemesh: () => requestQuads({ level: Number(complexPanel.el.slider.value) }),
     onExport: (format) => exportQuads(format),
   },
@@ -550,6 +552,7 @@ let quadStep = 'quads';
 function quadSpec(steps) {
   const spec = { level: steps, d: quadPanel.d, relax: quadPanel.relax };
   if (quadPanel.snap > 0) spec.snap = quadPanel.snap;
+  if (quadPanel.fit > 0) spec.fit = quadPanel.fit;
   if (quadStep === 'subdivided') spec.subdivide = 1;
   return spec;
 }

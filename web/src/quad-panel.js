@@ -1,5 +1,5 @@
 // The side panel's quad mesh section: the d slider (re-resamples the same base complex), the
-// relaxation iterations, feature snapping (on/off), "Remesh this level" (the persistence slider's level), the export
+// relaxation iterations, feature snapping and fitting (on/off), "Remesh this level" (the persistence slider's level), the export
 // buttons, a table of the quality report, a note on failure, and as JSON for tests:
 // data-testid="report" the quality report (the CLI's `remesh --report` keys; empty while a
 // quad mesh is being made or when there is none) and data-testid="quad-log" the stage log of
@@ -23,11 +23,14 @@ const ROWS = [
   { label: 'Hausdorff (of bbox diagonal)', value: (r) => percent(r.hausdorff) },
   { label: 'optimize · parameterize · resample', value: (r) => ['optimize', 'parameterize', 'resample'].map((k) => seconds(r.timings?.[k])).join(' · ') },
   { label: 'Snapped corners', value: (r) => (r.snap > 0 ? `${integer(r.snapped)} (at ${percent(r.snap)})` : 'off') },
-  { label: 'relax · snap · quality', value: (r) => ['relax', 'snap', 'quality'].map((k) => seconds(r.timings?.[k])).join(' · ') },
+  { label: 'Fitted offsets (max, of bbox diagonal)', value: (r) => (r.fit > 0 && r.fitted ? percent(r.fitted.max_offset) : 'off') },
+  { label: 'relax · snap · fit · quality', value: (r) => ['relax', 'snap', 'fit', 'quality'].map((k) => seconds(r.timings?.[k])).join(' · ') },
 ];
 
 /** Feature snapping's tolerance when the toggle is on (a fraction of the bounding-box diagonal). */
 export const SNAP_TOLERANCE = 0.005;
+/** Fitting rounds when the toggle is on (the README's figures are for 3). */
+export const FIT_ROUNDS = 3;
 
 export const D_MIN = 1;
 export const D_MAX = 32;
@@ -36,12 +39,12 @@ export const DEFAULT_RELAX = 10;
 
 export class QuadPanel {
   /**
-   * @param {{d: HTMLInputElement, dValue: HTMLElement, relax: HTMLInputElement, snap: HTMLInputElement, remesh: HTMLButtonElement,
+   * @param {{d: HTMLInputElement, dValue: HTMLElement, relax: HTMLInputElement, snap: HTMLInputElement, fit: HTMLInputElement, remesh: HTMLButtonElement,
    *   exportObj: HTMLButtonElement, exportPly: HTMLButtonElement, table: HTMLElement, note: HTMLElement,
    *   report: HTMLElement, log: HTMLElement}} elements
-   * @param {{onD: (d: number) => void, onSnap: () => void, onRemesh: () => void, onExport: (format: 'obj' | 'ply') => void}} handlers
+   * @param {{onD: (d: number) => void, onSnap: () => void, onFit: () => void, onRemesh: () => void, onExport: (format: 'obj' | 'ply') => void}} handlers
    */
-  constructor(elements, { onD, onSnap, onRemesh, onExport }) {
+  constructor(elements, { onD, onSnap, onFit, onRemesh, onExport }) {
     this.el = elements;
     this.el.d.min = String(D_MIN);
     this.el.d.max = String(D_MAX);
@@ -56,6 +59,7 @@ export class QuadPanel {
       onRemesh();
     });
     this.el.snap.addEventListener('change', () => onSnap());
+    this.el.fit.addEventListener('change', () => onFit());
     this.el.remesh.addEventListener('click', () => onRemesh());
     this.el.exportObj.addEventListener('click', () => onExport('obj'));
     this.el.exportPly.addEventListener('click', () => onExport('ply'));
@@ -76,6 +80,11 @@ export class QuadPanel {
     return this.el.snap.checked ? SNAP_TOLERANCE : 0;
   }
 
+  /** The fitting rounds asked for (0: off). */
+  get fit() {
+    return this.el.fit.checked ? FIT_ROUNDS : 0;
+  }
+
   /** No quad mesh (yet): the report is empty, exports off. */
   reset() {
     this.setControls(false);
@@ -90,6 +99,7 @@ export class QuadPanel {
     this.el.d.disabled = !enabled;
     this.el.relax.disabled = !enabled;
     this.el.snap.disabled = !enabled;
+    this.el.fit.disabled = !enabled;
     this.el.remesh.disabled = !enabled;
     if (!enabled) this.setExports(false);
   }

@@ -27,6 +27,7 @@
 
 #include "eigenquad/mesh.hpp"
 #include "eigenquad/pipeline.hpp"
+#include "eigenquad/fit.hpp"
 #include "eigenquad/quad_ops.hpp"
 #include "eigenquad/quad_quality.hpp"
 #include "eigenquad/result.hpp"
@@ -51,6 +52,10 @@ struct RemeshParams {
   // fraction of the input's bounding-box diagonal in [0, kMaxSnapTolerance] (0: off);
   // snapOptionsOf gives the rest.
   double snap = 0;
+  // Then fitting to the input along the vertex normals (fitToReference, fit.hpp): its rounds
+  // in [0, kMaxFitRounds] (0: off, every vertex stays on the input surface); fitOptionsOf
+  // gives the rest.
+  int fit = 0;
   OptimizeOptions optimize;  // base complex: straightening passes, sliver merging
   EigenParams eigen;         // its band/k are set from `field` unless k covers it
 };
@@ -66,6 +71,7 @@ struct RemeshResult {
   int collapsedDoublets = 0;
   int relaxExtra = 0;        // iterations the relaxation added to undo inverted quads
   int snapped = 0;           // corners feature snapping moved onto input vertices
+  FitStats fitted;           // the fitting's figures (rounds = 0: not run)
   std::shared_ptr<const OptimizedComplex> base;  // the base complex the mesh was laid on
   bool valid = false;        // pure quad, closed, manifold, oriented, no valence 2, scaled Jacobian > 0
   std::vector<StageLogEntry> timings;  // the stages this call ran (pipeline log + relax, subdivide, quality)
@@ -80,6 +86,13 @@ RelaxOptions relaxOptionsOf(const RemeshParams& params);
 // The feature snapping a remesh runs when params.snap > 0: that tolerance, 5 rounds, corners
 // kept at scaled Jacobian >= 0.05, 20 relaxation iterations (relaxOptionsOf's settings) a round.
 SnapOptions snapOptionsOf(const RemeshParams& params);
+
+// The fitting a remesh runs when params.fit > 0: that many rounds, FitOptions' defaults otherwise.
+FitOptions fitOptionsOf(const RemeshParams& params);
+
+// A fitting's figures as JSON text ({rounds, rms_before, rms_after, max_offset,
+// limited_vertices}), the reports' "fitted" (CLI and WASM module).
+std::string fitStatsJson(const FitStats& stats);
 
 // The base complex's counts and optimizer statistics as JSON text (an object with `cells`,
 // `critical_points` {minima, saddles, maxima, merged_saddles} and `optimize` {...}), the part

@@ -1,0 +1,246 @@
+#include "eigenquad/fit.hpp"
+
+#include <Eigen/Sparse>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "detail/quad_shape.hpp"
+#include "detail/triangle_grid.hpp"
+#include "detail/validate_mesh.hpp"
+#include "eigenquad/mesh_report.hpp"
+
+namespace eigenquad {
+
+namespace {
+
+using detail::cross;
+using detail::dot;
+using detail::norm;
+using detail::sub;
+using detail::TriangleGrid;
+using detail::Vec3;
+
+constexpr int kGuardHalvings = 8;  // then the offsets of a quad that still fails are reset
+
+std::string num(double x) {
+  std::ostringstream s;
+  s << x;
+  return s.str();
+}
+
+double smallestScaledJacobian(const Mesh& m, std::size_t f) {
+  std::array<Vec3, 4> p;
+  for (int k = 0; k < 4; ++k) p[k] = m.position(static_cast<std::size_t>(m.corner(f, k)));
+  return detail::quadShape(p).sjMin;
+}
+
+// Barycentric coordinates of y (a point of the triangle) in triangle (a, b, c); false when
+// the triangle is degenerate.
+bool barycentric(const Vec3& y, const Vec3& a, const Vec3& b, const Vec3& c, std::array<double, 3>& w) {
+  const Vec3 v0 = sub(b, a), v1 = sub(c, a), v2 = sub(y, a);
+  const double d00 = dot(v0, v0), d01 = dot(v0, v1), d11 = dot(v1, v1), d20 = dot(v2, v0), d21 = dot(v2, v1);
+  const double denom = d00 * d11 - d01 * d01;
+  if (!(denom > 1e-300)) return false;
+  w[1] = (d11 * d20 - d01 * d21) / denom;
+  w[2] = (d00 * d21 - d01 * d20) / denom;
+  w[0] = 1 - w[1] - w[2];
+  return true;
+}
+
+}  // namespace
+
+Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitOptions& o, FitStats* stats) {
+  if (o.rounds < 1 || o.rounds > kMaxFitRounds)
+    return Error{ErrorCode::InvalidArgument, "fitting rounds must lie in [1, " + std::to_string(kMaxFitRounds) + "], not " + std::to_string(o.rounds)};
+  if (!(o.smoothness > 0 && o.smoothness <= 1e6))
+    return Error{ErrorCode::InvalidArgument, "the fitting's smoothness must lie in (0, 1e6], not " + num(o.smoothness)};
+  if (!(o.maxOffset > 0 && o.maxOffset <= 10))
+    return Error{ErrorCode::InvalidArgument, "the fitting's largest offset must lie in (0, 10] mean edge lengths, not " + num(o.maxOffset)};
+  if (!(o.minScaledJacobian >= 0 && o.minScaledJacobian < 1))
+    return Error{ErrorCode::InvalidArgument, "the fitting's smallest scaled Jacobian must lie in [0, 1), not " + num(o.minScaledJacobian)};
+  if (Status st = detail::validateMesh(quads, "the quad mesh", 4); !st) return st.error();
+  if (Status st = detail::validateMesh(reference, "the reference mesh", 3); !st) return st.error();
+  const double diag = boundingBox(reference).diagonal;
+  if (!(diag > 0)) return Error{ErrorCode::InvalidArgument, "the reference mesh has no extent (all its vertices coincide)"};
+
+  const std::size_t nv = quads.vertexCount(), nf = quads.faceCount();
+  // Unit normals at the start positions (area-weighted: the cross product of each corner's edges).
+  std::vector<Vec3> base(nv), normal(nv, Vec3{0, 0, 0});
+  for (std::size_t v = 0; v < nv; ++v) base[v] = quads.position(v);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 4; ++k) {
+      const auto v = static_cast<std::size_t>(quads.corner(f, k));
+      const Vec3& p = base[v];
+      const Vec3 n = cross(sub(base[quads.corner(f, (k + 1) % 4)], p), sub(base[quads.corner(f, (k + 3) % 4)], p));
+      for (int a = 0; a < 3; ++a) normal[v][a] += n[a];
+    }
+  // Edges (u < v packed in 64 bits), their quad counts, each vertex's mean edge length.
+  std::vector<uint64_t> keys;
+  keys.reserve(4 * nf);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 4; ++k) {
+      const auto u = static_cast<uint64_t>(quads.corner(f, k)), v = static_cast<uint64_t>(quads.corner(f, (k + 1) % 4));
+      keys.push_back(u < v ? (u << 32 | v) : (v << 32 | u));
+    }
+  std::sort(keys.begin(), keys.end());
+  std::vector<std::array<int32_t, 2>> edges;
+  std::vector<char> fixed(nv, 0);
+  std::vector<double> edgeSum(nv, 0);
+  std::vector<int> edgeCount(nv, 0);
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i;
+    while (j < keys.size() && keys[j] == keys[i]) ++j;
+    const auto u = static_cast<int32_t>(keys[i] >> 32), v = static_cast<int32_t>(keys[i] & 0xffffffffu);
+    edges.push_back({u, v});
+    if (j - i == 1) fixed[u] = fixed[v] = 1;  // a boundary edge
+    const double len = norm(sub(base[u], base[v]));
+    edgeSum[u] += len, edgeSum[v] += len;
+    ++edgeCount[u], ++edgeCount[v];
+    i = j;
+  }
+  std::vector<double> limit(nv, 0);
+  for (std::size_t v = 0; v < nv; ++v) {
+    const double len = norm(normal[v]);
+    if (!(len > 0) || edgeCount[v] == 0) {
+      fixed[v] = 1;
+    } else {
+      for (double& c : normal[v]) c /= len;
+      limit[v] = o.maxOffset * edgeSum[v] / edgeCount[v];
+    }
+  }
+  // The unknowns: offsets of the free vertices.
+  std::vector<int32_t> unknown(nv, -1);
+  int free = 0;
+  for (std::size_t v = 0; v < nv; ++v)
+    if (!fixed[v]) unknown[v] = free++;
+  // Lumped areas of the reference vertices (a third of each triangle's).
+  const std::size_t nr = reference.vertexCount();
+  std::vector<double> area(nr, 0);
+  double totalArea = 0;
+  for (std::size_t f = 0; f < reference.faceCount(); ++f) {
+    const Vec3 a = reference.position(static_cast<std::size_t>(reference.corner(f, 0)));
+    const Vec3 b = reference.position(static_cast<std::size_t>(reference.corner(f, 1)));
+    const Vec3 c = reference.position(static_cast<std::size_t>(reference.corner(f, 2)));
+    const double third = norm(cross(sub(b, a), sub(c, a))) / 6;
+    for (int k = 0; k < 3; ++k) area[static_cast<std::size_t>(reference.corner(f, k))] += third;
+    totalArea += 3 * third;
+  }
+  if (!(totalArea > 0)) return Error{ErrorCode::InvalidArgument, "the reference mesh has no area"};
+  const double reg = o.smoothness * totalArea / static_cast<double>(std::max<std::size_t>(1, edges.size()));
+
+  Mesh m = quads;
+  std::vector<double> t(nv, 0);
+  auto place = [&](std::size_t v) {
+    for (int a = 0; a < 3; ++a) m.positions[3 * v + a] = base[v][a] + t[v] * normal[v][a];
+  };
+  std::vector<double> sjBefore(nf);
+  for (std::size_t f = 0; f < nf; ++f) sjBefore[f] = std::min(smallestScaledJacobian(quads, f), o.minScaledJacobian);
+  std::vector<std::size_t> hint(nr, static_cast<std::size_t>(-1));
+  FitStats s;
+  // The area-weighted mean square of the normal residuals at the current positions; with
+  // `system`, also the normal equations' data term.
+  struct Sample {
+    std::array<int32_t, 3> vertex;
+    std::array<double, 3> coefficient;
+    double residual, weight;
+  };
+  std::vector<Sample> samples;
+  auto measure = [&]() {
+    TriangleGrid grid(detail::trianglesOf(m));  // quad f is triangles 2f (0, 1, 2) and 2f + 1 (0, 2, 3)
+    samples.clear();
+    double sum = 0;
+    for (std::size_t j = 0; j < nr; ++j) {
+      if (!(area[j] > 0)) continue;
+      const Vec3 x = reference.position(j);
+      const TriangleGrid::Hit hit = grid.closest(x, hint[j]);
+      hint[j] = hit.triangle;
+      const std::array<Vec3, 3>& tri = grid.triangles()[hit.triangle];
+      const Vec3 n = cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]));
+      const double len = norm(n);
+      std::array<double, 3> w;
+      if (!(len > 0) || !barycentric(hit.point, tri[0], tri[1], tri[2], w)) continue;
+      const Vec3 unit{n[0] / len, n[1] / len, n[2] / len};
+      const std::size_t f = hit.triangle / 2;
+      const bool second = hit.triangle % 2 == 1;
+      const std::array<int32_t, 3> corner{m.corner(f, 0), m.corner(f, second ? 2 : 1), m.corner(f, second ? 3 : 2)};
+      Sample smp{corner, {0, 0, 0}, dot(unit, sub(x, hit.point)), area[j]};
+      for (int k = 0; k < 3; ++k) smp.coefficient[k] = w[k] * dot(normal[corner[k]], unit);
+      sum += area[j] * smp.residual * smp.residual;
+      samples.push_back(smp);
+    }
+    return std::sqrt(sum / totalArea) / diag;
+  };
+  std::vector<char> touched(nv, 0);
+  for (int round = 0; round < o.rounds; ++round) {
+    const double rms = measure();
+    if (round == 0) s.rmsBefore = rms;
+    ++s.rounds;
+    if (free == 0) break;
+    std::vector<Eigen::Triplet<double>> entries;
+    entries.reserve(9 * samples.size() + 4 * edges.size() + static_cast<std::size_t>(free));
+    Eigen::VectorXd rhs = Eigen::VectorXd::Zero(free);
+    for (const Sample& smp : samples)
+      for (int a = 0; a < 3; ++a) {
+        const int32_t ia = unknown[smp.vertex[a]];
+        if (ia < 0) continue;
+        rhs[ia] += smp.weight * smp.coefficient[a] * smp.residual;
+        for (int b = 0; b < 3; ++b) {
+          const int32_t ib = unknown[smp.vertex[b]];
+          if (ib >= 0 && ib <= ia) entries.emplace_back(ia, ib, smp.weight * smp.coefficient[a] * smp.coefficient[b]);
+        }
+      }
+    for (const auto& [u, v] : edges) {
+      const int32_t iu = unknown[u], iv = unknown[v];
+      const double diff = t[u] - t[v];
+      if (iu >= 0) entries.emplace_back(iu, iu, reg), rhs[iu] -= reg * diff;
+      if (iv >= 0) entries.emplace_back(iv, iv, reg), rhs[iv] += reg * diff;
+      if (iu >= 0 && iv >= 0) entries.emplace_back(std::max(iu, iv), std::min(iu, iv), -reg);
+    }
+    for (int i = 0; i < free; ++i) entries.emplace_back(i, i, 1e-9 * reg);  // a vertex whose neighbours are all fixed
+    Eigen::SparseMatrix<double> H(free, free);
+    H.setFromTriplets(entries.begin(), entries.end());
+    Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt;
+    ldlt.compute(H);
+    if (ldlt.info() != Eigen::Success)
+      return Error{ErrorCode::NumericalFailure, "the fitting's least-squares system could not be factored (round " + std::to_string(round + 1) + ")"};
+    const Eigen::VectorXd dt = ldlt.solve(rhs);
+    for (std::size_t v = 0; v < nv; ++v)
+      if (unknown[v] >= 0) {
+        const double step = dt[unknown[v]];
+        t[v] = std::isfinite(step) ? std::clamp(t[v] + step, -limit[v], limit[v]) : t[v];
+        place(v);
+      }
+    // Validity guard: no quad below min(its value before, minScaledJacobian).
+    std::fill(touched.begin(), touched.end(), 0);
+    // Halvings first, then resets; each reset pass returns at least one moved corner to its
+    // start (a failing quad has one: with all four there it is the quad before), so it ends.
+    for (int pass = 0;; ++pass) {
+      bool any = false;
+      for (std::size_t f = 0; f < nf; ++f) {
+        if (smallestScaledJacobian(m, f) >= sjBefore[f]) continue;
+        any = true;
+        for (int k = 0; k < 4; ++k) {
+          const auto v = static_cast<std::size_t>(m.corner(f, k));
+          if (fixed[v] || t[v] == 0) continue;
+          t[v] = pass >= kGuardHalvings ? 0.0 : 0.5 * t[v];
+          touched[v] = 1;
+          place(v);
+        }
+      }
+      if (!any) break;
+    }
+    s.limitedVertices = static_cast<int>(std::count(touched.begin(), touched.end(), 1));
+  }
+  s.rmsAfter = measure();
+  for (std::size_t v = 0; v < nv; ++v) s.maxOffset = std::max(s.maxOffset, std::abs(t[v]) / diag);
+  if (stats) *stats = s;
+  return m;
+}
+
+}  // namespace eigenquad
