@@ -499,6 +499,8 @@ int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::Rem
     j["valid"] = r->valid;
     j["mesh"] = a.mesh;
     j["relax"] = a.relax;
+    j["snap"] = a.snap;
+    j["fit"] = a.fit;
     j["subdivide"] = a.subdivide;
     j["sliver_ratio"] = a.sliverRatio;
     j["components"] = nlohmann::ordered_json::parse(eq::componentsJson(*r));
@@ -717,7 +719,7 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   remeshCmd->add_option("--fit", rm.fit,
                          "then move the vertices along their normals, this many least-squares rounds, so the quads fit the input "
-                         "closer (vertices leave the surface by a fraction of an edge; e.g. 3; 0: off; closed components only)")
+                         "closer (vertices leave the surface by a fraction of an edge, boundary vertices stay; e.g. 3; 0: off)")
       ->check(CLI::Range(0, eq::kMaxFitRounds))
       ->capture_default_str();
   remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();

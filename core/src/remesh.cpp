@@ -343,7 +343,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
   RemeshParams params = options.params;
   if (open) params.subdivide = 0;  // the reopened mesh is subdivided below
   if (open) params.snap = 0;       // snapping would pull corners onto the caps (closed components only)
-  if (open) params.fit = 0;        // so would fitting
+  if (open) params.fit = 0;        // fitted once reopened, against the open surface (finishOpen)
   // An open component's quad mesh of the capped surface: reopened, relaxed against the open
   // input (boundary vertices sliding along it), subdivided, measured.
   auto finishOpen = [&](RemeshResult res, int attempt) -> Result<RemeshResult> {
@@ -360,6 +360,13 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
       auto relaxed = relaxQuadMesh(res.mesh, fine, {}, ro);
       if (!relaxed) return relaxed.error();
       res.mesh = std::move(relaxed.value());
+    }
+    if (options.params.fit > 0) {  // against the open surface; the boundary vertices stay on its loops
+      const auto t0 = Clock::now();
+      auto fitted = fitToReference(res.mesh, fine, fitOptionsOf(options.params), &res.fitted);
+      if (!fitted) return fitted.error();
+      res.mesh = std::move(fitted.value());
+      res.timings.push_back({"fit", since(t0), std::to_string(res.fitted.rounds) + " rounds, after reopening"});
     }
     if (options.params.subdivide > 0) {
       auto sub = catmullClark(res.mesh, options.params.subdivide);
@@ -472,6 +479,8 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
         o.d = r->d;
         o.quads = r->mesh.faceCount();
         o.valid = r->valid;
+        o.snapped = r->snapped;
+        o.fitted = r->fitted;
         expectedLoops += report->boundaryLoops;
         expectedChi += report->eulerCharacteristic;
         const auto offset = static_cast<int32_t>(out.mesh.vertexCount());
@@ -492,11 +501,13 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
 
 std::string componentsJson(const ComponentsResult& result) {
   nlohmann::ordered_json list = nlohmann::ordered_json::array();
-  for (const ComponentOutcome& c : result.components)
+  for (const ComponentOutcome& c : result.components) {
     list.push_back({{"index", c.index}, {"vertices", c.vertices}, {"faces", c.faces}, {"area", c.area},
                     {"refine_levels", c.refineLevels}, {"boundary_loops", c.boundaryLoops},
                     {"reopen", {{"removed_quads", c.removedQuads}, {"ring_quads", c.ringQuads}, {"target_doublings", c.targetDoublings}}}, {"ok", c.ok}, {"error", c.error}, {"field", c.field},
-                    {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}});
+                    {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}, {"snapped", c.snapped}});
+    if (c.fitted.rounds > 0) list.back()["fitted"] = nlohmann::ordered_json::parse(fitStatsJson(c.fitted));
+  }
   return list.dump();
 }
 

@@ -186,6 +186,33 @@ TEST(Boundary, OpenSurfacesGiveValidQuadMeshesWithTheirBoundaries) {
   }
 }
 
+// Fitting an open surface happens after reopening, against the open input: the same quads, the
+// boundary vertices exactly where they were (on the input's loops), the input closer.
+TEST(Boundary, FittingAnOpenSurfaceKeepsItsBoundary) {
+  const OpenSurface s = openSurfaces()[1];  // the tube: curved, two loops
+  ComponentsOptions o;
+  o.target.targetQuads = 1500;
+  o.target.lastField = 30;
+  auto plain = remeshComponents(s.mesh, o);
+  ASSERT_TRUE(plain.ok()) << s.name << ": " << plain.error().message;
+  o.params.fit = 3;
+  auto fitted = remeshComponents(s.mesh, o);
+  ASSERT_TRUE(fitted.ok()) << s.name << ": " << fitted.error().message;
+  EXPECT_TRUE(fitted->valid) << s.name;
+  ASSERT_EQ(fitted->mesh.indices, plain->mesh.indices) << s.name;
+  ASSERT_EQ(fitted->components.size(), 1u);
+  EXPECT_EQ(fitted->components[0].fitted.rounds, 3);
+  EXPECT_EQ(plain->components[0].fitted.rounds, 0);
+  EXPECT_EQ(fitted->quality.boundaryLoops, s.loops);
+  int moved = 0;
+  for (const auto& loop : quadBoundaryLoops(plain->mesh))
+    for (int32_t v : loop) EXPECT_EQ(fitted->mesh.position(v), plain->mesh.position(v)) << s.name << ": boundary vertex " << v;
+  for (std::size_t v = 0; v < plain->mesh.vertexCount(); ++v) moved += fitted->mesh.position(v) != plain->mesh.position(v);
+  EXPECT_GT(moved, 0);
+  EXPECT_LT(*fitted->quality.inputToOutputMax, *plain->quality.inputToOutputMax)
+      << s.name << ": " << *plain->quality.inputToOutputMax << " -> " << *fitted->quality.inputToOutputMax;
+}
+
 TEST(Boundary, CornersOfTheBoundaryStayCorners) {
   ComponentsOptions o;
   o.target.targetQuads = 1000;

@@ -171,6 +171,8 @@ struct ComponentOutcome {
   int field = 0, d = 0;
   std::size_t quads = 0;
   bool valid = false;        // its own quad mesh, as RemeshResult::valid
+  int snapped = 0;           // as RemeshResult::snapped
+  FitStats fitted;           // as RemeshResult::fitted
 };
 
 struct ComponentsResult {
