@@ -26,7 +26,9 @@ using detail::sub;
 using detail::TriangleGrid;
 using detail::Vec3;
 
-constexpr int kGuardHalvings = 8;  // then the offsets of a quad that still fails are reset
+constexpr int kGuardHalvings = 8;  // then a failing quad's step of the round is undone
+constexpr double kSamplesPerQuad = 4;  // reference samples per quad's area, at least
+constexpr int kMaxSplit = 64;           // a reference triangle gets at most 64 x 64 samples
 
 std::string num(double x) {
   std::ostringstream s;
@@ -55,7 +57,7 @@ bool barycentric(const Vec3& y, const Vec3& a, const Vec3& b, const Vec3& c, std
 
 }  // namespace
 
-Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitOptions& o, FitStats* stats) {
+Result<Mesh> fitToReference(const Mesh& quadsIn, const Mesh& referenceIn, const FitOptions& o, FitStats* stats) {
   if (o.rounds < 1 || o.rounds > kMaxFitRounds)
     return Error{ErrorCode::InvalidArgument, "fitting rounds must lie in [1, " + std::to_string(kMaxFitRounds) + "], not " + std::to_string(o.rounds)};
   if (!(o.smoothness > 0 && o.smoothness <= 1e6))
@@ -64,21 +66,37 @@ Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitO
     return Error{ErrorCode::InvalidArgument, "the fitting's largest offset must lie in (0, 10] mean edge lengths, not " + num(o.maxOffset)};
   if (!(o.minScaledJacobian >= 0 && o.minScaledJacobian < 1))
     return Error{ErrorCode::InvalidArgument, "the fitting's smallest scaled Jacobian must lie in [0, 1), not " + num(o.minScaledJacobian)};
-  if (Status st = detail::validateMesh(quads, "the quad mesh", 4); !st) return st.error();
-  if (Status st = detail::validateMesh(reference, "the reference mesh", 3); !st) return st.error();
-  const double diag = boundingBox(reference).diagonal;
-  if (!(diag > 0)) return Error{ErrorCode::InvalidArgument, "the reference mesh has no extent (all its vertices coincide)"};
+  if (Status st = detail::validateMesh(quadsIn, "the quad mesh", 4); !st) return st.error();
+  if (Status st = detail::validateMesh(referenceIn, "the reference mesh", 3); !st) return st.error();
+  // All the work in coordinates centred on the reference's box and divided by its diagonal,
+  // so that no cross product over- or underflows, whatever the units (the diagonal itself taken
+  // without squaring the extents).
+  const BoundingBox box = boundingBox(referenceIn);
+  Vec3 extent{}, centre{};
+  for (int a = 0; a < 3; ++a) extent[a] = box.max[a] - box.min[a], centre[a] = 0.5 * box.min[a] + 0.5 * box.max[a];
+  const double largest = std::max({extent[0], extent[1], extent[2]});
+  const double diag = largest > 0 ? largest * norm(Vec3{extent[0] / largest, extent[1] / largest, extent[2] / largest}) : 0;
+  if (!(diag > 0) || !std::isfinite(diag))
+    return Error{ErrorCode::InvalidArgument, "the reference mesh has no extent (all its vertices coincide) or one too large for doubles"};
+  auto normalized = [&](const Mesh& in) {
+    Mesh out = in;
+    for (std::size_t i = 0; i < out.positions.size(); ++i) out.positions[i] = (out.positions[i] - centre[i % 3]) / diag;
+    return out;
+  };
+  const Mesh quads = normalized(quadsIn), reference = normalized(referenceIn);
 
   const std::size_t nv = quads.vertexCount(), nf = quads.faceCount();
   // Unit normals at the start positions (area-weighted: the cross product of each corner's edges).
   std::vector<Vec3> base(nv), normal(nv, Vec3{0, 0, 0});
   for (std::size_t v = 0; v < nv; ++v) base[v] = quads.position(v);
+  double quadArea = 0;
   for (std::size_t f = 0; f < nf; ++f)
     for (int k = 0; k < 4; ++k) {
       const auto v = static_cast<std::size_t>(quads.corner(f, k));
       const Vec3& p = base[v];
       const Vec3 n = cross(sub(base[quads.corner(f, (k + 1) % 4)], p), sub(base[quads.corner(f, (k + 3) % 4)], p));
       for (int a = 0; a < 3; ++a) normal[v][a] += n[a];
+      quadArea += norm(n) / 4;
     }
   // Edges (u < v packed in 64 bits), their quad counts, each vertex's mean edge length.
   std::vector<uint64_t> keys;
@@ -107,7 +125,7 @@ Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitO
   std::vector<double> limit(nv, 0);
   for (std::size_t v = 0; v < nv; ++v) {
     const double len = norm(normal[v]);
-    if (!(len > 0) || edgeCount[v] == 0) {
+    if (!(len > 0) || !std::isfinite(len) || edgeCount[v] == 0) {
       fixed[v] = 1;
     } else {
       for (double& c : normal[v]) c /= len;
@@ -119,18 +137,45 @@ Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitO
   int free = 0;
   for (std::size_t v = 0; v < nv; ++v)
     if (!fixed[v]) unknown[v] = free++;
-  // Lumped areas of the reference vertices (a third of each triangle's).
-  const std::size_t nr = reference.vertexCount();
-  std::vector<double> area(nr, 0);
+  // Samples of the reference surface, at least kSamplesPerQuad per quad's area: a triangle
+  // smaller than that gives a third of its area to each of its vertices (a dense reference is
+  // sampled at its vertices); a larger one is cut into m x m similar ones (m from its area),
+  // a sample at each one's centroid weighted by its area. (The reference's vertices alone left
+  // a quad mesh finer than a coarse reference with nothing to hold most of its vertices.)
+  struct Point {
+    Vec3 x;
+    double weight;
+  };
+  std::vector<Point> points;
+  const double cellArea = nf > 0 ? quadArea / static_cast<double>(nf) / kSamplesPerQuad : 0;
   double totalArea = 0;
+  std::vector<double> vertexWeight(reference.vertexCount(), 0);
   for (std::size_t f = 0; f < reference.faceCount(); ++f) {
     const Vec3 a = reference.position(static_cast<std::size_t>(reference.corner(f, 0)));
     const Vec3 b = reference.position(static_cast<std::size_t>(reference.corner(f, 1)));
     const Vec3 c = reference.position(static_cast<std::size_t>(reference.corner(f, 2)));
-    const double third = norm(cross(sub(b, a), sub(c, a))) / 6;
-    for (int k = 0; k < 3; ++k) area[static_cast<std::size_t>(reference.corner(f, k))] += third;
-    totalArea += 3 * third;
+    const double area = norm(cross(sub(b, a), sub(c, a))) / 2;
+    if (!(area > 0)) continue;
+    totalArea += area;
+    const int m = cellArea > 0 ? static_cast<int>(std::clamp(std::ceil(std::sqrt(area / cellArea)), 1.0, double(kMaxSplit))) : 1;
+    if (m == 1) {
+      for (int k = 0; k < 3; ++k) vertexWeight[static_cast<std::size_t>(reference.corner(f, k))] += area / 3;
+      continue;
+    }
+    const double w = area / (m * m);
+    auto at = [&](double u, double v) {  // barycentric (1 - u - v, u, v) in units of 1/m
+      u /= m, v /= m;
+      return Vec3{a[0] + u * (b[0] - a[0]) + v * (c[0] - a[0]), a[1] + u * (b[1] - a[1]) + v * (c[1] - a[1]),
+                  a[2] + u * (b[2] - a[2]) + v * (c[2] - a[2])};
+    };
+    for (int i = 0; i < m; ++i)
+      for (int j = 0; i + j < m; ++j) {
+        points.push_back({at(i + 1.0 / 3, j + 1.0 / 3), w});
+        if (i + j + 1 < m) points.push_back({at(i + 2.0 / 3, j + 2.0 / 3), w});
+      }
   }
+  for (std::size_t v = 0; v < vertexWeight.size(); ++v)
+    if (vertexWeight[v] > 0) points.push_back({reference.position(v), vertexWeight[v]});
   if (!(totalArea > 0)) return Error{ErrorCode::InvalidArgument, "the reference mesh has no area"};
   const double reg = o.smoothness * totalArea / static_cast<double>(std::max<std::size_t>(1, edges.size()));
 
@@ -141,10 +186,11 @@ Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitO
   };
   std::vector<double> sjBefore(nf);
   for (std::size_t f = 0; f < nf; ++f) sjBefore[f] = std::min(smallestScaledJacobian(quads, f), o.minScaledJacobian);
-  std::vector<std::size_t> hint(nr, static_cast<std::size_t>(-1));
+  std::vector<std::size_t> hint(points.size(), static_cast<std::size_t>(-1));
   FitStats s;
-  // The area-weighted mean square of the normal residuals at the current positions; with
-  // `system`, also the normal equations' data term.
+  // The samples' normal residuals at the current positions: the area-weighted RMS of their
+  // distances (a sample whose nearest triangle is degenerate counts with its distance and
+  // stays out of the system), and the data term of the normal equations.
   struct Sample {
     std::array<int32_t, 3> vertex;
     std::array<double, 3> coefficient;
@@ -155,33 +201,34 @@ Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitO
     TriangleGrid grid(detail::trianglesOf(m));  // quad f is triangles 2f (0, 1, 2) and 2f + 1 (0, 2, 3)
     samples.clear();
     double sum = 0;
-    for (std::size_t j = 0; j < nr; ++j) {
-      if (!(area[j] > 0)) continue;
-      const Vec3 x = reference.position(j);
+    for (std::size_t j = 0; j < points.size(); ++j) {
+      const Vec3& x = points[j].x;
       const TriangleGrid::Hit hit = grid.closest(x, hint[j]);
       hint[j] = hit.triangle;
       const std::array<Vec3, 3>& tri = grid.triangles()[hit.triangle];
       const Vec3 n = cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]));
       const double len = norm(n);
       std::array<double, 3> w;
-      if (!(len > 0) || !barycentric(hit.point, tri[0], tri[1], tri[2], w)) continue;
+      if (!(len > 0) || !barycentric(hit.point, tri[0], tri[1], tri[2], w)) {
+        sum += points[j].weight * hit.distance2;
+        continue;
+      }
       const Vec3 unit{n[0] / len, n[1] / len, n[2] / len};
       const std::size_t f = hit.triangle / 2;
       const bool second = hit.triangle % 2 == 1;
       const std::array<int32_t, 3> corner{m.corner(f, 0), m.corner(f, second ? 2 : 1), m.corner(f, second ? 3 : 2)};
-      Sample smp{corner, {0, 0, 0}, dot(unit, sub(x, hit.point)), area[j]};
+      Sample smp{corner, {0, 0, 0}, dot(unit, sub(x, hit.point)), points[j].weight};
       for (int k = 0; k < 3; ++k) smp.coefficient[k] = w[k] * dot(normal[corner[k]], unit);
-      sum += area[j] * smp.residual * smp.residual;
+      sum += smp.weight * smp.residual * smp.residual;
       samples.push_back(smp);
     }
-    return std::sqrt(sum / totalArea) / diag;
+    return std::sqrt(sum / totalArea);  // in units of the diagonal
   };
   std::vector<char> touched(nv, 0);
-  for (int round = 0; round < o.rounds; ++round) {
-    const double rms = measure();
-    if (round == 0) s.rmsBefore = rms;
-    ++s.rounds;
-    if (free == 0) break;
+  std::vector<double> previous(nv, 0);
+  double rms = measure();
+  s.rmsBefore = rms;
+  for (int round = 0; round < o.rounds && free > 0; ++round) {
     std::vector<Eigen::Triplet<double>> entries;
     entries.reserve(9 * samples.size() + 4 * edges.size() + static_cast<std::size_t>(free));
     Eigen::VectorXd rhs = Eigen::VectorXd::Zero(free);
@@ -210,16 +257,19 @@ Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitO
     if (ldlt.info() != Eigen::Success)
       return Error{ErrorCode::NumericalFailure, "the fitting's least-squares system could not be factored (round " + std::to_string(round + 1) + ")"};
     const Eigen::VectorXd dt = ldlt.solve(rhs);
+    previous = t;
+    std::vector<double> step(nv, 0);
     for (std::size_t v = 0; v < nv; ++v)
       if (unknown[v] >= 0) {
-        const double step = dt[unknown[v]];
-        t[v] = std::isfinite(step) ? std::clamp(t[v] + step, -limit[v], limit[v]) : t[v];
+        const double d = dt[unknown[v]];
+        step[v] = std::isfinite(d) ? std::clamp(t[v] + d, -limit[v], limit[v]) - t[v] : 0.0;
+        t[v] += step[v];
         place(v);
       }
-    // Validity guard: no quad below min(its value before, minScaledJacobian).
+    // Validity guard: no quad below min(its value before, minScaledJacobian). This round's step
+    // of a failing quad's corners is halved, then undone; a failing quad always has a corner
+    // with a step left (with none, it is as after the last round, which passed), so it ends.
     std::fill(touched.begin(), touched.end(), 0);
-    // Halvings first, then resets; each reset pass returns at least one moved corner to its
-    // start (a failing quad has one: with all four there it is the quad before), so it ends.
     for (int pass = 0;; ++pass) {
       bool any = false;
       for (std::size_t f = 0; f < nf; ++f) {
@@ -227,8 +277,9 @@ Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitO
         any = true;
         for (int k = 0; k < 4; ++k) {
           const auto v = static_cast<std::size_t>(m.corner(f, k));
-          if (fixed[v] || t[v] == 0) continue;
-          t[v] = pass >= kGuardHalvings ? 0.0 : 0.5 * t[v];
+          if (step[v] == 0) continue;
+          step[v] = pass >= kGuardHalvings ? 0.0 : 0.5 * step[v];
+          t[v] = previous[v] + step[v];
           touched[v] = 1;
           place(v);
         }
@@ -236,11 +287,26 @@ Result<Mesh> fitToReference(const Mesh& quads, const Mesh& reference, const FitO
       if (!any) break;
     }
     s.limitedVertices = static_cast<int>(std::count(touched.begin(), touched.end(), 1));
+    ++s.rounds;
+    // A round that leaves the samples farther (the closest points moved more than the
+    // linearization foresaw) is undone, and the fit ends there.
+    const double now = measure();
+    if (now > rms) {
+      t = previous;
+      for (std::size_t v = 0; v < nv; ++v) place(v);
+      break;
+    }
+    rms = now;
   }
-  s.rmsAfter = measure();
-  for (std::size_t v = 0; v < nv; ++v) s.maxOffset = std::max(s.maxOffset, std::abs(t[v]) / diag);
+  s.rmsAfter = rms;
+  for (std::size_t v = 0; v < nv; ++v) s.maxOffset = std::max(s.maxOffset, std::abs(t[v]));
   if (stats) *stats = s;
-  return m;
+  // Back to the input's coordinates: the moved vertices from their offsets, the others as given.
+  Mesh out = quadsIn;
+  for (std::size_t v = 0; v < nv; ++v)
+    if (t[v] != 0)
+      for (int a = 0; a < 3; ++a) out.positions[3 * v + a] = quadsIn.positions[3 * v + a] + t[v] * diag * normal[v][a];
+  return out;
 }
 
 }  // namespace eigenquad

@@ -108,6 +108,49 @@ TEST(Fit, QuadsOnASphereMoveOutwardAndComeCloser) {
   EXPECT_TRUE(after.closed && after.oriented && after.manifold);
 }
 
+// A reference much coarser than the quads (162 vertices under 1 538 quad vertices): the fit
+// must not leave the quads farther from it on either side. Sampling only the reference's
+// vertices left most quad vertices with nothing to hold them and the output -> input distance
+// grew (a review found 1.98 -> 2.55 % on eight.off).
+TEST(Fit, ACoarseReferenceComesNoFartherOnEitherSide) {
+  const Mesh reference = makeIcosphere(2);  // 320 flat triangles: the quads' chords of them
+  Mesh quads = makeQuadSphere(4);           // 1 536 quads on the unit sphere, outside the icosphere's faces
+  const QuadQuality before = qualityOf(quads, reference);
+  FitStats stats;
+  auto r = fitToReference(quads, reference, FitOptions{}, &stats);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const QuadQuality after = qualityOf(*r, reference);
+  EXPECT_LE(*after.outputToInputMax, *before.outputToInputMax * 1.001)
+      << "output -> input " << *before.outputToInputMax << " -> " << *after.outputToInputMax;
+  EXPECT_LE(*after.hausdorff, *before.hausdorff * 1.001) << *before.hausdorff << " -> " << *after.hausdorff;
+  EXPECT_LT(*after.rms, *before.rms) << *before.rms << " -> " << *after.rms;
+  EXPECT_LE(stats.rmsAfter, stats.rmsBefore);
+}
+
+// Coordinates of any magnitude give the same fit, scaled (no overflow, no skipped samples).
+TEST(Fit, TheScaleOfTheCoordinatesDoesNotMatter) {
+  const Mesh quads = makeQuadSphere(3);
+  const Mesh reference = makeIcosphere(4);
+  auto unit = fitToReference(quads, reference);
+  ASSERT_TRUE(unit.ok()) << unit.error().message;
+  for (double scale : {1e-80, 1e80, 1e155}) {
+    Mesh q = quads, ref = reference;
+    for (double& c : q.positions) c *= scale;
+    for (double& c : ref.positions) c *= scale;
+    FitStats stats;
+    auto r = fitToReference(q, ref, FitOptions{}, &stats);
+    ASSERT_TRUE(r.ok()) << scale << ": " << r.error().message;
+    ASSERT_EQ(r->positions.size(), unit->positions.size());
+    double worst = 0;
+    for (std::size_t i = 0; i < r->positions.size(); ++i) worst = std::max(worst, std::abs(r->positions[i] / scale - unit->positions[i]));
+    // The same fit up to rounding, which may tip a decision (a round kept or undone, a quad at
+    // its guard's bound) and move a vertex by a fraction of a step; a skipped or overflowing
+    // fit would be off by the offsets themselves (about 1e-2 here) or NaN.
+    EXPECT_LT(worst, 1e-4) << "scale " << scale;
+    EXPECT_GT(stats.rmsBefore, 0.0) << "scale " << scale;
+  }
+}
+
 // A planar grid on the plane it lies in: nothing to fit, nothing moves.
 TEST(Fit, AFlatGridOnItsPlaneStaysWhereItIs) {
   const Mesh quads = makeQuadGrid(8);

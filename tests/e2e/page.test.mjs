@@ -355,6 +355,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.equal(fitted.fitted.rounds, 3);
     assert.ok(fitted.input_to_output_max < eight.input_to_output_max,
       `input to output ${fitted.input_to_output_max} < ${eight.input_to_output_max} without fitting`);
+    assert.ok(fitted.hausdorff <= eight.hausdorff, `two-sided ${fitted.hausdorff} <= ${eight.hausdorff} without fitting`);
     assert.match(await page.locator('#quad-table').textContent(), /Fitted offsets/);
     await page.screenshot({ path: path.join(screenshotDir, 'quad-mesh-d8-fitted.png') });
     await fitToggle.uncheck();

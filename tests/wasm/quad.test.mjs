@@ -187,6 +187,8 @@ test('fit: vertices moved along their normals, the same connectivity, the input 
     assert.deepEqual(fitted.quads, plain.quads, 'the same quads');
     assert.ok(fitted.report.input_to_output_max < plain.report.input_to_output_max,
       `input to output ${fitted.report.input_to_output_max} < ${plain.report.input_to_output_max}`);
+    assert.ok(fitted.report.hausdorff <= plain.report.hausdorff,
+      `two-sided ${fitted.report.hausdorff} <= ${plain.report.hausdorff}: no farther on the other side either`);
     assert.notDeepEqual(fitted.positions, plain.positions, 'vertices moved');
     assert.equal(fitted.report.pure_quad, true);
     assert.ok(fitted.report.scaled_jacobian_min > 0);
