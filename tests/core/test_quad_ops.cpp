@@ -448,3 +448,17 @@ TEST(QuadOpsRelax, SurfaceWalkStaysOnItsSheet) {
   EXPECT_NEAR(local.point[0], 0.6, 1e-12);
   EXPECT_NEAR(local.point[1], 0.4, 1e-12);
 }
+
+// A grid over triangles whose extent overflows doubles, or is NaN (outside the precondition,
+// but what a caller's overflowed arithmetic would hand it), is built and answers; it hung in
+// its cell-size loop before.
+TEST(TriangleGrid, ExtentsBeyondDoublesNeitherHangNorIndexOutOfRange) {
+  for (double big : {1e155, 1e308, std::nan("")}) {
+    std::vector<std::array<detail::Vec3, 3>> tris{{detail::Vec3{-big, 0, 0}, detail::Vec3{big, 0, 0}, detail::Vec3{0, big, 0}},
+                                                  {detail::Vec3{0, 0, 0}, detail::Vec3{1, 0, 0}, detail::Vec3{0, 1, 0}}};
+    detail::TriangleGrid grid(tris);
+    const auto hit = grid.closest(detail::Vec3{0.2, 0.2, 1});
+    EXPECT_EQ(hit.triangle, 1u) << big;
+    EXPECT_DOUBLE_EQ(hit.distance2, 1.0) << big;
+  }
+}

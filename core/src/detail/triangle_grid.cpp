@@ -76,13 +76,19 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles) : tris_(s
   h_ = std::max(2.0 * extentSum / static_cast<double>(t), maxExtent * 1e-6);
   // Keep the cell count within a few per triangle however thin the triangles are.
   const double cellBudget = 4.0 * static_cast<double>(t) + 64.0;
-  for (;;) {
+  // (Bounded, and one cell for extents beyond doubles or NaN: the precondition excludes them,
+  // but a grid must not hang or index out of range when a caller's arithmetic overflowed.)
+  for (int grow = 0; grow < 4000; ++grow) {
     double cells = 1;
     for (int a = 0; a < 3; ++a) cells *= std::floor(extent[a] / h_) + 1;
     if (cells <= cellBudget) break;
     h_ *= 1.25;
   }
-  for (int a = 0; a < 3; ++a) dims_[a] = static_cast<int>(std::floor(extent[a] / h_)) + 1;
+  for (int a = 0; a < 3; ++a) {
+    const double along = std::floor(extent[a] / h_) + 1;
+    dims_[a] = along >= 1 && along <= cellBudget ? static_cast<int>(along) : 1;
+  }
+  if (!(h_ > 0) || !std::isfinite(h_)) h_ = 1;
   const std::size_t cellCount = static_cast<std::size_t>(dims_[0]) * dims_[1] * dims_[2];
   start_.assign(cellCount + 1, 0);
   for (int pass = 0; pass < 2; ++pass) {
