@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "detail/parallel.hpp"
 #include "detail/union_find.hpp"
 
 namespace eigenquad {
@@ -312,8 +313,7 @@ int solverThreads(int requested) {
   (void)requested;
   return 1;
 #else
-  if (requested > 0) return requested;
-  return std::thread::hardware_concurrency() >= 2 ? 2 : 1;
+  return requested > 0 ? requested : detail::stageThreads();
 #endif
 }
 

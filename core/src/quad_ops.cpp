@@ -5,11 +5,13 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
+#include "detail/parallel.hpp"
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
 #include "detail/validate_mesh.hpp"
@@ -223,6 +225,42 @@ Result<Mesh> catmullClark(const Mesh& quads, int levels) {
   return m;
 }
 
+namespace {
+
+// Below this many vertices the relaxation runs on one thread (a phase per colour costs a
+// wake-up of the helper, ~10 us; a small mesh's whole iteration is not much more).
+constexpr std::size_t kParallelVertices = 4096;
+
+// The free vertices in classes of which no two share a quad (greedy, in vertex order, the
+// smallest colour its quads' vertices leave free): 4 on a regular grid, a few more around
+// vertices of other valences.
+std::vector<std::vector<uint32_t>> colourClasses(const Mesh& quads, const std::vector<uint32_t>& faceStart,
+                                                 const std::vector<uint32_t>& vf, const std::vector<char>& locked) {
+  const std::size_t nv = quads.vertexCount();
+  std::vector<int> colour(nv, -1);
+  std::vector<int> usedBy;  // per colour: the last vertex that found it taken
+  std::vector<std::vector<uint32_t>> classes;
+  for (std::size_t v = 0; v < nv; ++v) {
+    if (locked[v]) continue;
+    for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i)
+      for (int k = 0; k < 4; ++k) {
+        const int c = colour[static_cast<std::size_t>(quads.corner(vf[i], k))];
+        if (c >= 0) usedBy[static_cast<std::size_t>(c)] = static_cast<int>(v);
+      }
+    int c = 0;
+    while (c < static_cast<int>(usedBy.size()) && usedBy[static_cast<std::size_t>(c)] == static_cast<int>(v)) ++c;
+    if (c == static_cast<int>(usedBy.size())) {
+      usedBy.push_back(-1);
+      classes.emplace_back();
+    }
+    colour[v] = c;
+    classes[static_cast<std::size_t>(c)].push_back(static_cast<uint32_t>(v));
+  }
+  return classes;
+}
+
+}  // namespace
+
 Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
                            const RelaxOptions& opts, RelaxStats* stats) {
   const std::string name = "the quad mesh";
@@ -313,14 +351,20 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   // tests); the grid's global search when there is none yet, or when the descent ends farther
   // from p than the vertex's present position `from` (a surface point, so the nearest point is
   // no farther).
+  // (The grids' queries are not thread-safe: one thread at a time; they are the rare case.)
+  std::mutex gridQueries;
   auto project = [&](std::size_t v, const Vec3& p, const Vec3& from) {
     TriangleGrid::Hit hit;
     if (sliding[v]) {
+      std::lock_guard<std::mutex> lock(gridQueries);
       hit = wire->closest(p, lastHit[v]);
     } else {
       const bool local = lastHit[v] < reference.faceCount();
       if (local) hit = walk.descend(p, lastHit[v]);
-      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) hit = grid.closest(p, lastHit[v]);
+      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) {
+        std::lock_guard<std::mutex> lock(gridQueries);
+        hit = grid.closest(p, lastHit[v]);
+      }
     }
     lastHit[v] = hit.triangle;
     return hit.point;
@@ -342,7 +386,13 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
 
   // The current shape of every quad: the guard compares a move against it, and only the quads
   // of a moved vertex change (their new shapes are the ones the guard just computed).
-  std::vector<detail::QuadShape> shapeOf(nf), newShapes;
+  std::vector<detail::QuadShape> shapeOf(nf);
+  // Gauss-Seidel in colour order: vertices of one colour share no quad, so a colour's moves
+  // read nothing another of its moves writes, and they run on two threads where there are two
+  // cores (the same result on one: the order is the colours', whatever the threads).
+  const std::vector<std::vector<uint32_t>> colours = colourClasses(quads, faceStart, vf, locked);
+  detail::ThreadPair team(nv >= kParallelVertices ? detail::stageThreads() : 1);
+  std::vector<std::vector<detail::QuadShape>> newShapesOf(static_cast<std::size_t>(team.size()));
   auto iterate = [&](int from, int to) {
     for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
     for (int it = from; it < to; ++it) {
@@ -350,8 +400,12 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
       // push them into a bowtie that no single-vertex move repairs.
       const double step = it < kPlainWarmup ? std::min(opts.step, 1.0) : opts.step;
-      for (std::size_t v = 0; v < nv; ++v) {
-        if (locked[v]) continue;
+      for (const std::vector<uint32_t>& members : colours) team.run([&](int worker) {
+        std::vector<detail::QuadShape>& newShapes = newShapesOf[static_cast<std::size_t>(worker)];
+        // Contiguous halves: vertices near in number are near in memory (no cache line written by both).
+        const std::size_t parts = static_cast<std::size_t>(team.size()), w = static_cast<std::size_t>(worker);
+        for (std::size_t k = members.size() * w / parts; k < members.size() * (w + 1) / parts; ++k) {
+        const std::size_t v = members[k];
         const Vec3 p = at(v);
         Vec3 normal{0, 0, 0};
         for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
@@ -383,7 +437,8 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
           set(v, target);
           for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) shapeOf[vf[i]] = newShapes[i - faceStart[v]];
         }
-      }
+        }
+      });
     }
   };
   auto untangleAll = [&]() {
@@ -516,6 +571,18 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
   };
   std::vector<char> locked(nv, 0);
   SnapStats s;
+  // The mesh of the rounds (the input included) whose farthest reference vertex is nearest is
+  // the answer: a round's relaxation can move quads away from the input elsewhere, and
+  // snapping must never leave the quads farther from it than they were.
+  Mesh kept = m;
+  double bestFar2 = std::numeric_limits<double>::infinity();
+  int bestSnapped = 0;
+  auto farthest2 = [&](TriangleGrid& grid) {
+    double worst = 0;
+    for (std::size_t v = 0; v < reference.vertexCount(); ++v) worst = std::max(worst, grid.closest(reference.position(v)).distance2);
+    return worst;
+  };
+  bool measured = false;  // m's farthest distance is known (bestFar2 considered it)
   for (int round = 0; round < opts.rounds; ++round) {
     ++s.rounds;
     TriangleGrid grid(detail::trianglesOf(m));  // quad f is triangles 2f and 2f + 1
@@ -524,10 +591,14 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
       std::size_t vertex, quad;  // the reference vertex, its closest quad at the round's start
     };
     std::vector<Far> far;
+    double worst = 0;
     for (std::size_t v = 0; v < reference.vertexCount(); ++v) {
       const TriangleGrid::Hit hit = grid.closest(reference.position(v));
+      worst = std::max(worst, hit.distance2);
       if (hit.distance2 > limit * limit) far.push_back({hit.distance2, v, hit.triangle / 2});
     }
+    if (worst < bestFar2) bestFar2 = worst, kept = m, bestSnapped = s.snapped;
+    measured = true;
     std::sort(far.begin(), far.end(), [](const Far& a, const Far& b) { return a.distance2 > b.distance2 || (a.distance2 == b.distance2 && a.vertex < b.vertex); });
     int moved = 0;
     for (const Far& x : far) {
@@ -554,14 +625,20 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
     }
     s.snapped += moved;
     if (moved == 0) break;
+    measured = false;
     if (opts.relax.iterations > 0) {
       auto relaxed = relaxQuadMesh(m, reference, locked, opts.relax);
       if (!relaxed) return relaxed.error();
       m = std::move(relaxed.value());
     }
   }
+  if (!measured) {  // the last round's result
+    TriangleGrid grid(detail::trianglesOf(m));
+    if (farthest2(grid) < bestFar2) kept = std::move(m), bestSnapped = s.snapped;
+  }
+  s.snapped = bestSnapped;
   if (stats) *stats = s;
-  return m;
+  return kept;
 }
 
 }  // namespace eigenquad

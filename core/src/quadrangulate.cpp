@@ -2,12 +2,14 @@
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
+#include <optional>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <limits>
 #include <string>
 
+#include "detail/parallel.hpp"
 #include "detail/cell_disk.hpp"
 
 namespace eigenquad {
@@ -206,10 +208,23 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
       return Error{ErrorCode::InvalidArgument, "sub-triangle " + str(static_cast<long>(t)) + " has no cell"};
     members[c].push_back(static_cast<int32_t>(t));
   }
-  std::vector<int32_t> scratch(tris, -1), where(tris, -1), coarse(static_cast<std::size_t>(std::max(0, base.meshFaces)), -1);
+  // Cells are independent: two threads where there are two cores (each with its own scratch;
+  // the same patches as one thread's), the first failing cell's error reported.
+  const int threads = base.cells.size() >= 2 ? detail::stageThreads() : 1;
+  struct Scratch {
+    std::vector<int32_t> scratch, where, coarse;
+  };
+  std::vector<Scratch> work(static_cast<std::size_t>(threads));
   CellParameterization out;
   out.patches.resize(base.cells.size());
-  for (std::size_t c = 0; c < base.cells.size(); ++c) {
+  std::vector<std::optional<Error>> failed(base.cells.size());
+  auto parameterizeCell = [&](std::size_t c, Scratch& own) -> Status {
+    if (own.scratch.empty()) {
+      own.scratch.assign(tris, -1);
+      own.where.assign(tris, -1);
+      own.coarse.assign(static_cast<std::size_t>(std::max(0, base.meshFaces)), -1);
+    }
+    std::vector<int32_t>&scratch = own.scratch, &where = own.where, &coarse = own.coarse;
     const detail::CellDisk d = detail::buildCellDisk(members[c], base.triangles.data(), base.adjacency.data(), base.arcEdge.data(),
                                                      scratch, [&](int32_t n) { return critical[n] >= 0; });
     if (!d.disk || d.cornerAt.size() != 4)
@@ -267,7 +282,7 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
     int32_t n = 0;
     for (std::size_t v = 0; v < nv; ++v)
       if (!onBoundary[v]) unknown[v] = n++;
-    if (n == 0) continue;
+    if (n == 0) return Status::success();
     std::vector<Eigen::Triplet<double>> entries;
     entries.reserve(static_cast<std::size_t>(14 * n));
     Eigen::VectorXd bu = Eigen::VectorXd::Zero(n), bv = Eigen::VectorXd::Zero(n);
@@ -316,7 +331,13 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
       patch.uv[2 * x] = std::clamp(uu, 0.0, 1.0);
       patch.uv[2 * x + 1] = std::clamp(vv, 0.0, 1.0);
     }
-  }
+    return Status::success();
+  };
+  detail::forEachIndex(base.cells.size(), threads, [&](std::size_t c, int worker) {
+    if (Status st = parameterizeCell(c, work[static_cast<std::size_t>(worker)]); !st) failed[c] = st.error();
+  });
+  for (const std::optional<Error>& e : failed)
+    if (e) return *e;
   return out;
 }
 

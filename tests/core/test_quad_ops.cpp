@@ -462,3 +462,22 @@ TEST(TriangleGrid, ExtentsBeyondDoublesNeitherHangNorIndexOutOfRange) {
     EXPECT_DOUBLE_EQ(hit.distance2, 1.0) << big;
   }
 }
+
+// Snapping on a smooth sphere, where the far input points are the chords' middles and there is
+// no tip or rim to pull a corner onto: whatever its rounds do, the result is no farther from
+// the input than the quads it was given (the best of the rounds is kept).
+TEST(QuadOpsSnap, NeverLeavesTheQuadsFartherFromTheInput) {
+  const Mesh quads = makeQuadSphere(2);
+  const Mesh reference = makeIcosphere(3);
+  SnapOptions o;
+  o.tolerance = 0.002;
+  o.relax.iterations = 20;
+  o.relax.step = 1.8;
+  SnapStats stats;
+  auto r = snapToFeatures(quads, reference, o, &stats);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  const QuadQuality before = qualityOf(quads, &reference), after = qualityOf(*r, &reference);
+  EXPECT_LE(*after.inputToOutputMax, *before.inputToOutputMax);
+  EXPECT_GE(stats.rounds, 1);
+  EXPECT_GT(*after.scaledJacobianMin, 0.0);
+}

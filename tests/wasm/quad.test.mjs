@@ -153,14 +153,23 @@ test('subdivide: 4^levels quads per quad, kinds and cells carried over', () => {
   });
 });
 
-test('snap: corners pulled onto the input where the quads cut it, the same connectivity, closer to the input; a bad tolerance is an error', () => {
+test('snap: on the bunny, corners pulled onto the tips and rims the quads cut, the same connectivity, closer to the input; never farther on a smooth sphere; a bad tolerance is an error', () => {
   withSession(meshes[1].off, meshes[1].file, (session) => {
+    // A smooth convex surface has nothing to snap to (its far points are the chords' middles):
+    // whatever the rounds do, the quads come out no farther from it.
     const level = complexOf(session);
     const plain = session.quadMesh({ level: level.steps, d: 3, relax: 10 });
     const snapped = session.quadMesh({ level: level.steps, d: 3, relax: 10, snap: 0.002 });
+    assert.ok(snapped.report.input_to_output_max <= plain.report.input_to_output_max,
+      `input to output ${snapped.report.input_to_output_max} <= ${plain.report.input_to_output_max}`);
+  });
+  withSession(bunnyObj, 'bunny.obj', (session) => {
+    const level = complexOf(session, 12);
+    const plain = session.quadMesh({ level: level.steps, d: 8, relax: 10 });
+    const snapped = session.quadMesh({ level: level.steps, d: 8, relax: 10, snap: 0.005 });
     assert.equal(plain.report.snap, 0);
     assert.equal(plain.report.snapped, 0);
-    assert.equal(snapped.report.snap, 0.002);
+    assert.equal(snapped.report.snap, 0.005);
     assert.ok(snapped.report.snapped > 0, `snapped ${snapped.report.snapped} corners`);
     assert.deepEqual(snapped.quads, plain.quads, 'the same quads');
     assert.ok(snapped.report.input_to_output_max < plain.report.input_to_output_max,
