@@ -197,14 +197,18 @@ Result<Mesh> fitToReference(const Mesh& quadsIn, const Mesh& referenceIn, const 
     double residual, weight;
   };
   std::vector<Sample> samples;
+  struct Fit {
+    double rms, farthest;  // the samples' RMS distance and largest distance, units of the diagonal
+  };
   auto measure = [&]() {
     TriangleGrid grid(detail::trianglesOf(m));  // quad f is triangles 2f (0, 1, 2) and 2f + 1 (0, 2, 3)
     samples.clear();
-    double sum = 0;
+    double sum = 0, far2 = 0;
     for (std::size_t j = 0; j < points.size(); ++j) {
       const Vec3& x = points[j].x;
       const TriangleGrid::Hit hit = grid.closest(x, hint[j]);
       hint[j] = hit.triangle;
+      far2 = std::max(far2, hit.distance2);
       const std::array<Vec3, 3>& tri = grid.triangles()[hit.triangle];
       const Vec3 n = cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]));
       const double len = norm(n);
@@ -222,12 +226,12 @@ Result<Mesh> fitToReference(const Mesh& quadsIn, const Mesh& referenceIn, const 
       sum += smp.weight * smp.residual * smp.residual;
       samples.push_back(smp);
     }
-    return std::sqrt(sum / totalArea);  // in units of the diagonal
+    return Fit{std::sqrt(sum / totalArea), std::sqrt(far2)};
   };
   std::vector<char> touched(nv, 0);
   std::vector<double> previous(nv, 0);
-  double rms = measure();
-  s.rmsBefore = rms;
+  Fit now = measure();
+  s.rmsBefore = now.rms;
   for (int round = 0; round < o.rounds && free > 0; ++round) {
     std::vector<Eigen::Triplet<double>> entries;
     entries.reserve(9 * samples.size() + 4 * edges.size() + static_cast<std::size_t>(free));
@@ -288,17 +292,19 @@ Result<Mesh> fitToReference(const Mesh& quadsIn, const Mesh& referenceIn, const 
     }
     s.limitedVertices = static_cast<int>(std::count(touched.begin(), touched.end(), 1));
     ++s.rounds;
-    // A round that leaves the samples farther (the closest points moved more than the
-    // linearization foresaw) is undone, and the fit ends there.
-    const double now = measure();
-    if (now > rms) {
+    // A round that leaves the samples farther, in RMS (the closest points moved more than the
+    // linearization foresaw) or at the farthest one (a least-squares step may trade a larger
+    // maximum for a smaller mean, e.g. after snapping has pulled the quads onto the tips), is
+    // undone, and the fit ends there.
+    const Fit next = measure();
+    if (next.rms > now.rms || next.farthest > now.farthest) {
       t = previous;
       for (std::size_t v = 0; v < nv; ++v) place(v);
       break;
     }
-    rms = now;
+    now = next;
   }
-  s.rmsAfter = rms;
+  s.rmsAfter = now.rms;
   for (std::size_t v = 0; v < nv; ++v) s.maxOffset = std::max(s.maxOffset, std::abs(t[v]));
   if (stats) *stats = s;
   // Back to the input's coordinates: the moved vertices from their offsets, the others as given.

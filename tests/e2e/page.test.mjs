@@ -352,7 +352,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     const fitted = await readReport(page);
     checkQuadReport(fitted, 0, 'd = 8, fitted');
     assert.equal(fitted.faces, eight.faces, 'fitting keeps the quads');
-    assert.equal(fitted.fitted.rounds, 3);
+    assert.ok(fitted.fitted.rounds >= 1 && fitted.fitted.rounds <= 3, `rounds ${fitted.fitted.rounds}`);
     assert.ok(fitted.input_to_output_max < eight.input_to_output_max,
       `input to output ${fitted.input_to_output_max} < ${eight.input_to_output_max} without fitting`);
     assert.ok(fitted.hausdorff <= eight.hausdorff, `two-sided ${fitted.hausdorff} <= ${eight.hausdorff} without fitting`);

@@ -190,7 +190,7 @@ test('fit: vertices moved along their normals, the same connectivity, the input 
     assert.equal(plain.report.fit, 0);
     assert.equal(plain.report.fitted, undefined);
     assert.equal(fitted.report.fit, 3);
-    assert.equal(fitted.report.fitted.rounds, 3);
+    assert.ok(fitted.report.fitted.rounds >= 1 && fitted.report.fitted.rounds <= 3, `rounds ${fitted.report.fitted.rounds}`);  // a round that leaves the samples farther ends it
     assert.ok(fitted.report.fitted.rms_after < fitted.report.fitted.rms_before,
       `normal residual ${fitted.report.fitted.rms_before} -> ${fitted.report.fitted.rms_after}`);
     assert.deepEqual(fitted.quads, plain.quads, 'the same quads');
