@@ -5,13 +5,11 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
-#include <mutex>
 #include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
-#include "detail/parallel.hpp"
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
 #include "detail/validate_mesh.hpp"
@@ -227,10 +225,6 @@ Result<Mesh> catmullClark(const Mesh& quads, int levels) {
 
 namespace {
 
-// Below this many vertices the relaxation runs on one thread (a phase per colour costs a
-// wake-up of the helper, ~10 us; a small mesh's whole iteration is not much more).
-constexpr std::size_t kParallelVertices = 4096;
-
 // The free vertices in classes of which no two share a quad (greedy, in vertex order, the
 // smallest colour its quads' vertices leave free): 4 on a regular grid, a few more around
 // vertices of other valences.
@@ -351,20 +345,14 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   // tests); the grid's global search when there is none yet, or when the descent ends farther
   // from p than the vertex's present position `from` (a surface point, so the nearest point is
   // no farther).
-  // (The grids' queries are not thread-safe: one thread at a time; they are the rare case.)
-  std::mutex gridQueries;
   auto project = [&](std::size_t v, const Vec3& p, const Vec3& from) {
     TriangleGrid::Hit hit;
     if (sliding[v]) {
-      std::lock_guard<std::mutex> lock(gridQueries);
       hit = wire->closest(p, lastHit[v]);
     } else {
       const bool local = lastHit[v] < reference.faceCount();
       if (local) hit = walk.descend(p, lastHit[v]);
-      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) {
-        std::lock_guard<std::mutex> lock(gridQueries);
-        hit = grid.closest(p, lastHit[v]);
-      }
+      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) hit = grid.closest(p, lastHit[v]);
     }
     lastHit[v] = hit.triangle;
     return hit.point;
@@ -386,13 +374,13 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
 
   // The current shape of every quad: the guard compares a move against it, and only the quads
   // of a moved vertex change (their new shapes are the ones the guard just computed).
-  std::vector<detail::QuadShape> shapeOf(nf);
-  // Gauss-Seidel in colour order: vertices of one colour share no quad, so a colour's moves
-  // read nothing another of its moves writes, and they run on two threads where there are two
-  // cores (the same result on one: the order is the colours', whatever the threads).
+  std::vector<detail::QuadShape> shapeOf(nf), newShapes;
+  // Gauss-Seidel in colour order: vertices of one colour share no quad, so a colour's moves are
+  // independent of each other (the order within a colour does not matter). Running a colour on
+  // two threads was tried and dropped: 8 colours x 60 iterations are 480 phases, and on this
+  // VM a cross-core wake-up often costs as much as a phase (bunny00: 0.12 s against 0.17 s on
+  // one core at one time, 0.23 s against 0.19 s half an hour later; see README).
   const std::vector<std::vector<uint32_t>> colours = colourClasses(quads, faceStart, vf, locked);
-  detail::ThreadPair team(nv >= kParallelVertices ? detail::stageThreads() : 1);
-  std::vector<std::vector<detail::QuadShape>> newShapesOf(static_cast<std::size_t>(team.size()));
   auto iterate = [&](int from, int to) {
     for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
     for (int it = from; it < to; ++it) {
@@ -400,45 +388,41 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
       // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
       // push them into a bowtie that no single-vertex move repairs.
       const double step = it < kPlainWarmup ? std::min(opts.step, 1.0) : opts.step;
-      for (const std::vector<uint32_t>& members : colours) team.run([&](int worker) {
-        std::vector<detail::QuadShape>& newShapes = newShapesOf[static_cast<std::size_t>(worker)];
-        // Contiguous halves: vertices near in number are near in memory (no cache line written by both).
-        const std::size_t parts = static_cast<std::size_t>(team.size()), w = static_cast<std::size_t>(worker);
-        for (std::size_t k = members.size() * w / parts; k < members.size() * (w + 1) / parts; ++k) {
-        const std::size_t v = members[k];
-        const Vec3 p = at(v);
-        Vec3 normal{0, 0, 0};
-        for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
-          const std::array<Vec3, 4> q = quadCorners(vf[i], v, p);
-          normal = add(normal, cross(sub(q[2], q[0]), sub(q[3], q[1])));  // twice the vector area
+      for (const std::vector<uint32_t>& members : colours)
+        for (const uint32_t vertex : members) {
+          const std::size_t v = vertex;
+          const Vec3 p = at(v);
+          Vec3 normal{0, 0, 0};
+          for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
+            const std::array<Vec3, 4> q = quadCorners(vf[i], v, p);
+            normal = add(normal, cross(sub(q[2], q[0]), sub(q[3], q[1])));  // twice the vector area
+          }
+          const double nlen = norm(normal);
+          if (!(nlen > 0) || !std::isfinite(nlen)) continue;
+          normal = scale(normal, 1.0 / nlen);
+          Vec3 c{0, 0, 0};
+          {
+            for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
+            c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
+          }
+          Vec3 move = scale(sub(c, p), step);
+          move = sub(move, scale(normal, dot(move, normal)));
+          const Vec3 target = project(v, add(p, move), p);
+          if (!finite(target)) continue;
+          bool accept = true;
+          newShapes.clear();
+          for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
+            const detail::QuadShape& before = shapeOf[vf[i]];
+            const detail::QuadShape after = detail::quadShape(quadCorners(vf[i], v, target));
+            if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
+            if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
+            newShapes.push_back(after);
+          }
+          if (accept) {
+            set(v, target);
+            for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) shapeOf[vf[i]] = newShapes[i - faceStart[v]];
+          }
         }
-        const double nlen = norm(normal);
-        if (!(nlen > 0) || !std::isfinite(nlen)) continue;
-        normal = scale(normal, 1.0 / nlen);
-        Vec3 c{0, 0, 0};
-        {
-          for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
-          c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
-        }
-        Vec3 move = scale(sub(c, p), step);
-        move = sub(move, scale(normal, dot(move, normal)));
-        const Vec3 target = project(v, add(p, move), p);
-        if (!finite(target)) continue;
-        bool accept = true;
-        newShapes.clear();
-        for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
-          const detail::QuadShape& before = shapeOf[vf[i]];
-          const detail::QuadShape after = detail::quadShape(quadCorners(vf[i], v, target));
-          if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
-          if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
-          newShapes.push_back(after);
-        }
-        if (accept) {
-          set(v, target);
-          for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) shapeOf[vf[i]] = newShapes[i - faceStart[v]];
-        }
-        }
-      });
     }
   };
   auto untangleAll = [&]() {
