@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "detail/quad_edges.hpp"
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
 #include "detail/validate_mesh.hpp"
@@ -22,6 +23,7 @@ namespace {
 using detail::cross;
 using detail::dot;
 using detail::norm;
+using detail::smallestScaledJacobian;
 using detail::sub;
 using detail::TriangleGrid;
 using detail::Vec3;
@@ -34,12 +36,6 @@ std::string num(double x) {
   std::ostringstream s;
   s << x;
   return s.str();
-}
-
-double smallestScaledJacobian(const Mesh& m, std::size_t f) {
-  std::array<Vec3, 4> p;
-  for (int k = 0; k < 4; ++k) p[k] = m.position(static_cast<std::size_t>(m.corner(f, k)));
-  return detail::quadShape(p).sjMin;
 }
 
 // Barycentric coordinates of y (a point of the triangle) in triangle (a, b, c); false when
@@ -69,13 +65,10 @@ Result<Mesh> fitToReference(const Mesh& quadsIn, const Mesh& referenceIn, const 
   if (Status st = detail::validateMesh(quadsIn, "the quad mesh", 4); !st) return st.error();
   if (Status st = detail::validateMesh(referenceIn, "the reference mesh", 3); !st) return st.error();
   // All the work in coordinates centred on the reference's box and divided by its diagonal,
-  // so that no cross product over- or underflows, whatever the units (the diagonal itself taken
-  // without squaring the extents).
+  // so that no cross product over- or underflows, whatever the units.
   const BoundingBox box = boundingBox(referenceIn);
-  Vec3 extent{}, centre{};
-  for (int a = 0; a < 3; ++a) extent[a] = box.max[a] - box.min[a], centre[a] = 0.5 * box.min[a] + 0.5 * box.max[a];
-  const double largest = std::max({extent[0], extent[1], extent[2]});
-  const double diag = largest > 0 ? largest * norm(Vec3{extent[0] / largest, extent[1] / largest, extent[2] / largest}) : 0;
+  const double diag = box.diagonal;
+  const Vec3 centre{0.5 * box.min[0] + 0.5 * box.max[0], 0.5 * box.min[1] + 0.5 * box.max[1], 0.5 * box.min[2] + 0.5 * box.max[2]};
   if (!(diag > 0) || !std::isfinite(diag))
     return Error{ErrorCode::InvalidArgument, "the reference mesh has no extent (all its vertices coincide) or one too large for doubles"};
   auto normalized = [&](const Mesh& in) {
@@ -98,29 +91,20 @@ Result<Mesh> fitToReference(const Mesh& quadsIn, const Mesh& referenceIn, const 
       for (int a = 0; a < 3; ++a) normal[v][a] += n[a];
       quadArea += norm(n) / 4;
     }
-  // Edges (u < v packed in 64 bits), their quad counts, each vertex's mean edge length.
-  std::vector<uint64_t> keys;
-  keys.reserve(4 * nf);
-  for (std::size_t f = 0; f < nf; ++f)
-    for (int k = 0; k < 4; ++k) {
-      const auto u = static_cast<uint64_t>(quads.corner(f, k)), v = static_cast<uint64_t>(quads.corner(f, (k + 1) % 4));
-      keys.push_back(u < v ? (u << 32 | v) : (v << 32 | u));
-    }
-  std::sort(keys.begin(), keys.end());
+  // Edges, their quad counts (a boundary edge has one), each vertex's mean edge length.
+  auto quadEdges = detail::buildEdges(quads, "the quad mesh");
+  if (!quadEdges) return quadEdges.error();
   std::vector<std::array<int32_t, 2>> edges;
   std::vector<char> fixed(nv, 0);
   std::vector<double> edgeSum(nv, 0);
   std::vector<int> edgeCount(nv, 0);
-  for (std::size_t i = 0; i < keys.size();) {
-    std::size_t j = i;
-    while (j < keys.size() && keys[j] == keys[i]) ++j;
-    const auto u = static_cast<int32_t>(keys[i] >> 32), v = static_cast<int32_t>(keys[i] & 0xffffffffu);
+  for (std::size_t e = 0; e < quadEdges->edgeCount(); ++e) {
+    const int32_t u = quadEdges->ends[2 * e], v = quadEdges->ends[2 * e + 1];
     edges.push_back({u, v});
-    if (j - i == 1) fixed[u] = fixed[v] = 1;  // a boundary edge
+    if (quadEdges->faceCount[e] == 1) fixed[u] = fixed[v] = 1;
     const double len = norm(sub(base[u], base[v]));
     edgeSum[u] += len, edgeSum[v] += len;
     ++edgeCount[u], ++edgeCount[v];
-    i = j;
   }
   std::vector<double> limit(nv, 0);
   for (std::size_t v = 0; v < nv; ++v) {

@@ -70,8 +70,8 @@ BoundingBox boundingBox(const Mesh& m) {
     }
     anyPoint = true;
   }
-  box.diagonal = std::sqrt((box.max[0] - box.min[0]) * (box.max[0] - box.min[0]) + (box.max[1] - box.min[1]) * (box.max[1] - box.min[1]) +
-                           (box.max[2] - box.min[2]) * (box.max[2] - box.min[2]));
+  // hypot: no overflow of the squares for extents beyond 1e154 (nor underflow below 1e-154)
+  box.diagonal = std::hypot(box.max[0] - box.min[0], box.max[1] - box.min[1], box.max[2] - box.min[2]);
   return box;
 }
 

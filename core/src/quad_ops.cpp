@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "detail/quad_edges.hpp"
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
 #include "detail/validate_mesh.hpp"
@@ -29,52 +30,14 @@ using detail::sub;
 using detail::TriangleGrid;
 using detail::Vec3;
 using detail::validateMesh;
+using detail::QuadEdges;
+using detail::buildEdges;
 
 constexpr std::size_t kMaxSubdividedFaces = 50'000'000;
 constexpr int kMaxLevels = 6;
 constexpr int kMaxIterations = 100'000;
 constexpr int kPlainWarmup = 10;  // relaxation iterations at step <= 1 before over-relaxing
 constexpr int kRepairRound = 20;  // extra iterations per round while a quad is inverted
-
-// Quad connectivity with edges: cornerEdge[4f + k] is the edge from corner k to corner k+1 of
-// face f; edge e joins ends[2e] < ends[2e+1] and is used by faceCount[e] faces.
-struct QuadEdges {
-  std::vector<uint32_t> cornerEdge;
-  std::vector<int32_t> ends;
-  std::vector<uint8_t> faceCount;
-  std::size_t edgeCount() const { return ends.size() / 2; }
-};
-
-// One sort of the corners by undirected edge. NonManifold when an edge has more than 2 faces.
-Result<QuadEdges> buildEdges(const Mesh& m, const std::string& name) {
-  const std::size_t corners = m.indices.size();
-  std::vector<std::pair<uint64_t, uint32_t>> keyed(corners);
-  for (std::size_t c = 0; c < corners; ++c) {
-    const std::size_t f = c / 4;
-    const int k = static_cast<int>(c % 4);
-    const uint32_t a = static_cast<uint32_t>(m.corner(f, k)), b = static_cast<uint32_t>(m.corner(f, (k + 1) % 4));
-    keyed[c] = {(static_cast<uint64_t>(std::min(a, b)) << 32) | std::max(a, b), static_cast<uint32_t>(c)};
-  }
-  std::sort(keyed.begin(), keyed.end());
-  QuadEdges out;
-  out.cornerEdge.resize(corners);
-  for (std::size_t i = 0; i < corners;) {
-    std::size_t j = i;
-    while (j < corners && keyed[j].first == keyed[i].first) ++j;
-    const int32_t a = static_cast<int32_t>(keyed[i].first >> 32), b = static_cast<int32_t>(keyed[i].first & 0xffffffffu);
-    if (j - i > 2)
-      return Error{ErrorCode::NonManifold, name + ": the edge between vertices " + std::to_string(a) + " and " +
-                                               std::to_string(b) + " is shared by " + std::to_string(j - i) +
-                                               " faces (at most 2 allowed)"};
-    const uint32_t e = static_cast<uint32_t>(out.faceCount.size());
-    for (std::size_t k = i; k < j; ++k) out.cornerEdge[keyed[k].second] = e;
-    out.ends.push_back(a);
-    out.ends.push_back(b);
-    out.faceCount.push_back(static_cast<uint8_t>(j - i));
-    i = j;
-  }
-  return out;
-}
 
 // One round of Catmull-Clark. With `refine`, also returns the refined mesh's edges (built
 // from the structure of the split, not by sorting); on the last round they are not needed.
@@ -445,9 +408,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
         std::vector<char> bad(nv, 0);
         bool any = false;
         for (std::size_t f = 0; f < nf; ++f) {
-          std::array<Vec3, 4> q;
-          for (int k = 0; k < 4; ++k) q[k] = at(static_cast<std::size_t>(m.corner(f, k)));
-          if (detail::quadShape(q).sjMin <= opts.untangleThreshold) {
+          if (detail::smallestScaledJacobian(m, f) <= opts.untangleThreshold) {
             any = true;
             for (int k = 0; k < 4; ++k) bad[m.corner(f, k)] = 1;
           }
@@ -546,11 +507,7 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
   const detail::VertexFaces facesOf = detail::vertexFaces(m);
   auto worstAround = [&](std::size_t v) {
     double worst = 1;
-    for (uint32_t i = facesOf.start[v]; i < facesOf.start[v + 1]; ++i) {
-      std::array<Vec3, 4> q;
-      for (int k = 0; k < 4; ++k) q[k] = m.position(static_cast<std::size_t>(m.corner(facesOf.faces[i], k)));
-      worst = std::min(worst, detail::quadShape(q).sjMin);
-    }
+    for (uint32_t i = facesOf.start[v]; i < facesOf.start[v + 1]; ++i) worst = std::min(worst, detail::smallestScaledJacobian(m, facesOf.faces[i]));
     return worst;
   };
   std::vector<char> locked(nv, 0);

@@ -78,6 +78,23 @@ std::string fitStatsJson(const FitStats& s) {
   return j.dump();
 }
 
+namespace {
+
+// The fitting of a remesh result against `reference`, its figures and its log entry.
+Status fitStage(RemeshResult& r, const Mesh& reference, const RemeshParams& params) {
+  const auto t0 = Clock::now();
+  auto fitted = fitToReference(r.mesh, reference, fitOptionsOf(params), &r.fitted);
+  if (!fitted) return fitted.error();
+  r.mesh = std::move(fitted.value());
+  std::ostringstream detail;
+  detail << r.fitted.rounds << " rounds, RMS normal residual " << 100 * r.fitted.rmsBefore << " -> " << 100 * r.fitted.rmsAfter
+         << " % of the diagonal";
+  r.timings.push_back({"fit", since(t0), detail.str()});
+  return Status::success();
+}
+
+}  // namespace
+
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
   if (params.field < 1) return Error{ErrorCode::InvalidArgument, "the eigenfield index must be >= 1 (field 0 is the constant)"};
@@ -140,16 +157,8 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     out.snapped = ss.snapped;
     out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
   }
-  if (params.fit > 0) {
-    const auto t0 = Clock::now();
-    auto fitted = fitToReference(out.mesh, input, fitOptionsOf(params), &out.fitted);
-    if (!fitted) return fitted.error();
-    out.mesh = std::move(fitted.value());
-    std::ostringstream detail;
-    detail << out.fitted.rounds << " rounds, RMS normal residual " << 100 * out.fitted.rmsBefore << " -> " << 100 * out.fitted.rmsAfter
-           << " % of the diagonal";
-    out.timings.push_back({"fit", since(t0), detail.str()});
-  }
+  if (params.fit > 0)
+    if (Status st = fitStage(out, input, params); !st) return st.error();
   if (params.subdivide > 0) {
     const auto t0 = Clock::now();
     auto sub = catmullClark(out.mesh, params.subdivide);
@@ -361,13 +370,8 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
       if (!relaxed) return relaxed.error();
       res.mesh = std::move(relaxed.value());
     }
-    if (options.params.fit > 0) {  // against the open surface; the boundary vertices stay on its loops
-      const auto t0 = Clock::now();
-      auto fitted = fitToReference(res.mesh, fine, fitOptionsOf(options.params), &res.fitted);
-      if (!fitted) return fitted.error();
-      res.mesh = std::move(fitted.value());
-      res.timings.push_back({"fit", since(t0), std::to_string(res.fitted.rounds) + " rounds, after reopening"});
-    }
+    if (options.params.fit > 0)  // against the open surface; the boundary vertices stay on its loops
+      if (Status fit = fitStage(res, fine, options.params); !fit) return fit.error();
     if (options.params.subdivide > 0) {
       auto sub = catmullClark(res.mesh, options.params.subdivide);
       if (!sub) return sub.error();

@@ -243,3 +243,16 @@ TEST(Fit, OptionsAndInputsAreChecked) {
   for (double& c : point.positions) c = 1;
   expectError(FitOptions{}, quads, point, "no extent");
 }
+
+// A quad mesh with an edge in three quads is not a surface to fit: the same NonManifold error,
+// naming the edge, as the relaxation gives.
+TEST(Fit, ANonManifoldQuadMeshIsAClearError) {
+  Mesh fin;
+  fin.degree = 4;
+  fin.positions = {0, 0, 0, 1, 0, 0, 0, 1, 0, 1, 1, 0, 0, -1, 0, 1, -1, 0, 0, 0, 1, 1, 0, 1};
+  fin.indices = {0, 1, 3, 2, 1, 0, 4, 5, 0, 1, 7, 6};  // edge 0-1 in all three
+  auto r = fitToReference(fin, makeIcosphere(2));
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::NonManifold);
+  EXPECT_NE(r.error().message.find("the edge between vertices 0 and 1 is shared by 3 faces"), std::string::npos) << r.error().message;
+}

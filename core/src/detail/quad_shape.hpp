@@ -37,4 +37,11 @@ inline QuadShape quadShape(const std::array<Vec3, 4>& p) {
   return s;
 }
 
+// The smallest corner scaled Jacobian of face f of a quad mesh.
+inline double smallestScaledJacobian(const Mesh& m, std::size_t f) {
+  std::array<Vec3, 4> p;
+  for (int k = 0; k < 4; ++k) p[k] = m.position(static_cast<std::size_t>(m.corner(f, k)));
+  return quadShape(p).sjMin;
+}
+
 }  // namespace eigenquad::detail
