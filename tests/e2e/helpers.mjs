@@ -107,6 +107,21 @@ export async function readReport(page) {
   return JSON.parse(await page.locator('[data-testid=report]').textContent());
 }
 
+/**
+ * Waits until the page is done and its quad report's `key` is `value`, or, with
+ * `value === 'positive'`, above 0 (a request the page made after a control changed); returns the report.
+ */
+export async function waitForQuadReport(page, key, value) {
+  await page.waitForFunction(([k, v]) => {
+    const status = document.querySelector('[data-testid=status]');
+    const report = document.querySelector('[data-testid=report]').textContent;
+    if (status.dataset.stage !== 'done' || report === '') return false;
+    const got = JSON.parse(report)[k];
+    return v === 'positive' ? got > 0 : got === v;
+  }, [key, value], { timeout: STAGE_TIMEOUT_MS });
+  return readReport(page);
+}
+
 /** The input mesh's report. */
 export async function readMeshReport(page) {
   return JSON.parse(await page.locator('[data-testid=mesh-report]').textContent());

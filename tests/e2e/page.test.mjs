@@ -15,7 +15,7 @@ import path from 'node:path';
 import bunny from 'bunny';
 import { torus, icosphere, concatenate, toOff, tube } from '../wasm/meshes.mjs';
 import {
-  useBrowser, openPage, waitForStage, readReport, readMeshReport, frames, checkQuadReport, coveredFraction,
+  useBrowser, openPage, waitForStage, waitForQuadReport, readReport, readMeshReport, frames, checkQuadReport, coveredFraction,
   readCounts, moveSlider, distinctHues, decodePng, screenshotDir, STAGE_TIMEOUT_MS, env, repoRoot,
 } from './helpers.mjs';
 import { startServer } from '../../scripts/serve.mjs';
@@ -305,12 +305,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
       slider.value = '8';
       slider.dispatchEvent(new Event('input', { bubbles: true }));
     });
-    await page.waitForFunction(() => {
-      const status = document.querySelector('[data-testid=status]');
-      const report = document.querySelector('[data-testid=report]').textContent;
-      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).d === 8;
-    }, null, { timeout: STAGE_TIMEOUT_MS });
-    const eight = await readReport(page);
+    const eight = await waitForQuadReport(page, 'd', 8);
     checkQuadReport(eight, 0, 'd = 8');
     assert.equal(eight.cells, report.cells);
     assert.ok(eight.faces < report.faces, `fewer quads at d = 8 (${eight.faces}) than at 12 (${report.faces})`);
@@ -321,12 +316,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     // Snap: the same quads, corners pulled onto the input where the grid cut it; then off again.
     const snapToggle = page.locator('[data-testid=snap-toggle]');
     await snapToggle.check();
-    await page.waitForFunction(() => {
-      const status = document.querySelector('[data-testid=status]');
-      const report = document.querySelector('[data-testid=report]').textContent;
-      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).snap > 0;
-    }, null, { timeout: STAGE_TIMEOUT_MS });
-    const snapped = await readReport(page);
+    const snapped = await waitForQuadReport(page, 'snap', 'positive');
     checkQuadReport(snapped, 0, 'd = 8, snapped');
     assert.equal(snapped.faces, eight.faces, 'snapping keeps the quads');
     assert.ok(snapped.snapped > 0, `snapped ${snapped.snapped} corners`);
@@ -335,21 +325,12 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.match(await page.locator('#quad-table').textContent(), /Snapped corners/);
     await page.screenshot({ path: path.join(screenshotDir, 'quad-mesh-d8-snapped.png') });
     await snapToggle.uncheck();
-    await page.waitForFunction(() => {
-      const status = document.querySelector('[data-testid=status]');
-      const report = document.querySelector('[data-testid=report]').textContent;
-      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).snap === 0;
-    }, null, { timeout: STAGE_TIMEOUT_MS });
+    await waitForQuadReport(page, 'snap', 0);
 
     // Fit: the same quads, vertices moved along their normals so the input comes closer; then off.
     const fitToggle = page.locator('[data-testid=fit-toggle]');
     await fitToggle.check();
-    await page.waitForFunction(() => {
-      const status = document.querySelector('[data-testid=status]');
-      const report = document.querySelector('[data-testid=report]').textContent;
-      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).fit > 0;
-    }, null, { timeout: STAGE_TIMEOUT_MS });
-    const fitted = await readReport(page);
+    const fitted = await waitForQuadReport(page, 'fit', 'positive');
     checkQuadReport(fitted, 0, 'd = 8, fitted');
     assert.equal(fitted.faces, eight.faces, 'fitting keeps the quads');
     assert.ok(fitted.fitted.rounds >= 1 && fitted.fitted.rounds <= 3, `rounds ${fitted.fitted.rounds}`);
@@ -359,11 +340,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.match(await page.locator('#quad-table').textContent(), /Fitted offsets/);
     await page.screenshot({ path: path.join(screenshotDir, 'quad-mesh-d8-fitted.png') });
     await fitToggle.uncheck();
-    await page.waitForFunction(() => {
-      const status = document.querySelector('[data-testid=status]');
-      const report = document.querySelector('[data-testid=report]').textContent;
-      return status.dataset.stage === 'done' && report !== '' && JSON.parse(report).fit === 0;
-    }, null, { timeout: STAGE_TIMEOUT_MS });
+    await waitForQuadReport(page, 'fit', 0);
 
     // Exports: quads stay quads.
     const [objDownload] = await Promise.all([page.waitForEvent('download'), page.locator('[data-testid=export-obj]').click()]);
