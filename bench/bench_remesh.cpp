@@ -123,7 +123,7 @@ int main(int argc, char** argv) {
       std::map<std::string, double> sum;
       for (const auto& e : one->timings) sum[e.stage] += e.seconds;
       for (const auto& [name, s] : sum) stage[name].push_back(s);
-      remeshTimes.push_back(sum["optimize"] + sum["parameterize"] + sum["resample"] + sum["relax"] + sum["snap"] + sum["fit"]);
+      remeshTimes.push_back(sum["optimize"] + sum["parameterize"] + sum["resample"] + sum["relax"] + sum["snap"] + sum["diagonals"] + sum["fit"]);
       last = std::move(one.value());
     }
     if (out.contains("error")) {
@@ -134,7 +134,7 @@ int main(int argc, char** argv) {
     for (const auto& [name, v] : stage) med[name] = median(v);
     out["runs"] = runs;
     out["median_seconds"] = med;
-    out["median_remesh_after_eigenfield_seconds"] = median(remeshTimes);  // optimize + parameterize + resample + relax (+ snap, fit)
+    out["median_remesh_after_eigenfield_seconds"] = median(remeshTimes);  // optimize + parameterize + resample + relax + diagonals (+ snap, fit)
     out["median_total_seconds"] = median(totals);
     const QuadQuality& q = last.quality;
     out["quality"] = {{"valid", last.valid},

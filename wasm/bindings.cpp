@@ -499,14 +499,14 @@ class Session {
 
   // The quad mesh of level spec.level of the current complex: Pipeline::quadMesh (optimize,
   // parameterize and resample, cached: a new d re-runs only "resample"), then spec.relax
-  // iterations of tangential relaxation onto the input mesh and spec.subdivide Catmull-Clark
-  // levels (neither cached: milliseconds), and the quality report of the result against the
-  // input. spec: {level (steps, integer in 0..hierarchy length; absent: the auto level),
+  // iterations of tangential relaxation onto the input mesh, snapping (spec.snap), the diagonal
+  // alignment (always), fitting (spec.fit) and spec.subdivide Catmull-Clark levels (none of
+  // them cached), and the quality report of the result against the input. spec: {level (steps, integer in 0..hierarchy length; absent: the auto level),
   // d (integer 1..256), relax (0..100000, default 0), subdivide (0..6, default 0),
   // fixExtraordinary (boolean, default false), snap (feature snapping tolerance, 0..0.1 of the
   // bounding-box diagonal, default 0: off; remesh.hpp), fit (rounds of fitting along the normals,
   // integer 0..20, default 0: off; fit.hpp)}. progress: a function or undefined, told when
-  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'snap' | 'fit' | 'subdivide' |
+  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'snap' | 'diagonals' | 'fit' | 'subdivide' |
   // 'quality', operations: 0, seconds}); a cached stage is announced too and takes no time.
   val quadMesh(const val& spec, const val& progress) {
     return guarded("computing the quad mesh", [&] {
@@ -566,6 +566,15 @@ class Session {
         result = std::move(snapped.value());
         t["snap"] = since(tn);
       }
+      eq::DiagonalStats diagonalStats;
+      {
+        stageNotice(progress, "diagonals", t0);
+        const auto td = Clock::now();
+        auto aligned = eq::alignDiagonals(result, input, &diagonalStats);
+        if (!aligned) return errorValue(aligned.error());
+        result = std::move(aligned.value());
+        t["diagonals"] = since(td);
+      }
       eq::FitStats fitStats;
       if (s->fit > 0) {
         stageNotice(progress, "fit", t0);
@@ -602,6 +611,7 @@ class Session {
       j["fit"] = s->fit;
       if (fitStats.rounds > 0)
         j["fitted"] = nlohmann::ordered_json::parse(eq::fitStatsJson(fitStats));
+      j["rotated_quads"] = diagonalStats.rotated;
       j["subdivide"] = s->subdivide;
       j["collapsed_doublets"] = q.collapsedDoublets;
       j["cleanup"] = cleanup_;

@@ -91,7 +91,8 @@ export class EigenquadError extends Error {
  * @typedef {object} SolverProgress  what the progress callback receives: from the eigensolver
  *   (about every 8 solves: 'factorization', 'iterations'), and once when each later stage starts
  *   (complex(): 'complex'; quadMesh(): 'optimize', 'parameterize', 'resample', 'relax',
- *   'snap' and 'fit' (when asked for), 'subdivide', 'quality'; operations 0 for those)
+ *   'snap' (when asked for), 'diagonals', 'fit' (when asked for), 'subdivide', 'quality';
+ *   operations 0 for those)
  * @property {string} phase
  * @property {number} operations   triangular solves so far
  * @property {number} seconds      since the solve started

@@ -120,7 +120,7 @@
  * @typedef {object} ProgressMessage  sent during an eigenbasis, complex or quadMesh request (at most about
  *   every 50 ms, and at each change of phase); not a reply: the request stays pending. Phases: the
  *   eigensolver's "factorization" and "iterations", then the stage starting: "complex" (complex);
- *   "optimize", "parameterize", "resample", "relax", "subdivide", "quality" (quadMesh)
+ *   "optimize", "parameterize", "resample", "relax", "snap", "diagonals", "fit", "subdivide", "quality" (quadMesh)
  * @property {number} id               the request's id
  * @property {'progress'} type
  * @property {string} phase            "factorization" | "iterations"

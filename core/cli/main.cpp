@@ -594,7 +594,7 @@ int runRemesh(const RemeshArgs& a) {
   }
   // The stages after the pipeline's (the pipeline log above has the others).
   for (const auto& e : r.timings)
-    if (e.stage == "relax" || e.stage == "snap" || e.stage == "fit" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
+    if (e.stage == "relax" || e.stage == "snap" || e.stage == "fit" || e.stage == "diagonals" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   if (auto st = eq::writeMeshFile(r.mesh, a.out); !st) return fail(st.error());
 
   if (!a.reportOut.empty()) {
@@ -610,6 +610,7 @@ int runRemesh(const RemeshArgs& a) {
     j["fit"] = a.fit;
     if (r.fitted.rounds > 0)
       j["fitted"] = nlohmann::ordered_json::parse(eq::fitStatsJson(r.fitted));
+    j["rotated_quads"] = r.rotatedQuads;
     j["subdivide"] = a.subdivide;
     j["threshold"] = r.threshold;
     j["sliver_ratio"] = a.sliverRatio;

@@ -10,6 +10,7 @@
 #include <utility>
 #include <vector>
 
+#include "detail/parallel.hpp"
 #include "detail/quad_edges.hpp"
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
@@ -216,6 +217,64 @@ std::vector<std::vector<uint32_t>> colourClasses(const Mesh& quads, const std::v
   return classes;
 }
 
+// The relaxation's order of moves, in three runs: the free vertices below and above the median
+// along the quad mesh's longest axis that share no quad with a free vertex of the other half
+// (halves[0], halves[1]), then the rest, the seam. No quad has free vertices of both halves, so
+// the halves' moves read nothing the other half's write: they run at once on two threads, the
+// seam after them. Each run is in colour order (no two vertices of a colour share a quad).
+struct RelaxOrder {
+  std::array<std::vector<uint32_t>, 2> halves;
+  std::vector<uint32_t> seam;
+};
+
+RelaxOrder relaxOrder(const Mesh& quads, const std::vector<uint32_t>& faceStart, const std::vector<uint32_t>& vf,
+                      const std::vector<std::vector<uint32_t>>& colours) {
+  const std::size_t nv = quads.vertexCount();
+  Vec3 lo{}, hi{};
+  bool any = false;
+  for (const auto& members : colours)
+    for (uint32_t v : members) {
+      const Vec3 p = quads.position(v);
+      for (int a = 0; a < 3; ++a) {
+        lo[a] = any ? std::min(lo[a], p[a]) : p[a];
+        hi[a] = any ? std::max(hi[a], p[a]) : p[a];
+      }
+      any = true;
+    }
+  int axis = 0;
+  for (int a = 1; a < 3; ++a)
+    if (hi[a] - lo[a] > hi[axis] - lo[axis]) axis = a;
+  std::vector<double> coordinate;
+  for (const auto& members : colours)
+    for (uint32_t v : members) coordinate.push_back(quads.position(v)[axis]);
+  double median = 0;
+  if (!coordinate.empty()) {
+    auto mid = coordinate.begin() + static_cast<std::ptrdiff_t>(coordinate.size() / 2);
+    std::nth_element(coordinate.begin(), mid, coordinate.end());
+    median = *mid;
+  }
+  // side: -1 locked (never moves, so it ties no one), 0 or 1 the half of a free vertex.
+  std::vector<signed char> side(nv, -1);
+  for (const auto& members : colours)
+    for (uint32_t v : members) side[v] = quads.position(v)[axis] < median ? 0 : 1;
+  RelaxOrder order;
+  for (const auto& members : colours)
+    for (uint32_t v : members) {
+      bool seam = false;
+      for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && !seam; ++i)
+        for (int k = 0; k < 4; ++k) {
+          const signed char other = side[static_cast<std::size_t>(quads.corner(vf[i], k))];
+          if (other >= 0 && other != side[v]) seam = true;
+        }
+      (seam ? order.seam : order.halves[static_cast<std::size_t>(side[v])]).push_back(v);
+    }
+  return order;
+}
+
+// Below this many vertices the relaxation runs on one thread (an iteration on two costs a
+// wake-up of the helper, tens of microseconds on a VM; a small mesh's iteration is not much more).
+constexpr std::size_t kParallelVertices = 4096;
+
 }  // namespace
 
 Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
@@ -235,6 +294,8 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   if (opts.iterations < 0 || opts.iterations > kMaxIterations)
     return Error{ErrorCode::InvalidArgument, "relaxation iterations must lie in [0, " + std::to_string(kMaxIterations) +
                                                  "], not " + std::to_string(opts.iterations)};
+  if (opts.threads < 0 || opts.threads > 2)
+    return Error{ErrorCode::InvalidArgument, "relaxation threads must be 0 (automatic), 1 or 2, not " + std::to_string(opts.threads)};
   if (!(opts.step > 0 && opts.step < 2))
     return Error{ErrorCode::InvalidArgument, "the relaxation step must lie in (0, 2), not " + std::to_string(opts.step)};
   auto edgesResult = buildEdges(quads, name);
@@ -308,14 +369,17 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   // tests); the grid's global search when there is none yet, or when the descent ends farther
   // from p than the vertex's present position `from` (a surface point, so the nearest point is
   // no farther).
-  auto project = [&](std::size_t v, const Vec3& p, const Vec3& from) {
+  // Queries on two threads: each its own stamps for each grid (the walk's queries are const).
+  std::array<TriangleGrid::Stamps, 2> gridStamps, wireStamps;
+  auto project = [&](std::size_t v, const Vec3& p, const Vec3& from, int worker = 0) {
+    const auto w = static_cast<std::size_t>(worker);
     TriangleGrid::Hit hit;
     if (sliding[v]) {
-      hit = wire->closest(p, lastHit[v]);
+      hit = wire->closest(p, lastHit[v], wireStamps[w]);
     } else {
       const bool local = lastHit[v] < reference.faceCount();
       if (local) hit = walk.descend(p, lastHit[v]);
-      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) hit = grid.closest(p, lastHit[v]);
+      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) hit = grid.closest(p, lastHit[v], gridStamps[w]);
     }
     lastHit[v] = hit.triangle;
     return hit.point;
@@ -336,22 +400,27 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   };
 
   // The current shape of every quad: the guard compares a move against it, and only the quads
-  // of a moved vertex change (their new shapes are the ones the guard just computed).
-  std::vector<detail::QuadShape> shapeOf(nf), newShapes;
-  // Gauss-Seidel in colour order: vertices of one colour share no quad, so a colour's moves are
-  // independent of each other (the order within a colour does not matter). Running a colour on
-  // two threads was tried and dropped: 8 colours x 60 iterations are 480 phases, and on this
-  // VM a cross-core wake-up often costs as much as a phase (bunny00: 0.12 s against 0.17 s on
-  // one core at one time, 0.23 s against 0.19 s half an hour later; see README).
-  const std::vector<std::vector<uint32_t>> colours = colourClasses(quads, faceStart, vf, locked);
+  // of a moved vertex change (their new shapes are the ones the guard just computed). The guard
+  // needs corner values only of inverted quads: quadSignShape (the same moves; bunny00's
+  // relaxation 0.126 -> 0.120 s).
+  std::vector<detail::QuadShape> shapeOf(nf);
+  // Gauss-Seidel in the order of relaxOrder: two halves at once, on two threads where there are
+  // two cores and enough vertices, then the seam between them; the same result on one thread.
+  // (One phase per colour instead, 8 colours x 60 iterations = 480 phases, lost on this VM: a
+  // cross-core wake-up often costs as much as a phase; see README.)
+  const RelaxOrder order = relaxOrder(quads, faceStart, vf, colourClasses(quads, faceStart, vf, locked));
+  detail::ThreadPair team(opts.threads > 0 ? opts.threads : nv >= kParallelVertices ? detail::stageThreads() : 1);
   auto iterate = [&](int from, int to) {
-    for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
+    for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadSignShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
     for (int it = from; it < to; ++it) {
       // Over-relaxation only after a few plain steps: folds left by the resampling (quads
       // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
       // push them into a bowtie that no single-vertex move repairs.
       const double step = it < kPlainWarmup ? std::min(opts.step, 1.0) : opts.step;
-      for (const std::vector<uint32_t>& members : colours)
+      // (newShapes is the call's own: two threads' vectors side by side in memory would write
+      // one cache line from both cores at every move.)
+      auto moveAll = [&](const std::vector<uint32_t>& members, int worker) {
+        std::vector<detail::QuadShape> newShapes;
         for (const uint32_t vertex : members) {
           const std::size_t v = vertex;
           const Vec3 p = at(v);
@@ -370,13 +439,13 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
           }
           Vec3 move = scale(sub(c, p), step);
           move = sub(move, scale(normal, dot(move, normal)));
-          const Vec3 target = project(v, add(p, move), p);
+          const Vec3 target = project(v, add(p, move), p, worker);
           if (!finite(target)) continue;
           bool accept = true;
           newShapes.clear();
           for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
             const detail::QuadShape& before = shapeOf[vf[i]];
-            const detail::QuadShape after = detail::quadShape(quadCorners(vf[i], v, target));
+            const detail::QuadShape after = detail::quadSignShape(quadCorners(vf[i], v, target));
             if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
             if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
             newShapes.push_back(after);
@@ -386,6 +455,14 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
             for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) shapeOf[vf[i]] = newShapes[i - faceStart[v]];
           }
         }
+      };
+      if (team.size() == 2) {
+        team.run([&](int worker) { moveAll(order.halves[static_cast<std::size_t>(worker)], worker); });
+      } else {
+        moveAll(order.halves[0], 0);
+        moveAll(order.halves[1], 0);
+      }
+      moveAll(order.seam, 0);
     }
   };
   auto untangleAll = [&]() {
@@ -580,6 +657,52 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
   s.snapped = bestSnapped;
   if (stats) *stats = s;
   return kept;
+}
+
+Result<Mesh> alignDiagonals(const Mesh& quads, const Mesh& reference, DiagonalStats* stats) {
+  if (Status s = validateMesh(quads, "the quad mesh", 4); !s) return s.error();
+  if (Status s = validateMesh(reference, "the reference mesh", 3); !s) return s.error();
+  if (stats) *stats = DiagonalStats{};
+  Mesh m = quads;
+  if (m.faceCount() == 0 || reference.faceCount() == 0) return m;
+  const TriangleGrid grid(detail::trianglesOf(reference));
+  const std::size_t nf = m.faceCount();
+  std::vector<char> rotate(nf, 0);
+  // Two threads where there are two cores, each its share of the quads and its own stamps;
+  // consecutive quads are near each other, so each query starts at its predecessor's triangle.
+  const int threads = nf >= 4096 ? detail::stageThreads() : 1;
+  std::vector<TriangleGrid::Stamps> stamps(static_cast<std::size_t>(threads));
+  detail::forEachIndex(static_cast<std::size_t>(threads), threads, [&](std::size_t part, int worker) {
+    TriangleGrid::Stamps& own = stamps[static_cast<std::size_t>(worker)];
+    std::size_t hint = static_cast<std::size_t>(-1);
+    for (std::size_t f = nf * part / threads; f < nf * (part + 1) / threads; ++f) {
+      std::array<Vec3, 4> p;
+      for (int k = 0; k < 4; ++k) p[k] = m.position(static_cast<std::size_t>(m.corner(f, k)));
+      // The reference's points nearest the two diagonals' midpoints, and how far each fan lies
+      // from the farther of them.
+      const TriangleGrid::Hit on02 = grid.closest(scale(add(p[0], p[2]), 0.5), hint, own);
+      const TriangleGrid::Hit on13 = grid.closest(scale(add(p[1], p[3]), 0.5), on02.triangle, own);
+      hint = on13.triangle;
+      auto fanDistance2 = [&](int k) {  // the fan from corner k: triangles k, k+1, k+2 and k, k+2, k+3
+        const Vec3 &a = p[k], &b = p[(k + 1) % 4], &c = p[(k + 2) % 4], &d = p[(k + 3) % 4];
+        double worst = 0;
+        for (const Vec3& x : {on02.point, on13.point})
+          worst = std::max(worst, std::min(detail::dist2(x, detail::closestOnTriangle(x, a, b, c)), detail::dist2(x, detail::closestOnTriangle(x, a, c, d))));
+        return worst;
+      };
+      const double margin = kDiagonalMargin * norm(sub(p[2], p[0]));
+      if (std::sqrt(fanDistance2(1)) < std::sqrt(fanDistance2(0)) - margin) rotate[f] = 1;
+    }
+  });
+  int rotated = 0;
+  for (std::size_t f = 0; f < nf; ++f)
+    if (rotate[f]) {
+      int32_t* c = &m.indices[4 * f];
+      std::rotate(c, c + 1, c + 4);
+      ++rotated;
+    }
+  if (stats) stats->rotated = rotated;
+  return m;
 }
 
 }  // namespace eigenquad

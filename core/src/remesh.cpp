@@ -93,6 +93,19 @@ Status fitStage(RemeshResult& r, const Mesh& reference, const RemeshParams& para
   return Status::success();
 }
 
+// The diagonal alignment of a remesh result against `reference` (alignDiagonals), after the
+// last tangential move (relaxation, snapping) and before the fit: its count and its log entry.
+Status diagonalStage(RemeshResult& r, const Mesh& reference) {
+  const auto t0 = Clock::now();
+  DiagonalStats ds;
+  auto aligned = alignDiagonals(r.mesh, reference, &ds);
+  if (!aligned) return aligned.error();
+  r.mesh = std::move(aligned.value());
+  r.rotatedQuads = ds.rotated;
+  r.timings.push_back({"diagonals", since(t0), std::to_string(ds.rotated) + " quads start at their other diagonal"});
+  return Status::success();
+}
+
 }  // namespace
 
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
@@ -157,6 +170,8 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     out.snapped = ss.snapped;
     out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
   }
+  if (params.alignDiagonals)
+    if (Status st = diagonalStage(out, input); !st) return st.error();
   if (params.fit > 0)
     if (Status st = fitStage(out, input, params); !st) return st.error();
   if (params.subdivide > 0) {
@@ -353,6 +368,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
   if (open) params.subdivide = 0;  // the reopened mesh is subdivided below
   if (open) params.snap = 0;       // snapping would pull corners onto the caps (closed components only)
   if (open) params.fit = 0;        // fitted once reopened, against the open surface (finishOpen)
+  if (open) params.alignDiagonals = false;  // aligned once reopened and relaxed (reopening follows corner order)
   // An open component's quad mesh of the capped surface: reopened, relaxed against the open
   // input (boundary vertices sliding along it), subdivided, measured.
   auto finishOpen = [&](RemeshResult res, int attempt) -> Result<RemeshResult> {
@@ -370,6 +386,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
       if (!relaxed) return relaxed.error();
       res.mesh = std::move(relaxed.value());
     }
+    if (Status aligned = diagonalStage(res, fine); !aligned) return aligned.error();
     if (options.params.fit > 0)  // against the open surface; the boundary vertices stay on its loops
       if (Status fit = fitStage(res, fine, options.params); !fit) return fit.error();
     if (options.params.subdivide > 0) {
@@ -485,6 +502,7 @@ Result<ComponentsResult> remeshComponents(const Mesh& input, const ComponentsOpt
         o.valid = r->valid;
         o.snapped = r->snapped;
         o.fitted = r->fitted;
+        o.rotatedQuads = r->rotatedQuads;
         expectedLoops += report->boundaryLoops;
         expectedChi += report->eulerCharacteristic;
         const auto offset = static_cast<int32_t>(out.mesh.vertexCount());
@@ -509,7 +527,7 @@ std::string componentsJson(const ComponentsResult& result) {
     list.push_back({{"index", c.index}, {"vertices", c.vertices}, {"faces", c.faces}, {"area", c.area},
                     {"refine_levels", c.refineLevels}, {"boundary_loops", c.boundaryLoops},
                     {"reopen", {{"removed_quads", c.removedQuads}, {"ring_quads", c.ringQuads}, {"target_doublings", c.targetDoublings}}}, {"ok", c.ok}, {"error", c.error}, {"field", c.field},
-                    {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}, {"snapped", c.snapped}});
+                    {"d", c.d}, {"quads", c.quads}, {"valid", c.valid}, {"snapped", c.snapped}, {"rotated_quads", c.rotatedQuads}});
     if (c.fitted.rounds > 0) list.back()["fitted"] = nlohmann::ordered_json::parse(fitStatsJson(c.fitted));
   }
   return list.dump();

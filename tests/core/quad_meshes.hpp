@@ -1,6 +1,6 @@
 // Quad meshes of known shape for the tests of the quad-mesh stages (quality, relaxation,
 // snapping, fitting): a flat grid, the cube around the origin, the cube subdivided onto the
-// unit sphere, and which vertices lie on the boundary.
+// unit sphere, which vertices lie on the boundary, and whether two have the same faces.
 #pragma once
 
 #include <algorithm>
@@ -48,6 +48,21 @@ inline Mesh makeQuadSphere(int levels) {
     for (int a = 0; a < 3; ++a) m.positions[3 * v + a] /= r;
   }
   return m;
+}
+
+// Whether b has a's faces, each in the same place and with the same vertices in the same
+// cyclic order (alignDiagonals may start a quad at another corner): the same connectivity.
+inline bool sameFacesUpToRotation(const Mesh& a, const Mesh& b) {
+  if (a.degree != b.degree || a.indices.size() != b.indices.size()) return false;
+  const std::size_t n = static_cast<std::size_t>(a.degree);
+  for (std::size_t f = 0; f < a.faceCount(); ++f) {
+    std::vector<int32_t> x(a.indices.begin() + static_cast<std::ptrdiff_t>(n * f), a.indices.begin() + static_cast<std::ptrdiff_t>(n * f + n));
+    const std::vector<int32_t> y(b.indices.begin() + static_cast<std::ptrdiff_t>(n * f), b.indices.begin() + static_cast<std::ptrdiff_t>(n * f + n));
+    bool same = false;
+    for (std::size_t k = 0; k < n && !same; ++k, std::rotate(x.begin(), x.begin() + 1, x.end())) same = x == y;
+    if (!same) return false;
+  }
+  return true;
 }
 
 // Vertices on an edge used by one face.

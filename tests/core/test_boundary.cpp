@@ -16,8 +16,10 @@
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/quad_quality.hpp"
 #include "eigenquad/remesh.hpp"
+#include "quad_meshes.hpp"
 
 using namespace eigenquad;
+using eigenquad::testing::sameFacesUpToRotation;
 
 namespace {
 
@@ -199,9 +201,10 @@ TEST(Boundary, FittingAnOpenSurfaceKeepsItsBoundary) {
   auto fitted = remeshComponents(s.mesh, o);
   ASSERT_TRUE(fitted.ok()) << s.name << ": " << fitted.error().message;
   EXPECT_TRUE(fitted->valid) << s.name;
-  ASSERT_EQ(fitted->mesh.indices, plain->mesh.indices) << s.name;
+  ASSERT_TRUE(sameFacesUpToRotation(fitted->mesh, plain->mesh)) << s.name;
   ASSERT_EQ(fitted->components.size(), 1u);
-  EXPECT_EQ(fitted->components[0].fitted.rounds, 3);
+  EXPECT_GE(fitted->components[0].fitted.rounds, 1);  // a round that brings the quads no closer ends the fit
+  EXPECT_LE(fitted->components[0].fitted.rounds, 3);
   EXPECT_EQ(plain->components[0].fitted.rounds, 0);
   EXPECT_EQ(fitted->quality.boundaryLoops, s.loops);
   int moved = 0;

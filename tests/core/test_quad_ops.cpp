@@ -274,6 +274,35 @@ TEST(QuadOpsRelax, SphereStaysOnTheSphereWithoutInvertedQuads) {
   EXPECT_GT(*qualityOf(*free).scaledJacobianMin, 0.0);
 }
 
+// Two threads move the two halves of the mesh at once, then the seam between them: the same
+// moves in the same order as on one thread, so the same positions to the bit. (A move that read
+// or wrote what the other half's thread is writing would make the result depend on timing.)
+TEST(QuadOpsRelax, TwoThreadsGiveTheResultOfOne) {
+  Mesh quads = makeQuadSphere(5);  // 6 146 vertices
+  ASSERT_GE(quads.vertexCount(), 4096u);
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v)  // uneven, so that every vertex moves
+    for (int a = 0; a < 3; ++a) quads.positions[3 * v + a] *= 1 + 0.02 * std::sin(7.0 * v + 3.0 * a);
+  const Mesh reference = makeIcosphere(4);
+  Mesh results[2];
+  for (int threads : {1, 2}) {
+    RelaxOptions opts{30, false, 1.8};
+    opts.threads = threads;
+    auto r = relaxQuadMesh(quads, reference, {}, opts);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    results[threads - 1] = std::move(*r);
+  }
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {
+    moved += results[0].position(v) != quads.position(v);
+    ASSERT_EQ(results[0].position(v), results[1].position(v)) << "vertex " << v;
+  }
+  EXPECT_GT(moved, quads.vertexCount() * 9 / 10);
+  // The automatic choice is one of the two.
+  auto automatic = relaxQuadMesh(quads, reference, {}, RelaxOptions{30, false, 1.8});
+  ASSERT_TRUE(automatic.ok());
+  EXPECT_EQ(automatic->positions, results[0].positions);
+}
+
 TEST(QuadOpsRelax, AggressiveStepsNeverInvert) {
   const Mesh grid = makeJitteredGrid(12, 0.35, 3u);
   ASSERT_GT(*qualityOf(grid).scaledJacobianMin, 0.0);
@@ -385,6 +414,9 @@ TEST(QuadOpsRelax, Errors) {
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, 0.0}), "step");
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, std::nan("")}), "step");
   expectError(relaxQuadMesh(grid, reference, {}, RelaxOptions{10, true, 2.0}), "step");
+  RelaxOptions threads;
+  threads.threads = 3;
+  expectError(relaxQuadMesh(grid, reference, {}, threads), "threads must be 0 (automatic), 1 or 2, not 3");
 }
 
 namespace {
@@ -480,4 +512,61 @@ TEST(QuadOpsSnap, NeverLeavesTheQuadsFartherFromTheInput) {
   EXPECT_LE(*after.inputToOutputMax, *before.inputToOutputMax);
   EXPECT_GE(stats.rounds, 1);
   EXPECT_GT(*after.scaledJacobianMin, 0.0);
+}
+
+// Diagonal alignment: a quad folded over a ridge along its 1-3 diagonal cuts under the ridge
+// along 0-2; it is rotated to start at its corner 1, and its fan then lies on the reference.
+TEST(QuadOpsDiagonals, AQuadFoldedOverARidgeStartsAtTheRidge) {
+  const double h = 0.5;
+  Mesh quad;
+  quad.degree = 4;
+  quad.positions = {1, 0, 0,  0, 1, h,  -1, 0, 0,  0, -1, h};
+  quad.indices = {0, 1, 2, 3};
+  Mesh roof;  // the two sides of the ridge from corner 1 to corner 3, a vertex at its middle
+  roof.positions = quad.positions;
+  roof.positions.insert(roof.positions.end(), {0, 0, h});
+  roof.indices = {0, 1, 4,  0, 4, 3,  2, 4, 1,  2, 3, 4};
+  // The ridge's middle lies 0.45 from the fan along 0-2 (a sixth of the bounding-box diagonal).
+  const QuadQuality before = qualityOf(quad, &roof);
+  ASSERT_TRUE(before.inputToOutputMax);
+  EXPECT_GT(*before.inputToOutputMax, 0.1);
+  DiagonalStats stats;
+  auto r = alignDiagonals(quad, roof, &stats);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_EQ(stats.rotated, 1);
+  EXPECT_EQ(r->indices, (std::vector<int32_t>{1, 2, 3, 0}));
+  EXPECT_EQ(r->positions, quad.positions);
+  const QuadQuality after = qualityOf(*r, &roof);
+  EXPECT_LT(*after.inputToOutputMax, 1e-9);
+  // Already at the ridge: nothing to do.
+  DiagonalStats again;
+  auto twice = alignDiagonals(*r, roof, &again);
+  ASSERT_TRUE(twice.ok());
+  EXPECT_EQ(again.rotated, 0);
+  EXPECT_EQ(twice->indices, r->indices);
+}
+
+// On a smooth surface both diagonals sag alike: the quads that turn (by small margins) leave the
+// input no farther, each keeps its vertices in its cyclic order (the same orientation), and a
+// flat grid keeps its order.
+TEST(QuadOpsDiagonals, SmoothAndFlatMeshesKeepTheirShapeAndOrientation) {
+  const Mesh quads = makeQuadSphere(3);
+  const Mesh reference = makeIcosphere(4);
+  DiagonalStats stats;
+  auto r = alignDiagonals(quads, reference, &stats);
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_TRUE(sameFacesUpToRotation(*r, quads));
+  EXPECT_EQ(r->positions, quads.positions);
+  const QuadQuality before = qualityOf(quads, &reference), after = qualityOf(*r, &reference);
+  EXPECT_TRUE(after.oriented && after.closed);
+  EXPECT_LE(*after.inputToOutputMax, *before.inputToOutputMax * 1.01);
+  const Mesh grid = makeQuadGrid(6);
+  DiagonalStats flat;
+  auto g = alignDiagonals(grid, makeGridDisk(3), &flat);
+  ASSERT_TRUE(g.ok());
+  EXPECT_EQ(flat.rotated, 0);
+  EXPECT_EQ(g->indices, grid.indices);
+  auto bad = alignDiagonals(reference, reference);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("the quad mesh must have face degree 4"), std::string::npos) << bad.error().message;
 }

@@ -23,8 +23,10 @@
 #include "eigenquad/quad_quality.hpp"
 #include "eigenquad/quadrangulate.hpp"
 #include "eigenquad/remesh.hpp"
+#include "quad_meshes.hpp"
 
 using namespace eigenquad;
+using eigenquad::testing::sameFacesUpToRotation;
 
 namespace {
 
@@ -547,7 +549,7 @@ TEST(Remesh, SnappingPullsCornersOntoTheFeaturesTheQuadsCut) {
     ASSERT_TRUE(snapped.ok()) << snapped.error().message;
     const std::string what = "field " + std::to_string(field);
     EXPECT_TRUE(snapped->valid) << what;
-    EXPECT_EQ(snapped->mesh.indices, plain->mesh.indices) << what;
+    EXPECT_TRUE(sameFacesUpToRotation(snapped->mesh, plain->mesh)) << what;
     EXPECT_EQ(plain->snapped, 0) << what;
     EXPECT_GT(snapped->snapped, 0) << what;
     // Every snapped corner sits exactly on an input vertex (they are locked afterwards).
@@ -579,9 +581,10 @@ TEST(Remesh, FittingBringsTheQuadsCloserToTheInput) {
   auto fitted = remesh(p, params);
   ASSERT_TRUE(fitted.ok()) << fitted.error().message;
   EXPECT_TRUE(fitted->valid);
-  EXPECT_EQ(fitted->mesh.indices, plain->mesh.indices);
+  EXPECT_TRUE(sameFacesUpToRotation(fitted->mesh, plain->mesh));
   EXPECT_EQ(plain->fitted.rounds, 0);
-  EXPECT_EQ(fitted->fitted.rounds, 3);
+  EXPECT_GE(fitted->fitted.rounds, 1);  // a round that brings the quads no closer ends the fit
+  EXPECT_LE(fitted->fitted.rounds, 3);
   const double before = *plain->quality.inputToOutputMax, after = *fitted->quality.inputToOutputMax;
   EXPECT_LT(after, 0.8 * before) << "input -> output max " << before << " -> " << after;
   EXPECT_LT(*fitted->quality.hausdorff, *plain->quality.hausdorff);

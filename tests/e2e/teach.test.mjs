@@ -413,9 +413,9 @@ test('progress: a run shows each stage\'s name and time with a bar driven by the
     const running = seen.filter((r) => r.state === 'running');
     assert.ok(running.length > 0, 'the panel was running');
     const order = [...new Set(running.map((r) => r.stage))];
-    assert.deepEqual(order.filter((x) => ['read', 'eigenbasis', 'complex', 'optimize', 'parameterize', 'resample', 'relax', 'quality'].includes(x)), order,
+    assert.deepEqual(order.filter((x) => ['read', 'eigenbasis', 'complex', 'optimize', 'parameterize', 'resample', 'relax', 'snap', 'diagonals', 'fit', 'quality'].includes(x)), order,
       `known stage names: ${order}`);
-    for (const want of ['read', 'eigenbasis', 'complex', 'optimize', 'quality']) assert.ok(order.includes(want), `stage ${want} was shown: ${order}`);
+    for (const want of ['read', 'eigenbasis', 'complex', 'optimize', 'diagonals', 'quality']) assert.ok(order.includes(want), `stage ${want} was shown: ${order}`);
     assert.ok(order.indexOf('read') < order.indexOf('eigenbasis') && order.indexOf('eigenbasis') < order.indexOf('complex')
       && order.indexOf('complex') < order.indexOf('optimize') && order.indexOf('optimize') < order.indexOf('quality'), `in pipeline order: ${order}`);
     assert.ok(running.some((r) => /Eigenbasis \(band solve\).* s \(run \d+\.\d s\)/.test(r.label)), 'the label names the stage and its time');
@@ -431,11 +431,12 @@ test('progress: a run shows each stage\'s name and time with a bar driven by the
     for (const t of times) {
       assert.ok(t.ms >= 0 && Number.isFinite(t.ms), `${t.stage}: ${t.ms} ms`);
       assert.match(t.text, /: \d+\.\d\d s/);
+      assert.doesNotMatch(t.text, /undefined/, `a name for stage ${t.stage}`);
     }
     const report = await readReport(page);
     const optimize = times.find((t) => t.stage === 'optimize');
     assert.equal(optimize.core, report.timings.optimize, 'the core\'s own time next to the page\'s');
-    for (const stage of ['parameterize', 'resample', 'quality']) {
+    for (const stage of ['parameterize', 'resample', 'diagonals', 'quality']) {
       assert.equal(times.find((t) => t.stage === stage)?.core, report.timings[stage], `${stage}: the core's time`);
     }
     await page.locator('.progress-details').evaluate((d) => { d.open = true; });

@@ -67,3 +67,18 @@ export function withSession(eq, off, name, fn) {
 
 /** The stage names of a session's log. */
 export const stages = (session) => session.log().map((e) => e.stage);
+
+/**
+ * Whether quad index arrays a and b hold the same quads in the same places, each with the same
+ * vertices in the same cyclic order (the diagonal alignment may start a quad at another corner).
+ */
+export function sameQuadsUpToRotation(a, b) {
+  if (a.length !== b.length) return false;
+  for (let f = 0; f < a.length; f += 4) {
+    let same = false;
+    for (let k = 0; k < 4 && !same; ++k)
+      same = a[f + k] === b[f] && a[f + (k + 1) % 4] === b[f + 1] && a[f + (k + 2) % 4] === b[f + 2] && a[f + (k + 3) % 4] === b[f + 3];
+    if (!same) return false;
+  }
+  return true;
+}

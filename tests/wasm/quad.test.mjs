@@ -6,7 +6,7 @@ import test from 'node:test';
 import assert from 'node:assert/strict';
 import bunny from 'bunny';
 import { icosphere, torus, toOff, concatenate, tube } from './meshes.mjs';
-import { loadEigenquad, encode, expectError, withSession as withSessionOf, stages } from './helpers.mjs';
+import { loadEigenquad, encode, expectError, withSession as withSessionOf, stages, sameQuadsUpToRotation } from './helpers.mjs';
 
 const eq = await loadEigenquad();
 const withSession = (off, name, fn) => withSessionOf(eq, off, name, fn);
@@ -25,7 +25,7 @@ const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'ge
   'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
-  'mesh', 'field', 'd', 'relax', 'relax_extra', 'snap', 'snapped', 'fit', 'subdivide', 'sliver_ratio',
+  'mesh', 'field', 'd', 'relax', 'relax_extra', 'snap', 'snapped', 'fit', 'rotated_quads', 'subdivide', 'sliver_ratio',
   'collapsed_doublets', 'cleanup', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
@@ -118,7 +118,7 @@ test('a new d re-runs only resample; the same spec again computes nothing; a new
     session.clearLog();
     const c = session.quadMesh({ level: level.steps, d: 7, relax: 3 });
     assert.deepEqual(stages(session), [], 'relax is not a pipeline stage: nothing recomputed');
-    assert.deepEqual(c.quads, b.quads, 'relaxing keeps the connectivity');
+    assert.ok(sameQuadsUpToRotation(c.quads, b.quads), 'relaxing keeps the connectivity');
     assert.notDeepEqual(c.positions, b.positions, 'relaxing moves vertices');
     assert.ok(c.report.timings.resample > 0, 'the cached stages keep their timings');
     // The auto level is the default.
@@ -171,7 +171,7 @@ test('snap: on the bunny, corners pulled onto the tips and rims the quads cut, t
     assert.equal(plain.report.snapped, 0);
     assert.equal(snapped.report.snap, 0.005);
     assert.ok(snapped.report.snapped > 0, `snapped ${snapped.report.snapped} corners`);
-    assert.deepEqual(snapped.quads, plain.quads, 'the same quads');
+    assert.ok(sameQuadsUpToRotation(snapped.quads, plain.quads), 'the same quads');
     assert.ok(snapped.report.input_to_output_max < plain.report.input_to_output_max,
       `input to output ${snapped.report.input_to_output_max} < ${plain.report.input_to_output_max}`);
     assert.equal(snapped.report.pure_quad, true);
@@ -179,6 +179,23 @@ test('snap: on the bunny, corners pulled onto the tips and rims the quads cut, t
     assert.equal(typeof snapped.report.timings.snap, 'number');
     assert.throws(() => session.quadMesh({ level: level.steps, d: 3, snap: 0.5 }), /snap/);
     assert.throws(() => session.quadMesh({ level: level.steps, d: 3, snap: 'yes' }), /snap/);
+  });
+});
+
+// The page's default: the bunny at field 12, d 8, whose grid cuts an ear 13.6 % of the diagonal
+// away. Fitting's first round brings that point closer at the cost of 0.5 % more RMS normal
+// residual: a trade it keeps (the farthest point is what it is for; a rule that asked for a
+// smaller RMS as well undid it, and the page's Fit toggle changed nothing).
+test('fit keeps a round that brings the farthest input point closer for a little more RMS', () => {
+  withSession(bunnyObj, 'bunny.obj', (session) => {
+    const level = complexOf(session, 12);
+    const plain = session.quadMesh({ level: level.steps, d: 8, relax: 60 });
+    const fitted = session.quadMesh({ level: level.steps, d: 8, relax: 60, fit: 3 });
+    const f = fitted.report.fitted;
+    assert.ok(f.max_offset > 0, 'vertices moved');
+    assert.ok(f.rms_after <= f.rms_before * 1.02, `RMS ${f.rms_before} -> ${f.rms_after}, within the 2 % slack`);
+    assert.ok(fitted.report.input_to_output_max < 0.95 * plain.report.input_to_output_max,
+      `input to output ${plain.report.input_to_output_max} -> ${fitted.report.input_to_output_max}`);
   });
 });
 
@@ -193,7 +210,7 @@ test('fit: vertices moved along their normals, the same connectivity, the input 
     assert.ok(fitted.report.fitted.rounds >= 1 && fitted.report.fitted.rounds <= 3, `rounds ${fitted.report.fitted.rounds}`);  // a round that leaves the samples farther ends it
     assert.ok(fitted.report.fitted.rms_after < fitted.report.fitted.rms_before,
       `normal residual ${fitted.report.fitted.rms_before} -> ${fitted.report.fitted.rms_after}`);
-    assert.deepEqual(fitted.quads, plain.quads, 'the same quads');
+    assert.ok(sameQuadsUpToRotation(fitted.quads, plain.quads), 'the same quads');
     assert.ok(fitted.report.input_to_output_max < plain.report.input_to_output_max,
       `input to output ${fitted.report.input_to_output_max} < ${plain.report.input_to_output_max}`);
     assert.ok(fitted.report.hausdorff <= plain.report.hausdorff,
@@ -439,11 +456,11 @@ test('quadMesh progress: each stage is announced once, in pipeline order; a bad 
       seen.push(p.phase);
       assert.equal(typeof p.seconds, 'number');
     });
-    assert.deepEqual(seen, ['optimize', 'parameterize', 'resample', 'relax', 'subdivide', 'quality']);
+    assert.deepEqual(seen, ['optimize', 'parameterize', 'resample', 'relax', 'diagonals', 'subdivide', 'quality']);
     assert.equal(q.report.subdivide, 1);
     const plain = [];
     s.quadMesh({ level: level.steps, d: 5 }, (p) => plain.push(p.phase));
-    assert.deepEqual(plain, ['optimize', 'parameterize', 'resample', 'quality'], 'no relax or subdivide: not announced');
+    assert.deepEqual(plain, ['optimize', 'parameterize', 'resample', 'diagonals', 'quality'], 'no relax or subdivide: not announced');
     assert.throws(() => s.quadMesh({ d: 4 }, 7), TypeError);
     const boom = new Error('boom');
     assert.throws(() => s.quadMesh({ level: level.steps, d: 4 }, () => { throw boom; }), (e) => e === boom);

@@ -3,8 +3,8 @@
 // stages, and afterwards the time of every stage of the last run.
 //
 // What moves it: the worker's 'progress' messages (the eigensolver's phases, then one notice as
-// each later stage starts: complex, optimize, parameterize, resample, relax, subdivide,
-// quality; see wasm/worker.js) and the status line's stages (reading). A stage's time is the
+// each later stage starts: complex, optimize, parameterize, resample, relax, snap, diagonals,
+// fit, subdivide, quality; see wasm/worker.js) and the status line's stages (reading). A stage's time is the
 // page's wall clock from its start to the next stage's start (what a person waits); the core's
 // own seconds for it (the report's timings, or the load reply) are listed next to it.
 //
@@ -22,6 +22,9 @@ export const PROGRESS_STAGES = [
   ['parameterize', 'Parameterization of the cells'],
   ['resample', 'Resampling d × d per cell'],
   ['relax', 'Relaxation'],
+  ['snap', 'Feature snapping'],
+  ['diagonals', 'Diagonal alignment'],
+  ['fit', 'Fitting to the input'],
   ['subdivide', 'Catmull–Clark'],
   ['quality', 'Quality report'],
 ];

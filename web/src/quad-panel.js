@@ -23,8 +23,9 @@ const ROWS = [
   { label: 'Hausdorff (of bbox diagonal)', value: (r) => percent(r.hausdorff) },
   { label: 'optimize · parameterize · resample', value: (r) => ['optimize', 'parameterize', 'resample'].map((k) => seconds(r.timings?.[k])).join(' · ') },
   { label: 'Snapped corners', value: (r) => (r.snap > 0 ? `${integer(r.snapped)} (at ${percent(r.snap)})` : 'off') },
+  { label: 'Quads drawn along their other diagonal', value: (r) => integer(r.rotated_quads) },
   { label: 'Fitted offsets (max, of bbox diagonal)', value: (r) => (r.fit > 0 && r.fitted ? percent(r.fitted.max_offset) : 'off') },
-  { label: 'relax · snap · fit · quality', value: (r) => ['relax', 'snap', 'fit', 'quality'].map((k) => seconds(r.timings?.[k])).join(' · ') },
+  { label: 'relax · snap · diagonals · fit · quality', value: (r) => ['relax', 'snap', 'diagonals', 'fit', 'quality'].map((k) => seconds(r.timings?.[k])).join(' · ') },
 ];
 
 /** Feature snapping's tolerance when the toggle is on (a fraction of the bounding-box diagonal). */

@@ -21,8 +21,10 @@
 // a quad mesh finer than a coarse reference with nothing to hold most of its vertices, and its
 // output -> input distance grew). With the closest points held, E is quadratic: one sparse
 // symmetric positive definite solve (LDL^T) per round, then the closest points are found
-// again; up to `rounds` of these, a round that leaves the samples' RMS distance larger being
-// undone (and the last). Safeguards: |t_v| <= maxOffset x the mean length of v's edges; a quad
+// again; up to `rounds` of these. A round is kept when it brings the farthest sample closer (by
+// kFitFarthestGain of it at least) and leaves the RMS distance at most kFitRmsSlack above the
+// fit's start, or brings the RMS down without the farthest growing; any other is undone (and
+// the last). Safeguards: |t_v| <= maxOffset x the mean length of v's edges; a quad
 // whose smallest corner scaled Jacobian falls below min(its value before, minScaledJacobian)
 // has its corners' steps of the round halved until it does not (at most 8 times, then undone);
 // boundary vertices (an edge with one quad) and vertices without a normal keep t = 0. The work
@@ -40,6 +42,8 @@
 
 namespace eigenquad {
 
+constexpr double kFitRmsSlack = 0.02;       // relative to the RMS before the fit: see the header comment
+constexpr double kFitFarthestGain = 1e-3;  // relative
 constexpr int kMaxFitRounds = 20;  // FitOptions::rounds, the CLI's --fit, the worker's {fit}
 
 struct FitOptions {

@@ -88,6 +88,10 @@ struct RelaxOptions {
   // many more iterations (over-relaxed, in rounds of 20, each followed by the untangling):
   // a fold the asked-for iterations leave is often undone a few dozen later. 0: none.
   int repairIterations = 0;
+  // Threads for the iterations: 1 or 2 (two halves of the mesh at once, then the seam between
+  // them; the same result on one thread, same order); 0: 2 where the machine has two cores,
+  // the build has threads and the mesh 4096 vertices or more.
+  int threads = 0;
 };
 
 struct RelaxStats {
@@ -121,5 +125,24 @@ struct SnapStats {
   int rounds = 0;
 };
 Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats = nullptr);
+
+// Diagonal alignment (after the relaxation and snapping, the last tangential moves, and before
+// the fit, whose offsets then suit the fans they will be seen as). A quad mesh's surface, as
+// viewers draw it (three.js's loaders among them) and the quality report measures it, is each
+// quad's fan from its corner 0: triangles 0-1-2 and 0-2-3. A quad folded over a crease of the
+// reference along its 1-3 diagonal then cuts through the solid along 0-2. For each quad, the
+// reference's points nearest the midpoints of its two diagonals are found; the quad starts at
+// its corner 1 instead when the fan along 1-3 lies nearer the farther of those two points than
+// the fan along 0-2 does, by more than kDiagonalMargin times the 0-2 diagonal's length
+// (corners rotated by one place: the same vertices in the same cyclic order, so the same
+// orientation, angles and scaled Jacobians). Positions and every quad's vertex set are
+// unchanged. On a smooth surface about half the quads turn, by small margins; what it is for
+// are the quads folded over creases.
+// Errors: the inputs' validation (face degree 4 and 3, finite coordinates, indices in range).
+constexpr double kDiagonalMargin = 1e-3;
+struct DiagonalStats {
+  int rotated = 0;  // quads whose corners were rotated
+};
+Result<Mesh> alignDiagonals(const Mesh& quads, const Mesh& reference, DiagonalStats* stats = nullptr);
 
 }  // namespace eigenquad

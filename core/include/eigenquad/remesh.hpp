@@ -56,6 +56,10 @@ struct RemeshParams {
   // in [0, kMaxFitRounds] (0: off, every vertex stays on the input surface); fitOptionsOf
   // gives the rest.
   int fit = 0;
+  // The diagonal alignment (alignDiagonals, quad_ops.hpp) after snapping, before fitting; off
+  // only where the quads change after (an open component's capped mesh, reopened and relaxed
+  // before its own alignment).
+  bool alignDiagonals = true;
   OptimizeOptions optimize;  // base complex: straightening passes, sliver merging
   EigenParams eigen;         // its band/k are set from `field` unless k covers it
 };
@@ -72,9 +76,10 @@ struct RemeshResult {
   int relaxExtra = 0;        // iterations the relaxation added to undo inverted quads
   int snapped = 0;           // corners feature snapping moved onto input vertices
   FitStats fitted;           // the fitting's figures (rounds = 0: not run)
+  int rotatedQuads = 0;      // quads alignDiagonals started at their other diagonal
   std::shared_ptr<const OptimizedComplex> base;  // the base complex the mesh was laid on
   bool valid = false;        // pure quad, closed, manifold, oriented, no valence 2, scaled Jacobian > 0
-  std::vector<StageLogEntry> timings;  // the stages this call ran (pipeline log + relax, subdivide, quality)
+  std::vector<StageLogEntry> timings;  // the stages this call ran (pipeline log + relax, snap, diagonals, fit, subdivide, quality)
 };
 
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params);
@@ -173,6 +178,7 @@ struct ComponentOutcome {
   bool valid = false;        // its own quad mesh, as RemeshResult::valid
   int snapped = 0;           // as RemeshResult::snapped
   FitStats fitted;           // as RemeshResult::fitted
+  int rotatedQuads = 0;      // as RemeshResult::rotatedQuads
 };
 
 struct ComponentsResult {

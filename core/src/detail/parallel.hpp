@@ -9,8 +9,11 @@
 #pragma once
 
 #include <atomic>
+#include <condition_variable>
 #include <cstddef>
 #include <exception>
+#include <functional>
+#include <mutex>
 #include <system_error>
 #include <thread>
 #include <vector>
@@ -70,3 +73,99 @@ void forEachIndex(std::size_t count, int threads, Body&& body) {
 
 }  // namespace eigenquad::detail
 
+
+namespace eigenquad::detail {
+
+// The caller's thread and at most one helper, kept for many short phases (a relaxation's
+// iterations): run(body) calls body(worker) on each of the team's threads, worker 0 on
+// the caller's, and returns when all are done, rethrowing a helper's exception. One thread
+// when asked for one or when the helper cannot be started.
+class ThreadPair {
+ public:
+  explicit ThreadPair(int threads) {
+    if (threads < 2) return;
+    try {
+      helper_ = std::thread([this] { serve(); });
+    } catch (...) {
+      // no second thread to be had: the caller's alone
+    }
+  }
+  ~ThreadPair() {
+    if (!helper_.joinable()) return;
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      quit_ = true;
+      ++generation_;
+    }
+    wake_.notify_one();
+    helper_.join();
+  }
+  ThreadPair(const ThreadPair&) = delete;
+  ThreadPair& operator=(const ThreadPair&) = delete;
+
+  int size() const { return helper_.joinable() ? 2 : 1; }
+
+  template <class Body>
+  void run(Body&& body) {
+    if (!helper_.joinable()) {
+      body(0);
+      return;
+    }
+    {
+      std::lock_guard<std::mutex> lock(mutex_);
+      task_ = [&body](int worker) { body(worker); };
+      pending_ = true;
+      thrown_ = nullptr;
+      ++generation_;
+    }
+    wake_.notify_one();
+    std::exception_ptr mine;
+    try {
+      body(0);
+    } catch (...) {
+      mine = std::current_exception();
+    }
+    std::unique_lock<std::mutex> lock(mutex_);
+    done_.wait(lock, [this] { return !pending_; });
+    task_ = nullptr;
+    if (mine) std::rethrow_exception(mine);
+    if (thrown_) std::rethrow_exception(thrown_);
+  }
+
+ private:
+  void serve() {
+    unsigned long seen = 0;
+    for (;;) {
+      std::function<void(int)> task;
+      {
+        std::unique_lock<std::mutex> lock(mutex_);
+        wake_.wait(lock, [&] { return generation_ != seen; });
+        seen = generation_;
+        if (quit_) return;
+        task = task_;
+      }
+      std::exception_ptr error;
+      try {
+        task(1);
+      } catch (...) {
+        error = std::current_exception();
+      }
+      {
+        std::lock_guard<std::mutex> lock(mutex_);
+        thrown_ = error;
+        pending_ = false;
+      }
+      done_.notify_one();
+    }
+  }
+
+  std::thread helper_;
+  std::mutex mutex_;
+  std::condition_variable wake_, done_;
+  std::function<void(int)> task_;
+  unsigned long generation_ = 0;
+  bool pending_ = false, quit_ = false;
+  std::exception_ptr thrown_;
+};
+
+}  // namespace eigenquad::detail

@@ -9,6 +9,7 @@
 #pragma once
 
 #include <array>
+#include <cmath>
 
 #include "detail/triangle_grid.hpp"
 
@@ -28,12 +29,41 @@ inline QuadShape quadShape(const std::array<Vec3, 4>& p) {
   if (!(nlen > 1e-6 * (dot(x1, x1) + dot(x2, x2)))) return s;
   s.normal = n;
   s.sjMin = 1;
+  // Edge k runs from corner k to k + 1; at corner k, e_next is edge k and e_prev minus edge k - 1.
+  std::array<Vec3, 4> e;
+  std::array<double, 4> len;
+  for (int k = 0; k < 4; ++k) e[k] = sub(p[(k + 1) % 4], p[k]), len[k] = norm(e[k]);
   for (int k = 0; k < 4; ++k) {
-    const Vec3 eNext = sub(p[(k + 1) % 4], p[k]), ePrev = sub(p[(k + 3) % 4], p[k]);
-    const double lenProduct = norm(eNext) * norm(ePrev);
+    const Vec3& eNext = e[k];
+    const Vec3 ePrev = scale(e[(k + 3) % 4], -1.0);
+    const double lenProduct = len[k] * len[(k + 3) % 4];
     s.sj[k] = lenProduct > 0 ? dot(cross(eNext, ePrev), n) / (nlen * lenProduct) : -1.0;
     s.sjMin = std::min(s.sjMin, s.sj[k]);
   }
+  return s;
+}
+
+// quadShape for a guard that only asks whether a quad is inverted and, if it is, how badly:
+// the same normal, and the same sjMin when some corner is <= 0 (or the quad is degenerate);
+// when every corner is positive, sjMin = 1 without the corner values (sj left at -1), found
+// from the signs of the corners' triple products (no square root, no division).
+inline QuadShape quadSignShape(const std::array<Vec3, 4>& p) {
+  const Vec3 x1 = add(sub(p[1], p[0]), sub(p[2], p[3])), x2 = add(sub(p[3], p[0]), sub(p[2], p[1]));
+  const Vec3 n = cross(x1, x2);
+  const double scale2 = dot(x1, x1) + dot(x2, x2), n2 = dot(n, n);
+  // Degenerate, too near to tell, or beyond doubles' range when squared (where quadShape's
+  // norm overflows): quadShape's answer.
+  if (!(n2 > 1.000001e-12 * scale2 * scale2) || !std::isfinite(n2) || !std::isfinite(scale2 * scale2)) return quadShape(p);
+  std::array<Vec3, 4> e;
+  for (int k = 0; k < 4; ++k) {
+    e[k] = sub(p[(k + 1) % 4], p[k]);
+    if (!(dot(e[k], e[k]) > 0) || !std::isfinite(dot(e[k], e[k]))) return quadShape(p);
+  }
+  for (int k = 0; k < 4; ++k)
+    if (!(dot(cross(e[k], scale(e[(k + 3) % 4], -1.0)), n) > 0)) return quadShape(p);
+  QuadShape s;
+  s.normal = n;
+  s.sjMin = 1;
   return s;
 }
 

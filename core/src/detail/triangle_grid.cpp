@@ -117,7 +117,7 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles) : tris_(s
           }
     }
   }
-  stamp_.assign(t, 0);
+  stamps_.stamp.assign(t, 0);
   sphere_.resize(t);
   for (std::size_t i = 0; i < t; ++i) {
     const Vec3 c = scale(add(add(tris_[i][0], tris_[i][1]), tris_[i][2]), 1.0 / 3.0);
@@ -126,10 +126,15 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles) : tris_(s
   }
 }
 
-TriangleGrid::Hit TriangleGrid::closest(const Vec3& p, std::size_t hint) {
-  if (++query_ == 0) {  // the stamps wrapped: forget them all
-    std::fill(stamp_.begin(), stamp_.end(), 0u);
-    query_ = 1;
+TriangleGrid::Hit TriangleGrid::closest(const Vec3& p, std::size_t hint) { return closest(p, hint, stamps_); }
+
+TriangleGrid::Hit TriangleGrid::closest(const Vec3& p, std::size_t hint, Stamps& stamps) const {
+  std::vector<uint32_t>& stamp = stamps.stamp;
+  if (stamp.size() != tris_.size()) stamp.assign(tris_.size(), 0), stamps.query = 0;
+  uint32_t& query = stamps.query;
+  if (++query == 0) {  // the stamps wrapped: forget them all
+    std::fill(stamp.begin(), stamp.end(), 0u);
+    query = 1;
   }
   std::array<int, 3> c;
   for (int a = 0; a < 3; ++a) c[a] = cellOf(p[a], a);
@@ -137,7 +142,7 @@ TriangleGrid::Hit TriangleGrid::closest(const Vec3& p, std::size_t hint) {
   best.distance2 = std::numeric_limits<double>::infinity();
   best.point = p;
   if (hint < tris_.size()) {
-    stamp_[hint] = query_;
+    stamp[hint] = query;
     const Vec3 q = closestOnTriangle(p, tris_[hint][0], tris_[hint][1], tris_[hint][2]);
     best = Hit{q, dist2(p, q), hint};
   }
@@ -161,8 +166,8 @@ TriangleGrid::Hit TriangleGrid::closest(const Vec3& p, std::size_t hint) {
       const std::size_t ci = cellIndex(x, y, z);
       for (uint32_t k = start_[ci]; k < start_[ci + 1]; ++k) {
         const uint32_t i = items_[k];
-        if (stamp_[i] == query_) continue;
-        stamp_[i] = query_;
+        if (stamp[i] == query) continue;
+        stamp[i] = query;
         const auto& s = sphere_[i];
         const double dc = std::sqrt((p[0] - s[0]) * (p[0] - s[0]) + (p[1] - s[1]) * (p[1] - s[1]) + (p[2] - s[2]) * (p[2] - s[2]));
         if (dc > s[3] && (dc - s[3]) * (dc - s[3]) > best.distance2) continue;  // cannot beat the best

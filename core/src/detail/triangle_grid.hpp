@@ -52,8 +52,9 @@ inline std::vector<std::array<Vec3, 3>> trianglesOf(const Mesh& m) {
 // (CSR layout). A query searches growing boxes of cells around the sample's cell and stops as
 // soon as the best distance found is no larger than the distance to any cell not yet searched.
 // Cells are about twice a typical triangle, capped at ~4 cells per triangle; a triangle whose
-// bounding sphere is farther than the best hit so far is skipped. Queries are not
-// const (a per-triangle stamp avoids testing a triangle twice) and not thread-safe.
+// bounding sphere is farther than the best hit so far is skipped. A query stamps the triangles
+// it tested (so as not to test one twice): the grid's own stamps, so not thread-safe, or the
+// caller's (closest with a Stamps: const, one Stamps per thread).
 // Precondition: at least one triangle, finite coordinates.
 class TriangleGrid {
  public:
@@ -70,6 +71,14 @@ class TriangleGrid {
   // a little, then tests few other triangles. The answer is the same with or without it (up
   // to ties between triangles at the same distance).
   Hit closest(const Vec3& p, std::size_t hint = static_cast<std::size_t>(-1));
+  // The same with the caller's stamps (sized on first use), for queries on several threads:
+  // one Stamps per thread and grid (another grid's resizes them). A cache line each, as their
+  // query counters change at every query.
+  struct alignas(64) Stamps {
+    std::vector<uint32_t> stamp;
+    uint32_t query = 0;
+  };
+  Hit closest(const Vec3& p, std::size_t hint, Stamps& stamps) const;
   // Distance from p to the nearest triangle.
   double distance(const Vec3& p) { return std::sqrt(closest(p).distance2); }
   const std::vector<std::array<Vec3, 3>>& triangles() const { return tris_; }
@@ -86,9 +95,8 @@ class TriangleGrid {
   std::array<int, 3> dims_{1, 1, 1};
   std::vector<uint32_t> start_;
   std::vector<uint32_t> items_;
-  std::vector<uint32_t> stamp_;
+  Stamps stamps_;
   std::vector<std::array<double, 4>> sphere_;  // per triangle: centroid and bounding radius
-  uint32_t query_ = 0;
 };
 
 // Local projection onto an indexed triangle mesh, for points that move a little from a known
