@@ -149,9 +149,10 @@ class Optimizer {
 
   // Splits append a few nodes and triangles (hundreds on a mesh of 10^5): room for them, so
   // that the first split does not double and copy every array of the work mesh.
+  static std::size_t roomForNodes(std::size_t nodes) { return nodes + nodes / 16 + 1024; }
+  static std::size_t roomForTriangles(std::size_t tris) { return tris + tris / 16 + 2048; }
   void reserveRoom() {
-    const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
-    const std::size_t moreNodes = nodes + nodes / 16 + 1024, moreTris = tris + tris / 16 + 2048;
+    const std::size_t moreNodes = roomForNodes(o_.positions.size() / 3), moreTris = roomForTriangles(o_.triangles.size() / 3);
     o_.positions.reserve(3 * moreNodes);
     o_.triangles.reserve(3 * moreTris);
     o_.adjacency.reserve(3 * moreTris);
@@ -168,12 +169,9 @@ class Optimizer {
   void eachScratchArray(Fn&& fn) {
     fn(nodeUse_, true, int32_t{0});
     fn(critical_, true, kNone);
-    fn(prev_, true, kNone);
     fn(nodeCount_, true, int32_t{0});
-    fn(nodeStamp_, true, uint32_t{0});
+    fn(search_, true, SearchNode{});
     fn(boundaryStamp_, true, uint32_t{0});
-    fn(dist_, true, 0.0);
-    fn(allowed_, true, char{0});
     fn(scratch_, false, int32_t{-1});
     fn(stamp_, false, uint32_t{0});
     fn(inCell_, false, char{0});
@@ -218,7 +216,7 @@ class Optimizer {
   void nextEpoch() {
     if (++epoch_ == 0) {
       std::fill(stamp_.begin(), stamp_.end(), 0u);
-      std::fill(nodeStamp_.begin(), nodeStamp_.end(), 0u);
+      for (SearchNode& n : search_) n.stamp = 0;
       epoch_ = 1;
     }
   }
@@ -804,16 +802,13 @@ class Optimizer {
 
   // Whether node n may carry the new path of an arc between cells L and R.
   bool allowedNode(int32_t n, const Labels& cells) {
-    if (nodeStamp_[n] == epoch_ && allowed_[n] != 0) return allowed_[n] > 0;
+    SearchNode& sn = search_[n];
+    if (sn.stamp == epoch_ && sn.allowed != 0) return sn.allowed > 0;
     char ok = nodeUse_[n] == 0 && critical_[n] == kNone;
     for (int32_t k = starStart_[n]; ok && k < starStart_[n + 1]; ++k)
       if (!cells.has(o_.cellOfTriangle[star_[k]])) ok = 0;
-    if (nodeStamp_[n] != epoch_) {
-      nodeStamp_[n] = epoch_;
-      dist_[n] = std::numeric_limits<double>::infinity();
-      prev_[n] = kNone;
-    }
-    allowed_[n] = ok ? 1 : -1;
+    if (sn.stamp != epoch_) sn = SearchNode{std::numeric_limits<double>::infinity(), kNone, epoch_, 0};
+    sn.allowed = ok ? 1 : -1;
     return ok;
   }
 
@@ -828,12 +823,7 @@ class Optimizer {
   }
 
   void touch(int32_t n) {
-    if (nodeStamp_[n] != epoch_) {
-      nodeStamp_[n] = epoch_;
-      dist_[n] = std::numeric_limits<double>::infinity();
-      prev_[n] = kNone;
-      allowed_[n] = 0;
-    }
+    if (search_[n].stamp != epoch_) search_[n] = SearchNode{std::numeric_limits<double>::infinity(), kNone, epoch_, 0};
   }
 
   // A* over the allowed nodes: Euclidean edge lengths, the straight distance to X as the
@@ -847,7 +837,7 @@ class Optimizer {
     };
     std::priority_queue<Item, std::vector<Item>, std::greater<Item>> heap;
     touch(S);
-    dist_[S] = 0;
+    search_[S].dist = 0;
     heap.push({dist(S, X), 0.0, S});
     auto relax = [&](int32_t u, int32_t v, double d) {
       if (v == S) return;
@@ -855,9 +845,9 @@ class Optimizer {
       if (v != X && !allowedNode(v, cells)) return;
       if ((u == S || u == X) && v == X && !edgeInside(u, v, cells)) return;
       const double nd = d + dist(u, v);
-      if (nd < dist_[v]) {
-        dist_[v] = nd;
-        prev_[v] = u;
+      if (nd < search_[v].dist) {
+        search_[v].dist = nd;
+        search_[v].prev = u;
         heap.push({nd + dist(v, X), nd, v});
       }
     };
@@ -865,7 +855,7 @@ class Optimizer {
       const Item top = heap.top();
       heap.pop();
       const int32_t u = top.v;
-      const double d = dist_[u];
+      const double d = search_[u].dist;
       if (top.g > d) continue;  // stale entry
       if (u == X) break;
       // On a closed work mesh each neighbour of u follows u in exactly one triangle of its
@@ -881,8 +871,8 @@ class Optimizer {
       }
     }
     std::vector<int32_t> path;
-    if (nodeStamp_[X] != epoch_ || !std::isfinite(dist_[X])) return path;
-    for (int32_t v = X; v != kNone; v = prev_[v]) path.push_back(v);
+    if (search_[X].stamp != epoch_ || !std::isfinite(search_[X].dist)) return path;
+    for (int32_t v = X; v != kNone; v = search_[v].prev) path.push_back(v);
     std::reverse(path.begin(), path.end());
     return path.front() == S ? path : std::vector<int32_t>{};
   }
@@ -989,11 +979,20 @@ class Optimizer {
   std::vector<uint32_t> cellVersion_;
   uint32_t meshVersion_ = 0;
   OptimizedComplex& o_;
-  std::vector<int32_t> starStart_, star_, arcEdge_, nodeUse_, critical_, scratch_, cellSize_, prev_;
-  std::vector<char> isQuad_, allowed_;
+  std::vector<int32_t> starStart_, star_, arcEdge_, nodeUse_, critical_, scratch_, cellSize_;
+  std::vector<char> isQuad_;
   bool closed_ = false;  // no sub-triangle edge without a neighbour
-  std::vector<uint32_t> stamp_, nodeStamp_;
-  std::vector<double> dist_;
+  std::vector<uint32_t> stamp_;
+  // A* per node, together (one cache line's visit instead of four): distance so far, the node
+  // before it, the search (epoch) that set them, and whether the search may use the node
+  // (0 not known yet, 1 yes, -1 no).
+  struct SearchNode {
+    double dist = 0;
+    int32_t prev = kNone;
+    uint32_t stamp = 0;
+    signed char allowed = 0;
+  };
+  std::vector<SearchNode> search_;
   uint32_t epoch_ = 0;
   // splitInPlace: whether it may be used, each cell's arcs, a node stamp.
   bool quickMoves_ = true;
@@ -1076,11 +1075,15 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
                                                " arcs and cannot be cancelled (both arcs come from one saddle); it would be a vertex of valence " +
                                                str(p.valence)};
 
-  // The work mesh: the subdivision with adjacency in local edge order.
-  out.positions = sd.positions;
-  out.triangles = sd.triangles;
-  out.meshFaces = sd.faceCount;
+  // The work mesh: the subdivision with adjacency in local edge order, in arrays with the room
+  // the Optimizer keeps for splits (reserved first: reserving after would copy them again).
   const std::size_t tris = sd.triangles.size() / 3;
+  out.positions.reserve(3 * Optimizer::roomForNodes(sd.positions.size() / 3));
+  out.triangles.reserve(3 * Optimizer::roomForTriangles(tris));
+  out.adjacency.reserve(3 * Optimizer::roomForTriangles(tris));
+  out.positions.assign(sd.positions.begin(), sd.positions.end());
+  out.triangles.assign(sd.triangles.begin(), sd.triangles.end());
+  out.meshFaces = sd.faceCount;
   out.adjacency.resize(3 * tris);
   for (std::size_t t = 0; t < tris; ++t) {
     const auto sub = static_cast<int32_t>(t);
