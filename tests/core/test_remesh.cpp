@@ -569,6 +569,33 @@ TEST(Remesh, SnappingPullsCornersOntoTheFeaturesTheQuadsCut) {
 // Fitting (RemeshParams::fit) after the relaxation: same connectivity, still valid, the input's
 // farthest points closer on a smooth torus, where every quad is a chord of the surface; the
 // stage is logged; a fit outside [0, kMaxFitRounds] is an error.
+// The diagonal alignment runs in every remesh (its log entry and count) unless turned off (an
+// open component's capped mesh, aligned once reopened), and it only rotates quads' corners.
+TEST(Remesh, DiagonalAlignmentRunsUnlessTurnedOff) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeTorus(96, 48, 1.0, 0.4)).ok());
+  RemeshParams params;
+  params.field = 14;
+  params.d = 4;
+  auto aligned = remesh(p, params);
+  ASSERT_TRUE(aligned.ok()) << aligned.error().message;
+  auto logged = [](const RemeshResult& r) {
+    return std::count_if(r.timings.begin(), r.timings.end(), [](const StageLogEntry& e) { return e.stage == "diagonals"; });
+  };
+  EXPECT_EQ(logged(*aligned), 1);
+  EXPECT_GT(aligned->rotatedQuads, 0);
+  params.alignDiagonals = false;
+  auto plain = remesh(p, params);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  EXPECT_EQ(logged(*plain), 0);
+  EXPECT_EQ(plain->rotatedQuads, 0);
+  EXPECT_TRUE(sameFacesUpToRotation(aligned->mesh, plain->mesh));
+  EXPECT_NE(aligned->mesh.indices, plain->mesh.indices);
+  EXPECT_EQ(aligned->mesh.positions, plain->mesh.positions);
+  // The fans along the chosen diagonals lie nearer the input.
+  EXPECT_LT(*aligned->quality.inputToOutputMax, *plain->quality.inputToOutputMax);
+}
+
 TEST(Remesh, FittingBringsTheQuadsCloserToTheInput) {
   Pipeline p;
   ASSERT_TRUE(p.setMesh(makeTorus(96, 48, 1.0, 0.4)).ok());

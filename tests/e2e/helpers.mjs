@@ -13,6 +13,8 @@ import { chromium } from 'playwright-core';
 import { startServer } from '../../scripts/serve.mjs';
 
 export const repoRoot = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '../..');
+/** The eigenfield the page opens the bunny with: the field input's value in web/index.html. */
+export const DEFAULT_FIELD = Number(/data-testid="field-input" value="(\d+)"/.exec(fs.readFileSync(path.join(repoRoot, 'web/index.html'), 'utf8'))[1]);
 const distDir = path.join(repoRoot, 'web/dist');
 // The same override as vite.config.js: where the built wasm module is.
 const wasmDir = path.resolve(repoRoot, process.env.EIGENQUAD_WASM_DIR ?? 'build/wasm');

@@ -16,7 +16,7 @@ import bunny from 'bunny';
 import { torus, icosphere, concatenate, toOff, tube } from '../wasm/meshes.mjs';
 import {
   useBrowser, openPage, waitForStage, waitForQuadReport, readReport, readMeshReport, frames, checkQuadReport, coveredFraction,
-  readCounts, moveSlider, distinctHues, decodePng, screenshotDir, STAGE_TIMEOUT_MS, env, repoRoot,
+  readCounts, moveSlider, distinctHues, decodePng, screenshotDir, STAGE_TIMEOUT_MS, env, repoRoot, DEFAULT_FIELD,
 } from './helpers.mjs';
 import { startServer } from '../../scripts/serve.mjs';
 
@@ -205,7 +205,7 @@ test('the bunny\'s Morse-Smale complex is drawn, and the persistence slider only
   const { page, problems } = await openPage();
   try {
     const text = await waitForStage(page, 'done');
-    assert.match(text, /eigenfield 12\b/, `the status names the complex: "${text}"`);
+    assert.match(text, new RegExp(`eigenfield ${DEFAULT_FIELD}\\b`), `the status names the complex: "${text}"`);
     assert.equal(await page.locator('[data-testid=complex-note]').isHidden(), true, 'no note: the bunny qualifies');
 
     // The auto level: a sphere's Morse relation.
@@ -272,7 +272,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.match(text, /quads/, `the status names the quad mesh: "${text}"`);
     const report = await readReport(page);
     checkQuadReport(report, 0, 'bunny');
-    assert.equal(report.field, 12);
+    assert.equal(report.field, DEFAULT_FIELD);
     assert.equal(report.d, 12);
     assert.equal(report.relax, 60);
     assert.ok(report.faces >= 1500 && report.faces <= 4000, `about 2000 quads: ${report.faces}`);
@@ -355,7 +355,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.ok(ply.trimEnd().split('\n').slice(-eight.faces).every((l) => l.startsWith('4 ')), 'PLY faces with 4 indices');
 
     // Eigenfield 10 of the bunny cannot be optimized: an error status with the core's
-    // message, and the page still works (eigenfield 12 again gives a quad mesh).
+    // message, and the page still works (the default field again gives a quad mesh).
     const fieldInput = page.locator('[data-testid=field-input]');
     await fieldInput.evaluate((input) => {
       input.value = '10';
@@ -367,15 +367,15 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.equal(await page.locator('[data-testid=quad-note]').isVisible(), true);
     assert.equal((await page.locator('[data-testid=report]').textContent()).trim(), '');
     await page.screenshot({ path: path.join(screenshotDir, 'quad-error-field10.png') });
-    await fieldInput.evaluate((input) => {
-      input.value = '12';
+    await fieldInput.evaluate((input, field) => {
+      input.value = String(field);
       input.dispatchEvent(new Event('change', { bubbles: true }));
-    });
-    await page.waitForFunction(() => {
+    }, DEFAULT_FIELD);
+    await page.waitForFunction((field) => {
       const status = document.querySelector('[data-testid=status]');
-      return status.dataset.stage === 'done' && /eigenfield 12\b/.test(status.textContent);
-    }, null, { timeout: STAGE_TIMEOUT_MS });
-    checkQuadReport(await readReport(page), 0, 'field 12 again');
+      return status.dataset.stage === 'done' && new RegExp(`eigenfield ${field}\\b`).test(status.textContent);
+    }, DEFAULT_FIELD, { timeout: STAGE_TIMEOUT_MS });
+    checkQuadReport(await readReport(page), 0, `field ${DEFAULT_FIELD} again`);
     assert.deepEqual(problems, [], 'no console errors');
   } finally {
     await page.close();

@@ -14,7 +14,7 @@ import path from 'node:path';
 import { torus, toOff } from '../wasm/meshes.mjs';
 import {
   useBrowser, openPage, waitForStage, readReport, readMeshReport, readCounts, moveSlider, frames,
-  screenshotDir, repoRoot, STAGE_TIMEOUT_MS, distinctHues, decodePng,
+  screenshotDir, repoRoot, STAGE_TIMEOUT_MS, distinctHues, decodePng, DEFAULT_FIELD,
 } from './helpers.mjs';
 
 useBrowser();
@@ -205,7 +205,7 @@ test('an error in the worker is shown in the page, the worker is recreated with 
       const status = document.querySelector('[data-testid=status]');
       return status.dataset.stage === 'done' && /bunny\.obj/.test(status.textContent);
     }, null, { timeout: STAGE_TIMEOUT_MS });
-    assert.equal((await readReport(page)).field, 12);
+    assert.equal((await readReport(page)).field, DEFAULT_FIELD);
     // The only console errors are the simulated crash's own.
     assert.deepEqual(problems.filter((p) => !/simulated worker crash/.test(p)), [], 'no other console errors');
   } finally {
@@ -218,36 +218,38 @@ test('the spectrum strip plots the computed eigenvalues against Weyl\'s law; cli
   try {
     await waitForStage(page, 'done');
     const strip = page.locator('[data-testid=spectrum-strip]');
-    assert.equal(await strip.getAttribute('data-field'), '12');
+    assert.equal(await strip.getAttribute('data-field'), String(DEFAULT_FIELD));
     const points = await strip.locator('circle[data-index]').evaluateAll((cs) => cs.map((c) => ({
       index: Number(c.dataset.index), value: Number(c.dataset.value), chosen: c.classList.contains('chosen'), pickable: c.classList.contains('pickable'),
     })));
     // A band solve returns the values whose labels its inertia checks prove: from its shift to
-    // the last gap checked on field 12's side (a few values; the rest of its window is dropped).
+    // the last gap checked on the field's side (a few values; the rest of its window is dropped).
     assert.ok(points.length >= 3, `a band of eigenvalues: ${points.length}`);
     assert.equal(Number(await strip.getAttribute('data-count')), points.length);
     const indices = points.map((p) => p.index);
-    assert.ok(indices.includes(12), `the band holds field 12: ${indices}`);
+    assert.ok(indices.includes(DEFAULT_FIELD), `the band holds field ${DEFAULT_FIELD}: ${indices}`);
     for (let i = 1; i < points.length; i++) {
       assert.equal(points[i].index, points[i - 1].index + 1, 'consecutive indices');
       assert.ok(points[i].value >= points[i - 1].value, `eigenvalues ascend: ${JSON.stringify(points)}`);
     }
-    assert.deepEqual(points.filter((p) => p.chosen).map((p) => p.index), [12], 'field 12 is highlighted');
+    assert.deepEqual(points.filter((p) => p.chosen).map((p) => p.index), [DEFAULT_FIELD], `field ${DEFAULT_FIELD} is highlighted`);
     assert.equal(await strip.locator('line.weyl').count(), 1, "Weyl's line is drawn");
     // Weyl's law is an estimate: for the bunny the eigenvalues are within a factor 2 of it.
     const area = (await readMeshReport(page)).surface_area;
-    const lambda12 = points.find((p) => p.index === 12).value;
-    const weyl12 = (4 * Math.PI * 12) / area;
-    assert.ok(lambda12 > weyl12 / 2 && lambda12 < weyl12 * 2, `λ12 = ${lambda12}, Weyl ${weyl12}`);
+    const lambda = points.find((p) => p.index === DEFAULT_FIELD).value;
+    const weyl = (4 * Math.PI * DEFAULT_FIELD) / area;
+    assert.ok(lambda > weyl / 2 && lambda < weyl * 2, `λ${DEFAULT_FIELD} = ${lambda}, Weyl ${weyl}`);
     const caption = await page.locator('[data-testid=spectrum-counts]').textContent();
     const counts = await readCounts(page);
-    assert.match(caption, /λ12 = /);
+    assert.match(caption, new RegExp(`λ${DEFAULT_FIELD} = `));
     assert.ok(caption.includes(`Level ${counts.steps}: ${counts.minima} min · ${counts.saddles} saddles · ${counts.maxima} max`), `counts next to the strip: "${caption}"`);
-    assert.match(caption, /Field 12, raw: \d+ min · \d+ saddles · \d+ max/);
+    assert.match(caption, new RegExp(`Field ${DEFAULT_FIELD}, raw: \\d+ min · \\d+ saddles · \\d+ max`));
     await strip.screenshot({ path: path.join(screenshotDir, 'spectrum-strip.png') });
 
     // Click another point: the field input, the complex and the quad mesh follow.
-    const target = [6, 8, 14, 9, 13].find((j) => indices.includes(j)) ?? indices.find((j) => j >= 1 && j !== 12 && j !== 10);
+    // (Fields the bunny's complex can be laid out with; 10, 17 and 19 cannot.)
+    const target = [14, 18, 15, 20, 13, 6, 8, 9].find((j) => j !== DEFAULT_FIELD && indices.includes(j))
+      ?? indices.find((j) => j >= 1 && j !== DEFAULT_FIELD && ![10, 17, 19].includes(j));
     await strip.locator(`circle[data-index="${target}"]`).click();
     await waitForFieldSettled(page, target);
     assert.equal(await page.locator('[data-testid=field-input]').inputValue(), String(target));
@@ -347,7 +349,7 @@ test('multi-saddles: the pillow\'s monkey saddle is split in two saddles drawn w
     await waitForStage(page, 'done');
     const counts = page.locator('[data-testid=complex-counts]');
     const viewport = page.locator('#viewport');
-    // The bunny's field 12 has no multi-saddle: nothing is ringed.
+    // The bunny's default field has no multi-saddle: nothing is ringed.
     assert.equal(await counts.getAttribute('data-split-saddles'), '0');
     assert.equal(await viewport.getAttribute('data-split-saddles'), '0');
 

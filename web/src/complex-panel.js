@@ -37,7 +37,7 @@ export class ComplexPanel {
 
   /** The eigenfield number asked for. */
   get field() {
-    return Math.min(FIELD_MAX, Math.max(FIELD_MIN, Math.round(Number(this.el.field.value)) || 12));
+    return Math.min(FIELD_MAX, Math.max(FIELD_MIN, Math.round(Number(this.el.field.value)) || 16));
   }
 
   /** No complex: controls off, counts empty. */
