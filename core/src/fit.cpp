@@ -279,10 +279,10 @@ Result<Mesh> fitToReference(const Mesh& quadsIn, const Mesh& referenceIn, const 
     // The farthest sample is what the fit is for (the Hausdorff distance): a round that brings
     // it closer, by at least kFitFarthestGain of it, is kept unless the RMS ends more than the
     // slack above the fit's start (the closest points moved more than the linearization
-    // foresaw); one that leaves it farther is undone even when the
-    // mean falls (a least-squares step may trade a larger maximum for a smaller mean, e.g. after
-    // snapping has pulled the quads onto the tips: bunny00's second round, 0.459 -> 0.464 % for
-    // 1.7 % less RMS). An undone round ends the fit.
+    // foresaw); one that leaves it farther is undone even when the mean falls (a least-squares
+    // step may trade a larger maximum for a smaller mean, e.g. after snapping has pulled the
+    // quads onto the tips: bunny00's second round, 0.459 -> 0.464 % for 1.7 % less RMS). An
+    // undone round ends the fit.
     const Fit next = measure();
     const bool closerFarthest = next.farthest < now.farthest * (1 - kFitFarthestGain) && next.rms <= s.rmsBefore * (1 + kFitRmsSlack);
     const bool closerMean = next.rms < now.rms && next.farthest <= now.farthest;

@@ -807,7 +807,7 @@ class Optimizer {
     char ok = nodeUse_[n] == 0 && critical_[n] == kNone;
     for (int32_t k = starStart_[n]; ok && k < starStart_[n + 1]; ++k)
       if (!cells.has(o_.cellOfTriangle[star_[k]])) ok = 0;
-    if (sn.stamp != epoch_) sn = SearchNode{std::numeric_limits<double>::infinity(), kNone, epoch_, 0};
+    touch(n);
     sn.allowed = ok ? 1 : -1;
     return ok;
   }

@@ -271,9 +271,10 @@ RelaxOrder relaxOrder(const Mesh& quads, const std::vector<uint32_t>& faceStart,
   return order;
 }
 
-// Below this many vertices the relaxation runs on one thread (an iteration on two costs a
-// wake-up of the helper, tens of microseconds on a VM; a small mesh's iteration is not much more).
-constexpr std::size_t kParallelVertices = 4096;
+// Below this many vertices (relaxation) or quads (diagonal alignment) a stage runs on one thread
+// (a second costs a wake-up of the helper, tens of microseconds on a VM; a small mesh's whole
+// iteration is not much more).
+constexpr std::size_t kParallelItems = 4096;
 
 }  // namespace
 
@@ -409,7 +410,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   // (One phase per colour instead, 8 colours x 60 iterations = 480 phases, lost on this VM: a
   // cross-core wake-up often costs as much as a phase; see README.)
   const RelaxOrder order = relaxOrder(quads, faceStart, vf, colourClasses(quads, faceStart, vf, locked));
-  detail::ThreadPair team(opts.threads > 0 ? opts.threads : nv >= kParallelVertices ? detail::stageThreads() : 1);
+  detail::ThreadPair team(opts.threads > 0 ? opts.threads : nv >= kParallelItems ? detail::stageThreads() : 1);
   auto iterate = [&](int from, int to) {
     for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadSignShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
     for (int it = from; it < to; ++it) {
@@ -664,13 +665,12 @@ Result<Mesh> alignDiagonals(const Mesh& quads, const Mesh& reference, DiagonalSt
   if (Status s = validateMesh(reference, "the reference mesh", 3); !s) return s.error();
   if (stats) *stats = DiagonalStats{};
   Mesh m = quads;
-  if (m.faceCount() == 0 || reference.faceCount() == 0) return m;
-  const TriangleGrid grid(detail::trianglesOf(reference));
+  const TriangleGrid grid(detail::trianglesOf(reference));  // validateMesh: at least one face
   const std::size_t nf = m.faceCount();
   std::vector<char> rotate(nf, 0);
   // Two threads where there are two cores, each its share of the quads and its own stamps;
   // consecutive quads are near each other, so each query starts at its predecessor's triangle.
-  const int threads = nf >= 4096 ? detail::stageThreads() : 1;
+  const int threads = nf >= kParallelItems ? detail::stageThreads() : 1;
   std::vector<TriangleGrid::Stamps> stamps(static_cast<std::size_t>(threads));
   detail::forEachIndex(static_cast<std::size_t>(threads), threads, [&](std::size_t part, int worker) {
     TriangleGrid::Stamps& own = stamps[static_cast<std::size_t>(worker)];

@@ -566,17 +566,22 @@ TEST(Remesh, SnappingPullsCornersOntoTheFeaturesTheQuadsCut) {
   EXPECT_GE(improved, 1) << "snapping brought no field's quads closer to the cube's edges";
 }
 
-// Fitting (RemeshParams::fit) after the relaxation: same connectivity, still valid, the input's
-// farthest points closer on a smooth torus, where every quad is a chord of the surface; the
-// stage is logged; a fit outside [0, kMaxFitRounds] is an error.
+namespace {
+// A smooth torus at field 14, d = 4: coarse quads, every one a chord of the surface.
+RemeshParams chordTorus(Pipeline& p) {
+  EXPECT_TRUE(p.setMesh(makeTorus(96, 48, 1.0, 0.4)).ok());
+  RemeshParams params;
+  params.field = 14;
+  params.d = 4;
+  return params;
+}
+}  // namespace
+
 // The diagonal alignment runs in every remesh (its log entry and count) unless turned off (an
 // open component's capped mesh, aligned once reopened), and it only rotates quads' corners.
 TEST(Remesh, DiagonalAlignmentRunsUnlessTurnedOff) {
   Pipeline p;
-  ASSERT_TRUE(p.setMesh(makeTorus(96, 48, 1.0, 0.4)).ok());
-  RemeshParams params;
-  params.field = 14;
-  params.d = 4;
+  RemeshParams params = chordTorus(p);
   auto aligned = remesh(p, params);
   ASSERT_TRUE(aligned.ok()) << aligned.error().message;
   auto logged = [](const RemeshResult& r) {
@@ -596,12 +601,12 @@ TEST(Remesh, DiagonalAlignmentRunsUnlessTurnedOff) {
   EXPECT_LT(*aligned->quality.inputToOutputMax, *plain->quality.inputToOutputMax);
 }
 
+// Fitting (RemeshParams::fit) after the relaxation: same connectivity, still valid, the input's
+// farthest points closer on a smooth torus, where every quad is a chord of the surface; the
+// stage is logged; a fit outside [0, kMaxFitRounds] is an error.
 TEST(Remesh, FittingBringsTheQuadsCloserToTheInput) {
   Pipeline p;
-  ASSERT_TRUE(p.setMesh(makeTorus(96, 48, 1.0, 0.4)).ok());
-  RemeshParams params;
-  params.field = 14;
-  params.d = 4;
+  RemeshParams params = chordTorus(p);
   auto plain = remesh(p, params);
   ASSERT_TRUE(plain.ok()) << plain.error().message;
   params.fit = 3;

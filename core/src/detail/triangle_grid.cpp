@@ -117,7 +117,6 @@ TriangleGrid::TriangleGrid(std::vector<std::array<Vec3, 3>> triangles) : tris_(s
           }
     }
   }
-  stamps_.stamp.assign(t, 0);
   sphere_.resize(t);
   for (std::size_t i = 0; i < t; ++i) {
     const Vec3 c = scale(add(add(tris_[i][0], tris_[i][1]), tris_[i][2]), 1.0 / 3.0);
