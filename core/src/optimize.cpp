@@ -15,6 +15,150 @@ namespace {
 constexpr int32_t kNone = -1;
 constexpr int kRefineRounds = 3;  // local refinements when arcs cannot be separated
 
+// The work mesh renumbered for memory locality. The subdivision numbers its nodes mesh vertices
+// first, then edge midpoints, then face centres (morse_smale.hpp), and its sub-triangles in the
+// input file's face order, so a node's neighbours lie in three distant ranges and neighbouring
+// faces wherever the file put them; the searches and floods, which visit a node's neighbours,
+// their records and their triangles' cells, then miss the cache at nearly every step. Here the
+// input faces are taken along a Morton (Z-order) curve through their centres, their six
+// sub-triangles numbered in that order, and the nodes in the order those triangles meet them:
+// what is near on the surface is near in memory (bunny00, 452k sub-triangles: optimize 0.30 ->
+// 0.25 s; README). Where the optimizer's outcome depends on an order (the cells' numbering, the
+// order in which bridges are split, the order of the triangles around a node, which the
+// searches visit, the order of the extrema to refine) it goes by the subdivision's numbers
+// (`triangle`, `original`), so the result, numbered back, is the same (a cell's list of
+// triangles may come in either order: the disk test and the corners do not depend on where
+// the boundary walk starts; Remesh.LocalityOrderGivesTheSubdivisionOrdersResult compares the
+// two). Nodes and triangles appended by splits keep their numbers in both.
+class WorkOrder {
+ public:
+  // `reorder` false: the subdivision's own numbers (every map empty: the identity).
+  WorkOrder(const Subdivision& sd, bool reorder) {
+    if (!reorder) return;
+    const std::size_t nodes = sd.positions.size() / 3, faces = static_cast<std::size_t>(sd.faceCount);
+    double lo[3], hi[3];
+    for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<double>::infinity(), hi[a] = -lo[a];
+    for (std::size_t n = 0; n < static_cast<std::size_t>(sd.vertexCount); ++n)  // the mesh vertices span the surface
+      for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], sd.positions[3 * n + a]), hi[a] = std::max(hi[a], sd.positions[3 * n + a]);
+    // Key: 10 bits an axis of the face centre's place in the box (node V + E + f), interleaved
+    // (30 bits), above the face's number (ties by face number).
+    std::vector<uint64_t> keys(faces);
+    const std::size_t firstCentre = static_cast<std::size_t>(sd.vertexCount) + static_cast<std::size_t>(sd.edgeCount);
+    for (std::size_t f = 0; f < faces; ++f) {
+      uint64_t key = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double c = sd.positions[3 * (firstCentre + f) + a];
+        const double unit = hi[a] > lo[a] ? (c - lo[a]) / (hi[a] - lo[a]) : 0.0;
+        key |= spreadBits(static_cast<uint64_t>(std::clamp(unit, 0.0, 1.0) * 1023.0)) << a;
+      }
+      keys[f] = key << 32 | f;
+    }
+    std::sort(keys.begin(), keys.end());
+    const std::size_t tris = sd.triangles.size() / 3;
+    toWorkTriangle_.resize(tris);
+    toSubTriangle_.resize(tris);
+    for (std::size_t r = 0; r < faces; ++r)
+      for (std::size_t k = 0; k < 6; ++k) {
+        const std::size_t from = 6 * (keys[r] & 0xFFFFFFFFu) + k, to = 6 * r + k;
+        toSubTriangle_[to] = static_cast<int32_t>(from);
+        toWorkTriangle_[from] = static_cast<int32_t>(to);
+      }
+    toWork_.assign(nodes, kNone);
+    toSub_.reserve(nodes);
+    auto take = [&](int32_t n) {
+      if (toWork_[n] == kNone) toWork_[n] = static_cast<int32_t>(toSub_.size()), toSub_.push_back(n);
+    };
+    for (const uint64_t key : keys) {
+      const std::size_t f = key & 0xFFFFFFFFu;
+      for (std::size_t i = 18 * f; i < 18 * (f + 1); ++i) take(sd.triangles[i]);
+    }
+    for (std::size_t n = 0; n < nodes; ++n) take(static_cast<int32_t>(n));  // on no triangle
+  }
+
+  // Work number of subdivision node n, and back; likewise for triangles. Nodes and triangles
+  // appended by splits (numbers past the subdivision's) are their own in both.
+  int32_t node(int32_t n) const { return map(toWork_, n); }
+  int32_t original(int32_t n) const { return map(toSub_, n); }
+  int32_t triangle(std::size_t t) const { return map(toWorkTriangle_, static_cast<int32_t>(t)); }
+  int32_t originalTriangle(int32_t t) const { return map(toSubTriangle_, t); }
+
+  // The work mesh of the subdivision: positions, triangles (in work numbers) and their
+  // adjacency (`neighbour(t, j)`: the subdivision triangle across edge j of triangle t, or -1).
+  template <class Neighbour>
+  void build(const Subdivision& sd, OptimizedComplex& out, Neighbour&& neighbour) const {
+    const std::size_t nodes = sd.positions.size() / 3, tris = sd.triangles.size() / 3;
+    out.positions.resize(3 * nodes);
+    for (std::size_t n = 0; n < nodes; ++n)
+      for (int a = 0; a < 3; ++a) out.positions[3 * static_cast<std::size_t>(node(static_cast<int32_t>(n))) + a] = sd.positions[3 * n + a];
+    out.triangles.resize(3 * tris);
+    out.adjacency.resize(3 * tris);
+    for (std::size_t t = 0; t < tris; ++t) {
+      const auto to = static_cast<std::size_t>(triangle(t));
+      for (int j = 0; j < 3; ++j) {
+        out.triangles[3 * to + j] = node(sd.triangles[3 * t + j]);
+        const int32_t across = neighbour(static_cast<int32_t>(t), j);
+        out.adjacency[3 * to + j] = across < 0 ? kNone : triangle(static_cast<std::size_t>(across));
+      }
+    }
+  }
+
+  // Nodes of critical points and arcs into work numbers.
+  void toWork(OptimizedComplex& c) const {
+    for (BaseCriticalPoint& p : c.criticalPoints) p.node = node(p.node);
+    for (BaseArc& a : c.arcs)
+      for (int32_t& n : a.nodes) n = node(n);
+  }
+
+  // The optimized complex back in the subdivision's numbers.
+  void restore(OptimizedComplex& c) const {
+    std::vector<double> positions(c.positions.size());
+    for (std::size_t n = 0; n < c.positions.size() / 3; ++n) {
+      const auto to = static_cast<std::size_t>(original(static_cast<int32_t>(n)));
+      for (int a = 0; a < 3; ++a) positions[3 * to + a] = c.positions[3 * n + a];
+    }
+    c.positions.swap(positions);
+    // Per-triangle arrays: each triangle's entries to its subdivision number (node or triangle
+    // numbers in them renumbered too).
+    auto move = [&](std::vector<int32_t>& array, int width, int32_t (WorkOrder::*entry)(int32_t) const) {
+      std::vector<int32_t> moved(array.size());
+      for (std::size_t t = 0; t < array.size() / static_cast<std::size_t>(width); ++t) {
+        const auto to = static_cast<std::size_t>(originalTriangle(static_cast<int32_t>(t)));
+        for (int k = 0; k < width; ++k) {
+          const int32_t v = array[width * t + k];
+          moved[width * to + k] = entry ? (this->*entry)(v) : v;
+        }
+      }
+      array.swap(moved);
+    };
+    move(c.triangles, 3, &WorkOrder::original);
+    move(c.adjacency, 3, &WorkOrder::originalTriangle);
+    move(c.cellOfTriangle, 1, nullptr);
+    move(c.arcEdge, 3, nullptr);
+    for (BaseCriticalPoint& p : c.criticalPoints) p.node = original(p.node);
+    for (std::vector<BaseArc>* arcs : {&c.arcs, &c.snapshots.beforeRerouting, &c.snapshots.afterMerging})
+      for (BaseArc& a : *arcs)
+        for (int32_t& n : a.nodes) n = original(n);
+    for (int32_t& n : c.snapshots.mergedAway) n = original(n);
+  }
+
+ private:
+  static int32_t map(const std::vector<int32_t>& m, int32_t i) {
+    return i >= 0 && static_cast<std::size_t>(i) < m.size() ? m[static_cast<std::size_t>(i)] : i;
+  }
+  // x's low 21 bits spread to every third bit (bit i to bit 3i).
+  static uint64_t spreadBits(uint64_t x) {
+    x &= 0x1FFFFF;
+    x = (x | x << 32) & 0x1F00000000FFFFull;
+    x = (x | x << 16) & 0x1F0000FF0000FFull;
+    x = (x | x << 8) & 0x100F00F00F00F00Full;
+    x = (x | x << 4) & 0x10C30C30C30C30C3ull;
+    x = (x | x << 2) & 0x1249249249249249ull;
+    return x;
+  }
+  std::vector<int32_t> toWork_, toSub_;                   // nodes: subdivision -> work, work -> subdivision
+  std::vector<int32_t> toWorkTriangle_, toSubTriangle_;  // triangles likewise
+};
+
 std::string str(long v) { return std::to_string(v); }
 
 // Appends node n to a path, dropping a repeat and an immediate back-track (a -> b -> a).
@@ -138,8 +282,8 @@ int cleanupValence(Combinatorial& c, int minValence) {
 
 class Optimizer {
  public:
-  Optimizer(OptimizedComplex& out, bool quickMoves, bool reuseSearches)
-      : o_(out), quickMoves_(quickMoves), reuseSearches_(reuseSearches) {
+  Optimizer(OptimizedComplex& out, const WorkOrder& order, bool quickMoves, bool reuseSearches)
+      : o_(out), order_(order), quickMoves_(quickMoves), reuseSearches_(reuseSearches) {
     reserveRoom();
     rebuild();
     arcEdge_.assign(o_.triangles.size(), 0);
@@ -208,8 +352,10 @@ class Optimizer {
     for (std::size_t i = 0; i < nodes; ++i) starStart_[i + 1] += starStart_[i];
     star_.resize(o_.triangles.size());
     std::vector<int32_t> fill(starStart_.begin(), starStart_.end() - 1);
-    for (std::size_t t = 0; t < tris; ++t)
-      for (int i = 0; i < 3; ++i) star_[fill[o_.triangles[3 * t + i]]++] = static_cast<int32_t>(t);
+    for (std::size_t k = 0; k < tris; ++k) {  // each star in the subdivision's triangle order
+      const int32_t t = order_.triangle(k);
+      for (int i = 0; i < 3; ++i) star_[fill[o_.triangles[3 * static_cast<std::size_t>(t) + i]]++] = t;
+    }
   }
 
   // A fresh stamp for the flood fills and searches (all stamps cleared when it wraps).
@@ -249,17 +395,27 @@ class Optimizer {
     // once: the bridges left for the next sweep lie in triangles a split changed or made, or
     // beside them. The first sweep looks at every triangle, the next ones at those.
     std::vector<int32_t> look;
+    auto onArc = [&](int32_t n) { return nodeUse_[n] > 0 || critical_[n] != kNone; };
     for (int sweep = 0; sweep < 6; ++sweep) {
       grow();
       const std::size_t tris = o_.triangles.size() / 3;
       if (sweep == 0) {
-        look.resize(tris);
-        for (std::size_t t = 0; t < tris; ++t) look[t] = static_cast<int32_t>(t);
+        // The triangles with a bridge, in the subdivision's order (WorkOrder): a split makes
+        // no other triangle one (its new neighbours are past `tris`, skipped in this sweep),
+        // so the others would do nothing.
+        for (std::size_t t = 0; t < tris; ++t)
+          for (int i = 0; i < 3; ++i) {
+            const int32_t n = o_.adjacency[3 * t + i];
+            if (n >= 0 && arcEdge_[3 * t + i] == 0 && onArc(o_.triangles[3 * t + i]) && onArc(o_.triangles[3 * t + (i + 1) % 3])) {
+              look.push_back(static_cast<int32_t>(t));
+              break;
+            }
+          }
+        std::sort(look.begin(), look.end(), [&](int32_t a, int32_t b) { return order_.originalTriangle(a) < order_.originalTriangle(b); });
       }
       std::vector<char> touched(tris, 0);
       std::vector<int32_t> next;
       int splits = 0;
-      auto onArc = [&](int32_t n) { return nodeUse_[n] > 0 || critical_[n] != kNone; };
       for (const int32_t t : look)
         for (int i = 0; i < 3 && !touched[t]; ++i) {
           const int32_t n = o_.adjacency[3 * t + i];
@@ -279,7 +435,7 @@ class Optimizer {
         }
       if (splits == 0) break;
       total += splits;
-      std::sort(next.begin(), next.end());
+      std::sort(next.begin(), next.end(), [&](int32_t a, int32_t b) { return order_.originalTriangle(a) < order_.originalTriangle(b); });
       next.erase(std::unique(next.begin(), next.end()), next.end());
       look = std::move(next);
     }
@@ -352,7 +508,8 @@ class Optimizer {
     o_.cellOfTriangle.assign(tris, kNone);
     cellSize_.clear();
     std::vector<int32_t> queue;
-    for (std::size_t t0 = 0; t0 < tris; ++t0) {
+    for (std::size_t k = 0; k < tris; ++k) {  // cells numbered in the subdivision's triangle order
+      const auto t0 = static_cast<std::size_t>(order_.triangle(k));
       if (o_.cellOfTriangle[t0] != kNone) continue;
       const auto id = static_cast<int32_t>(cellSize_.size());
       queue.assign(1, static_cast<int32_t>(t0));
@@ -979,6 +1136,7 @@ class Optimizer {
   std::vector<uint32_t> cellVersion_;
   uint32_t meshVersion_ = 0;
   OptimizedComplex& o_;
+  const WorkOrder& order_;
   std::vector<int32_t> starStart_, star_, arcEdge_, nodeUse_, critical_, scratch_, cellSize_;
   std::vector<char> isQuad_;
   bool closed_ = false;  // no sub-triangle edge without a neighbour
@@ -1075,25 +1233,21 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
                                                " arcs and cannot be cancelled (both arcs come from one saddle); it would be a vertex of valence " +
                                                str(p.valence)};
 
-  // The work mesh: the subdivision with adjacency in local edge order, in arrays with the room
-  // the Optimizer keeps for splits (reserved first: reserving after would copy them again).
+  // The work mesh: the subdivision with adjacency in local edge order, renumbered for locality
+  // (WorkOrder), in arrays with the room the Optimizer keeps for splits (reserved first:
+  // reserving after would copy them again).
   const std::size_t tris = sd.triangles.size() / 3;
   out.positions.reserve(3 * Optimizer::roomForNodes(sd.positions.size() / 3));
   out.triangles.reserve(3 * Optimizer::roomForTriangles(tris));
   out.adjacency.reserve(3 * Optimizer::roomForTriangles(tris));
-  out.positions.assign(sd.positions.begin(), sd.positions.end());
-  out.triangles.assign(sd.triangles.begin(), sd.triangles.end());
   out.meshFaces = sd.faceCount;
-  out.adjacency.resize(3 * tris);
-  for (std::size_t t = 0; t < tris; ++t) {
-    const auto sub = static_cast<int32_t>(t);
-    const bool firstHalf = t % 2 == 0;  // (a, mid, centre) or (mid, b, centre)
-    out.adjacency[3 * t + 0] = sd.neighbour(sub, 0);
-    out.adjacency[3 * t + 1] = sd.neighbour(sub, firstHalf ? 1 : 2);
-    out.adjacency[3 * t + 2] = sd.neighbour(sub, firstHalf ? 2 : 1);
-  }
-
-  Optimizer opt(out, options.quickMoves, options.reuseSearches);
+  const WorkOrder order(sd, options.localityOrder);
+  order.build(sd, out, [&](int32_t sub, int j) {
+    const bool firstHalf = sub % 2 == 0;  // (a, mid, centre) or (mid, b, centre)
+    return sd.neighbour(sub, j == 0 ? 0 : (j == 1) == firstHalf ? 1 : 2);
+  });
+  order.toWork(out);
+  Optimizer opt(out, order, options.quickMoves, options.reuseSearches);
   if (auto st = opt.labelCells(); !st) return st.error();
   out.stats.splitEdges += opt.splitBridges();
   for (BaseArc& a : out.arcs) out.stats.lengthBefore += opt.length(a.nodes);
@@ -1133,7 +1287,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     for (const BaseArc& a : out.arcs)
       if (opt.sharedNode(a) != kNone) refine.push_back(a.nodes.back());
     if (refine.empty() || round == kRefineRounds) break;
-    std::sort(refine.begin(), refine.end());
+    std::sort(refine.begin(), refine.end(), [&](int32_t a, int32_t b) { return order.original(a) < order.original(b); });
     refine.erase(std::unique(refine.begin(), refine.end()), refine.end());
     for (int32_t n : refine) opt.refineAround(n);
     out.stats.splitEdges += opt.splitBridges();
@@ -1160,12 +1314,13 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     out.stats.lengthAfter += arc.length;
     if (const int32_t n = opt.sharedNode(arc); n != kNone) {
       return Error{ErrorCode::Unsupported, "arc " + str(static_cast<long>(a)) + " cannot be separated from another arc at subdivision node " +
-                                               str(n) + ": the mesh is too coarse there for this many cells; choose a lower field or a larger persistence"};
+                                               str(order.original(n)) + ": the mesh is too coarse there for this many cells; choose a lower field or a larger persistence"};
     }
   }
   if (!assembled)
     if (auto st = opt.assembleCells(); !st) return st.error();
   out.arcEdge = opt.arcEdges();
+  order.restore(out);
   return out;
 }
 

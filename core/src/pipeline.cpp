@@ -115,7 +115,8 @@ Result<std::shared_ptr<const OptimizedComplex>> Pipeline::optimized(std::size_t 
   if (optimized_ && optimizedSteps_ == steps && optimizeOptions_.maxPasses == options.maxPasses &&
       optimizeOptions_.straighten == options.straighten && optimizeOptions_.minExtremumValence == options.minExtremumValence &&
       optimizeOptions_.sliverRatio == options.sliverRatio && optimizeOptions_.keepSnapshots == options.keepSnapshots &&
-      optimizeOptions_.quickMoves == options.quickMoves && optimizeOptions_.reuseSearches == options.reuseSearches)
+      optimizeOptions_.quickMoves == options.quickMoves && optimizeOptions_.reuseSearches == options.reuseSearches &&
+      optimizeOptions_.localityOrder == options.localityOrder)
     return optimized_;
   auto l = level(steps);
   if (!l) return l.error();

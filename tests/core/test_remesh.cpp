@@ -351,6 +351,32 @@ TEST(Remesh, ReusedSearchesGiveTheSearchedResult) {
   EXPECT_GT(fewer, 3) << "no search was saved: the comparison says little";
 }
 
+// The optimizer's renumbering of the work mesh for memory locality (OptimizeOptions::
+// localityOrder) changes where things are kept, not what comes out: the same complex, numbered as
+// the subdivision, with or without it.
+TEST(Remesh, LocalityOrderGivesTheSubdivisionOrdersResult) {
+  OptimizeOptions ordered, plain;
+  plain.localityOrder = false;
+  int split = 0;
+  const int compared = expectSameOptimization(ordered, plain, [&](const OptimizedComplex& a, const OptimizedComplex& b, const std::string& what) {
+    EXPECT_EQ(a.positions, b.positions) << what;
+    EXPECT_EQ(a.triangles, b.triangles) << what;
+    EXPECT_EQ(a.adjacency, b.adjacency) << what;
+    EXPECT_EQ(a.arcEdge, b.arcEdge) << what;
+    ASSERT_EQ(a.criticalPoints.size(), b.criticalPoints.size()) << what;
+    for (std::size_t c = 0; c < a.criticalPoints.size(); ++c) EXPECT_EQ(a.criticalPoints[c].node, b.criticalPoints[c].node) << what;
+    for (std::size_t c = 0; c < std::min(a.cells.size(), b.cells.size()); ++c) {
+      EXPECT_EQ(a.cells[c].minimum, b.cells[c].minimum) << what;
+      EXPECT_EQ(a.cells[c].saddleA, b.cells[c].saddleA) << what;
+      for (int k = 0; k < 4; ++k) EXPECT_EQ(a.cells[c].sideArc[k], b.cells[c].sideArc[k]) << what;
+    }
+    EXPECT_EQ(a.stats.splitEdges, b.stats.splitEdges) << what;
+    split += a.stats.splitEdges > 0;
+  });
+  EXPECT_GT(compared, 10);
+  EXPECT_GT(split, 3) << "no bridge was split: the splits' order was not compared";
+}
+
 // traceCell (the optimizer's quick disk test) gives buildCellDisk's answer: on every cell of
 // base complexes, and on sets that are not disks or not cells (a cell with a hole punched in
 // it, a cell missing a boundary triangle, two neighbouring cells, a scattered subset).

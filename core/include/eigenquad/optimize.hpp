@@ -79,6 +79,11 @@ struct OptimizeOptions {
   // between the old and the new path (the same labels as the general flood). false: every
   // move the general way (for tests that compare the two).
   bool quickMoves = true;
+  // The work mesh renumbered for memory locality (faces along a Morton curve, nodes in the
+  // order those faces' sub-triangles meet them; see WorkOrder in optimize.cpp), numbered back at
+  // the end: the same result, faster on large meshes (bunny00: 0.30 -> 0.25 s). false: the
+  // subdivision's numbering throughout (for the test that compares the two).
+  bool localityOrder = true;
   // An arc is searched again only when a change of its two cells since its last search lies
   // where that search could reach (see reroute in optimize.cpp); the answer would be the
   // same. false: searched whenever its cells changed at all (for tests that compare the two).
