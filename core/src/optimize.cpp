@@ -371,8 +371,9 @@ class Optimizer {
   // (with the triangle across it, so the work mesh stays conforming): the node gets twice
   // the edges, each new midpoint is joined to the node and to the triangle beyond, so arcs
   // that crowd into one wedge find room side by side. Edges on an arc are not split; labels
-  // and arc marks are inherited; arcs keep their paths.
-  void refineAround(int32_t node) {
+  // and arc marks are inherited; arcs keep their paths. `restar` false leaves the node stars to
+  // be rebuilt by the caller (splitBridges(true), which uses none of them).
+  void refineAround(int32_t node, bool restar = true) {
     std::vector<int32_t> around(star_.begin() + starStart_[node], star_.begin() + starStart_[node + 1]);
     for (int32_t t : around)
       for (int i = 0; i < 3; ++i)
@@ -381,15 +382,16 @@ class Optimizer {
           break;
         }
     grow();
-    rebuildStars();
+    if (restar) rebuildStars();
   }
 
   // Splits every edge that is on no arc but joins two nodes on arcs (or critical points): in
   // a strip one triangle wide between two arcs every node lies on one of them, so no path
   // could run between them; the midpoints of these "bridges" are inside the strip and are
   // joined to each other, so after the split every strip has a free path through it.
-  // Returns the number of edges split.
-  int splitBridges() {
+  // Returns the number of edges split. The node stars are rebuilt after any split, or when
+  // `starsStale` (a refinement before it left them so).
+  int splitBridges(bool starsStale = false) {
     int total = 0;
     // A split makes no new bridge (its midpoint is on no arc), but each sweep splits a triangle
     // once: the bridges left for the next sweep lie in triangles a split changed or made, or
@@ -439,7 +441,7 @@ class Optimizer {
       next.erase(std::unique(next.begin(), next.end()), next.end());
       look = std::move(next);
     }
-    if (total > 0) {
+    if (total > 0 || starsStale) {
       grow();
       rebuildStars();
     }
@@ -1289,8 +1291,8 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     if (refine.empty() || round == kRefineRounds) break;
     std::sort(refine.begin(), refine.end(), [&](int32_t a, int32_t b) { return order.original(a) < order.original(b); });
     refine.erase(std::unique(refine.begin(), refine.end()), refine.end());
-    for (int32_t n : refine) opt.refineAround(n);
-    out.stats.splitEdges += opt.splitBridges();
+    for (std::size_t i = 0; i < refine.size(); ++i) opt.refineAround(refine[i], i + 1 < refine.size());  // the last one's stars: below
+    out.stats.splitEdges += opt.splitBridges(true);
     out.stats.refinedNodes += static_cast<int>(refine.size());
   }
   // Sliver merging, once the complex is valid; then the merged arcs are straightened.

@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <functional>
 #include <set>
+#include <tuple>
 
 #include "../../core/src/detail/cell_disk.hpp"
 #include "eigenquad/generate.hpp"
@@ -308,6 +309,7 @@ int expectSameOptimization(const OptimizeOptions& x, const OptimizeOptions& y,
       auto b = optimizeComplex(*complex.value(), level.value(), y);
       const std::string what = std::string(s.name) + " field " + std::to_string(field);
       EXPECT_EQ(a.ok(), b.ok()) << what;
+      if (!a && !b) EXPECT_EQ(a.error().message, b.error().message) << what;
       if (!a || !b) continue;
       EXPECT_EQ(a->cellOfTriangle, b->cellOfTriangle) << what;
       EXPECT_EQ(a->arcs.size(), b->arcs.size()) << what;
@@ -356,25 +358,53 @@ TEST(Remesh, ReusedSearchesGiveTheSearchedResult) {
 // the subdivision, with or without it.
 TEST(Remesh, LocalityOrderGivesTheSubdivisionOrdersResult) {
   OptimizeOptions ordered, plain;
+  ordered.keepSnapshots = plain.keepSnapshots = true;  // as the web page asks: they are numbered back too
   plain.localityOrder = false;
-  int split = 0;
+  int split = 0, merged = 0;
+  auto sameArcs = [](const std::vector<BaseArc>& a, const std::vector<BaseArc>& b, const std::string& what) {
+    ASSERT_EQ(a.size(), b.size()) << what;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      EXPECT_EQ(a[i].nodes, b[i].nodes) << what << " arc " << i;
+      EXPECT_EQ(a[i].saddle, b[i].saddle) << what << " arc " << i;
+      EXPECT_EQ(a[i].extremum, b[i].extremum) << what << " arc " << i;
+      EXPECT_EQ(a[i].length, b[i].length) << what << " arc " << i;
+    }
+  };
   const int compared = expectSameOptimization(ordered, plain, [&](const OptimizedComplex& a, const OptimizedComplex& b, const std::string& what) {
     EXPECT_EQ(a.positions, b.positions) << what;
     EXPECT_EQ(a.triangles, b.triangles) << what;
     EXPECT_EQ(a.adjacency, b.adjacency) << what;
     EXPECT_EQ(a.arcEdge, b.arcEdge) << what;
+    EXPECT_EQ(a.meshFaces, b.meshFaces) << what;
     ASSERT_EQ(a.criticalPoints.size(), b.criticalPoints.size()) << what;
-    for (std::size_t c = 0; c < a.criticalPoints.size(); ++c) EXPECT_EQ(a.criticalPoints[c].node, b.criticalPoints[c].node) << what;
-    for (std::size_t c = 0; c < std::min(a.cells.size(), b.cells.size()); ++c) {
-      EXPECT_EQ(a.cells[c].minimum, b.cells[c].minimum) << what;
-      EXPECT_EQ(a.cells[c].saddleA, b.cells[c].saddleA) << what;
-      for (int k = 0; k < 4; ++k) EXPECT_EQ(a.cells[c].sideArc[k], b.cells[c].sideArc[k]) << what;
+    for (std::size_t c = 0; c < a.criticalPoints.size(); ++c) {
+      EXPECT_EQ(a.criticalPoints[c].node, b.criticalPoints[c].node) << what;
+      EXPECT_EQ(a.criticalPoints[c].raw, b.criticalPoints[c].raw) << what;
+      EXPECT_EQ(a.criticalPoints[c].valence, b.criticalPoints[c].valence) << what;
     }
-    EXPECT_EQ(a.stats.splitEdges, b.stats.splitEdges) << what;
-    split += a.stats.splitEdges > 0;
+    sameArcs(a.arcs, b.arcs, what);
+    sameArcs(a.snapshots.beforeRerouting, b.snapshots.beforeRerouting, what + " (before rerouting)");
+    sameArcs(a.snapshots.afterMerging, b.snapshots.afterMerging, what + " (after merging)");
+    EXPECT_EQ(a.snapshots.mergedAway, b.snapshots.mergedAway) << what;
+    for (std::size_t c = 0; c < std::min(a.cells.size(), b.cells.size()); ++c) {
+      const BaseCell &x = a.cells[c], &y = b.cells[c];
+      EXPECT_EQ(std::make_tuple(x.minimum, x.maximum, x.saddleA, x.saddleB, x.triangles),
+                std::make_tuple(y.minimum, y.maximum, y.saddleA, y.saddleB, y.triangles)) << what << " cell " << c;
+      for (int k = 0; k < 4; ++k) EXPECT_EQ(x.sideArc[k], y.sideArc[k]) << what << " cell " << c;
+    }
+    const OptimizeStats &u = a.stats, &v = b.stats;
+    EXPECT_EQ(std::make_tuple(u.cleanupCancellations, u.passes, u.movedArcs, u.quickMoves, u.rejectedMoves, u.searches, u.refinedNodes,
+                              u.splitEdges, u.mergedSlivers),
+              std::make_tuple(v.cleanupCancellations, v.passes, v.movedArcs, v.quickMoves, v.rejectedMoves, v.searches, v.refinedNodes,
+                              v.splitEdges, v.mergedSlivers)) << what;
+    EXPECT_EQ(u.lengthBefore, v.lengthBefore) << what;
+    EXPECT_EQ(u.lengthAfter, v.lengthAfter) << what;
+    split += u.splitEdges > 0;
+    merged += !a.snapshots.mergedAway.empty();
   });
   EXPECT_GT(compared, 10);
   EXPECT_GT(split, 3) << "no bridge was split: the splits' order was not compared";
+  EXPECT_GT(merged, 0) << "no sliver was merged: mergedAway was not compared";
 }
 
 // traceCell (the optimizer's quick disk test) gives buildCellDisk's answer: on every cell of
