@@ -48,8 +48,8 @@ class WorkOrder {
       uint64_t key = 0;
       for (int a = 0; a < 3; ++a) {
         const double c = sd.positions[3 * (firstCentre + f) + a];
-        const double unit = hi[a] > lo[a] ? (c - lo[a]) / (hi[a] - lo[a]) : 0.0;
-        key |= spreadBits(static_cast<uint64_t>(std::clamp(unit, 0.0, 1.0) * 1023.0)) << a;
+        const double unit = hi[a] > lo[a] ? (c - lo[a]) / (hi[a] - lo[a]) : 0.0;  // NaN for a box beyond doubles
+        key |= spreadBits(std::isfinite(unit) ? static_cast<uint64_t>(std::clamp(unit, 0.0, 1.0) * 1023.0) : 0u) << a;
       }
       keys[f] = key << 32 | f;
     }
