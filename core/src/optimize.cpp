@@ -373,7 +373,7 @@ class Optimizer {
   // that crowd into one wedge find room side by side. Edges on an arc are not split; labels
   // and arc marks are inherited; arcs keep their paths. `restar` false leaves the node stars to
   // be rebuilt by the caller (splitBridges(true), which uses none of them).
-  void refineAround(int32_t node, bool restar = true) {
+  void refineAround(int32_t node, bool restar) {
     std::vector<int32_t> around(star_.begin() + starStart_[node], star_.begin() + starStart_[node + 1]);
     for (int32_t t : around)
       for (int i = 0; i < 3; ++i)
@@ -398,22 +398,24 @@ class Optimizer {
     // beside them. The first sweep looks at every triangle, the next ones at those.
     std::vector<int32_t> look;
     auto onArc = [&](int32_t n) { return nodeUse_[n] > 0 || critical_[n] != kNone; };
+    // Edge i of triangle t is a bridge with a neighbour among the first `tris` triangles.
+    auto bridge = [&](std::size_t t, int i, std::size_t tris) {
+      const int32_t n = o_.adjacency[3 * t + i];
+      return n >= 0 && static_cast<std::size_t>(n) < tris && arcEdge_[3 * t + i] == 0 && onArc(o_.triangles[3 * t + i]) &&
+             onArc(o_.triangles[3 * t + (i + 1) % 3]);
+    };
+    // Sweeps go in the subdivision's order (WorkOrder), which decides which of two bridges of a
+    // triangle is split first.
+    auto bySubdivisionOrder = [&](int32_t a, int32_t b) { return order_.originalTriangle(a) < order_.originalTriangle(b); };
     for (int sweep = 0; sweep < 6; ++sweep) {
       grow();
       const std::size_t tris = o_.triangles.size() / 3;
       if (sweep == 0) {
-        // The triangles with a bridge, in the subdivision's order (WorkOrder): a split makes
-        // no other triangle one (its new neighbours are past `tris`, skipped in this sweep),
-        // so the others would do nothing.
+        // The triangles with a bridge: a split makes no other triangle one (its new neighbours
+        // are past `tris`, skipped in this sweep), so the others would do nothing.
         for (std::size_t t = 0; t < tris; ++t)
-          for (int i = 0; i < 3; ++i) {
-            const int32_t n = o_.adjacency[3 * t + i];
-            if (n >= 0 && arcEdge_[3 * t + i] == 0 && onArc(o_.triangles[3 * t + i]) && onArc(o_.triangles[3 * t + (i + 1) % 3])) {
-              look.push_back(static_cast<int32_t>(t));
-              break;
-            }
-          }
-        std::sort(look.begin(), look.end(), [&](int32_t a, int32_t b) { return order_.originalTriangle(a) < order_.originalTriangle(b); });
+          if (bridge(t, 0, tris) || bridge(t, 1, tris) || bridge(t, 2, tris)) look.push_back(static_cast<int32_t>(t));
+        std::sort(look.begin(), look.end(), bySubdivisionOrder);
       }
       std::vector<char> touched(tris, 0);
       std::vector<int32_t> next;
@@ -421,8 +423,7 @@ class Optimizer {
       for (const int32_t t : look)
         for (int i = 0; i < 3 && !touched[t]; ++i) {
           const int32_t n = o_.adjacency[3 * t + i];
-          if (n < 0 || static_cast<std::size_t>(n) >= tris || touched[n] || arcEdge_[3 * t + i] > 0) continue;
-          if (!onArc(o_.triangles[3 * t + i]) || !onArc(o_.triangles[3 * t + (i + 1) % 3])) continue;
+          if (!bridge(static_cast<std::size_t>(t), i, tris) || touched[n]) continue;
           const auto made = static_cast<int32_t>(o_.triangles.size() / 3);
           splitEdge(t, i);
           touched[t] = touched[n] = 1;
@@ -437,7 +438,7 @@ class Optimizer {
         }
       if (splits == 0) break;
       total += splits;
-      std::sort(next.begin(), next.end(), [&](int32_t a, int32_t b) { return order_.originalTriangle(a) < order_.originalTriangle(b); });
+      std::sort(next.begin(), next.end(), bySubdivisionOrder);
       next.erase(std::unique(next.begin(), next.end()), next.end());
       look = std::move(next);
     }
