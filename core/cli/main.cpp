@@ -244,7 +244,8 @@ int runEigs(const EigsArgs& a) {
                    {"shift", b.shift},
                    {"ncv", b.ncv},
                    {"threads", b.threads},
-                   {"dense", b.dense}};
+                   {"dense", b.dense},
+                   {"compact_solve", b.compactSolve}};
   j["solver"] = {{"factorizations", b.factorizations}, {"restarts", b.iterations}, {"operations", b.operations}, {"retries", b.retries}, {"repairs", b.repairs}};
   j["operator"] = {{"area", op->area},
                    {"edges", op->edges},

@@ -21,6 +21,7 @@
 #include <thread>
 #include <vector>
 
+#include "detail/compact_ldlt.hpp"
 #include "detail/parallel.hpp"
 #include "detail/union_find.hpp"
 
@@ -42,8 +43,9 @@ class ShiftInvertLdlt {
  public:
   using Scalar = double;
 
-  ShiftInvertLdlt(const SpMat& L, const Eigen::VectorXd& mass, const ProgressCallback& progress, Clock::time_point start)
-      : L_(L), mass_(mass), progress_(progress), start_(start) {}
+  ShiftInvertLdlt(const SpMat& L, const Eigen::VectorXd& mass, bool compactSolve, const ProgressCallback& progress,
+                  Clock::time_point start)
+      : L_(L), mass_(mass), progress_(progress), start_(start), compactSolve_(compactSolve) {}
 
   Status factor(double sigma) {
     factored_ = false;
@@ -51,8 +53,10 @@ class ShiftInvertLdlt {
     for (Eigen::Index i = 0; i < A.rows(); ++i) A.coeffRef(i, i) -= sigma * mass_[i];
     if (!analysed_) {
       ldlt_.analyzePattern(A);
+      compact_.forgetPattern();
       analysed_ = true;
     }
+    compact_.clear();
     ldlt_.factorize(A);
     if (ldlt_.info() != Eigen::Success)
       return Status{ErrorCode::NumericalFailure, "the sparse LDLT factorization of L - sigma M failed (sigma = " + std::to_string(sigma) + ")"};
@@ -66,13 +70,17 @@ class ShiftInvertLdlt {
     }
     sigma_ = sigma;
     factored_ = true;
+    if (compactSolve_) compact_.build(ldlt_);
     return Status::success();
   }
   bool factoredAt(double sigma) const { return factored_ && sigma == sigma_; }
   // The ordering and symbolic analysis (L's pattern, the diagonal included, is that of any
   // L - sigma M), ahead of the first factorization.
   void prepare() {
-    if (!analysed_) ldlt_.analyzePattern(L_);
+    if (!analysed_) {
+      ldlt_.analyzePattern(L_);
+      compact_.forgetPattern();
+    }
     analysed_ = true;
   }
 
@@ -88,12 +96,17 @@ class ShiftInvertLdlt {
   void perform_op(const Scalar* x_in, Scalar* y_out) const {
     Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
     Eigen::Map<Eigen::VectorXd> y(y_out, rows());
-    y = ldlt_.solve(x);
+    if (compact_.ready()) {
+      compact_.solve(x_in, y_out);
+      compactUsed_ = true;
+    } else
+      y = ldlt_.solve(x);
     if (deflate_) y.noalias() -= *deflate_ * (deflate_->transpose() * mass_.cwiseProduct(y));
     ++operations_;
     if (progress_ && operations_ % 8 == 0 && !progress_({"iterations", operations_, since(start_)})) throw CancelSignal{};
   }
 
+  bool compactUsed() const { return compactUsed_; }
   long negatives() const { return negatives_; }  // eigenvalues below sigma (Sylvester's law of inertia)
   long operations() const { return operations_; }
   double sigma() const { return sigma_; }
@@ -104,11 +117,14 @@ class ShiftInvertLdlt {
   const ProgressCallback& progress_;
   Clock::time_point start_;
   Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
+  detail::CompactLdltSolve compact_;
+  bool compactSolve_;
   bool analysed_ = false;
   bool factored_ = false;
   long negatives_ = 0;
   double sigma_ = 0;
   mutable long operations_ = 0;
+  mutable bool compactUsed_ = false;
   const Eigen::MatrixXd* deflate_ = nullptr;
 };
 
@@ -571,7 +587,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
     std::atomic<bool> stop{false};
     const ProgressCallback mainProgress = [&](const SolverProgress& p) { return !stop.load() && (!o.progress || o.progress(p)); };
     const ProgressCallback workerProgress = [&](const SolverProgress&) { return !stop.load(); };
-    ShiftInvertLdlt shiftOp(op.L, op.mass, mainProgress, start);
+    ShiftInvertLdlt shiftOp(op.L, op.mass, o.compactSolve, mainProgress, start);
     DiagonalProduct massOp(op.mass);
     const double scale = op.L.diagonal().sum() / op.mass.sum();  // a typical eigenvalue magnitude
     auto factorAt = [&](double sigma) {
@@ -614,7 +630,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         // a factorization each: a worker thread takes the lower, this thread the upper.
         int split = 0;
         if (solverThreads(o.threads) >= 2 && o.k >= kSplitMin) {
-          ShiftInvertLdlt workerOp(op.L, op.mass, workerProgress, start);
+          ShiftInvertLdlt workerOp(op.L, op.mass, o.compactSolve, workerProgress, start);
           SendOnce<std::pair<int, double>> splitAt;  // (c, s); c = 0: no split, the worker stops
           auto splitKnown = splitAt.future();
           std::optional<Result<SliceResult>> low, high;
@@ -746,7 +762,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         long tauCount = -1;  // the inertia count at tau, once factored
         std::thread helper;
         if (solverThreads(o.threads) >= 2 && o.band > 0) {
-          helperOp.emplace(op.L, op.mass, workerProgress, start);
+          helperOp.emplace(op.L, op.mass, o.compactSolve, workerProgress, start);
           try {
             helper = std::thread([&] {
               try {
@@ -920,6 +936,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
       return Error{ErrorCode::Cancelled, "the eigensolve was cancelled"};
     }
     b.operations += shiftOp.operations();
+    b.compactSolve = shiftOp.compactUsed();
     if (!band) b.shift = -1e-8 * scale;
   }
 

@@ -2,13 +2,16 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/SVD>
+#include <Eigen/SparseCholesky>
 
 #include <cmath>
+#include <cstring>
 #include <random>
 
 #include "eigenquad/eigenbasis.hpp"
 #include "eigenquad/generate.hpp"
 #include "eigenquad/operators.hpp"
+#include "../../core/src/detail/compact_ldlt.hpp"
 
 using namespace eigenquad;
 
@@ -515,4 +518,114 @@ TEST(Eigenbasis, DeflationRepairsMissedCopiesOfMultipleEigenvalues) {
   const Eigen::MatrixXd G = b->vectors.transpose() * op.mass.asDiagonal() * b->vectors;
   EXPECT_LT((G - Eigen::MatrixXd::Identity(20, 20)).lpNorm<Eigen::Infinity>(), 1e-8);
   EXPECT_LT(b->maxResidual, 1e-8);
+}
+
+TEST(Eigenbasis, CompactSolveGivesTheBitsOfEigensSolve) {
+  // detail::CompactLdltSolve replays Eigen's SimplicialLDLT solve (16-bit indices, the forward
+  // pass in groups of up to four columns): every bit of the result the same, for right-hand
+  // sides with exact zeros too (Eigen skips those columns), on an indefinite L - sigma M of a
+  // jittered mesh, and again after a new analysis of another matrix of the same size.
+  using SpMat = Eigen::SparseMatrix<double>;
+  using Ldlt = Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>>;
+  const Operators a = operatorsOf(jittered(makeIcosphere(4), 0.01, 7));
+  const Operators b = operatorsOf(makeGenusSurface(2, 10, 2));
+  auto shifted = [](const Operators& op, double sigma) {
+    SpMat A = op.L;
+    for (Eigen::Index i = 0; i < A.rows(); ++i) A.coeffRef(i, i) -= sigma * op.mass[i];
+    return A;
+  };
+  detail::CompactLdltSolve compact;
+  Ldlt ldlt;
+  auto expectSameSolves = [&](const char* what) {
+    ASSERT_TRUE(compact.ready()) << what;
+    const Eigen::Index n = ldlt.rows();
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> u(-1, 1);
+    std::vector<Eigen::VectorXd> rhs;
+    rhs.push_back(Eigen::VectorXd::NullaryExpr(n, [&] { return u(rng); }));
+    rhs.push_back(Eigen::VectorXd::Unit(n, n / 3));  // mostly zeros
+    Eigen::VectorXd half = rhs[0];
+    for (Eigen::Index i = 0; i < n; i += 2) half[i] = 0;
+    rhs.push_back(half);
+    for (const Eigen::VectorXd& r : rhs) {
+      const Eigen::VectorXd expected = ldlt.solve(r);
+      Eigen::VectorXd got(n);
+      compact.solve(r.data(), got.data());
+      long differ = 0;
+      for (Eigen::Index i = 0; i < n; ++i) differ += std::memcmp(&expected[i], &got[i], sizeof(double)) != 0;
+      EXPECT_EQ(differ, 0) << what;
+    }
+  };
+  for (double sigma : {-1e-3, 21.0, 57.5}) {  // definite, then a few and many negative pivots
+    const SpMat A = shifted(a, sigma);
+    if (sigma == -1e-3) {
+      ldlt.analyzePattern(A);
+      compact.forgetPattern();
+    }
+    ldlt.factorize(A);
+    ASSERT_EQ(ldlt.info(), Eigen::Success);
+    compact.build(ldlt);
+    expectSameSolves("jittered icosphere");
+  }
+  // Groups of every size occur (the test would not exercise them otherwise).
+  std::vector<int> count(5, 0);
+  for (int g : compact.groupSizes()) ++count[static_cast<std::size_t>(g)];
+  for (int g = 1; g <= 4; ++g) EXPECT_GT(count[static_cast<std::size_t>(g)], 0) << "groups of " << g;
+  // Another matrix: a new analysis, and the pattern forgotten.
+  const SpMat B = shifted(b, 3.0);
+  ldlt.analyzePattern(B);
+  compact.forgetPattern();
+  EXPECT_FALSE(compact.ready());
+  ldlt.factorize(B);
+  compact.build(ldlt);
+  expectSameSolves("genus-2 surface");
+  // Above 65536 rows the indices do not fit: no compact solve.
+  SpMat big(70000, 70000);
+  big.setIdentity();
+  ldlt.compute(big);
+  compact.forgetPattern();
+  compact.build(ldlt);
+  EXPECT_FALSE(compact.ready());
+}
+
+TEST(Eigenbasis, CompactSolveLeavesEveryResultBitTheSame) {
+  // The whole eigensolve with and without the compact solve: the same values, vectors and
+  // counts, bit for bit, in full mode with one and two threads, band mode, and a window that
+  // misses copies of a multiple eigenvalue and is repaired with deflation.
+  struct Case {
+    Operators op;
+    EigenOptions o;
+  };
+  std::vector<Case> cases;
+  const Operators genus = operatorsOf(jittered(makeGenusSurface(2, 10, 2), 0.005, 5));
+  for (int threads : {1, 2}) {
+    EigenOptions o;
+    o.k = 40;
+    o.threads = threads;
+    cases.push_back({genus, o});
+  }
+  EigenOptions band;
+  band.band = 30;
+  cases.push_back({genus, band});
+  EigenOptions repair;  // as DeflationRepairsMissedCopiesOfMultipleEigenvalues
+  repair.k = 20;
+  repair.threads = 1;
+  cases.push_back({operatorsOf(makeIcosphere(4)), repair});
+  for (Case& c : cases) {
+    c.o.compactSolve = true;
+    auto on = computeEigenbasis(c.op, c.o);
+    c.o.compactSolve = false;
+    auto off = computeEigenbasis(c.op, c.o);
+    ASSERT_TRUE(on.ok() && off.ok());
+    EXPECT_TRUE(on->compactSolve);
+    EXPECT_FALSE(off->compactSolve);
+    EXPECT_EQ(on->operations, off->operations);
+    EXPECT_EQ(on->factorizations, off->factorizations);
+    EXPECT_EQ(on->repairs, off->repairs);
+    ASSERT_EQ(on->values.size(), off->values.size());
+    ASSERT_EQ(on->vectors.size(), off->vectors.size());
+    EXPECT_EQ(std::memcmp(on->values.data(), off->values.data(), sizeof(double) * on->values.size()), 0);
+    EXPECT_EQ(std::memcmp(on->vectors.data(), off->vectors.data(), sizeof(double) * on->vectors.size()), 0);
+  }
+  EXPECT_GE(computeEigenbasis(cases.back().op, cases.back().o)->repairs, 1);  // the repair case repairs
 }
