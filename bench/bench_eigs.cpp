@@ -81,7 +81,7 @@ void run(const std::string& name, const Mesh& mesh, LaplacianKind kind, const st
     if (const char* e = std::getenv("EQ_SLICE")) o.sliceWidth = std::atoi(e);
     if (const char* e = std::getenv("EQ_BAND_WIDTH")) o.bandWidth = std::atoi(e);
     if (const char* e = std::getenv("EQ_THREADS")) o.threads = std::atoi(e);
-    if (std::getenv("EQ_EIGEN_SOLVE")) o.compactSolve = false;  // Eigen's own solve, for A/B runs
+    if (std::getenv("EQ_EIGEN_LDLT")) o.compactFactor = false;  // Eigen's SimplicialLDLT, for A/B runs
     if (std::strcmp(mode, "band") == 0) o.band = kOrBand;
     else o.k = kOrBand;
     std::vector<double> fact, iter, total;
@@ -101,11 +101,11 @@ void run(const std::string& name, const Mesh& mesh, LaplacianKind kind, const st
                 "\"assembly_s\": %.4f, \"factorization_s\": %.4f, \"iterations_s\": %.4f, \"solve_s\": %.4f, "
                 "\"total_s\": %.4f, \"factorizations\": %d, \"operations\": %ld, \"ncv\": %d, \"max_residual\": %.2e, "
                 "\"first_index\": %d, \"count\": %d, \"retries\": %d, \"repairs\": %d, \"threads\": %d, "
-                "\"compact_solve\": %s}\n",
+                "\"compact_factor\": %s}\n",
                 name.c_str(), static_cast<long>(op.L.rows()), laplacianName(kind), mode, std::strcmp(mode, "band") == 0 ? "band" : "k",
                 kOrBand, runs, median(assembly), median(fact), median(iter), median(total), median(assembly) + median(total),
                 last.factorizations, last.operations, last.ncv, last.maxResidual, last.firstIndex, last.count(), last.retries, last.repairs, last.threads,
-                last.compactSolve ? "true" : "false");
+                last.compactFactor ? "true" : "false");
     std::fflush(stdout);
   };
   for (int k : ks) one("full", k);

@@ -245,7 +245,7 @@ int runEigs(const EigsArgs& a) {
                    {"ncv", b.ncv},
                    {"threads", b.threads},
                    {"dense", b.dense},
-                   {"compact_solve", b.compactSolve}};
+                   {"compact_factor", b.compactFactor}};
   j["solver"] = {{"factorizations", b.factorizations}, {"restarts", b.iterations}, {"operations", b.operations}, {"retries", b.retries}, {"repairs", b.repairs}};
   j["operator"] = {{"area", op->area},
                    {"edges", op->edges},

@@ -38,29 +38,27 @@ double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock:
 struct CancelSignal {};
 
 // (L - sigma M)^{-1} x by a sparse LDLT, factored by us (Spectra's set_shift is a no-op), with
-// the pattern analysed once so a moved shift costs one numeric factorization.
+// the pattern analysed once so a moved shift costs one numeric factorization. Up to 65536
+// vertices (and unless EigenOptions::compactFactor is off) by detail::CompactLdlt, which gives
+// the bits of Eigen's SimplicialLDLT in about half the time; above, by SimplicialLDLT itself.
 class ShiftInvertLdlt {
  public:
   using Scalar = double;
 
-  ShiftInvertLdlt(const SpMat& L, const Eigen::VectorXd& mass, bool compactSolve, const ProgressCallback& progress,
+  ShiftInvertLdlt(const SpMat& L, const Eigen::VectorXd& mass, bool compactFactor, const ProgressCallback& progress,
                   Clock::time_point start)
-      : L_(L), mass_(mass), progress_(progress), start_(start), compactSolve_(compactSolve) {}
+      : L_(L), mass_(mass), progress_(progress), start_(start), compactFactor_(compactFactor) {}
 
   Status factor(double sigma) {
     factored_ = false;
     SpMat A = L_;
     for (Eigen::Index i = 0; i < A.rows(); ++i) A.coeffRef(i, i) -= sigma * mass_[i];
-    if (!analysed_) {
-      ldlt_.analyzePattern(A);
-      compact_.forgetPattern();
-      analysed_ = true;
-    }
-    compact_.clear();
-    ldlt_.factorize(A);
-    if (ldlt_.info() != Eigen::Success)
+    analyse(A);
+    const bool ok = compact_.analysed() ? compact_.factorize(A) : (ldlt_.factorize(A), ldlt_.info() == Eigen::Success);
+    if (!ok)
       return Status{ErrorCode::NumericalFailure, "the sparse LDLT factorization of L - sigma M failed (sigma = " + std::to_string(sigma) + ")"};
-    const Eigen::VectorXd& D = ldlt_.vectorD();
+    const Eigen::VectorXd D = compact_.analysed() ? Eigen::Map<const Eigen::VectorXd>(compact_.vectorD().data(), rows()).eval()
+                                                  : ldlt_.vectorD();  // (SimplicialLDLT returns a copy)
     if (!D.allFinite()) return Status{ErrorCode::NumericalFailure, "the LDLT factor of L - sigma M has non-finite pivots"};
     negatives_ = 0;
     double maxAbs = D.cwiseAbs().maxCoeff();
@@ -70,19 +68,12 @@ class ShiftInvertLdlt {
     }
     sigma_ = sigma;
     factored_ = true;
-    if (compactSolve_) compact_.build(ldlt_);
     return Status::success();
   }
   bool factoredAt(double sigma) const { return factored_ && sigma == sigma_; }
   // The ordering and symbolic analysis (L's pattern, the diagonal included, is that of any
   // L - sigma M), ahead of the first factorization.
-  void prepare() {
-    if (!analysed_) {
-      ldlt_.analyzePattern(L_);
-      compact_.forgetPattern();
-    }
-    analysed_ = true;
-  }
+  void prepare() { analyse(L_); }
 
   Eigen::Index rows() const { return L_.rows(); }
   Eigen::Index cols() const { return L_.cols(); }
@@ -94,37 +85,40 @@ class ShiftInvertLdlt {
   void setDeflation(const Eigen::MatrixXd* X) { deflate_ = X; }
 
   void perform_op(const Scalar* x_in, Scalar* y_out) const {
-    Eigen::Map<const Eigen::VectorXd> x(x_in, rows());
     Eigen::Map<Eigen::VectorXd> y(y_out, rows());
-    if (compact_.ready()) {
+    if (compact_.analysed())
       compact_.solve(x_in, y_out);
-      compactUsed_ = true;
-    } else
-      y = ldlt_.solve(x);
+    else
+      y = ldlt_.solve(Eigen::Map<const Eigen::VectorXd>(x_in, rows()));
     if (deflate_) y.noalias() -= *deflate_ * (deflate_->transpose() * mass_.cwiseProduct(y));
     ++operations_;
     if (progress_ && operations_ % 8 == 0 && !progress_({"iterations", operations_, since(start_)})) throw CancelSignal{};
   }
 
-  bool compactUsed() const { return compactUsed_; }
+  bool compact() const { return compact_.analysed(); }
   long negatives() const { return negatives_; }  // eigenvalues below sigma (Sylvester's law of inertia)
   long operations() const { return operations_; }
   double sigma() const { return sigma_; }
 
  private:
+  void analyse(const SpMat& A) {
+    if (analysed_) return;
+    if (!compactFactor_ || !compact_.analyse(A)) ldlt_.analyzePattern(A);
+    analysed_ = true;
+  }
+
   const SpMat& L_;
   const Eigen::VectorXd& mass_;
   const ProgressCallback& progress_;
   Clock::time_point start_;
+  detail::CompactLdlt compact_;
   Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>> ldlt_;
-  detail::CompactLdltSolve compact_;
-  bool compactSolve_;
+  bool compactFactor_;
   bool analysed_ = false;
   bool factored_ = false;
   long negatives_ = 0;
   double sigma_ = 0;
   mutable long operations_ = 0;
-  mutable bool compactUsed_ = false;
   const Eigen::MatrixXd* deflate_ = nullptr;
 };
 
@@ -587,7 +581,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
     std::atomic<bool> stop{false};
     const ProgressCallback mainProgress = [&](const SolverProgress& p) { return !stop.load() && (!o.progress || o.progress(p)); };
     const ProgressCallback workerProgress = [&](const SolverProgress&) { return !stop.load(); };
-    ShiftInvertLdlt shiftOp(op.L, op.mass, o.compactSolve, mainProgress, start);
+    ShiftInvertLdlt shiftOp(op.L, op.mass, o.compactFactor, mainProgress, start);
     DiagonalProduct massOp(op.mass);
     const double scale = op.L.diagonal().sum() / op.mass.sum();  // a typical eigenvalue magnitude
     auto factorAt = [&](double sigma) {
@@ -630,7 +624,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         // a factorization each: a worker thread takes the lower, this thread the upper.
         int split = 0;
         if (solverThreads(o.threads) >= 2 && o.k >= kSplitMin) {
-          ShiftInvertLdlt workerOp(op.L, op.mass, o.compactSolve, workerProgress, start);
+          ShiftInvertLdlt workerOp(op.L, op.mass, o.compactFactor, workerProgress, start);
           SendOnce<std::pair<int, double>> splitAt;  // (c, s); c = 0: no split, the worker stops
           auto splitKnown = splitAt.future();
           std::optional<Result<SliceResult>> low, high;
@@ -762,7 +756,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
         long tauCount = -1;  // the inertia count at tau, once factored
         std::thread helper;
         if (solverThreads(o.threads) >= 2 && o.band > 0) {
-          helperOp.emplace(op.L, op.mass, o.compactSolve, workerProgress, start);
+          helperOp.emplace(op.L, op.mass, o.compactFactor, workerProgress, start);
           try {
             helper = std::thread([&] {
               try {
@@ -936,7 +930,7 @@ Result<Eigenbasis> computeEigenbasis(const Operators& op, const EigenOptions& o)
       return Error{ErrorCode::Cancelled, "the eigensolve was cancelled"};
     }
     b.operations += shiftOp.operations();
-    b.compactSolve = shiftOp.compactUsed();
+    b.compactFactor = shiftOp.compact();
     if (!band) b.shift = -1e-8 * scale;
   }
 

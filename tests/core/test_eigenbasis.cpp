@@ -520,11 +520,11 @@ TEST(Eigenbasis, DeflationRepairsMissedCopiesOfMultipleEigenvalues) {
   EXPECT_LT(b->maxResidual, 1e-8);
 }
 
-TEST(Eigenbasis, CompactSolveGivesTheBitsOfEigensSolve) {
-  // detail::CompactLdltSolve replays Eigen's SimplicialLDLT solve (16-bit indices, the forward
-  // pass in groups of up to four columns): every bit of the result the same, for right-hand
-  // sides with exact zeros too (Eigen skips those columns), on an indefinite L - sigma M of a
-  // jittered mesh, and again after a new analysis of another matrix of the same size.
+TEST(Eigenbasis, CompactLdltGivesTheBitsOfEigensSimplicialLdlt) {
+  // detail::CompactLdlt replays Eigen's SimplicialLDLT (stored row patterns, 16-bit indices,
+  // supernode columns in groups of up to four): the same factor, pivots and solves, every bit,
+  // for right-hand sides with exact zeros too (Eigen's solve skips those columns), on an
+  // indefinite L - sigma M of a jittered mesh and again after a new analysis of another matrix.
   using SpMat = Eigen::SparseMatrix<double>;
   using Ldlt = Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>>;
   const Operators a = operatorsOf(jittered(makeIcosphere(4), 0.01, 7));
@@ -534,62 +534,64 @@ TEST(Eigenbasis, CompactSolveGivesTheBitsOfEigensSolve) {
     for (Eigen::Index i = 0; i < A.rows(); ++i) A.coeffRef(i, i) -= sigma * op.mass[i];
     return A;
   };
-  detail::CompactLdltSolve compact;
-  Ldlt ldlt;
-  auto expectSameSolves = [&](const char* what) {
-    ASSERT_TRUE(compact.ready()) << what;
-    const Eigen::Index n = ldlt.rows();
+  auto bitsDiffer = [](const double* x, const double* y, std::size_t n) {
+    long differ = 0;
+    for (std::size_t i = 0; i < n; ++i) differ += std::memcmp(x + i, y + i, sizeof(double)) != 0;
+    return differ;
+  };
+  detail::CompactLdlt compact;
+  auto expectSame = [&](const SpMat& A, const char* what) {
+    Ldlt ldlt(A);
+    ASSERT_EQ(ldlt.info(), Eigen::Success) << what;
+    ASSERT_TRUE(compact.factorize(A)) << what;
+    const auto n = static_cast<std::size_t>(A.rows());
+    const SpMat& L = ldlt.matrixL().nestedExpression();
+    ASSERT_EQ(compact.values().size(), static_cast<std::size_t>(L.nonZeros())) << what;
+    EXPECT_TRUE(std::equal(compact.columnStarts().begin(), compact.columnStarts().end(), L.outerIndexPtr())) << what;
+    EXPECT_TRUE(std::equal(compact.rowIndices().begin(), compact.rowIndices().end(), L.innerIndexPtr())) << what;
+    EXPECT_EQ(bitsDiffer(compact.values().data(), L.valuePtr(), compact.values().size()), 0) << what;
+    EXPECT_EQ(bitsDiffer(compact.vectorD().data(), ldlt.vectorD().data(), n), 0) << what;
     std::mt19937 rng(3);
     std::uniform_real_distribution<double> u(-1, 1);
     std::vector<Eigen::VectorXd> rhs;
-    rhs.push_back(Eigen::VectorXd::NullaryExpr(n, [&] { return u(rng); }));
-    rhs.push_back(Eigen::VectorXd::Unit(n, n / 3));  // mostly zeros
+    rhs.push_back(Eigen::VectorXd::NullaryExpr(A.rows(), [&] { return u(rng); }));
+    rhs.push_back(Eigen::VectorXd::Unit(A.rows(), A.rows() / 3));  // mostly zeros
     Eigen::VectorXd half = rhs[0];
-    for (Eigen::Index i = 0; i < n; i += 2) half[i] = 0;
+    for (Eigen::Index i = 0; i < half.size(); i += 2) half[i] = 0;
     rhs.push_back(half);
     for (const Eigen::VectorXd& r : rhs) {
       const Eigen::VectorXd expected = ldlt.solve(r);
-      Eigen::VectorXd got(n);
+      Eigen::VectorXd got(r.size());
       compact.solve(r.data(), got.data());
-      long differ = 0;
-      for (Eigen::Index i = 0; i < n; ++i) differ += std::memcmp(&expected[i], &got[i], sizeof(double)) != 0;
-      EXPECT_EQ(differ, 0) << what;
+      EXPECT_EQ(bitsDiffer(expected.data(), got.data(), n), 0) << what;
     }
   };
-  for (double sigma : {-1e-3, 21.0, 57.5}) {  // definite, then a few and many negative pivots
-    const SpMat A = shifted(a, sigma);
-    if (sigma == -1e-3) {
-      ldlt.analyzePattern(A);
-      compact.forgetPattern();
-    }
-    ldlt.factorize(A);
-    ASSERT_EQ(ldlt.info(), Eigen::Success);
-    compact.build(ldlt);
-    expectSameSolves("jittered icosphere");
-  }
+  ASSERT_TRUE(compact.analyse(shifted(a, -1e-3)));
+  for (double sigma : {-1e-3, 21.0, 57.5})  // definite, then a few and many negative pivots
+    expectSame(shifted(a, sigma), "jittered icosphere");
   // Groups of every size occur (the test would not exercise them otherwise).
   std::vector<int> count(5, 0);
   for (int g : compact.groupSizes()) ++count[static_cast<std::size_t>(g)];
   for (int g = 1; g <= 4; ++g) EXPECT_GT(count[static_cast<std::size_t>(g)], 0) << "groups of " << g;
-  // Another matrix: a new analysis, and the pattern forgotten.
-  const SpMat B = shifted(b, 3.0);
-  ldlt.analyzePattern(B);
-  compact.forgetPattern();
-  EXPECT_FALSE(compact.ready());
-  ldlt.factorize(B);
-  compact.build(ldlt);
-  expectSameSolves("genus-2 surface");
-  // Above 65536 rows the indices do not fit: no compact solve.
+  ASSERT_TRUE(compact.analyse(shifted(b, 3.0)));
+  expectSame(shifted(b, 3.0), "genus-2 surface");
+  // An exactly zero pivot fails as Eigen's factorization does.
+  SpMat singular(3, 3);
+  singular.insert(0, 0) = 0.0;
+  singular.insert(1, 1) = 1.0;
+  singular.insert(2, 2) = 1.0;
+  ASSERT_TRUE(compact.analyse(singular));
+  EXPECT_FALSE(compact.factorize(singular));
+  EXPECT_EQ(Ldlt(singular).info(), Eigen::NumericalIssue);
+  // Above 65536 rows the indices do not fit: declined.
   SpMat big(70000, 70000);
   big.setIdentity();
-  ldlt.compute(big);
-  compact.forgetPattern();
-  compact.build(ldlt);
-  EXPECT_FALSE(compact.ready());
+  EXPECT_FALSE(compact.analyse(big));
+  EXPECT_FALSE(compact.analysed());
 }
 
-TEST(Eigenbasis, CompactSolveLeavesEveryResultBitTheSame) {
-  // The whole eigensolve with and without the compact solve: the same values, vectors and
+TEST(Eigenbasis, CompactLdltLeavesEveryResultBitTheSame) {
+  // The whole eigensolve with and without the compact LDLT: the same values, vectors and
   // counts, bit for bit, in full mode with one and two threads, band mode, and a window that
   // misses copies of a multiple eigenvalue and is repaired with deflation.
   struct Case {
@@ -612,13 +614,14 @@ TEST(Eigenbasis, CompactSolveLeavesEveryResultBitTheSame) {
   repair.threads = 1;
   cases.push_back({operatorsOf(makeIcosphere(4)), repair});
   for (Case& c : cases) {
-    c.o.compactSolve = true;
+    c.o.compactFactor = true;
     auto on = computeEigenbasis(c.op, c.o);
-    c.o.compactSolve = false;
+    c.o.compactFactor = false;
     auto off = computeEigenbasis(c.op, c.o);
-    ASSERT_TRUE(on.ok() && off.ok());
-    EXPECT_TRUE(on->compactSolve);
-    EXPECT_FALSE(off->compactSolve);
+    ASSERT_TRUE(on.ok()) << on.error().message;
+    ASSERT_TRUE(off.ok()) << off.error().message;
+    EXPECT_TRUE(on->compactFactor);
+    EXPECT_FALSE(off->compactFactor);
     EXPECT_EQ(on->operations, off->operations);
     EXPECT_EQ(on->factorizations, off->factorizations);
     EXPECT_EQ(on->repairs, off->repairs);
@@ -627,5 +630,6 @@ TEST(Eigenbasis, CompactSolveLeavesEveryResultBitTheSame) {
     EXPECT_EQ(std::memcmp(on->values.data(), off->values.data(), sizeof(double) * on->values.size()), 0);
     EXPECT_EQ(std::memcmp(on->vectors.data(), off->vectors.data(), sizeof(double) * on->vectors.size()), 0);
   }
+  cases.back().o.compactFactor = true;
   EXPECT_GE(computeEigenbasis(cases.back().op, cases.back().o)->repairs, 1);  // the repair case repairs
 }

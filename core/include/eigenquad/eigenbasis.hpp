@@ -57,8 +57,9 @@ struct EigenOptions {
                             // two; band mode factors its check shift during the first window);
                             // 0: 2 where the machine has two cores and the build has threads
                             // (not the WebAssembly build without them); at most kMaxSolverThreads
-  bool compactSolve = true;  // solves with the factor's 16-bit copy (up to 65536 vertices; the
-                            // same bits as Eigen's own solve, ~20 % faster); off: Eigen's solve
+  bool compactFactor = true;  // factor and solve by our compact LDLT (up to 65536 vertices): the
+                             // bits of Eigen's SimplicialLDLT, factorization ~1.9x and solves
+                             // ~1.2x faster; off: SimplicialLDLT itself (for comparisons)
   ProgressCallback progress;
 };
 
@@ -84,7 +85,7 @@ struct Eigenbasis {
   int repairs = 0;            // deflated solves that found copies a window had missed
   bool dense = false;         // solved by the dense path
   int threads = 1;            // solver threads that ran
-  bool compactSolve = false;  // the solves used the factor's 16-bit copy (EigenOptions::compactSolve)
+  bool compactFactor = false;  // factored by the compact LDLT (EigenOptions::compactFactor)
   EigenTimings timings;
 
   int count() const { return static_cast<int>(values.size()); }
