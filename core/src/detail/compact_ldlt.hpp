@@ -230,36 +230,7 @@ class CompactLdlt {
         }
         if (g > 1) {
           const int last = c + g - 1;
-          const std::uint16_t* r = rows + start[last];
-          const int m = next[last];
-          switch (g) {
-            case 2:
-              for (int s = 0; s < m; ++s) {
-                double v = y[r[s]];
-                v -= shared[0][s] * yq[0];
-                v -= shared[1][s] * yq[1];
-                y[r[s]] = v;
-              }
-              break;
-            case 3:
-              for (int s = 0; s < m; ++s) {
-                double v = y[r[s]];
-                v -= shared[0][s] * yq[0];
-                v -= shared[1][s] * yq[1];
-                v -= shared[2][s] * yq[2];
-                y[r[s]] = v;
-              }
-              break;
-            default:
-              for (int s = 0; s < m; ++s) {
-                double v = y[r[s]];
-                v -= shared[0][s] * yq[0];
-                v -= shared[1][s] * yq[1];
-                v -= shared[2][s] * yq[2];
-                v -= shared[3][s] * yq[3];
-                y[r[s]] = v;
-              }
-          }
+          subtractColumns(g, y, rows + start[last], next[last], shared, yq);
         }
         for (int q = 0; q < g; ++q) ++next[c + q];
         t += g;
@@ -304,36 +275,27 @@ class CompactLdlt {
           if (t[q] != 0.0)
             for (int s = 0; s < m; ++s) w[r[s]] -= t[q] * shared[q][s];
       } else {
-        switch (g) {
-          case 2:
-            for (int s = 0; s < m; ++s) {
-              double y = w[r[s]];
-              y -= t[0] * shared[0][s];
-              y -= t[1] * shared[1][s];
-              w[r[s]] = y;
-            }
-            break;
-          case 3:
-            for (int s = 0; s < m; ++s) {
-              double y = w[r[s]];
-              y -= t[0] * shared[0][s];
-              y -= t[1] * shared[1][s];
-              y -= t[2] * shared[2][s];
-              w[r[s]] = y;
-            }
-            break;
-          default:
-            for (int s = 0; s < m; ++s) {
-              double y = w[r[s]];
-              y -= t[0] * shared[0][s];
-              y -= t[1] * shared[1][s];
-              y -= t[2] * shared[2][s];
-              y -= t[3] * shared[3][s];
-              w[r[s]] = y;
-            }
-        }
+        subtractColumns(g, w, r, m, shared, t);
       }
       c += g;
+    }
+  }
+
+  // y[r[s]] -= columns[q][s] * scale[q] for q = 0 .. g-1 in this order, for s = 0 .. m-1: each
+  // target loaded and stored once (the same roundings as one column after the other).
+  template <int G>
+  static void subtract(double* y, const std::uint16_t* r, int m, const double* const* columns, const double* scale) {
+    for (int s = 0; s < m; ++s) {
+      double v = y[r[s]];
+      for (int q = 0; q < G; ++q) v -= columns[q][s] * scale[q];
+      y[r[s]] = v;
+    }
+  }
+  static void subtractColumns(int g, double* y, const std::uint16_t* r, int m, const double* const* columns, const double* scale) {
+    switch (g) {
+      case 2: subtract<2>(y, r, m, columns, scale); break;
+      case 3: subtract<3>(y, r, m, columns, scale); break;
+      default: subtract<4>(y, r, m, columns, scale);
     }
   }
 
