@@ -28,6 +28,12 @@ if(NOT EMSCRIPTEN)
 endif()
 target_compile_options(eigenquad_core PRIVATE
   $<$<CXX_COMPILER_ID:GNU,Clang>:-Wall -Wextra -Wpedantic -Wshadow -Wno-unused-parameter>)
+# detail::CompactLdlt (included only here) gives the bits of Eigen's SimplicialLDLT because it does
+# the same multiplications and subtractions in the same order; a compiler allowed to fuse a
+# product into a subtraction (an FMA, on targets that have one: -march=native, aarch64) would
+# fuse differently in the two (review, session 14: clang fuses `d -= l * yi`, GCC -O2 vectorizes
+# the grouped sweep without the fusions it makes in Eigen's loop). No contraction in this file.
+set_source_files_properties(src/eigenbasis.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
 
 if(NOT EMSCRIPTEN)
   find_package(CLI11 2.1 REQUIRED)

@@ -19,6 +19,8 @@ add_executable(eigenquad_tests
   core/test_boundary.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
+# The bit-for-bit comparison of detail::CompactLdlt with Eigen's SimplicialLDLT (as in core/).
+set_source_files_properties(core/test_eigenbasis.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
 target_compile_definitions(eigenquad_tests PRIVATE
   EQ_SHARED_MESHES="${EQ_SHARED_MESHES}" EQ_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 if(EIGENQUAD_SANITIZE)

@@ -569,20 +569,35 @@ TEST(Eigenbasis, CompactLdltGivesTheBitsOfEigensSimplicialLdlt) {
   ASSERT_TRUE(compact.analyse(shifted(a, -1e-3)));
   for (double sigma : {-1e-3, 21.0, 57.5})  // definite, then a few and many negative pivots
     expectSame(shifted(a, sigma), "jittered icosphere");
-  // Groups of every size occur (the test would not exercise them otherwise).
-  std::vector<int> count(5, 0);
-  for (int g : compact.groupSizes()) ++count[static_cast<std::size_t>(g)];
-  for (int g = 1; g <= 4; ++g) EXPECT_GT(count[static_cast<std::size_t>(g)], 0) << "groups of " << g;
+  // Groups of every size occur, in the solve and in the factorization (the test would not
+  // exercise them otherwise).
+  for (const std::vector<int>& sizes : {compact.groupSizes(), compact.factorizationGroupSizes()}) {
+    std::vector<int> count(5, 0);
+    for (int g : sizes) ++count[static_cast<std::size_t>(g)];
+    for (int g = 1; g <= 4; ++g) EXPECT_GT(count[static_cast<std::size_t>(g)], 0) << "groups of " << g;
+  }
   ASSERT_TRUE(compact.analyse(shifted(b, 3.0)));
   expectSame(shifted(b, 3.0), "genus-2 surface");
-  // An exactly zero pivot fails as Eigen's factorization does.
-  SpMat singular(3, 3);
-  singular.insert(0, 0) = 0.0;
+  // Explicitly stored zeros (an edge of weight 0) are entries as any other.
+  SpMat withZeros = shifted(b, 3.0);
+  for (Eigen::Index c = 0; c < withZeros.outerSize(); c += 7)
+    for (SpMat::InnerIterator it(withZeros, c); it; ++it)
+      if (it.row() != c) it.valueRef() = 0.0;
+  expectSame(withZeros, "genus-2 surface with zero weights");
+  // An exactly zero pivot fails as Eigen's factorization does, and the object factors the next
+  // matrix of the pattern as if it had not.
+  SpMat singular(3, 3);  // [[1 1 0] [1 1 0] [0 0 1]]: the second of rows 0, 1 gets pivot 1 - 1 = 0
+  singular.insert(0, 0) = 1.0;
+  singular.insert(1, 0) = 1.0;
+  singular.insert(0, 1) = 1.0;
   singular.insert(1, 1) = 1.0;
   singular.insert(2, 2) = 1.0;
   ASSERT_TRUE(compact.analyse(singular));
   EXPECT_FALSE(compact.factorize(singular));
   EXPECT_EQ(Ldlt(singular).info(), Eigen::NumericalIssue);
+  SpMat regular = singular;
+  regular.coeffRef(0, 0) = 2.0;
+  expectSame(regular, "after a zero pivot");
   // Above 65536 rows the indices do not fit: declined.
   SpMat big(70000, 70000);
   big.setIdentity();

@@ -13,9 +13,12 @@ namespace eigenquad::detail {
 
 // P A P^T = L D L^T (A symmetric, its lower triangle read; L unit lower triangular) with the
 // same ordering, the same operations and the same order of operations as Eigen's SimplicialLDLT,
-// so the factor, the inertia and every solve are the same bits (the tests compare them). Faster:
+// so the factor, the inertia and every solve are the same bits (the tests compare them; written
+// against Eigen 3.4's SimplicialCholesky_impl.h, and compiled without floating-point contraction,
+// see core/CMakeLists.txt). Faster:
 // - the row indices are 16-bit (up to kMaxRows = 65536 rows; analyse() declines larger
-//   matrices), a third less memory traffic than Eigen's 32-bit ones;
+//   matrices): a solve reads 10 bytes per entry of L instead of 12 (the object keeps 13 bytes
+//   per entry in all: values, indices, the row patterns and their groups, against Eigen's 12);
 // - each row's elimination pattern (its etree reach, in Eigen's order) is found once by
 //   analyse(), not again in every factorization;
 // - up to four consecutive columns of a supernode (columns whose patterns below them are the
@@ -67,14 +70,24 @@ class CompactLdlt {
   const std::vector<int>& columnStarts() const { return start_; }
   const std::vector<std::uint16_t>& rowIndices() const { return rows_; }
   const std::vector<double>& values() const { return values_; }
-  // Columns per supernode group (1 .. 4), in column order (for tests).
+  // Columns per supernode group (1 .. 4), in column order: the solve's, and the factorization's
+  // over every row's pattern (for tests).
   std::vector<int> groupSizes() const {
     std::vector<int> sizes;
     for (int j = 0; j < n_; j += groupAt_[static_cast<std::size_t>(j)]) sizes.push_back(groupAt_[static_cast<std::size_t>(j)]);
     return sizes;
   }
+  std::vector<int> factorizationGroupSizes() const {
+    std::vector<int> sizes;
+    for (int k = 0; k < n_; ++k)
+      for (int t = patternStart_[static_cast<std::size_t>(k)]; t < patternStart_[static_cast<std::size_t>(k) + 1];
+           t += patternGroup_[static_cast<std::size_t>(t)])
+        sizes.push_back(patternGroup_[static_cast<std::size_t>(t)]);
+    return sizes;
+  }
 
-  // x = A^{-1} b (b and x of n doubles; may not alias).
+  // x = A^{-1} b (b and x of n doubles), after a successful factorize(). Not for two threads at
+  // once on one object (it has one work vector).
   void solve(const double* b, double* x) const {
     double* w = work_.data();
     const int* P = p_.indices().data();
