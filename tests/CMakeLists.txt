@@ -69,6 +69,11 @@ eq_cli_test(eigs_field_not_computed 25 "--band 9" eigs ${D}/torus.obj --k 4 --fi
 eq_cli_test(eigs_nan 18 "line 3" eigs ${D}/nan.obj)
 eq_cli_test(eigs_one_thread 0 "max residual" eigs ${D}/torus.obj --k 6 --threads 1)
 eq_cli_test(eigs_bad_threads 105 "not in range" eigs ${D}/torus.obj --threads 3)
+# Integers are decimal (CLI11 alone reads "010" as 8 and rejects "08").
+eq_cli_test(eigs_k_leading_zero 0 "k = 10" eigs ${D}/torus.obj --k 010)
+eq_cli_test(eigs_k_leading_zero_eight 0 "k = 8" eigs ${D}/torus.obj --k 08 --threads 01)
+eq_cli_test(eigs_k_hex 105 "'0x10' is not a whole number" eigs ${D}/torus.obj --k 0x10)
+eq_cli_test(remesh_d_sign_only 105 "'-' is not a whole number" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/x.obj --d=-)
 eq_cli_test(complex_bad_threads 105 "not in range" complex ${D}/torus.obj --threads -1)
 eq_cli_test(remesh_one_thread 0 "500 quads" remesh ${D}/torus.obj -o ${CMAKE_CURRENT_BINARY_DIR}/torus_quads_1t.obj --target-quads 500 --threads 1)
 eq_cli_test(complex_help 0 "--persistence" complex --help)

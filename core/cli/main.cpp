@@ -3,6 +3,8 @@
 // eigenquad::exitCode(code) (10 + the error code, see result.hpp); CLI11 usage errors exit
 // with CLI11's own codes (100+).
 #include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cctype>
 #include <chrono>
 #include <cstdio>
 #include <fstream>
@@ -61,21 +63,38 @@ eq::Result<eq::ReadResult> readInput(const std::string& path) {
   return read;
 }
 
+// CLI11 2.3 reads integers with strtoll's base 0: "010" would be 8, "0x10" 16 and "08" an
+// error. This CLI's integers are decimal: leading zeros are dropped ("010" is 10); anything but
+// digits after a sign is an error naming the value.
+CLI::Option* decimal(CLI::Option* opt) {
+  return opt->transform(CLI::Validator(
+      [](std::string& s) -> std::string {
+        const std::size_t sign = !s.empty() && (s[0] == '-' || s[0] == '+') ? 1 : 0;
+        if (sign == s.size() || !std::all_of(s.begin() + static_cast<std::ptrdiff_t>(sign), s.end(),
+                                             [](unsigned char c) { return std::isdigit(c) != 0; }))
+          return "'" + s + "' is not a whole number";
+        const std::size_t first = std::min(s.find_first_not_of('0', sign), s.size() - 1);
+        s = s.substr(0, sign) + s.substr(first);
+        return std::string();
+      },
+      "", "decimal"));
+}
+
 // --threads, shared by the subcommands that solve for eigenfields.
 void addThreadsOption(CLI::App* cmd, int& threads) {
-  cmd->add_option("--threads", threads, "eigensolver threads (1 or 2; 0: 2 on a machine with two cores; 1 for batch runs in parallel)")
+  decimal(cmd->add_option("--threads", threads, "eigensolver threads (1 or 2; 0: 2 on a machine with two cores; 1 for batch runs in parallel)"))
       ->check(CLI::Range(0, eq::kMaxSolverThreads))
       ->capture_default_str();
 }
 
 void addLimitOptions(CLI::App* cmd) {
-  cmd->add_option("--max-vertices", gLimits.maxVertices, "refuse a mesh file of more than N vertices (and 2N triangles)")
+  decimal(cmd->add_option("--max-vertices", gLimits.maxVertices, "refuse a mesh file of more than N vertices (and 2N triangles)"))
       ->type_name("N")
       ->check(CLI::PositiveNumber)
       ->capture_default_str();
-  cmd->add_option("--max-memory", gLimits.maxMemoryMB,
-                  "cap the process's memory (its address space, Linux) at MB megabytes: beyond it the command stops with an "
-                  "'out of memory' error (default: no cap)")
+  decimal(cmd->add_option("--max-memory", gLimits.maxMemoryMB,
+                          "cap the process's memory (its address space, Linux) at MB megabytes: beyond it the command stops with an "
+                          "'out of memory' error (default: no cap)"))
       ->type_name("MB")
       ->check(CLI::Range(std::size_t{1}, std::size_t{1} << 30));
 }
@@ -663,22 +682,22 @@ int main(int argc, char** argv) {
   EigsArgs eigs;
   auto* eigsCmd = app.add_subcommand("eigs", "Laplacian eigenpairs (eigenfields) of a mesh: L x = lambda M x");
   eigsCmd->add_option("MESH", eigs.mesh, "mesh file")->required();
-  eigsCmd->add_option("--k", eigs.k, "number of eigenpairs, indices 0..k-1 (index 0 is the constant)")->capture_default_str();
+  decimal(eigsCmd->add_option("--k", eigs.k, "number of eigenpairs, indices 0..k-1 (index 0 is the constant)"))->capture_default_str();
   eigsCmd->add_option("--laplacian", eigs.laplacian, "cotan | intrinsic (intrinsic Delaunay) | plain (M = I) | graph")
       ->capture_default_str();
-  eigsCmd->add_option("--band", eigs.band, "band mode: only the eigenpairs around index J")->type_name("J");
-  eigsCmd->add_option("--band-width", eigs.bandWidth, "band mode: eigenpairs per window")->capture_default_str();
+  decimal(eigsCmd->add_option("--band", eigs.band, "band mode: only the eigenpairs around index J"))->type_name("J");
+  decimal(eigsCmd->add_option("--band-width", eigs.bandWidth, "band mode: eigenpairs per window"))->capture_default_str();
   eigsCmd->add_option("--tolerance", eigs.tolerance, "Lanczos convergence tolerance")->capture_default_str();
   addThreadsOption(eigsCmd, eigs.threads);
   eigsCmd->add_option("--json", eigs.jsonOut, "write eigenvalues, residuals, timings and settings as JSON")->type_name("OUT");
-  eigsCmd->add_option("--field", eigs.field, "eigenfield index to write with --field-out")->type_name("J");
+  decimal(eigsCmd->add_option("--field", eigs.field, "eigenfield index to write with --field-out"))->type_name("J");
   eigsCmd->add_option("--field-out", eigs.fieldOut, "write eigenfield J, one value per vertex (17 digits)")->type_name("F.txt");
   eigsCmd->add_flag("--quiet", eigs.quiet, "no progress on stderr (and no table when --json is given)");
 
   ComplexArgs cx;
   auto* complexCmd = app.add_subcommand("complex", "Morse-Smale complex of an eigenfield: raw, and simplified by persistence");
   complexCmd->add_option("MESH", cx.mesh, "closed triangle mesh")->required();
-  complexCmd->add_option("--field", cx.field, "eigenfield index (0 is the constant)")->capture_default_str();
+  decimal(complexCmd->add_option("--field", cx.field, "eigenfield index (0 is the constant)"))->capture_default_str();
   complexCmd->add_option("--laplacian", cx.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
   addThreadsOption(complexCmd, cx.threads);
   complexCmd->add_option("--json", cx.jsonOut, "write the raw and the simplified complex (critical points, arcs, cells, cancelled pairs) as JSON (- for stdout, instead of the summary)")->type_name("OUT");
@@ -687,7 +706,7 @@ int main(int argc, char** argv) {
   auto* persistenceOpt = complexCmd->add_option("--persistence", cx.persistence,
                                                 "simplify: cancel every pair of persistence <= P (a fraction of the field's range, 0..1)")
                              ->type_name("P");
-  auto* cellsOpt = complexCmd->add_option("--cells", cx.cells, "simplify: the fewest cancellations leaving at most N cells")->type_name("N");
+  auto* cellsOpt = decimal(complexCmd->add_option("--cells", cx.cells, "simplify: the fewest cancellations leaving at most N cells"))->type_name("N");
   auto* autoOpt = complexCmd->add_flag("--auto", "simplify at the largest gap in log persistence (the default)");
   persistenceOpt->excludes(cellsOpt)->excludes(autoOpt);
   cellsOpt->excludes(autoOpt);
@@ -696,16 +715,16 @@ int main(int argc, char** argv) {
   auto* remeshCmd = app.add_subcommand("remesh", "Quadrangulate: eigenfield -> Morse-Smale complex -> base complex -> d x d quads per cell");
   remeshCmd->add_option("MESH", rm.mesh, "closed triangle mesh")->required();
   remeshCmd->add_option("-o,--output", rm.out, "output quad mesh (.obj .off .ply)")->required()->type_name("OUT");
-  auto* rmField = remeshCmd->add_option("--field", rm.field, "eigenfield index")->capture_default_str();
-  auto* rmTarget = remeshCmd->add_option("--target-quads", rm.targetQuads, "choose the eigenfield and d to land near N quads (best valid mesh of a few candidates)")->type_name("N");
+  auto* rmField = decimal(remeshCmd->add_option("--field", rm.field, "eigenfield index"))->capture_default_str();
+  auto* rmTarget = decimal(remeshCmd->add_option("--target-quads", rm.targetQuads, "choose the eigenfield and d to land near N quads (best valid mesh of a few candidates)"))->type_name("N");
   rmField->excludes(rmTarget);
   remeshCmd->add_option("--laplacian", rm.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
   addThreadsOption(remeshCmd, rm.threads);
   auto* rmPersistence = remeshCmd->add_option("--persistence", rm.persistence, "cancel pairs of persistence <= P (0..1)")->type_name("P");
   auto* rmAuto = remeshCmd->add_flag("--auto", "simplify at the largest gap in log persistence (the default)");
   rmPersistence->excludes(rmAuto);
-  remeshCmd->add_option("--d", rm.d, "grid resolution: d x d quads per cell")->capture_default_str();
-  remeshCmd->add_option("--relax", rm.relax, "tangential relaxation iterations, projected onto the input (0: off, the paper's plain resampling)")->capture_default_str();
+  decimal(remeshCmd->add_option("--d", rm.d, "grid resolution: d x d quads per cell"))->capture_default_str();
+  decimal(remeshCmd->add_option("--relax", rm.relax, "tangential relaxation iterations, projected onto the input (0: off, the paper's plain resampling)"))->capture_default_str();
   remeshCmd->add_option("--relax-step", rm.relaxStep, "relaxation step: fraction of the umbrella move (over 1: over-relaxation, faster convergence)")
       ->check(CLI::Range(0.01, 1.99))
       ->capture_default_str();
@@ -719,13 +738,13 @@ int main(int argc, char** argv) {
                          "diagonal from the quads (tips and rims the quads cut), e.g. 0.005 (0: off; closed components only)")
       ->check(CLI::Range(0.0, eq::kMaxSnapTolerance))
       ->capture_default_str();
-  remeshCmd->add_option("--fit", rm.fit,
-                         "then move the vertices along their normals, this many least-squares rounds, so the quads fit the input "
-                         "closer (vertices leave the surface by a fraction of an edge, boundary vertices stay; e.g. 3; 0: off)")
+  decimal(remeshCmd->add_option("--fit", rm.fit,
+                                 "then move the vertices along their normals, this many least-squares rounds, so the quads fit the input "
+                                 "closer (vertices leave the surface by a fraction of an edge, boundary vertices stay; e.g. 3; 0: off)"))
       ->check(CLI::Range(0, eq::kMaxFitRounds))
       ->capture_default_str();
-  remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)")->capture_default_str();
-  remeshCmd->add_option("--min-vertices", rm.minVertices, "refine coarser inputs by midpoint subdivision (same surface) to this many vertices first")->capture_default_str();
+  decimal(remeshCmd->add_option("--subdivide", rm.subdivide, "Catmull-Clark levels applied to the result (0..6)"))->capture_default_str();
+  decimal(remeshCmd->add_option("--min-vertices", rm.minVertices, "refine coarser inputs by midpoint subdivision (same surface) to this many vertices first"))->capture_default_str();
   remeshCmd->add_option("--report", rm.reportOut, "write the quality report and timings as JSON")->type_name("OUT.json");
   remeshCmd->add_flag("--keep-going", rm.keepGoing, "with several components: write the ones that work and list the others (default: fail naming them)");
   remeshCmd->add_flag("--quiet", rm.quiet, "no progress on stderr, no summary");
