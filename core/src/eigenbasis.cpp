@@ -40,7 +40,8 @@ struct CancelSignal {};
 // (L - sigma M)^{-1} x by a sparse LDLT, factored by us (Spectra's set_shift is a no-op), with
 // the pattern analysed once so a moved shift costs one numeric factorization. Up to 65536
 // vertices (and unless EigenOptions::compactFactor is off) by detail::CompactLdlt, which gives
-// the bits of Eigen's SimplicialLDLT in about half the time; above, by SimplicialLDLT itself.
+// the bits of Eigen's SimplicialLDLT in ~60 % of its factorization time and ~70 % of its solve
+// time; above, by SimplicialLDLT itself.
 class ShiftInvertLdlt {
  public:
   using Scalar = double;

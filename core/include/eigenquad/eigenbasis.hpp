@@ -58,8 +58,8 @@ struct EigenOptions {
                             // 0: 2 where the machine has two cores and the build has threads
                             // (not the WebAssembly build without them); at most kMaxSolverThreads
   bool compactFactor = true;  // factor and solve by our compact LDLT (up to 65536 vertices): the
-                             // bits of Eigen's SimplicialLDLT, factorization ~1.9x and solves
-                             // ~1.2x faster; off: SimplicialLDLT itself (for comparisons)
+                             // bits of Eigen's SimplicialLDLT, factorization ~1.7x and solves
+                             // ~1.4x faster; off: SimplicialLDLT itself (for comparisons)
   ProgressCallback progress;
 };
 

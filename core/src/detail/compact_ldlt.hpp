@@ -24,7 +24,7 @@ namespace eigenquad::detail {
 // - up to four consecutive columns of a supernode (columns whose patterns below them are the
 //   same) update the row's work vector in one sweep: each target is loaded and stored once for
 //   the four updates and receives them in Eigen's column order. The factorization (Eigen's
-//   up-looking algorithm) runs ~1.9x faster, the solve ~1.2x (its backward pass is a chain of
+//   up-looking algorithm) runs ~1.7x faster, the solve ~1.4x (its backward pass is a chain of
 //   dependent subtractions per column, which the same bits allow no other order for).
 class CompactLdlt {
  public:
