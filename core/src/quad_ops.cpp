@@ -601,6 +601,16 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
     for (std::size_t v = 0; v < reference.vertexCount(); ++v) worst = std::max(worst, grid.closest(reference.position(v)).distance2);
     return worst;
   };
+  // The farthest distance of a candidate as the caller will have it: after alignDiagonals when
+  // that runs next (it changes which fan each quad is seen as), else as it is.
+  auto farthestAsKept = [&](const Mesh& candidate, TriangleGrid& grid, double unaligned) -> Result<double> {
+    if (!opts.alignedDiagonals) return unaligned;
+    auto aligned = alignDiagonals(candidate, reference);
+    if (!aligned) return aligned.error();
+    if (aligned->indices == candidate.indices) return unaligned >= 0 ? unaligned : farthest2(grid);
+    TriangleGrid alignedGrid(detail::trianglesOf(aligned.value()));
+    return farthest2(alignedGrid);
+  };
   bool measured = false;  // m's farthest distance is known (bestFar2 considered it)
   for (int round = 0; round < opts.rounds; ++round) {
     ++s.rounds;
@@ -616,7 +626,9 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
       worst = std::max(worst, hit.distance2);
       if (hit.distance2 > limit * limit) far.push_back({hit.distance2, v, hit.triangle / 2});
     }
-    if (worst < bestFar2) bestFar2 = worst, kept = m, bestSnapped = s.snapped;
+    auto asKept = farthestAsKept(m, grid, worst);
+    if (!asKept) return asKept.error();
+    if (asKept.value() < bestFar2) bestFar2 = asKept.value(), kept = m, bestSnapped = s.snapped;
     measured = true;
     std::sort(far.begin(), far.end(), [](const Far& a, const Far& b) { return a.distance2 > b.distance2 || (a.distance2 == b.distance2 && a.vertex < b.vertex); });
     int moved = 0;
@@ -653,7 +665,9 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
   }
   if (!measured) {  // the last round's result
     TriangleGrid grid(detail::trianglesOf(m));
-    if (farthest2(grid) < bestFar2) kept = std::move(m), bestSnapped = s.snapped;
+    auto asKept = farthestAsKept(m, grid, -1);
+    if (!asKept) return asKept.error();
+    if (asKept.value() < bestFar2) kept = std::move(m), bestSnapped = s.snapped;
   }
   s.snapped = bestSnapped;
   if (stats) *stats = s;

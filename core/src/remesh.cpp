@@ -59,6 +59,7 @@ SnapOptions snapOptionsOf(const RemeshParams& params) {
   so.minScaledJacobian = 0.05;
   so.relax = relaxOptionsOf(params);
   so.relax.iterations = 20;
+  so.alignedDiagonals = params.alignDiagonals;
   return so;
 }
 

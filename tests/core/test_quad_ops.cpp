@@ -512,6 +512,21 @@ TEST(QuadOpsSnap, NeverLeavesTheQuadsFartherFromTheInput) {
   EXPECT_LE(*after.inputToOutputMax, *before.inputToOutputMax);
   EXPECT_GE(stats.rounds, 1);
   EXPECT_GT(*after.scaledJacobianMin, 0.0);
+  // With the diagonal alignment a remesh runs next (SnapOptions::alignedDiagonals), the same
+  // holds as the alignment leaves both (Remesh.SnappingNeverLeavesTheResultFartherFromTheInput
+  // has the cases where comparing unaligned fans did not).
+  for (int level : {2, 3})
+    for (double tolerance : {0.001, 0.002, 0.004}) {
+      const Mesh q = makeQuadSphere(level);
+      o.tolerance = tolerance;
+      o.alignedDiagonals = true;
+      auto s = snapToFeatures(q, reference, o);
+      ASSERT_TRUE(s.ok()) << s.error().message;
+      auto alignedBefore = alignDiagonals(q, reference), alignedAfter = alignDiagonals(*s, reference);
+      ASSERT_TRUE(alignedBefore.ok() && alignedAfter.ok());
+      EXPECT_LE(*qualityOf(*alignedAfter, &reference).inputToOutputMax, *qualityOf(*alignedBefore, &reference).inputToOutputMax)
+          << "level " << level << ", tolerance " << tolerance;
+    }
 }
 
 // Diagonal alignment: a quad folded over a ridge along its 1-3 diagonal cuts under the ridge

@@ -622,6 +622,31 @@ TEST(Remesh, SnappingPullsCornersOntoTheFeaturesTheQuadsCut) {
   EXPECT_GE(improved, 1) << "snapping brought no field's quads closer to the cube's edges";
 }
 
+// On a smooth ellipsoid (nothing to snap to) a remesh with snapping is never farther from the
+// input than one without, as the report measures it: after the diagonal alignment that follows
+// the snap. Comparing the snap's rounds without that alignment kept rounds that the alignment
+// then left farther (field 16, d 6, tolerance 0.004: 0.45 % -> 1.6 % of the diagonal).
+TEST(Remesh, SnappingNeverLeavesTheResultFartherFromTheInput) {
+  Mesh ellipsoid = makeIcosphere(3);
+  for (std::size_t i = 0; i < ellipsoid.positions.size(); i += 3) ellipsoid.positions[i + 1] *= 0.8, ellipsoid.positions[i + 2] *= 0.6;
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(ellipsoid).ok());
+  for (int field : {10, 12, 16})
+    for (double tolerance : {0.002, 0.004}) {
+      RemeshParams params;
+      params.field = field;
+      params.d = 6;
+      params.relax = 10;
+      auto plain = remesh(p, params);
+      ASSERT_TRUE(plain.ok()) << plain.error().message;
+      params.snap = tolerance;
+      auto snapped = remesh(p, params);
+      ASSERT_TRUE(snapped.ok()) << snapped.error().message;
+      EXPECT_LE(*snapped->quality.inputToOutputMax, *plain->quality.inputToOutputMax)
+          << "field " << field << ", tolerance " << tolerance;
+    }
+}
+
 namespace {
 // A smooth torus at field 14, d = 4: coarse quads, every one a chord of the surface.
 RemeshParams chordTorus(Pipeline& p) {

@@ -111,7 +111,9 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
 // nearest it, if that corner is still free, moves onto it, kept only when every quad around
 // it keeps a smallest corner scaled Jacobian >= minScaledJacobian; moved corners stay locked
 // while `relax` (its iterations; its other settings as a relaxation's) evens out the quads
-// around them. Rounds stop when none moved. The connectivity is unchanged.
+// around them. Rounds stop when none moved. Of the input and the rounds' results, the one whose
+// farthest reference vertex is nearest is returned (a round's relaxation can move quads away
+// elsewhere): never farther than the input. The connectivity is unchanged.
 // Errors as relaxQuadMesh's; InvalidArgument unless tolerance > 0, rounds in [1, 100] and
 // minScaledJacobian in [0, 1).
 struct SnapOptions {
@@ -119,6 +121,11 @@ struct SnapOptions {
   int rounds = 5;
   double minScaledJacobian = 0.05;
   RelaxOptions relax;  // e.g. relaxOptionsOf(params) with iterations = 20
+  // Rounds are compared by their farthest reference vertex as alignDiagonals leaves them (set
+  // when it runs next, as a remesh does): the fan each quad is seen as changes that distance,
+  // and the mesh returned must be no farther from the reference than the input was, as the
+  // caller will measure it. false: as they are.
+  bool alignedDiagonals = false;
 };
 struct SnapStats {
   int snapped = 0;  // corners moved onto reference vertices
