@@ -17,6 +17,7 @@ add_library(eigenquad_core STATIC
   src/quad_ops.cpp
   src/fit.cpp
   src/detail/triangle_grid.cpp
+  src/detail/basis_sweep.cpp
 )
 target_include_directories(eigenquad_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
                                           PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
@@ -33,7 +34,9 @@ target_compile_options(eigenquad_core PRIVATE
 # product into a subtraction (an FMA, on targets that have one: -march=native, aarch64) would
 # fuse differently in the two (review, session 14: clang fuses `d -= l * yi`, GCC -O2 vectorizes
 # the grouped sweep without the fusions it makes in Eigen's loop). No contraction in this file.
-set_source_files_properties(src/eigenbasis.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
+# detail/basis_sweep.cpp fixes its order of operations so that its AVX2 and baseline clones agree
+# bit for bit: no contraction there either.
+set_source_files_properties(src/eigenbasis.cpp src/detail/basis_sweep.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
 
 if(NOT EMSCRIPTEN)
   find_package(CLI11 2.1 REQUIRED)

@@ -9,6 +9,7 @@ add_executable(eigenquad_tests
   core/test_mesh_report.cpp
   core/test_shared_meshes.cpp
   core/test_eigenbasis.cpp
+  core/test_basis_sweep.cpp
   core/test_pipeline.cpp
   core/test_morse_smale.cpp
   core/test_simplify.cpp
@@ -19,8 +20,9 @@ add_executable(eigenquad_tests
   core/test_boundary.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
-# The bit-for-bit comparison of detail::CompactLdlt with Eigen's SimplicialLDLT (as in core/).
-set_source_files_properties(core/test_eigenbasis.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
+# The bit-for-bit comparisons of detail::CompactLdlt with Eigen's SimplicialLDLT and of
+# detail::SweepKernels with their defined order (as in core/): no contraction.
+set_source_files_properties(core/test_eigenbasis.cpp core/test_basis_sweep.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")
 target_compile_definitions(eigenquad_tests PRIVATE
   EQ_SHARED_MESHES="${EQ_SHARED_MESHES}" EQ_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 if(EIGENQUAD_SANITIZE)
