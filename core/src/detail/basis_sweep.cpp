@@ -40,7 +40,7 @@ EQ_INLINE V4 load(const double* p) {
   return v;
 }
 
-EQ_INLINE double addLanes(V4 lo, V4 hi) { return ((lo[0] + lo[1]) + (lo[2] + lo[3])) + ((hi[0] + hi[1]) + (hi[2] + hi[3])); }
+EQ_INLINE double addLanes(const V4& lo, const V4& hi) { return ((lo[0] + lo[1]) + (lo[2] + lo[3])) + ((hi[0] + hi[1]) + (hi[2] + hi[3])); }
 
 // The rows past the last multiple of 8 go to lanes 0, 1, ... in order.
 EQ_INLINE void tail(const double* a, const double* y, Index r, Index len, V4& lo, V4& hi) {
@@ -85,7 +85,7 @@ EQ_INLINE void blockDots(const double* V, Index ld, Index cols, const double* y,
 // x[r] -= (Subtract) or += V(r, j) c[j] for j < cols, per row one column after another in
 // column order, on one block of rows (V and x point at its first row).
 template <bool Subtract, class T>
-EQ_INLINE T step(T x, T v, double c) {
+EQ_INLINE T step(const T& x, const T& v, double c) {
   return Subtract ? x - v * c : x + v * c;
 }
 template <bool Subtract>
