@@ -15,6 +15,7 @@ add_library(eigenquad_core STATIC
   src/boundary.cpp
   src/remesh.cpp
   src/quad_ops.cpp
+  src/reference_surface.cpp
   src/fit.cpp
   src/detail/triangle_grid.cpp
   src/detail/basis_sweep.cpp

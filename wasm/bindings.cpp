@@ -520,6 +520,9 @@ class Session {
       const auto t0 = std::chrono::steady_clock::now();
       // Stage by stage (each cached in the pipeline), so that the progress can name them; a
       // failure returns at once (the pipeline caches no failure, so asking again would redo it).
+      // The input's closest-point grid for relax / snap / diagonals, built meanwhile where the
+      // module has a second thread (built once per mesh and kept: a new d or relaxation reuses it).
+      pipeline_.prepareReferenceSurface();
       stageNotice(progress, "optimize", t0);
       if (auto o = pipeline_.optimized(s->steps, optimizeOptions()); !o) {
         recordTimings(logBefore);
@@ -537,7 +540,9 @@ class Session {
       auto optimized = pipeline_.optimized(s->steps, optimizeOptions());  // cached: quadMesh() just used it
       if (!optimized) return errorValue(optimized.error());
       const eq::QuadMesh& q = *quads.value();
-      const eq::Mesh& input = *pipeline_.mesh();
+      auto surface = pipeline_.referenceSurface();
+      if (!surface) return errorValue(surface.error());
+      const eq::ReferenceSurface& input = *surface.value();
       eq::Mesh result = q.mesh;
       using Clock = std::chrono::steady_clock;
       auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
@@ -579,7 +584,7 @@ class Session {
       if (s->fit > 0) {
         stageNotice(progress, "fit", t0);
         const auto tf = Clock::now();
-        auto fitted = eq::fitToReference(result, input, eq::fitOptionsOf(p), &fitStats);
+        auto fitted = eq::fitToReference(result, input.mesh(), eq::fitOptionsOf(p), &fitStats);
         if (!fitted) return errorValue(fitted.error());
         result = std::move(fitted.value());
         t["fit"] = since(tf);
@@ -594,7 +599,7 @@ class Session {
       }
       stageNotice(progress, "quality", t0);
       const auto tq = Clock::now();
-      auto quality = eq::measureQuadMesh(result, &input);
+      auto quality = eq::measureQuadMesh(result, &input.mesh());
       if (!quality) return errorValue(quality.error());
       t["quality"] = since(tq);
 

@@ -1,6 +1,9 @@
 #include "eigenquad/pipeline.hpp"
 
 #include <chrono>
+#include <system_error>
+
+#include "detail/parallel.hpp"
 
 namespace eigenquad {
 namespace {
@@ -15,6 +18,8 @@ Status Pipeline::setMesh(Mesh mesh) {
   const auto t0 = Clock::now();
   auto report = analyzeMesh(mesh);
   if (!report) return report.error();
+  surfaceBuild_ = {};  // waits for a build still running on the old mesh (it keeps that mesh alive)
+  surface_.reset();
   mesh_ = std::make_shared<const Mesh>(std::move(mesh));
   report_ = std::make_shared<const MeshReport>(std::move(report.value()));
   operators_.reset();
@@ -24,6 +29,41 @@ Status Pipeline::setMesh(Mesh mesh) {
   resetRemesh();
   log_.push_back({"mesh", since(t0), std::to_string(mesh_->vertexCount()) + " vertices, " + std::to_string(mesh_->faceCount()) + " faces"});
   return Status::success();
+}
+
+void Pipeline::prepareReferenceSurface() {
+#ifdef __EMSCRIPTEN__
+  // Not in WebAssembly: its pool has one helper thread, which the stages after this one want
+  // (a helper still finishing would leave them one thread); built on first use instead.
+  return;
+#endif
+  if (!mesh_ || surface_ || surfaceBuild_.valid() || detail::stageThreads() < 2) return;
+  try {
+    surfaceBuild_ = std::async(std::launch::async, [mesh = mesh_]() -> std::shared_ptr<const ReferenceSurface> {
+                      auto built = ReferenceSurface::build(mesh);
+                      return built ? built.value() : nullptr;
+                    }).share();
+  } catch (const std::system_error&) {
+    // no thread to be had (a WebAssembly build's pool is busy): referenceSurface() builds it
+  }
+}
+
+Result<std::shared_ptr<const ReferenceSurface>> Pipeline::referenceSurface() {
+  if (!mesh_) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
+  if (!surface_ && surfaceBuild_.valid()) {
+    try {
+      surface_ = surfaceBuild_.get();
+    } catch (...) {
+      // (out of memory on the helper): built again below, where the error reaches the caller
+    }
+    surfaceBuild_ = {};
+  }
+  if (!surface_) {  // not prepared, or that build failed: here, with its error
+    auto built = ReferenceSurface::build(mesh_);
+    if (!built) return built.error();
+    surface_ = built.value();
+  }
+  return surface_;
 }
 
 Result<std::shared_ptr<const Operators>> Pipeline::operators(LaplacianKind kind) {

@@ -13,6 +13,7 @@
 #include "detail/parallel.hpp"
 #include "detail/quad_edges.hpp"
 #include "detail/quad_shape.hpp"
+#include "detail/reference_index.hpp"
 #include "detail/triangle_grid.hpp"
 #include "detail/validate_mesh.hpp"
 #include "detail/vertex_faces.hpp"
@@ -280,9 +281,17 @@ constexpr std::size_t kParallelItems = 4096;
 
 Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
                            const RelaxOptions& opts, RelaxStats* stats) {
+  if (Status s = validateMesh(quads, "the quad mesh", 4); !s) return s.error();
+  auto surface = ReferenceSurface::build(reference);
+  if (!surface) return surface.error();
+  return relaxQuadMesh(quads, *surface.value(), fixed, opts, stats);
+}
+
+Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, const std::vector<char>& fixed,
+                           const RelaxOptions& opts, RelaxStats* stats) {
   const std::string name = "the quad mesh";
   if (Status s = validateMesh(quads, name, 4); !s) return s.error();
-  if (Status s = validateMesh(reference, "the reference mesh", 3); !s) return s.error();
+  const Mesh& reference = surface.mesh();  // checked when the surface was built
   const std::size_t nv = quads.vertexCount(), nf = quads.faceCount();
   if (!fixed.empty() && fixed.size() != nv)
     return Error{ErrorCode::InvalidArgument, "the fixed-vertex mask has " + std::to_string(fixed.size()) +
@@ -333,8 +342,8 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
     if (!fixed.empty() && fixed[v] != 0) locked[v] = 1;
   }
 
-  TriangleGrid grid(detail::trianglesOf(reference));
-  const detail::SurfaceWalk walk(grid.triangles(), reference.indices);
+  const TriangleGrid& grid = surface.index().grid;
+  const detail::SurfaceWalk& walk = surface.index().walk;
   // Sliding boundary vertices move along the reference's boundary polylines (segments as
   // degenerate triangles), except those on one of its corners (boundaryCorners at the quad mesh's boundary edge length).
   std::vector<std::array<Vec3, 3>> segments;
@@ -571,14 +580,29 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::
   return m;
 }
 
-Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats) {
+namespace {
+Status checkSnapOptions(const SnapOptions& opts) {
   if (!(opts.tolerance > 0) || !std::isfinite(opts.tolerance))
-    return Error{ErrorCode::InvalidArgument, "the snapping tolerance must be a positive fraction of the bounding-box diagonal, not " + std::to_string(opts.tolerance)};
-  if (opts.rounds < 1 || opts.rounds > 100) return Error{ErrorCode::InvalidArgument, "snapping rounds must lie in [1, 100], not " + std::to_string(opts.rounds)};
+    return Status{ErrorCode::InvalidArgument, "the snapping tolerance must be a positive fraction of the bounding-box diagonal, not " + std::to_string(opts.tolerance)};
+  if (opts.rounds < 1 || opts.rounds > 100) return Status{ErrorCode::InvalidArgument, "snapping rounds must lie in [1, 100], not " + std::to_string(opts.rounds)};
   if (!(opts.minScaledJacobian >= 0 && opts.minScaledJacobian < 1))
-    return Error{ErrorCode::InvalidArgument, "the snapping's smallest scaled Jacobian must lie in [0, 1), not " + std::to_string(opts.minScaledJacobian)};
+    return Status{ErrorCode::InvalidArgument, "the snapping's smallest scaled Jacobian must lie in [0, 1), not " + std::to_string(opts.minScaledJacobian)};
+  return Status::success();
+}
+}  // namespace
+
+Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats) {
+  if (Status st = checkSnapOptions(opts); !st) return st.error();
   if (Status st = validateMesh(quads, "the quad mesh", 4); !st) return st.error();
-  if (Status st = validateMesh(reference, "the reference mesh", 3); !st) return st.error();
+  auto surface = ReferenceSurface::build(reference);
+  if (!surface) return surface.error();
+  return snapToFeatures(quads, *surface.value(), opts, stats);
+}
+
+Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, const SnapOptions& opts, SnapStats* stats) {
+  if (Status st = checkSnapOptions(opts); !st) return st.error();
+  if (Status st = validateMesh(quads, "the quad mesh", 4); !st) return st.error();
+  const Mesh& reference = surface.mesh();  // checked when the surface was built
   const double limit = opts.tolerance * boundingBox(reference).diagonal;
   Mesh m = quads;
   const std::size_t nv = m.vertexCount();
@@ -605,7 +629,7 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
   // that runs next (it changes which fan each quad is seen as), else as it is.
   auto farthestAsKept = [&](const Mesh& candidate, TriangleGrid& grid, double unaligned) -> Result<double> {
     if (!opts.alignedDiagonals) return unaligned;
-    auto aligned = alignDiagonals(candidate, reference);
+    auto aligned = alignDiagonals(candidate, surface);
     if (!aligned) return aligned.error();
     if (aligned->indices == candidate.indices) return unaligned >= 0 ? unaligned : farthest2(grid);
     TriangleGrid alignedGrid(detail::trianglesOf(aligned.value()));
@@ -658,7 +682,7 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
     if (moved == 0) break;
     measured = false;
     if (opts.relax.iterations > 0) {
-      auto relaxed = relaxQuadMesh(m, reference, locked, opts.relax);
+      auto relaxed = relaxQuadMesh(m, surface, locked, opts.relax);
       if (!relaxed) return relaxed.error();
       m = std::move(relaxed.value());
     }
@@ -676,10 +700,16 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const Snap
 
 Result<Mesh> alignDiagonals(const Mesh& quads, const Mesh& reference, DiagonalStats* stats) {
   if (Status s = validateMesh(quads, "the quad mesh", 4); !s) return s.error();
-  if (Status s = validateMesh(reference, "the reference mesh", 3); !s) return s.error();
+  auto surface = ReferenceSurface::build(reference);
+  if (!surface) return surface.error();
+  return alignDiagonals(quads, *surface.value(), stats);
+}
+
+Result<Mesh> alignDiagonals(const Mesh& quads, const ReferenceSurface& surface, DiagonalStats* stats) {
+  if (Status s = validateMesh(quads, "the quad mesh", 4); !s) return s.error();
   if (stats) *stats = DiagonalStats{};
   Mesh m = quads;
-  const TriangleGrid grid(detail::trianglesOf(reference));  // validateMesh: at least one face
+  const TriangleGrid& grid = surface.index().grid;
   const std::size_t nf = m.faceCount();
   std::vector<char> rotate(nf, 0);
   // Two threads where there are two cores, each its share of the quads and its own stamps;

@@ -96,7 +96,8 @@ Status fitStage(RemeshResult& r, const Mesh& reference, const RemeshParams& para
 
 // The diagonal alignment of a remesh result against `reference` (alignDiagonals), after the
 // last tangential move (relaxation, snapping) and before the fit: its count and its log entry.
-Status diagonalStage(RemeshResult& r, const Mesh& reference) {
+template <class Reference>  // a Mesh, or a ReferenceSurface prepared from it
+Status diagonalStage(RemeshResult& r, const Reference& reference) {
   const auto t0 = Clock::now();
   DiagonalStats ds;
   auto aligned = alignDiagonals(r.mesh, reference, &ds);
@@ -139,6 +140,9 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     if (!c) return c.error();
     choice = *c;
   }
+  // The input's closest-point grid for the stages after the quad mesh, built meanwhile on the
+  // second core (the optimizer runs on one).
+  if (params.relax > 0 || params.snap > 0 || params.alignDiagonals) pipeline.prepareReferenceSurface();
   auto quads = pipeline.quadMesh(choice.steps, params.d, params.optimize);
   if (!quads) return quads.error();
   RemeshResult out;
@@ -152,10 +156,16 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   out.mesh = quads.value()->mesh;
   out.timings.assign(pipeline.log().begin() + static_cast<std::ptrdiff_t>(logStart), pipeline.log().end());
   const Mesh& input = *pipeline.mesh();
+  std::shared_ptr<const ReferenceSurface> surface;
+  if (params.relax > 0 || params.snap > 0 || params.alignDiagonals) {
+    auto prepared = pipeline.referenceSurface();
+    if (!prepared) return prepared.error();
+    surface = prepared.value();
+  }
   if (params.relax > 0) {
     const auto t0 = Clock::now();
     RelaxStats rs;
-    auto relaxed = relaxQuadMesh(out.mesh, input, {}, relaxOptionsOf(params), &rs);
+    auto relaxed = relaxQuadMesh(out.mesh, *surface, {}, relaxOptionsOf(params), &rs);
     if (!relaxed) return relaxed.error();
     out.mesh = std::move(relaxed.value());
     out.relaxExtra = rs.extraIterations;
@@ -165,14 +175,14 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (params.snap > 0) {
     const auto t0 = Clock::now();
     SnapStats ss;
-    auto snapped = snapToFeatures(out.mesh, input, snapOptionsOf(params), &ss);
+    auto snapped = snapToFeatures(out.mesh, *surface, snapOptionsOf(params), &ss);
     if (!snapped) return snapped.error();
     out.mesh = std::move(snapped.value());
     out.snapped = ss.snapped;
     out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
   }
   if (params.alignDiagonals)
-    if (Status st = diagonalStage(out, input); !st) return st.error();
+    if (Status st = diagonalStage(out, *surface); !st) return st.error();
   if (params.fit > 0)
     if (Status st = fitStage(out, input, params); !st) return st.error();
   if (params.subdivide > 0) {

@@ -204,3 +204,35 @@ TEST(Pipeline, AZeroAreaFaceGetsTheIntrinsicLaplacianAndSaysSo) {
   ASSERT_FALSE(plain.ok());
   EXPECT_EQ(plain.error().code, ErrorCode::BadFace);
 }
+
+// The reference surface: built once per mesh and kept (prepared on a second thread or not, the
+// same kind of answer), rebuilt after a new mesh; one a caller holds keeps its own mesh alive.
+TEST(Pipeline, KeepsTheReferenceSurfaceWithTheMesh) {
+  Pipeline p;
+  EXPECT_FALSE(p.referenceSurface().ok());  // no mesh yet
+  ASSERT_TRUE(p.setMesh(makeTorus(30, 15)).ok());
+  p.prepareReferenceSurface();
+  p.prepareReferenceSurface();  // a second call while the first build runs changes nothing
+  auto a = p.referenceSurface();
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  auto b = p.referenceSurface();
+  ASSERT_TRUE(b.ok());
+  EXPECT_EQ(a.value().get(), b.value().get());
+  EXPECT_EQ(&a.value()->mesh(), p.mesh().get());
+  p.prepareReferenceSurface();  // already there: nothing to do
+  EXPECT_EQ(p.referenceSurface().value().get(), a.value().get());
+  ASSERT_TRUE(p.setMesh(makeIcosphere(2)).ok());
+  auto c = p.referenceSurface();  // not prepared: built here
+  ASSERT_TRUE(c.ok());
+  EXPECT_NE(c.value().get(), a.value().get());
+  EXPECT_EQ(c.value()->mesh().vertexCount(), p.mesh()->vertexCount());
+  EXPECT_EQ(a.value()->mesh().vertexCount(), makeTorus(30, 15).vertexCount());  // still the torus
+  // A new mesh while a prepared build may still run: that build is waited for and dropped.
+  ASSERT_TRUE(p.setMesh(makeTorus(20, 10)).ok());
+  p.prepareReferenceSurface();
+  ASSERT_TRUE(p.setMesh(makeTorus(24, 12)).ok());
+  auto d = p.referenceSurface();
+  ASSERT_TRUE(d.ok());
+  EXPECT_EQ(&d.value()->mesh(), p.mesh().get());
+  EXPECT_EQ(d.value()->mesh().vertexCount(), makeTorus(24, 12).vertexCount());
+}

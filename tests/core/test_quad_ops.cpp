@@ -7,6 +7,8 @@
 #include <cmath>
 #include <cstdint>
 #include <map>
+#include <memory>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -584,4 +586,55 @@ TEST(QuadOpsDiagonals, SmoothAndFlatMeshesKeepTheirShapeAndOrientation) {
   auto bad = alignDiagonals(reference, reference);
   ASSERT_FALSE(bad.ok());
   EXPECT_NE(bad.error().message.find("the quad mesh must have face degree 4"), std::string::npos) << bad.error().message;
+}
+
+// A prepared reference (ReferenceSurface) gives the relaxation, the snapping and the diagonal
+// alignment the results they compute from the mesh itself, to the bit; shared by threads (a
+// relaxation on two threads, twice at once).
+TEST(ReferenceSurface, StagesGiveTheResultsOfTheMeshItself) {
+  Mesh quads = makeQuadSphere(5);
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v)
+    for (int a = 0; a < 3; ++a) quads.positions[3 * v + a] *= 1 + 0.02 * std::sin(7.0 * v + 3.0 * a);
+  const Mesh reference = makeIcosphere(4);
+  auto surface = ReferenceSurface::build(reference);
+  ASSERT_TRUE(surface.ok()) << surface.error().message;
+  EXPECT_EQ(&surface.value()->mesh(), &reference);
+  const RelaxOptions ro{30, false, 1.8};
+  auto fromMesh = relaxQuadMesh(quads, reference, {}, ro);
+  ASSERT_TRUE(fromMesh.ok());
+  Mesh fromSurface[2];
+  std::thread other([&] { fromSurface[1] = *relaxQuadMesh(quads, *surface.value(), {}, ro); });
+  fromSurface[0] = *relaxQuadMesh(quads, *surface.value(), {}, ro);
+  other.join();
+  EXPECT_EQ(fromSurface[0].positions, fromMesh->positions);
+  EXPECT_EQ(fromSurface[1].positions, fromMesh->positions);
+  auto aligned = alignDiagonals(*fromMesh, reference), alignedS = alignDiagonals(*fromMesh, *surface.value());
+  ASSERT_TRUE(aligned.ok() && alignedS.ok());
+  EXPECT_EQ(aligned->indices, alignedS->indices);
+  SnapOptions so;
+  so.tolerance = 0.001;
+  so.relax.iterations = 5;
+  so.alignedDiagonals = true;
+  SnapStats a, b;
+  auto snapped = snapToFeatures(*fromMesh, reference, so, &a), snappedS = snapToFeatures(*fromMesh, *surface.value(), so, &b);
+  ASSERT_TRUE(snapped.ok() && snappedS.ok());
+  EXPECT_EQ(snapped->positions, snappedS->positions);
+  EXPECT_EQ(a.rounds, b.rounds);
+  EXPECT_EQ(a.snapped, b.snapped);
+}
+
+TEST(ReferenceSurface, BadReferencesAreErrorsThatNameIt) {
+  const Mesh quads = makeQuadSphere(2);
+  auto r = ReferenceSurface::build(quads);  // faces of degree 4
+  ASSERT_FALSE(r.ok());
+  EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(r.error().message.find("the reference mesh"), std::string::npos) << r.error().message;
+  Mesh nan = makeIcosphere(1);
+  nan.positions[4] = std::nan("");
+  EXPECT_FALSE(ReferenceSurface::build(nan).ok());
+  EXPECT_FALSE(ReferenceSurface::build(std::shared_ptr<const Mesh>{}).ok());
+  // Through the stages' own overloads, as before.
+  auto relaxed = relaxQuadMesh(quads, quads, {}, RelaxOptions{});
+  ASSERT_FALSE(relaxed.ok());
+  EXPECT_NE(relaxed.error().message.find("the reference mesh"), std::string::npos) << relaxed.error().message;
 }

@@ -10,6 +10,7 @@
 // web app's tests read to prove that, say, a new persistence threshold re-solved nothing.
 #pragma once
 
+#include <future>
 #include <memory>
 #include <string>
 #include <vector>
@@ -21,6 +22,7 @@
 #include "eigenquad/operators.hpp"
 #include "eigenquad/optimize.hpp"
 #include "eigenquad/quadrangulate.hpp"
+#include "eigenquad/reference_surface.hpp"
 #include "eigenquad/result.hpp"
 #include "eigenquad/simplify.hpp"
 
@@ -82,12 +84,24 @@ class Pipeline {
   // The d x d resampling: a new d re-runs only this stage.
   Result<std::shared_ptr<const QuadMesh>> quadMesh(std::size_t steps, int d, const OptimizeOptions& options = {});
 
+  // The mesh prepared for closest-point queries (reference_surface.hpp; the relaxation, snapping
+  // and diagonal alignment of a remesh run against it), built on first use and kept with the
+  // mesh. prepareReferenceSurface() starts that build on a second thread where there is one
+  // (remesh() calls it before the quad-mesh stages, whose optimizer runs on one thread), and
+  // referenceSurface() then waits for it; without a second thread (and in WebAssembly, whose
+  // one pooled helper the later stages use) it builds there. Not a
+  // logged stage (milliseconds, and off the critical path when prepared).
+  void prepareReferenceSurface();
+  Result<std::shared_ptr<const ReferenceSurface>> referenceSurface();
+
   const std::vector<StageLogEntry>& log() const { return log_; }
   void clearLog() { log_.clear(); }
 
  private:
   std::shared_ptr<const Mesh> mesh_;
   std::shared_ptr<const MeshReport> report_;
+  std::shared_ptr<const ReferenceSurface> surface_;
+  std::shared_future<std::shared_ptr<const ReferenceSurface>> surfaceBuild_;  // null result: failed (rebuilt to say why)
   std::shared_ptr<const Operators> operators_;
   LaplacianKind operatorsAsked_ = LaplacianKind::Cotan;  // operators_->kind may differ (see operators())
   std::shared_ptr<const Eigenbasis> eigenbasis_;

@@ -57,6 +57,7 @@
 #include <vector>
 
 #include "eigenquad/mesh.hpp"
+#include "eigenquad/reference_surface.hpp"
 #include "eigenquad/result.hpp"
 
 namespace eigenquad {
@@ -102,6 +103,10 @@ struct RelaxStats {
 // The result has the connectivity of `quads`; only positions change.
 Result<Mesh> relaxQuadMesh(const Mesh& quads, const Mesh& reference, const std::vector<char>& fixed,
                            const RelaxOptions& opts = {}, RelaxStats* stats = nullptr);
+// The same against a prepared reference (the result is the same; the grid and walk are not
+// built again).
+Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& reference, const std::vector<char>& fixed,
+                           const RelaxOptions& opts = {}, RelaxStats* stats = nullptr);
 
 // Feature snapping (after the relaxation): a quad mesh laid over a surface cuts its tips and
 // rims between vertices, and that is where the reference's vertices lie farthest from it. In
@@ -132,6 +137,7 @@ struct SnapStats {
   int rounds = 0;
 };
 Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats = nullptr);
+Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& reference, const SnapOptions& opts, SnapStats* stats = nullptr);
 
 // Diagonal alignment (after the relaxation and snapping, the last tangential moves, and before
 // the fit, whose offsets then suit the fans they will be seen as). A quad mesh's surface, as
@@ -151,5 +157,6 @@ struct DiagonalStats {
   int rotated = 0;  // quads whose corners were rotated
 };
 Result<Mesh> alignDiagonals(const Mesh& quads, const Mesh& reference, DiagonalStats* stats = nullptr);
+Result<Mesh> alignDiagonals(const Mesh& quads, const ReferenceSurface& reference, DiagonalStats* stats = nullptr);
 
 }  // namespace eigenquad
