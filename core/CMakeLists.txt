@@ -46,3 +46,8 @@ if(NOT EMSCRIPTEN)
   # build/native/eigenquad, the path the README names
   set_target_properties(eigenquad PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR})
 endif()
+# GCC's SLP vectorizer packs the relaxation's per-vertex scalar stores into 16-byte loads that
+# cannot be forwarded from the store buffer (perf: the hottest instructions were those loads);
+# without it the same arithmetic, so the same bits, and bunny00's relaxation is ~20 % faster
+# (0.107 -> 0.087 s, 5 alternated rounds; the loop vectorizer is untouched). Other sources: no change.
+set_source_files_properties(src/quad_ops.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU>:-fno-tree-slp-vectorize>")
