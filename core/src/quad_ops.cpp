@@ -626,12 +626,14 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
     return worst;
   };
   // The farthest distance of a candidate as the caller will have it: after alignDiagonals when
-  // that runs next (it changes which fan each quad is seen as), else as it is.
+  // that runs next (it changes which fan each quad is seen as), else as it is. `unaligned`: its
+  // distance on `grid` (candidate's own fans) when known, or negative.
   auto farthestAsKept = [&](const Mesh& candidate, TriangleGrid& grid, double unaligned) -> Result<double> {
-    if (!opts.alignedDiagonals) return unaligned;
+    const double own = unaligned >= 0 ? unaligned : farthest2(grid);
+    if (!opts.alignedDiagonals) return own;
     auto aligned = alignDiagonals(candidate, surface);
     if (!aligned) return aligned.error();
-    if (aligned->indices == candidate.indices) return unaligned >= 0 ? unaligned : farthest2(grid);
+    if (aligned->indices == candidate.indices) return own;
     TriangleGrid alignedGrid(detail::trianglesOf(aligned.value()));
     return farthest2(alignedGrid);
   };
@@ -698,18 +700,27 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
   return kept;
 }
 
+namespace {
+Result<Mesh> alignOnGrid(const Mesh& quads, const TriangleGrid& grid, DiagonalStats* stats);
+}  // namespace
+
 Result<Mesh> alignDiagonals(const Mesh& quads, const Mesh& reference, DiagonalStats* stats) {
   if (Status s = validateMesh(quads, "the quad mesh", 4); !s) return s.error();
-  auto surface = ReferenceSurface::build(reference);
-  if (!surface) return surface.error();
-  return alignDiagonals(quads, *surface.value(), stats);
+  if (Status s = validateMesh(reference, "the reference mesh", 3); !s) return s.error();
+  const TriangleGrid grid(detail::trianglesOf(reference));  // no walk: the alignment needs none
+  return alignOnGrid(quads, grid, stats);
 }
 
 Result<Mesh> alignDiagonals(const Mesh& quads, const ReferenceSurface& surface, DiagonalStats* stats) {
   if (Status s = validateMesh(quads, "the quad mesh", 4); !s) return s.error();
+  return alignOnGrid(quads, surface.index().grid, stats);
+}
+
+namespace {
+// alignDiagonals on the reference's grid; the quad mesh checked by the caller.
+Result<Mesh> alignOnGrid(const Mesh& quads, const TriangleGrid& grid, DiagonalStats* stats) {
   if (stats) *stats = DiagonalStats{};
   Mesh m = quads;
-  const TriangleGrid& grid = surface.index().grid;
   const std::size_t nf = m.faceCount();
   std::vector<char> rotate(nf, 0);
   // Two threads where there are two cores, each its share of the quads and its own stamps;
@@ -748,5 +759,6 @@ Result<Mesh> alignDiagonals(const Mesh& quads, const ReferenceSurface& surface, 
   if (stats) stats->rotated = rotated;
   return m;
 }
+}  // namespace
 
 }  // namespace eigenquad

@@ -10,15 +10,14 @@ ReferenceSurface::~ReferenceSurface() = default;
 
 Result<std::shared_ptr<const ReferenceSurface>> ReferenceSurface::build(const Mesh& mesh) {
   if (Status s = detail::validateMesh(mesh, "the reference mesh", 3); !s) return s.error();
-  return std::make_shared<const ReferenceSurface>(mesh, std::make_unique<const Index>(mesh));
+  return std::shared_ptr<const ReferenceSurface>(std::make_shared<ReferenceSurface>(mesh, std::make_unique<const Index>(mesh)));
 }
 
 Result<std::shared_ptr<const ReferenceSurface>> ReferenceSurface::build(std::shared_ptr<const Mesh> mesh) {
   if (!mesh) return Error{ErrorCode::InvalidArgument, "no reference mesh"};
-  auto built = build(*mesh);
-  if (!built) return built.error();
-  auto surface = std::const_pointer_cast<ReferenceSurface>(built.value());
-  surface->owner_ = std::move(mesh);
+  if (Status s = detail::validateMesh(*mesh, "the reference mesh", 3); !s) return s.error();
+  auto surface = std::make_shared<ReferenceSurface>(*mesh, std::make_unique<const Index>(*mesh));
+  surface->owner_ = std::move(mesh);  // not yet const: it becomes so below
   return std::shared_ptr<const ReferenceSurface>(std::move(surface));
 }
 

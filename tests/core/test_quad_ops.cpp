@@ -514,6 +514,20 @@ TEST(QuadOpsSnap, NeverLeavesTheQuadsFartherFromTheInput) {
   EXPECT_LE(*after.inputToOutputMax, *before.inputToOutputMax);
   EXPECT_GE(stats.rounds, 1);
   EXPECT_GT(*after.scaledJacobianMin, 0.0);
+  // The last round's result, whose distance no round start measured, is compared too (it was
+  // kept unmeasured once: review, session 15): few rounds, so that one ends the loop.
+  for (int rounds : {1, 2})
+    for (double tolerance : {0.001, 0.002}) {
+      const Mesh q = makeQuadSphere(3);
+      const Mesh ref4 = makeIcosphere(4);
+      SnapOptions few = o;
+      few.rounds = rounds;
+      few.tolerance = tolerance;
+      auto s = snapToFeatures(q, ref4, few);
+      ASSERT_TRUE(s.ok()) << s.error().message;
+      EXPECT_LE(*qualityOf(*s, &ref4).inputToOutputMax, *qualityOf(q, &ref4).inputToOutputMax)
+          << rounds << " rounds, tolerance " << tolerance;
+    }
   // With the diagonal alignment a remesh runs next (SnapOptions::alignedDiagonals), the same
   // holds as the alignment leaves both (Remesh.SnappingNeverLeavesTheResultFartherFromTheInput
   // has the cases where comparing unaligned fans did not).
