@@ -32,11 +32,9 @@ Status Pipeline::setMesh(Mesh mesh) {
 }
 
 void Pipeline::prepareReferenceSurface() {
-#ifdef __EMSCRIPTEN__
   // Not in WebAssembly: its pool has one helper thread, which the stages after this one want
   // (a helper still finishing would leave them one thread); built on first use instead.
-  return;
-#endif
+#ifndef __EMSCRIPTEN__
   if (!mesh_ || surface_ || surfaceBuild_.valid() || detail::stageThreads() < 2) return;
   try {
     surfaceBuild_ = std::async(std::launch::async, [mesh = mesh_]() -> std::shared_ptr<const ReferenceSurface> {
@@ -44,8 +42,9 @@ void Pipeline::prepareReferenceSurface() {
                       return built ? built.value() : nullptr;
                     }).share();
   } catch (const std::system_error&) {
-    // no thread to be had (a WebAssembly build's pool is busy): referenceSurface() builds it
+    // no thread to be had: referenceSurface() builds it
   }
+#endif
 }
 
 Result<std::shared_ptr<const ReferenceSurface>> Pipeline::referenceSurface() {

@@ -142,7 +142,8 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   }
   // The input's closest-point grid for the stages after the quad mesh, built meanwhile on the
   // second core (the optimizer runs on one).
-  if (params.relax > 0 || params.snap > 0 || params.alignDiagonals) pipeline.prepareReferenceSurface();
+  const bool againstInput = params.relax > 0 || params.snap > 0 || params.alignDiagonals;
+  if (againstInput) pipeline.prepareReferenceSurface();
   auto quads = pipeline.quadMesh(choice.steps, params.d, params.optimize);
   if (!quads) return quads.error();
   RemeshResult out;
@@ -157,7 +158,7 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   out.timings.assign(pipeline.log().begin() + static_cast<std::ptrdiff_t>(logStart), pipeline.log().end());
   const Mesh& input = *pipeline.mesh();
   std::shared_ptr<const ReferenceSurface> surface;
-  if (params.relax > 0 || params.snap > 0 || params.alignDiagonals) {
+  if (againstInput) {
     auto prepared = pipeline.referenceSurface();
     if (!prepared) return prepared.error();
     surface = prepared.value();

@@ -33,6 +33,8 @@ class ReferenceSurface {
   ReferenceSurface& operator=(const ReferenceSurface&) = delete;
 
  private:
+  // Both build()s: checks `mesh`, builds the index; `owner` (may be null) keeps it alive.
+  static Result<std::shared_ptr<const ReferenceSurface>> make(const Mesh& mesh, std::shared_ptr<const Mesh> owner);
   const Mesh* mesh_;
   std::shared_ptr<const Mesh> owner_;  // set by build(shared_ptr)
   std::unique_ptr<const Index> index_;
