@@ -282,8 +282,8 @@ int cleanupValence(Combinatorial& c, int minValence) {
 
 class Optimizer {
  public:
-  Optimizer(OptimizedComplex& out, const WorkOrder& order, bool quickMoves, bool reuseSearches)
-      : o_(out), order_(order), quickMoves_(quickMoves), reuseSearches_(reuseSearches) {
+  Optimizer(OptimizedComplex& out, const WorkOrder& order, bool quickMoves, bool reuseSearches, bool checkEntry)
+      : o_(out), order_(order), quickMoves_(quickMoves), reuseSearches_(reuseSearches), checkEntry_(checkEntry) {
     reserveRoom();
     rebuild();
     arcEdge_.assign(o_.triangles.size(), 0);
@@ -986,10 +986,33 @@ class Optimizer {
     if (search_[n].stamp != epoch_) search_[n] = SearchNode{std::numeric_limits<double>::infinity(), kNone, epoch_, 0};
   }
 
+  // Whether the search could enter X at all: X is reached only from S (an edge inside the
+  // cells, checked by the search) or from an allowed neighbour. At an extremum crowded by
+  // the other arcs it has none, and the search would flood everything it can reach first
+  // (bunny00: 14 such searches, a fifth of the nodes all searches settle).
+  bool enterable(int32_t S, int32_t X, const Labels& cells) {
+    for (int32_t k = starStart_[X]; k < starStart_[X + 1]; ++k) {
+      const int32_t* t = &o_.triangles[3 * static_cast<std::size_t>(star_[k])];
+      for (int j = 0; j < 3; ++j) {
+        const int32_t u = t[j];
+        if (u == S) return true;
+        if (u == X) continue;
+        touch(u);
+        if (allowedNode(u, cells)) return true;
+      }
+    }
+    return false;
+  }
+
   // A* over the allowed nodes: Euclidean edge lengths, the straight distance to X as the
-  // (consistent) heuristic, so the search stays near the line from S to X.
+  // (consistent) heuristic, so the search stays near the line from S to X. Empty when there
+  // is no path.
   std::vector<int32_t> shortestPath(int32_t S, int32_t X, const Labels& cells) {
     nextEpoch();
+    if (checkEntry_ && !enterable(S, X, cells)) {
+      ++o_.stats.unenterable;
+      return {};
+    }
     struct Item {
       double f, g;  // estimated total length, length so far
       int32_t v;
@@ -1158,6 +1181,7 @@ class Optimizer {
   // splitInPlace: whether it may be used, each cell's arcs, a node stamp.
   bool quickMoves_ = true;
   bool reuseSearches_ = true;  // reroute: skip searches that far changes cannot affect
+  bool checkEntry_ = true;     // shortestPath: answer at once when X cannot be entered
   bool sidesValid_ = false;
   std::vector<std::vector<int32_t>> cellArcs_;
   std::vector<uint32_t> boundaryStamp_;
@@ -1250,7 +1274,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     return sd.neighbour(sub, j == 0 ? 0 : (j == 1) == firstHalf ? 1 : 2);
   });
   order.toWork(out);
-  Optimizer opt(out, order, options.quickMoves, options.reuseSearches);
+  Optimizer opt(out, order, options.quickMoves, options.reuseSearches, options.checkEntry);
   if (auto st = opt.labelCells(); !st) return st.error();
   out.stats.splitEdges += opt.splitBridges();
   for (BaseArc& a : out.arcs) out.stats.lengthBefore += opt.length(a.nodes);

@@ -353,6 +353,22 @@ TEST(Remesh, ReusedSearchesGiveTheSearchedResult) {
   EXPECT_GT(fewer, 3) << "no search was saved: the comparison says little";
 }
 
+// Answering "no path" when the search's end has no neighbour that may carry the path
+// (OptimizeOptions::checkEntry) gives what running those searches gives.
+TEST(Remesh, EntryCheckGivesTheSearchedResult) {
+  OptimizeOptions checked, searched;
+  searched.checkEntry = false;
+  int answered = 0;
+  const int compared = expectSameOptimization(checked, searched, [&](const OptimizedComplex& a, const OptimizedComplex& b, const std::string& what) {
+    EXPECT_EQ(a.stats.passes, b.stats.passes) << what;
+    EXPECT_EQ(a.stats.searches, b.stats.searches) << what;
+    EXPECT_EQ(b.stats.unenterable, 0) << what;
+    answered += a.stats.unenterable;
+  });
+  EXPECT_GT(compared, 10);
+  EXPECT_GT(answered, 3) << "the check never answered a search: the comparison says little";
+}
+
 // The optimizer's renumbering of the work mesh for memory locality (OptimizeOptions::
 // localityOrder) changes where things are kept, not what comes out: the same complex, numbered as
 // the subdivision, with or without it.

@@ -88,6 +88,11 @@ struct OptimizeOptions {
   // where that search could reach (see reroute in optimize.cpp); the answer would be the
   // same. false: searched whenever its cells changed at all (for tests that compare the two).
   bool reuseSearches = true;
+  // A search first checks that its end can be entered at all (the start is next to it, or a
+  // neighbour of it may carry the path); when not, it is answered "no path" without flooding
+  // everything reachable from the start. The same answers. false: every search runs (for the
+  // test that compares the two).
+  bool checkEntry = true;
 };
 
 struct BaseCriticalPoint {
@@ -121,6 +126,7 @@ struct OptimizeStats {
   int quickMoves = 0;            // of them, by the shortcut between two simple quads (OptimizeOptions::quickMoves)
   int rejectedMoves = 0;
   int searches = 0;              // shortest-path searches run (OptimizeOptions::reuseSearches skips some)
+  int unenterable = 0;           // of them, answered "no path" by OptimizeOptions::checkEntry
   int refinedNodes = 0;          // extrema whose star was split to make room (see step 3)
   int splitEdges = 0;            // bridges split (see step 3)
   double lengthBefore = 0;       // total arc length after step 1 (merged parts counted per arc)
