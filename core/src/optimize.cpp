@@ -495,7 +495,7 @@ class Optimizer {
     for (int32_t v : {p, q, r, s}) box.add(&o_.positions[3 * static_cast<std::size_t>(v)]);
     for (int32_t c : {o_.cellOfTriangle[t], o_.cellOfTriangle[n]}) {
       cellSize_[c] += 1;
-      changed(c, box);
+      changed(c, box, true);
     }
   }
 
@@ -562,8 +562,13 @@ class Optimizer {
     if (tried_.size() < o_.arcs.size()) tried_.resize(o_.arcs.size(), Attempt{});
     Attempt& last = tried_[ai];
     if (last.L == L && last.R == R && last.mesh == meshVersion_) {
-      const bool same = last.versionL == cellVersion_[L] && last.versionR == cellVersion_[R];
-      if (same || (reuseSearches_ && last.optimal && farFrom(a, L, last.versionL) && farFrom(a, R, last.versionR))) {
+      bool same = last.versionL == cellVersion_[L] && last.versionR == cellVersion_[R];
+      if (!same && reuseSearches_ && last.optimal) {
+        const Reach l = reach(a, L, last.versionL), r = reach(a, R, last.versionR);
+        same = (l == Reach::None && r == Reach::None) || (l != Reach::Gained && r != Reach::Gained && stillAllowed(a, L, R));
+        if (same && (l != Reach::None || r != Reach::None)) ++o_.stats.keptAfterLosses;
+      }
+      if (same) {
         last.versionL = cellVersion_[L];
         last.versionR = cellVersion_[R];
         return false;
@@ -575,22 +580,41 @@ class Optimizer {
     return outcome == Outcome::Moved;
   }
 
-  // Whether every change of `cell` after version `since` lies outside the region a search for
-  // arc a's path could reach (see reroute).
-  bool farFrom(const BaseArc& a, int32_t cell, uint32_t since) const {
+  // What the changes of `cell` after version `since` did where a search for arc a's path
+  // could reach (see reroute): nothing, only gave triangles up, or (also) took some.
+  enum class Reach { None, Lost, Gained };
+  Reach reach(const BaseArc& a, int32_t cell, uint32_t since) const {
     const std::vector<CellChange>& list = changes_[cell];
     const double bound = length(a.nodes) * (1 + 1e-9);
     const double* S = &o_.positions[3 * static_cast<std::size_t>(a.nodes.front())];
     const double* X = &o_.positions[3 * static_cast<std::size_t>(a.nodes.back())];
+    Reach out = Reach::None;
     for (auto it = list.rbegin(); it != list.rend() && it->version > since; ++it)
-      if (it->box.distance(S) + it->box.distance(X) <= bound) return false;
+      if (it->box.distance(S) + it->box.distance(X) <= bound) {
+        if (it->gained) return Reach::Gained;
+        out = Reach::Lost;
+      }
+    return out;
+  }
+
+  // Whether the search would still accept arc a's own path: its inner nodes used by it alone,
+  // no critical point, their stars in L u R (a one-edge path: the edge inside them).
+  bool stillAllowed(const BaseArc& a, int32_t L, int32_t R) const {
+    const Labels cells{L, R};
+    if (a.nodes.size() == 2) return edgeInside(a.nodes[0], a.nodes[1], cells);
+    for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) {
+      const int32_t n = a.nodes[i];
+      if (nodeUse_[n] != 1 || critical_[n] != kNone) return false;
+      for (int32_t k = starStart_[n]; k < starStart_[n + 1]; ++k)
+        if (!cells.has(o_.cellOfTriangle[star_[k]])) return false;
+    }
     return true;
   }
 
-  // A cell's triangles changed inside `box`: a new version.
-  void changed(int32_t cell, const Box& box) {
+  // A cell's triangles changed inside `box`: a new version. `gained`: see CellChange.
+  void changed(int32_t cell, const Box& box, bool gained) {
     ++cellVersion_[cell];
-    changes_[cell].push_back({cellVersion_[cell], box});
+    changes_[cell].push_back({cellVersion_[cell], box, gained});
   }
 
   enum class Outcome { Moved, SamePath, NoPath, Rejected };
@@ -601,9 +625,14 @@ class Optimizer {
     // The shortcut needs arcs that share no node, this one included (checked before it is
     // unmarked: its shared nodes no longer count then), the others in splitInPlace.
     const bool ownNodes = sharedNode(a) == kNone;
+    // A path no shorter than the arc's own, which the search could take, leaves the arc where it
+    // is: on symmetric meshes two paths can have the very same length, and which of them a
+    // search finds depends on the order it meets them (reroute relies on this: it keeps the
+    // arc unsearched when its cells only gave triangles up).
+    const bool ownAllowed = stillAllowed(a, L, R);
     mark(a.nodes, -1);
     std::vector<int32_t> path = shortestPath(S, X, Labels{L, R});
-    if (path.empty() || path == a.nodes) {
+    if (path.empty() || path == a.nodes || (ownAllowed && !(length(path) < length(a.nodes)))) {
       mark(a.nodes, +1);
       return path.empty() ? Outcome::NoPath : Outcome::SamePath;
     }
@@ -612,9 +641,10 @@ class Optimizer {
     Box box;
     for (const std::vector<int32_t>* p : {&a.nodes, &path})
       for (int32_t n : *p) box.add(&o_.positions[3 * static_cast<std::size_t>(n)]);
-    if (quickMoves_ && ownNodes && splitInPlace(ai, L, R, path, box)) {
-      changed(L, box);
-      changed(R, box);
+    int32_t toL = 0, toR = 0;
+    if (quickMoves_ && ownNodes && splitInPlace(ai, L, R, path, box, toL, toR)) {
+      changed(L, box, toL > 0);
+      changed(R, box, toR > 0);
       a.nodes = std::move(path);
       ++o_.stats.movedArcs;
       ++o_.stats.quickMoves;
@@ -641,15 +671,15 @@ class Optimizer {
       return Outcome::Rejected;
     }
     for (int32_t t : left)
-      if (o_.cellOfTriangle[t] != L) addTriangle(box, t), o_.cellOfTriangle[t] = L;
+      if (o_.cellOfTriangle[t] != L) addTriangle(box, t), o_.cellOfTriangle[t] = L, ++toL;
     for (int32_t t : right)
-      if (o_.cellOfTriangle[t] != R) addTriangle(box, t), o_.cellOfTriangle[t] = R;
+      if (o_.cellOfTriangle[t] != R) addTriangle(box, t), o_.cellOfTriangle[t] = R, ++toR;
     cellSize_[L] = static_cast<int32_t>(left.size());
     cellSize_[R] = static_cast<int32_t>(right.size());
     isQuad_[L] = leftQuad;
     isQuad_[R] = rightQuad;
-    changed(L, box);
-    changed(R, box);
+    changed(L, box, toL > 0);
+    changed(R, box, toR > 0);
     a.nodes = std::move(path);
     ++o_.stats.movedArcs;
     sidesValid_ = false;
@@ -671,7 +701,7 @@ class Optimizer {
   // no node has the same cell on each side along its whole length (sides change only where
   // arcs meet), so the four arcs listed for L (by the side of their first segment) border L
   // from end to end; a quad disk's one boundary loop with four corners has room for no other.
-  bool splitInPlace(std::size_t ai, int32_t L, int32_t R, const std::vector<int32_t>& path, Box& box) {
+  bool splitInPlace(std::size_t ai, int32_t L, int32_t R, const std::vector<int32_t>& path, Box& box, int32_t& toL, int32_t& toR) {
     if (!isQuad_[L] || !isQuad_[R]) return false;
     if (!sidesValid_) computeSides();
     const BaseArc& a = o_.arcs[ai];
@@ -705,7 +735,6 @@ class Optimizer {
     // Fence: the old path too (the new one is marked).
     mark(a.nodes, +1);
     nextEpoch();
-    int32_t toL = 0, toR = 0;
     std::vector<int32_t> queue;
     auto flood = [&](int32_t seed, int32_t from, int32_t to, int32_t& count) {
       if (seed < 0 || o_.cellOfTriangle[seed] != from || stamp_[seed] == epoch_) return;
@@ -1135,7 +1164,7 @@ class Optimizer {
     }
     cellSize_[C] = 0;
     isQuad_[C] = 0;
-    for (int32_t id : {C, E1, E2, E3}) changed(id, Box::everything());
+    for (int32_t id : {C, E1, E2, E3}) changed(id, Box::everything(), true);
     std::vector<int32_t> nd(p1);
     nd.insert(nd.end(), arcD.nodes.begin() + 2, arcD.nodes.end());
     arcD.nodes = std::move(nd);
@@ -1156,6 +1185,7 @@ class Optimizer {
   struct CellChange {
     uint32_t version;
     Box box;
+    bool gained;  // the cell took triangles (or nodes, by a split) there; false: it only gave some up
   };
   std::vector<std::vector<CellChange>> changes_;  // per cell, since labelCells, oldest first
   std::vector<Attempt> tried_;

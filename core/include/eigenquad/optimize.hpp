@@ -127,6 +127,7 @@ struct OptimizeStats {
   int rejectedMoves = 0;
   int searches = 0;              // shortest-path searches run (OptimizeOptions::reuseSearches skips some)
   int unenterable = 0;           // of them, answered "no path" by OptimizeOptions::checkEntry
+  int keptAfterLosses = 0;       // arcs not searched again as their cells only gave triangles up near them (reuseSearches)
   int refinedNodes = 0;          // extrema whose star was split to make room (see step 3)
   int splitEdges = 0;            // bridges split (see step 3)
   double lengthBefore = 0;       // total arc length after step 1 (merged parts counted per arc)
