@@ -400,11 +400,14 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
   auto set = [&](std::size_t v, const Vec3& p) {
     for (int a = 0; a < 3; ++a) m.positions[3 * v + a] = p[a];
   };
+  // (Coordinate by coordinate: a Vec3 copied whole is moved 16 bytes at a time, and where its
+  // coordinates were just stored one by one, as `to` is, each copy stalls on store forwarding.)
   auto quadCorners = [&](uint32_t f, std::size_t moved, const Vec3& to) {
     std::array<Vec3, 4> p;
     for (int k = 0; k < 4; ++k) {
       const std::size_t u = static_cast<std::size_t>(m.corner(f, k));
-      p[k] = u == moved ? to : at(u);
+      const double* from = u == moved ? to.data() : &m.positions[3 * u];
+      for (int a = 0; a < 3; ++a) p[k][a] = from[a];
     }
     return p;
   };
@@ -412,8 +415,17 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
   // The current shape of every quad: the guard compares a move against it, and only the quads
   // of a moved vertex change (their new shapes are the ones the guard just computed). The guard
   // needs corner values only of inverted quads: quadSignShape (the same moves; bunny00's
-  // relaxation 0.126 -> 0.120 s).
-  std::vector<detail::QuadShape> shapeOf(nf);
+  // relaxation 0.126 -> 0.120 s), and of those only the smallest value and the normal.
+  struct Guard {
+    double sjMin;
+    Vec3 normal;
+  };
+  auto guardOf = [](const std::array<Vec3, 4>& q, Guard& out) {
+    const detail::QuadShape s = detail::quadSignShape(q);
+    out.sjMin = s.sjMin;
+    for (int a = 0; a < 3; ++a) out.normal[a] = s.normal[a];  // not as one array: see moveAll
+  };
+  std::vector<Guard> shapeOf(nf);
   // Gauss-Seidel in the order of relaxOrder: two halves at once, on two threads where there are
   // two cores and enough vertices, then the seam between them; the same result on one thread.
   // (One phase per colour instead, 8 colours x 60 iterations = 480 phases, lost on this VM: a
@@ -421,16 +433,19 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
   const RelaxOrder order = relaxOrder(quads, faceStart, vf, colourClasses(quads, faceStart, vf, locked));
   detail::ThreadPair team(opts.threads > 0 ? opts.threads : nv >= kParallelItems ? detail::stageThreads() : 1);
   auto iterate = [&](int from, int to) {
-    for (std::size_t f = 0; f < nf; ++f) shapeOf[f] = detail::quadSignShape(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}));
+    for (std::size_t f = 0; f < nf; ++f) guardOf(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}), shapeOf[f]);
     for (int it = from; it < to; ++it) {
       // Over-relaxation only after a few plain steps: folds left by the resampling (quads
       // inverted across a crease) are undone by plain umbrella steps, while steps over 1 can
       // push them into a bowtie that no single-vertex move repairs.
       const double step = it < kPlainWarmup ? std::min(opts.step, 1.0) : opts.step;
-      // (newShapes is the call's own: two threads' vectors side by side in memory would write
+      // A move's new shapes are written in place, the old ones kept aside for a refused move:
+      // built on the stack and copied over after (16-byte loads of fields just stored 8 bytes at
+      // a time), every move stalled on store forwarding; with quadCorners below, bunny00 0.087 -> 0.079 s).
+      // (before is the call's own: two threads' vectors side by side in memory would write
       // one cache line from both cores at every move.)
       auto moveAll = [&](const std::vector<uint32_t>& members, int worker) {
-        std::vector<detail::QuadShape> newShapes;
+        std::vector<Guard> before;
         for (const uint32_t vertex : members) {
           const std::size_t v = vertex;
           const Vec3 p = at(v);
@@ -452,17 +467,21 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
           const Vec3 target = project(v, add(p, move), p, worker);
           if (!finite(target)) continue;
           bool accept = true;
-          newShapes.clear();
-          for (uint32_t i = faceStart[v]; i < faceStart[v + 1] && accept; ++i) {
-            const detail::QuadShape& before = shapeOf[vf[i]];
-            const detail::QuadShape after = detail::quadSignShape(quadCorners(vf[i], v, target));
-            if (after.sjMin <= 0 && after.sjMin < before.sjMin) accept = false;
-            if (norm(before.normal) > 0 && !(dot(before.normal, after.normal) > 0)) accept = false;
-            newShapes.push_back(after);
+          const uint32_t first = faceStart[v];
+          uint32_t i = first;
+          before.resize(faceStart[v + 1] - first);
+          for (; i < faceStart[v + 1] && accept; ++i) {
+            Guard& old = before[i - first];
+            Guard& now = shapeOf[vf[i]];
+            old = now;
+            guardOf(quadCorners(vf[i], v, target), now);
+            if (now.sjMin <= 0 && now.sjMin < old.sjMin) accept = false;
+            if (norm(old.normal) > 0 && !(dot(old.normal, now.normal) > 0)) accept = false;
           }
           if (accept) {
             set(v, target);
-            for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) shapeOf[vf[i]] = newShapes[i - faceStart[v]];
+          } else {
+            for (uint32_t j = first; j < i; ++j) shapeOf[vf[j]] = before[j - first];
           }
         }
       };
