@@ -47,6 +47,9 @@ function(eq_cli_test_no_output name expected_exit expected_text absent)
                    -DABSENT=${absent} -P ${EQ_CHECK})
 endfunction()
 set(D ${CMAKE_CURRENT_SOURCE_DIR}/data)
+add_test(NAME cli.huge_pages
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:eigenquad> -DMESH=${D}/torus.obj -DWORKDIR=${CMAKE_CURRENT_BINARY_DIR}
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/cli/check_huge_pages.cmake)
 eq_cli_test(help 0 "info" --help)
 eq_cli_test(info_help 0 "--json" info --help)
 eq_cli_test(convert_help 0 "--ply-ascii" convert --help)

@@ -254,6 +254,7 @@ int runEigs(const EigsArgs& a) {
                   {"iterations", b.timings.iterations},
                   {"residuals", b.timings.residuals},
                   {"total", assemblySeconds + b.timings.total}};
+  j["huge_pages"] = eq::hugePagesRequested();
   j["settings"] = {{"laplacian", eq::laplacianName(*kind)},
                    {"mode", a.band >= 0 ? "band" : "full"},
                    {"k", a.band >= 0 ? b.count() : a.k},
@@ -445,6 +446,7 @@ int runComplex(const ComplexArgs& a) {
   }
   j["pairs"] = pairs;
   j["timings"] = {{"eigenfield", solveSeconds}, {"complex", complexSeconds}, {"hierarchy", hierarchySeconds}, {"level", levelSeconds}};
+  j["huge_pages"] = eq::hugePagesRequested();
   if (a.jsonOut == "-") std::cout << j.dump(1) << "\n";
   else if (!a.jsonOut.empty())
     if (auto st = eq::writeFileAtomically(a.jsonOut, j.dump(1) + "\n"); !st) return fail(st.error());
@@ -649,6 +651,7 @@ int runRemesh(const RemeshArgs& a) {
     t["eigenfield"] = eigen;
     t["total"] = secondsSince(t0);
     j["timings"] = t;
+    j["huge_pages"] = eq::hugePagesRequested();  // malloc asked for transparent huge pages (platform.hpp)
     if (auto st = eq::writeFileAtomically(a.reportOut, j.dump(2) + "\n"); !st) return fail(st.error());
   }
   if (!a.quiet)
@@ -661,6 +664,7 @@ int runRemesh(const RemeshArgs& a) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  eigenquad::preferHugePages(argv);
   eigenquad::configureAllocator();
   CLI::App app{"eigenquad: spectral surface quadrangulation (Dong et al. 2006)", "eigenquad"};
   app.require_subcommand(1);

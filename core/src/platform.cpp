@@ -4,8 +4,15 @@
 #include <cstring>
 #include <string>
 
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
 #if defined(__GLIBC__)
 #include <malloc.h>
+#endif
+#if defined(__linux__) && defined(__GLIBC__)
+#include <unistd.h>
 #endif
 #if defined(__unix__) || defined(__APPLE__)
 #include <sys/resource.h>
@@ -19,6 +26,46 @@ void configureAllocator() {
   mallopt(M_MMAP_THRESHOLD, 32 * 1024 * 1024);  // glibc's maximum on 64-bit
   mallopt(M_TRIM_THRESHOLD, 512 * 1024 * 1024);
   mallopt(M_TOP_PAD, 64 * 1024 * 1024);
+#endif
+}
+
+namespace {
+constexpr const char* kHugeTunable = "glibc.malloc.hugetlb=1";
+
+bool tunableSet() {
+  const char* t = std::getenv("GLIBC_TUNABLES");
+  return t && std::string(t).find("glibc.malloc.hugetlb") != std::string::npos;
+}
+}  // namespace
+
+void preferHugePages(char** argv) {
+#if defined(__linux__) && defined(__GLIBC__)
+  const char* off = std::getenv("EIGENQUAD_HUGE_PAGES");
+  if ((off && std::string(off) == "0") || std::getenv("EIGENQUAD_RERUN") || tunableSet() || !argv || !argv[0]) return;
+  std::ifstream mode("/sys/kernel/mm/transparent_hugepage/enabled");
+  std::stringstream text;
+  text << mode.rdbuf();
+  if (text.str().find("[madvise]") == std::string::npos) return;
+  const char* before = std::getenv("GLIBC_TUNABLES");
+  const std::string kept = before ? before : "";
+  const std::string tunables = kept.empty() ? kHugeTunable : kept + ":" + kHugeTunable;
+  if (setenv("GLIBC_TUNABLES", tunables.c_str(), 1) != 0) return;
+  setenv("EIGENQUAD_RERUN", "1", 1);  // not twice, whatever the new process's glibc makes of it
+  execv("/proc/self/exe", argv);
+  // Still here: no /proc, or not allowed. Carry on as started.
+  if (before) setenv("GLIBC_TUNABLES", kept.c_str(), 1);
+  else unsetenv("GLIBC_TUNABLES");
+  unsetenv("EIGENQUAD_RERUN");
+#else
+  (void)argv;
+#endif
+}
+
+bool hugePagesRequested() {
+#if defined(__linux__) && defined(__GLIBC__)
+  return tunableSet();
+#else
+  return false;
 #endif
 }
 

@@ -1,0 +1,43 @@
+# The CLI runs itself again with glibc's malloc asked for transparent huge pages where the kernel
+# offers them on request (platform.hpp, preferHugePages): the same output and exit status either
+# way, and the report says which way it ran. EXE, MESH and WORKDIR are given.
+set(a ${WORKDIR}/huge_pages_on)
+set(b ${WORKDIR}/huge_pages_off)
+file(REMOVE ${a}.obj ${a}.json ${b}.obj ${b}.json)
+set(args remesh ${MESH} --target-quads 300 --quiet)
+execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=GLIBC_TUNABLES --unset=EIGENQUAD_HUGE_PAGES --unset=EIGENQUAD_RERUN
+                        ${EXE} ${args} -o ${a}.obj --report ${a}.json
+                RESULT_VARIABLE rc_on OUTPUT_VARIABLE out_on ERROR_VARIABLE err_on TIMEOUT 300)
+execute_process(COMMAND ${CMAKE_COMMAND} -E env --unset=GLIBC_TUNABLES --unset=EIGENQUAD_RERUN EIGENQUAD_HUGE_PAGES=0
+                        ${EXE} ${args} -o ${b}.obj --report ${b}.json
+                RESULT_VARIABLE rc_off OUTPUT_VARIABLE out_off ERROR_VARIABLE err_off TIMEOUT 300)
+if(NOT rc_on EQUAL 0 OR NOT rc_off EQUAL 0)
+  message(FATAL_ERROR "exit status ${rc_on} (huge pages) / ${rc_off} (off)\n${out_on}${err_on}\n${out_off}${err_off}")
+endif()
+file(SHA256 ${a}.obj ha)
+file(SHA256 ${b}.obj hb)
+if(NOT ha STREQUAL hb)
+  message(FATAL_ERROR "the quad meshes differ with and without huge pages")
+endif()
+file(READ ${a}.json ja)
+file(READ ${b}.json jb)
+string(JSON on GET "${ja}" huge_pages)
+string(JSON off GET "${jb}" huge_pages)
+if(off)
+  message(FATAL_ERROR "EIGENQUAD_HUGE_PAGES=0 still asked for huge pages")
+endif()
+set(mode "")
+if(EXISTS /sys/kernel/mm/transparent_hugepage/enabled)
+  file(READ /sys/kernel/mm/transparent_hugepage/enabled mode)
+endif()
+string(FIND "${mode}" "[madvise]" madvise)
+execute_process(COMMAND ldd --version OUTPUT_VARIABLE libc ERROR_VARIABLE libc)
+string(FIND "${libc}" "GLIBC" glibc)
+if(CMAKE_HOST_SYSTEM_NAME STREQUAL "Linux" AND NOT madvise EQUAL -1 AND NOT glibc EQUAL -1)
+  if(NOT on)
+    message(FATAL_ERROR "THP is in madvise mode ('${mode}') but the CLI did not ask for huge pages")
+  endif()
+elseif(on)
+  message(FATAL_ERROR "huge pages asked for where the kernel does not offer them on request ('${mode}')")
+endif()
+message(STATUS "ok: same output; huge pages ${on} (THP mode '${mode}')")
