@@ -599,7 +599,7 @@ class Session {
       }
       stageNotice(progress, "quality", t0);
       const auto tq = Clock::now();
-      auto quality = eq::measureQuadMesh(result, &input.mesh());
+      auto quality = eq::measureQuadMesh(result, input);
       if (!quality) return errorValue(quality.error());
       t["quality"] = since(tq);
 

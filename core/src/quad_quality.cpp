@@ -5,10 +5,13 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <vector>
 
 #include "detail/quad_shape.hpp"
+#include "detail/parallel.hpp"
+#include "detail/reference_index.hpp"
 #include "detail/triangle_grid.hpp"
 #include "eigenquad/mesh_report.hpp"
 
@@ -27,6 +30,8 @@ using detail::trianglesOf;
 using detail::Vec3;
 
 constexpr double kPi = 3.14159265358979323846;
+// Both one-sided distances on two threads from this many samples together.
+constexpr std::size_t kParallelSamples = 8192;
 
 // Degree, face count, index range and finite positions; `what` names the mesh in messages.
 Status validate(const Mesh& m, const char* what, bool triangleOnly) {
@@ -65,11 +70,12 @@ struct OneSided {
   double rms = 0;
 };
 
-OneSided measure(const std::vector<Vec3>& samples, TriangleGrid& target) {
+OneSided measure(const std::vector<Vec3>& samples, const TriangleGrid& target) {
   OneSided out;
   double sum2 = 0;
+  TriangleGrid::Stamps stamps;
   for (const Vec3& p : samples) {
-    const double d = target.distance(p);
+    const double d = std::sqrt(target.closest(p, static_cast<std::size_t>(-1), stamps).distance2);
     out.max = std::max(out.max, d);
     sum2 += d * d;
   }
@@ -77,9 +83,9 @@ OneSided measure(const std::vector<Vec3>& samples, TriangleGrid& target) {
   return out;
 }
 
-}  // namespace
 
-Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference) {
+// measureQuadMesh with `prepared` the reference's grid when the caller has one (else built here).
+Result<QuadQuality> measureAll(const Mesh& quads, const Mesh* reference, const TriangleGrid* prepared) {
   if (Status s = validate(quads, "the quad mesh", false); !s) return s.error();
   if (reference != nullptr) {
     if (Status s = validate(*reference, "the reference mesh", true); !s) return s.error();
@@ -187,16 +193,33 @@ Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference) {
     for (std::size_t v = 0; v < reference->vertexCount(); ++v)
       if (refUsed[v]) refSamples.push_back(reference->position(v));
 
-    TriangleGrid refGrid(trianglesOf(*reference));
-    TriangleGrid quadGrid(trianglesOf(quads));
-    const OneSided toRef = measure(quadSamples, refGrid);
-    const OneSided fromRef = measure(refSamples, quadGrid);
+    // Quads -> reference and reference -> quads (each with its own grid and stamps), at once.
+    OneSided toRef, fromRef;
+    const int threads = quadSamples.size() + refSamples.size() >= kParallelSamples ? detail::stageThreads() : 1;
+    detail::forEachIndex(2, threads, [&](std::size_t side, int) {
+      if (side == 0) {
+        std::optional<TriangleGrid> own;
+        if (!prepared) own.emplace(trianglesOf(*reference));
+        toRef = measure(quadSamples, prepared ? *prepared : *own);
+      } else {
+        const TriangleGrid quadGrid(trianglesOf(quads));
+        fromRef = measure(refSamples, quadGrid);
+      }
+    });
     q.hausdorff = std::max(toRef.max, fromRef.max) / diag;
     q.inputToOutputMax = fromRef.max / diag;
     q.outputToInputMax = toRef.max / diag;
     q.rms = std::max(toRef.rms, fromRef.rms) / diag;
   }
   return q;
+}
+
+}  // namespace
+
+Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference) { return measureAll(quads, reference, nullptr); }
+
+Result<QuadQuality> measureQuadMesh(const Mesh& quads, const ReferenceSurface& reference) {
+  return measureAll(quads, &reference.mesh(), &reference.index().grid);
 }
 
 std::string qualityToJson(const QuadQuality& q, int indent) {

@@ -194,7 +194,7 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     out.timings.push_back({"subdivide", since(t0), std::to_string(params.subdivide) + " Catmull-Clark levels"});
   }
   const auto t0 = Clock::now();
-  auto quality = measureQuadMesh(out.mesh, &input);
+  auto quality = surface ? measureQuadMesh(out.mesh, *surface) : measureQuadMesh(out.mesh, &input);
   if (!quality) return quality.error();
   out.quality = std::move(quality.value());
   out.valid = isValid(out.quality);

@@ -8,6 +8,7 @@
 #include "eigenquad/generate.hpp"
 #include "eigenquad/mesh_report.hpp"
 #include "eigenquad/quad_quality.hpp"
+#include "eigenquad/reference_surface.hpp"
 #include "quad_meshes.hpp"
 
 using namespace eigenquad;
@@ -176,6 +177,37 @@ TEST(QuadQuality, DistanceToScaledCopyIsTheOffset) {
   // RMS over samples uniform in v: (s-1) sqrt(mean (cos v + 0.4)^2) = (s-1) sqrt(0.5 + 0.16).
   const double expectedRms = (s - 1) * std::sqrt(0.66) / diag;
   EXPECT_NEAR(*q.rms, expectedRms, 0.10 * expectedRms);
+}
+
+// Against a prepared reference (its grid built once, as the remesh and the web page keep it) the
+// figures are those against the mesh itself, bit for bit; on a mesh large enough for the two
+// one-sided distances to be measured on two threads, and still the right distance.
+TEST(QuadQuality, PreparedReferenceGivesTheSameFigures) {
+  const int nu = 128, nv = 64;
+  const double s = 1.01;
+  const Mesh quads = makeQuadTorus(nu, nv);
+  Mesh tris = makeTorus(nu, nv);
+  for (double& x : tris.positions) x *= s;
+  auto surface = ReferenceSurface::build(tris);
+  ASSERT_TRUE(surface.ok()) << surface.error().message;
+  auto plain = measureQuadMesh(quads, &tris);
+  auto prepared = measureQuadMesh(quads, *surface.value());
+  ASSERT_TRUE(plain.ok() && prepared.ok());
+  ASSERT_TRUE(plain->hausdorff && prepared->hausdorff);
+  EXPECT_EQ(*plain->hausdorff, *prepared->hausdorff);
+  EXPECT_EQ(*plain->rms, *prepared->rms);
+  EXPECT_EQ(*plain->inputToOutputMax, *prepared->inputToOutputMax);
+  EXPECT_EQ(*plain->outputToInputMax, *prepared->outputToInputMax);
+  EXPECT_EQ(plain->angleMeanDeviationDeg, prepared->angleMeanDeviationDeg);
+  const double diag = analyzeMesh(tris)->bboxDiagonal;
+  const double expectedHausdorff = (s - 1) * 1.4 / diag;  // as DistanceToScaledCopyIsTheOffset
+  EXPECT_NEAR(*prepared->hausdorff, expectedHausdorff, 0.05 * expectedHausdorff);
+  // A bad quad mesh is still named as such before the reference is looked at.
+  Mesh bad = quads;
+  bad.indices[5] = 1 << 30;
+  auto err = measureQuadMesh(bad, *surface.value());
+  ASSERT_FALSE(err.ok());
+  EXPECT_NE(err.error().message.find("the quad mesh"), std::string::npos) << err.error().message;
 }
 
 TEST(QuadQuality, TriangleMeshIsReportedNotRejected) {

@@ -50,6 +50,7 @@
 #include <string>
 
 #include "eigenquad/mesh.hpp"
+#include "eigenquad/reference_surface.hpp"
 #include "eigenquad/result.hpp"
 
 namespace eigenquad {
@@ -85,8 +86,11 @@ struct QuadQuality {
   std::optional<double> outputToInputMax;   // quad samples -> reference
 };
 
-// See the header comment. `reference` may be null (no distances).
+// See the header comment. `reference` may be null (no distances). The two one-sided distances
+// are measured at once on two threads where the machine has two cores (the same figures).
 Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference = nullptr);
+// The same against a prepared reference (its closest-point grid is not built again).
+Result<QuadQuality> measureQuadMesh(const Mesh& quads, const ReferenceSurface& reference);
 
 // Keys: faces, pure_quad, closed, manifold, oriented, genus, boundary_loops,
 // euler_characteristic, valence_histogram ({"3": n, ...}),
