@@ -381,6 +381,11 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
   // no farther).
   // Queries on two threads: each its own stamps for each grid (the walk's queries are const).
   std::array<TriangleGrid::Stamps, 2> gridStamps, wireStamps;
+  // Each vertex's copy of its last triangle, in vertex order: most moves end inside it, and
+  // testing the copy (the test the descent starts with, so the same answer) reads memory next to
+  // the neighbouring vertices' instead of a random place among the reference's triangles
+  // (bunny00: 5 MB of them, a cache miss per projection).
+  std::vector<std::array<Vec3, 3>> lastTriangle(opts.copyLastTriangles ? nv : 0);
   auto project = [&](std::size_t v, const Vec3& p, const Vec3& from, int worker = 0) {
     const auto w = static_cast<std::size_t>(worker);
     TriangleGrid::Hit hit;
@@ -388,8 +393,17 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
       hit = wire->closest(p, lastHit[v], wireStamps[w]);
     } else {
       const bool local = lastHit[v] < reference.faceCount();
-      if (local) hit = walk.descend(p, lastHit[v]);
+      if (local && opts.copyLastTriangles) {
+        int feature = detail::kFace;
+        const std::array<Vec3, 3>& t = lastTriangle[v];
+        const Vec3 q = detail::closestOnTriangle(p, t[0], t[1], t[2], &feature);
+        if (feature == detail::kFace) hit = TriangleGrid::Hit{q, detail::dist2(p, q), lastHit[v]};
+        else hit = walk.descend(p, lastHit[v]);
+      } else if (local) {
+        hit = walk.descend(p, lastHit[v]);
+      }
       if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) hit = grid.closest(p, lastHit[v], gridStamps[w]);
+      if (opts.copyLastTriangles && hit.triangle != lastHit[v]) lastTriangle[v] = grid.triangles()[hit.triangle];
     }
     lastHit[v] = hit.triangle;
     return hit.point;

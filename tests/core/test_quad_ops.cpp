@@ -305,6 +305,35 @@ TEST(QuadOpsRelax, TwoThreadsGiveTheResultOfOne) {
   EXPECT_EQ(automatic->positions, results[0].positions);
 }
 
+// Testing each vertex's copy of its last triangle first (RelaxOptions::copyLastTriangles) gives
+// the positions the reference's own triangles give, to the bit, while vertices travel across many
+// triangles (a copy not renewed when its vertex moves on would answer with the old triangle).
+TEST(QuadOpsRelax, CopiesOfTheLastTrianglesGiveTheSameResult) {
+  Mesh quads = makeQuadSphere(4);
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {  // pushed sideways by up to ~0.05, back on the sphere
+    double* p = &quads.positions[3 * v];
+    for (int a = 0; a < 3; ++a) p[a] += 0.05 * std::sin(5.0 * static_cast<double>(v) + 2.0 * a);
+    const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    for (int a = 0; a < 3; ++a) p[a] /= len;
+  }
+  const Mesh reference = makeIcosphere(6);  // edges ~0.015: the vertices cross several triangles
+  Mesh results[2];
+  for (int copies : {0, 1}) {
+    RelaxOptions opts{40, false, 1.8};
+    opts.copyLastTriangles = copies != 0;
+    auto r = relaxQuadMesh(quads, reference, {}, opts);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    results[copies] = std::move(*r);
+  }
+  double farthest = 0;
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {
+    ASSERT_EQ(results[0].position(v), results[1].position(v)) << "vertex " << v;
+    const Vec3 start = quads.position(v), end = results[1].position(v);
+    farthest = std::max(farthest, norm(Vec3{end[0] - start[0], end[1] - start[1], end[2] - start[2]}));
+  }
+  EXPECT_GT(farthest, 0.06) << "the vertices hardly moved: the comparison says little";
+}
+
 TEST(QuadOpsRelax, AggressiveStepsNeverInvert) {
   const Mesh grid = makeJitteredGrid(12, 0.35, 3u);
   ASSERT_GT(*qualityOf(grid).scaledJacobianMin, 0.0);

@@ -93,6 +93,11 @@ struct RelaxOptions {
   // them; the same result on one thread, same order); 0: 2 where the machine has two cores,
   // the build has threads and the mesh 4096 vertices or more.
   int threads = 0;
+  // Each vertex keeps a copy of its last triangle and tests it first (the test the descent from
+  // that triangle starts with: the same answers, from memory in vertex order instead of a random
+  // place among the reference's triangles). false: every projection reads the reference's own
+  // (for the test that compares the two).
+  bool copyLastTriangles = true;
 };
 
 struct RelaxStats {
