@@ -441,6 +441,13 @@ test('progress: a run shows each stage\'s name and time with a bar driven by the
     for (const stage of ['parameterize', 'resample', 'diagonals', 'quality']) {
       assert.equal(times.find((t) => t.stage === stage)?.core, report.timings[stage], `${stage}: the core's time`);
     }
+    console.log(`progress times: ${JSON.stringify(times.map((t) => [t.stage, t.ms, t.core]))}`);
+    // The quad mesh's stages between its first and last notice: the page's time is the core's (the
+    // notices carry the core's seconds, which place each start however the messages arrive), give or
+    // take the posting; before, a burst of notices left the later stages at 0.00 s.
+    for (const t of times.filter((x) => ['parameterize', 'resample', 'relax'].includes(x.stage) && x.core !== null)) {
+      assert.ok(Math.abs(t.ms - 1000 * t.core) <= 5 + 0.25 * 1000 * t.core, `${t.stage}: the page's ${t.ms} ms against the core's ${t.core} s`);
+    }
     await page.locator('.progress-details').evaluate((d) => { d.open = true; });
     await page.locator('section.progress').screenshot({ path: path.join(screenshotDir, 'progress.png') });
     assert.deepEqual(problems, [], 'no console errors');

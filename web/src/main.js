@@ -729,8 +729,11 @@ async function requestQuads({ level }) {
       try {
         // Sent together, answered in order: the second log holds this request's entries only.
         const cleared = client.request('log', { clear: true });
+        // p.seconds: the core's time since the request began, which places each stage's start
+        // (its notices may arrive together once the worker posts them).
+        const sent = performance.now();
         const quads = client.request('quadMesh', { spec }, [], (p) => {
-          if (seq === complexSeq) progress.stage(p.phase);
+          if (seq === complexSeq) progress.stage(p.phase, '', sent + 1000 * p.seconds);
         });
         const after = client.request('log', { clear: true });
         [, reply, log] = await Promise.all([cleared, quads, after]);

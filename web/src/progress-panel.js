@@ -63,11 +63,14 @@ export class ProgressPanel {
   }
 
   /**
-   * Stage `id` starts now (a new run if none is running). The same stage again only updates
-   * the detail (e.g. the solver's phase and solve count).
-   * @param {string} id  one of PROGRESS_STAGES @param {string} [detail]
+   * Stage `id` starts (a new run if none is running): now, or at `at` on the page's clock when the
+   * caller knows better — the worker's notices of the quad mesh's stages can arrive together
+   * after the call, and the core's own seconds since the request place each start (kept between
+   * the previous stage's start and now). The same stage again only updates the detail (e.g.
+   * the solver's phase and solve count).
+   * @param {string} id  one of PROGRESS_STAGES @param {string} [detail] @param {number} [at]
    */
-  stage(id, detail = '') {
+  stage(id, detail = '', at = undefined) {
     if (!NAMES[id]) return;
     const now = performance.now();
     if (!this.running) {
@@ -78,8 +81,9 @@ export class ProgressPanel {
     }
     const last = this.stages.at(-1);
     if (!last || last.id !== id) {
-      if (last) last.end = now;
-      this.stages.push({ id, start: now, end: null });
+      const start = typeof at === 'number' && Number.isFinite(at) ? Math.min(now, Math.max(at, last ? last.start : this.runStart)) : now;
+      if (last) last.end = start;
+      this.stages.push({ id, start, end: null });
       this.el.root.dataset.stage = id;
       // The bar: stages done over the stages this kind of run goes through (a run that starts
       // later, e.g. a new d, counts from its first stage).
