@@ -597,16 +597,15 @@ class Optimizer {
     return out;
   }
 
-  // Whether the search would still accept arc a's own path: its inner nodes used by it alone,
-  // no critical point, their stars in L u R (a one-edge path: the edge inside them).
+  // Whether the search would still accept arc a's own path (allowedNode with a's own use still
+  // marked): its inner nodes used by it alone, no critical point, their stars in L u R (a
+  // one-edge path: the edge inside them).
   bool stillAllowed(const BaseArc& a, int32_t L, int32_t R) const {
     const Labels cells{L, R};
     if (a.nodes.size() == 2) return edgeInside(a.nodes[0], a.nodes[1], cells);
     for (std::size_t i = 1; i + 1 < a.nodes.size(); ++i) {
       const int32_t n = a.nodes[i];
-      if (nodeUse_[n] != 1 || critical_[n] != kNone) return false;
-      for (int32_t k = starStart_[n]; k < starStart_[n + 1]; ++k)
-        if (!cells.has(o_.cellOfTriangle[star_[k]])) return false;
+      if (nodeUse_[n] != 1 || critical_[n] != kNone || !starInside(n, cells)) return false;
     }
     return true;
   }
@@ -989,13 +988,18 @@ class Optimizer {
     return out;
   }
 
+  // Whether every sub-triangle around node n lies in `cells`.
+  bool starInside(int32_t n, const Labels& cells) const {
+    for (int32_t k = starStart_[n]; k < starStart_[n + 1]; ++k)
+      if (!cells.has(o_.cellOfTriangle[star_[k]])) return false;
+    return true;
+  }
+
   // Whether node n may carry the new path of an arc between cells L and R.
   bool allowedNode(int32_t n, const Labels& cells) {
     SearchNode& sn = search_[n];
     if (sn.stamp == epoch_ && sn.allowed != 0) return sn.allowed > 0;
-    char ok = nodeUse_[n] == 0 && critical_[n] == kNone;
-    for (int32_t k = starStart_[n]; ok && k < starStart_[n + 1]; ++k)
-      if (!cells.has(o_.cellOfTriangle[star_[k]])) ok = 0;
+    const bool ok = nodeUse_[n] == 0 && critical_[n] == kNone && starInside(n, cells);
     touch(n);
     sn.allowed = ok ? 1 : -1;
     return ok;

@@ -393,15 +393,15 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
       hit = wire->closest(p, lastHit[v], wireStamps[w]);
     } else {
       const bool local = lastHit[v] < reference.faceCount();
+      bool inside = false;  // inside the copy of the last triangle: the descent would stop there
       if (local && opts.copyLastTriangles) {
         int feature = detail::kFace;
         const std::array<Vec3, 3>& t = lastTriangle[v];
         const Vec3 q = detail::closestOnTriangle(p, t[0], t[1], t[2], &feature);
-        if (feature == detail::kFace) hit = TriangleGrid::Hit{q, detail::dist2(p, q), lastHit[v]};
-        else hit = walk.descend(p, lastHit[v]);
-      } else if (local) {
-        hit = walk.descend(p, lastHit[v]);
+        inside = feature == detail::kFace;
+        if (inside) hit = TriangleGrid::Hit{q, detail::dist2(p, q), lastHit[v]};
       }
+      if (local && !inside) hit = walk.descend(p, lastHit[v]);
       if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) hit = grid.closest(p, lastHit[v], gridStamps[w]);
       if (opts.copyLastTriangles && hit.triangle != lastHit[v]) lastTriangle[v] = grid.triangles()[hit.triangle];
     }
@@ -455,7 +455,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
       const double step = it < kPlainWarmup ? std::min(opts.step, 1.0) : opts.step;
       // A move's new shapes are written in place, the old ones kept aside for a refused move:
       // built on the stack and copied over after (16-byte loads of fields just stored 8 bytes at
-      // a time), every move stalled on store forwarding; with quadCorners below, bunny00 0.087 -> 0.079 s).
+      // a time), every move stalled on store forwarding; with quadCorners' copies above, bunny00 0.087 -> 0.079 s).
       // (before is the call's own: two threads' vectors side by side in memory would write
       // one cache line from both cores at every move.)
       auto moveAll = [&](const std::vector<uint32_t>& members, int worker) {

@@ -83,7 +83,6 @@ OneSided measure(const std::vector<Vec3>& samples, const TriangleGrid& target) {
   return out;
 }
 
-
 // measureQuadMesh with `prepared` the reference's grid when the caller has one (else built here).
 Result<QuadQuality> measureAll(const Mesh& quads, const Mesh* reference, const TriangleGrid* prepared) {
   if (Status s = validate(quads, "the quad mesh", false); !s) return s.error();

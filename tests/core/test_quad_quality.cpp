@@ -42,6 +42,23 @@ Mesh makeQuadTorus(int nu, int nv) {
   return m;
 }
 
+// The makeTorus triangles scaled by s about the centre, and the Hausdorff distance of
+// makeQuadTorus (same nu x nv) from them as a fraction of their bounding-box diagonal: scaling
+// moves a point p by (s-1) p, whose normal part (s-1) (R cos v + r) is largest on the outer
+// equator, (s-1)(R + r) with R = 1, r = 0.4.
+struct ScaledTorus {
+  Mesh tris;
+  double diag = 0;
+  double hausdorff = 0;
+};
+ScaledTorus scaledTorus(int nu, int nv, double s) {
+  ScaledTorus t{makeTorus(nu, nv)};
+  for (double& x : t.tris.positions) x *= s;
+  t.diag = analyzeMesh(t.tris)->bboxDiagonal;
+  t.hausdorff = (s - 1) * 1.4 / t.diag;
+  return t;
+}
+
 }  // namespace
 
 TEST(QuadQuality, CubeIsPerfectButHasEightValenceThreeVertices) {
@@ -165,17 +182,12 @@ TEST(QuadQuality, DistanceToScaledCopyIsTheOffset) {
   const int nu = 32, nv = 16;
   const double s = 1.01;
   const Mesh quads = makeQuadTorus(nu, nv);
-  Mesh tris = makeTorus(nu, nv);
-  for (double& x : tris.positions) x *= s;
-  const QuadQuality q = qualityOf(quads, &tris);
+  const ScaledTorus torus = scaledTorus(nu, nv, s);
+  const QuadQuality q = qualityOf(quads, &torus.tris);
   ASSERT_TRUE(q.hausdorff && q.rms);
-  const double diag = analyzeMesh(tris)->bboxDiagonal;
-  // Scaling about the centre moves a point p by (s-1) p; its normal part (s-1) (R cos v + r) is
-  // largest on the outer equator: (s-1)(R + r) = 0.014 with R = 1, r = 0.4.
-  const double expectedHausdorff = (s - 1) * 1.4 / diag;
-  EXPECT_NEAR(*q.hausdorff, expectedHausdorff, 0.05 * expectedHausdorff);
+  EXPECT_NEAR(*q.hausdorff, torus.hausdorff, 0.05 * torus.hausdorff);
   // RMS over samples uniform in v: (s-1) sqrt(mean (cos v + 0.4)^2) = (s-1) sqrt(0.5 + 0.16).
-  const double expectedRms = (s - 1) * std::sqrt(0.66) / diag;
+  const double expectedRms = (s - 1) * std::sqrt(0.66) / torus.diag;
   EXPECT_NEAR(*q.rms, expectedRms, 0.10 * expectedRms);
 }
 
@@ -186,11 +198,10 @@ TEST(QuadQuality, PreparedReferenceGivesTheSameFigures) {
   const int nu = 128, nv = 64;
   const double s = 1.01;
   const Mesh quads = makeQuadTorus(nu, nv);
-  Mesh tris = makeTorus(nu, nv);
-  for (double& x : tris.positions) x *= s;
-  auto surface = ReferenceSurface::build(tris);
+  const ScaledTorus torus = scaledTorus(nu, nv, s);
+  auto surface = ReferenceSurface::build(torus.tris);
   ASSERT_TRUE(surface.ok()) << surface.error().message;
-  auto plain = measureQuadMesh(quads, &tris);
+  auto plain = measureQuadMesh(quads, &torus.tris);
   auto prepared = measureQuadMesh(quads, *surface.value());
   ASSERT_TRUE(plain.ok() && prepared.ok());
   ASSERT_TRUE(plain->hausdorff && prepared->hausdorff);
@@ -199,9 +210,7 @@ TEST(QuadQuality, PreparedReferenceGivesTheSameFigures) {
   EXPECT_EQ(*plain->inputToOutputMax, *prepared->inputToOutputMax);
   EXPECT_EQ(*plain->outputToInputMax, *prepared->outputToInputMax);
   EXPECT_EQ(plain->angleMeanDeviationDeg, prepared->angleMeanDeviationDeg);
-  const double diag = analyzeMesh(tris)->bboxDiagonal;
-  const double expectedHausdorff = (s - 1) * 1.4 / diag;  // as DistanceToScaledCopyIsTheOffset
-  EXPECT_NEAR(*prepared->hausdorff, expectedHausdorff, 0.05 * expectedHausdorff);
+  EXPECT_NEAR(*prepared->hausdorff, torus.hausdorff, 0.05 * torus.hausdorff);
   // A bad quad mesh is still named as such before the reference is looked at.
   Mesh bad = quads;
   bad.indices[5] = 1 << 30;
