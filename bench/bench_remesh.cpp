@@ -2,7 +2,7 @@
 // fresh runs of that remesh (new Pipeline each time), with the median seconds of every stage
 // and the quality of the result next to the figures of other tools on the same meshes (the
 // ones issue 5 quotes). Prints one JSON object per mesh; never fails on time.
-//   eq_bench_remesh [--runs 5] [--target-quads 10000] MESH...
+//   eq_bench_remesh [--runs 5] [--target-quads 10000] [--snap S] [--fit F] [--orthogonalize K] MESH...
 // Meshes under 3000 vertices are midpoint-refined first, as `eigenquad remesh` does.
 #include <algorithm>
 #include <chrono>
@@ -52,16 +52,18 @@ int main(int argc, char** argv) {
   long target = 10000;
   double snap = 0;  // the CLI's --snap and --fit for the measured runs (the search runs without)
   int fit = 0;
+  int orthogonalize = RemeshParams{}.orthogonalize;  // the CLI's --orthogonalize (search and runs)
   std::vector<std::string> files;
   for (int i = 1; i < argc; ++i) {
     if (std::strcmp(argv[i], "--runs") == 0 && i + 1 < argc) runs = std::max(1, std::atoi(argv[++i]));
     else if (std::strcmp(argv[i], "--target-quads") == 0 && i + 1 < argc) target = std::max(1L, std::atol(argv[++i]));
     else if (std::strcmp(argv[i], "--snap") == 0 && i + 1 < argc) snap = std::atof(argv[++i]);
     else if (std::strcmp(argv[i], "--fit") == 0 && i + 1 < argc) fit = std::atoi(argv[++i]);
+    else if (std::strcmp(argv[i], "--orthogonalize") == 0 && i + 1 < argc) orthogonalize = std::atoi(argv[++i]);
     else files.emplace_back(argv[i]);
   }
   if (files.empty()) {
-    std::fprintf(stderr, "usage: eq_bench_remesh [--runs 5] [--target-quads 10000] [--snap 0.005] [--fit 3] MESH...\n");
+    std::fprintf(stderr, "usage: eq_bench_remesh [--runs 5] [--target-quads 10000] [--snap 0.005] [--fit 3] [--orthogonalize K] MESH...\n");
     return 2;
   }
   for (const std::string& file : files) {
@@ -88,14 +90,16 @@ int main(int argc, char** argv) {
     TargetOptions t;
     t.targetQuads = target;
     const auto t0 = std::chrono::steady_clock::now();
-    auto chosen = remeshToTarget(search, t, RemeshParams{});
+    RemeshParams base;
+    base.orthogonalize = orthogonalize;
+    auto chosen = remeshToTarget(search, t, base);
     const double searchSeconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (!chosen) {
       out["error"] = chosen.error().message;
       std::printf("%s\n", out.dump().c_str());
       continue;
     }
-    RemeshParams params;
+    RemeshParams params = base;
     params.field = chosen->best.field;
     params.d = chosen->best.d;
     params.snap = snap;
@@ -123,7 +127,7 @@ int main(int argc, char** argv) {
       std::map<std::string, double> sum;
       for (const auto& e : one->timings) sum[e.stage] += e.seconds;
       for (const auto& [name, s] : sum) stage[name].push_back(s);
-      remeshTimes.push_back(sum["optimize"] + sum["parameterize"] + sum["resample"] + sum["relax"] + sum["snap"] + sum["diagonals"] + sum["fit"]);
+      remeshTimes.push_back(sum["optimize"] + sum["parameterize"] + sum["resample"] + sum["relax"] + sum["orthogonalize"] + sum["snap"] + sum["diagonals"] + sum["fit"]);
       last = std::move(one.value());
     }
     if (out.contains("error")) {
@@ -134,7 +138,7 @@ int main(int argc, char** argv) {
     for (const auto& [name, v] : stage) med[name] = median(v);
     out["runs"] = runs;
     out["median_seconds"] = med;
-    out["median_remesh_after_eigenfield_seconds"] = median(remeshTimes);  // optimize + parameterize + resample + relax + diagonals (+ snap, fit)
+    out["median_remesh_after_eigenfield_seconds"] = median(remeshTimes);  // optimize + parameterize + resample + relax + orthogonalize + diagonals (+ snap, fit)
     out["median_total_seconds"] = median(totals);
     const QuadQuality& q = last.quality;
     out["quality"] = {{"valid", last.valid},

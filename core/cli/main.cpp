@@ -478,6 +478,8 @@ struct RemeshArgs {
   int d = 8;
   int relax = eq::RemeshParams{}.relax;
   double relaxStep = eq::RemeshParams{}.relaxStep;
+  int orthogonalize = eq::RemeshParams{}.orthogonalize;
+  double orthogonalWeight = eq::RemeshParams{}.orthogonalWeight;
   bool fixExtraordinary = false;
   int subdivide = 0;
   double snap = 0;
@@ -521,6 +523,7 @@ int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::Rem
     j["valid"] = r->valid;
     j["mesh"] = a.mesh;
     j["relax"] = a.relax;
+    j["orthogonalize"] = a.orthogonalize;
     j["snap"] = a.snap;
     j["fit"] = a.fit;
     j["subdivide"] = a.subdivide;
@@ -571,6 +574,8 @@ int runRemesh(const RemeshArgs& a) {
   params.d = a.d;
   params.relax = a.relax;
   params.relaxStep = a.relaxStep;
+  params.orthogonalize = a.orthogonalize;
+  params.orthogonalWeight = a.orthogonalWeight;
   params.fixExtraordinary = a.fixExtraordinary;
   params.subdivide = a.subdivide;
   params.snap = a.snap;
@@ -616,7 +621,7 @@ int runRemesh(const RemeshArgs& a) {
   }
   // The stages after the pipeline's (the pipeline log above has the others).
   for (const auto& e : r.timings)
-    if (e.stage == "relax" || e.stage == "snap" || e.stage == "fit" || e.stage == "diagonals" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
+    if (e.stage == "relax" || e.stage == "orthogonalize" || e.stage == "snap" || e.stage == "fit" || e.stage == "diagonals" || e.stage == "subdivide" || e.stage == "quality") progress(e.stage, e.seconds, e.detail);
   if (auto st = eq::writeMeshFile(r.mesh, a.out); !st) return fail(st.error());
 
   if (!a.reportOut.empty()) {
@@ -627,6 +632,7 @@ int runRemesh(const RemeshArgs& a) {
     j["d"] = r.d;
     j["relax"] = a.relax;
     j["relax_extra"] = r.relaxExtra;
+    j["orthogonalize"] = a.orthogonalize;
     j["snap"] = a.snap;
     j["snapped"] = r.snapped;
     j["fit"] = a.fit;
@@ -731,6 +737,12 @@ int main(int argc, char** argv) {
   decimal(remeshCmd->add_option("--relax", rm.relax, "tangential relaxation iterations, projected onto the input (0: off, the paper's plain resampling)"))->capture_default_str();
   remeshCmd->add_option("--relax-step", rm.relaxStep, "relaxation step: fraction of the umbrella move (over 1: over-relaxation, faster convergence)")
       ->check(CLI::Range(0.01, 1.99))
+      ->capture_default_str();
+  remeshCmd->add_option("--orthogonalize", rm.orthogonalize, "after the relaxation, this many iterations that pull corner angles towards 90 degrees")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  remeshCmd->add_option("--orthogonal-weight", rm.orthogonalWeight, "weight of even spacing against right angles in those iterations")
+      ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
   remeshCmd->add_option("--sliver-ratio", rm.sliverRatio,
                          "merge the saddles of cells whose saddle diagonal is shorter than this fraction of their extremum diagonal (0: off)")

@@ -40,6 +40,8 @@ constexpr int kMaxLevels = 6;
 constexpr int kMaxIterations = 100'000;
 constexpr int kPlainWarmup = 10;  // relaxation iterations at step <= 1 before over-relaxing
 constexpr int kRepairRound = 20;  // extra iterations per round while a quad is inverted
+constexpr double kOrthogonalCurvature = 4;  // the angle terms' share of the step's curvature estimate (see iterate)
+constexpr double kOrthogonalMaxStep = 0.3;  // an orthogonality step's largest length, times the vertex's RMS edge length
 
 // One round of Catmull-Clark. With `refine`, also returns the refined mesh's edges (built
 // from the structure of the split, not by sorting); on the last round they are not needed.
@@ -308,6 +310,11 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
     return Error{ErrorCode::InvalidArgument, "relaxation threads must be 0 (automatic), 1 or 2, not " + std::to_string(opts.threads)};
   if (!(opts.step > 0 && opts.step < 2))
     return Error{ErrorCode::InvalidArgument, "the relaxation step must lie in (0, 2), not " + std::to_string(opts.step)};
+  if (opts.orthogonalIterations < 0 || opts.orthogonalIterations > kMaxIterations)
+    return Error{ErrorCode::InvalidArgument, "orthogonality iterations must lie in [0, " + std::to_string(kMaxIterations) + "], not " +
+                                                 std::to_string(opts.orthogonalIterations)};
+  if (!(opts.orthogonalWeight >= 0 && opts.orthogonalWeight <= 10))
+    return Error{ErrorCode::InvalidArgument, "the orthogonality spacing weight must lie in [0, 10], not " + std::to_string(opts.orthogonalWeight)};
   auto edgesResult = buildEdges(quads, name);
   if (!edgesResult) return edgesResult.error();
   const QuadEdges& edges = *edgesResult;
@@ -446,7 +453,51 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
   // cross-core wake-up often costs as much as a phase; see README.)
   const RelaxOrder order = relaxOrder(quads, faceStart, vf, colourClasses(quads, faceStart, vf, locked));
   detail::ThreadPair team(opts.threads > 0 ? opts.threads : nv >= kParallelItems ? detail::stageThreads() : 1);
-  auto iterate = [&](int from, int to) {
+  // The orthogonality energy of vertex v at p: sum of cos^2 of the corner angles its position
+  // changes (its own and its two neighbours' in each of its quads) plus
+  // orthogonalWeight * sum over its edges of |p - u|^2 / h2 (h2: its mean squared edge length
+  // before the move), which keeps the spacing even. With `grad`, also the gradient in p.
+  auto angleEnergy = [&](std::size_t v, const Vec3& p, double h2, Vec3* grad) {
+    double e = 0;
+    Vec3 g{0, 0, 0};
+    for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
+      const uint32_t f = vf[i];
+      const std::array<Vec3, 4> q = quadCorners(f, v, p);
+      int kv = 0;
+      while (kv < 4 && static_cast<std::size_t>(m.corner(f, kv)) != v) ++kv;
+      // Edge k runs from corner k to k + 1: all four change with v's corners and its neighbours'.
+      std::array<Vec3, 4> edge;
+      std::array<double, 4> len;
+      for (int k = 0; k < 4; ++k) {
+        edge[k] = sub(q[(k + 1) % 4], q[k]);
+        len[k] = norm(edge[k]);
+        if (!(len[k] > 0)) return std::numeric_limits<double>::infinity();
+      }
+      for (int d = 3; d <= 5; ++d) {
+        const int k = (kv + d) % 4, km = (k + 3) % 4;
+        // Corner k between e1 = edge k and e2 = -edge (k - 1).
+        const Vec3& e1 = edge[k];
+        const Vec3 e2 = scale(edge[km], -1.0);
+        const double l1 = len[k], l2 = len[km];
+        const double c = dot(e1, e2) / (l1 * l2);
+        e += c * c;
+        if (!grad) continue;
+        const Vec3 d1 = sub(scale(e2, 1 / (l1 * l2)), scale(e1, c / (l1 * l1)));
+        const Vec3 d2 = sub(scale(e1, 1 / (l1 * l2)), scale(e2, c / (l2 * l2)));
+        if (d == 4) g = sub(g, scale(add(d1, d2), 2 * c));  // corner k is v
+        else if (d == 3) g = add(g, scale(d1, 2 * c));      // v follows corner k
+        else g = add(g, scale(d2, 2 * c));                  // v precedes corner k
+      }
+    }
+    for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) {
+      const Vec3 u = sub(p, at(static_cast<std::size_t>(nb[i])));
+      e += opts.orthogonalWeight * dot(u, u) / h2;
+      if (grad) g = add(g, scale(u, 2 * opts.orthogonalWeight / h2));
+    }
+    if (grad) *grad = g;
+    return e;
+  };
+  auto iterate = [&](int from, int to, bool orthogonal = false) {
     for (std::size_t f = 0; f < nf; ++f) guardOf(quadCorners(static_cast<uint32_t>(f), nv, Vec3{}), shapeOf[f]);
     for (int it = from; it < to; ++it) {
       // Over-relaxation only after a few plain steps: folds left by the resampling (quads
@@ -471,31 +522,55 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
           const double nlen = norm(normal);
           if (!(nlen > 0) || !std::isfinite(nlen)) continue;
           normal = scale(normal, 1.0 / nlen);
-          Vec3 c{0, 0, 0};
-          {
+          // Whether the quads of v at `target` pass the guard; if so their shapes are updated.
+          auto guarded = [&](const Vec3& target) {
+            bool accept = true;
+            const uint32_t first = faceStart[v];
+            uint32_t i = first;
+            before.resize(faceStart[v + 1] - first);
+            for (; i < faceStart[v + 1] && accept; ++i) {
+              Guard& old = before[i - first];
+              Guard& now = shapeOf[vf[i]];
+              old = now;
+              guardOf(quadCorners(vf[i], v, target), now);
+              if (now.sjMin <= 0 && now.sjMin < old.sjMin) accept = false;
+              if (norm(old.normal) > 0 && !(dot(old.normal, now.normal) > 0)) accept = false;
+            }
+            if (!accept)
+              for (uint32_t j = first; j < i; ++j) shapeOf[vf[j]] = before[j - first];
+            return accept;
+          };
+          if (!orthogonal) {
+            Vec3 c{0, 0, 0};
             for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
             c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
+            Vec3 move = scale(sub(c, p), step);
+            move = sub(move, scale(normal, dot(move, normal)));
+            const Vec3 target = project(v, add(p, move), p, worker);
+            if (finite(target) && guarded(target)) set(v, target);
+            continue;
           }
-          Vec3 move = scale(sub(c, p), step);
-          move = sub(move, scale(normal, dot(move, normal)));
-          const Vec3 target = project(v, add(p, move), p, worker);
-          if (!finite(target)) continue;
-          bool accept = true;
-          const uint32_t first = faceStart[v];
-          uint32_t i = first;
-          before.resize(faceStart[v + 1] - first);
-          for (; i < faceStart[v + 1] && accept; ++i) {
-            Guard& old = before[i - first];
-            Guard& now = shapeOf[vf[i]];
-            old = now;
-            guardOf(quadCorners(vf[i], v, target), now);
-            if (now.sjMin <= 0 && now.sjMin < old.sjMin) accept = false;
-            if (norm(old.normal) > 0 && !(dot(old.normal, now.normal) > 0)) accept = false;
-          }
-          if (accept) {
-            set(v, target);
-          } else {
-            for (uint32_t j = first; j < i; ++j) shapeOf[vf[j]] = before[j - first];
+          // Orthogonality step: a descent step on the vertex's energy (see angleEnergy), in its
+          // tangent plane, halved until the energy falls (at most 4 tries).
+          double h2 = 0;
+          for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) h2 += detail::dist2(at(static_cast<std::size_t>(nb[i])), p);
+          const auto valence = static_cast<double>(nbStart[v + 1] - nbStart[v]);
+          h2 /= valence;
+          if (!(h2 > 0)) continue;
+          Vec3 g{0, 0, 0};
+          const double e0 = angleEnergy(v, p, h2, &g);
+          if (!std::isfinite(e0)) continue;
+          g = sub(g, scale(normal, dot(g, normal)));
+          Vec3 move = scale(g, -h2 / (2 * (opts.orthogonalWeight * valence + kOrthogonalCurvature)));
+          const double cap = kOrthogonalMaxStep * std::sqrt(h2), len = norm(move);
+          if (!(len > 0)) continue;
+          if (len > cap) move = scale(move, cap / len);
+          for (int attempt = 0; attempt < 4; ++attempt, move = scale(move, 0.5)) {
+            const Vec3 target = project(v, add(p, move), p, worker);
+            if (!finite(target)) break;
+            if (!(angleEnergy(v, target, h2, nullptr) < e0)) continue;
+            if (guarded(target)) set(v, target);
+            break;
           }
         }
       };
@@ -609,6 +684,10 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
     stalled = worst > best ? 0 : stalled + 1;
     best = std::max(best, worst);
   }
+  if (opts.orthogonalIterations > 0) {
+    iterate(0, opts.orthogonalIterations, true);
+    untangleAll();
+  }
   if (stats) stats->extraIterations = extra;
   return m;
 }
@@ -651,6 +730,7 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
   // the answer: a round's relaxation can move quads away from the input elsewhere, and
   // snapping must never leave the quads farther from it than they were.
   Mesh kept = m;
+  std::vector<char> keptLocked = locked;
   double bestFar2 = std::numeric_limits<double>::infinity();
   int bestSnapped = 0;
   auto farthest2 = [&](TriangleGrid& grid) {
@@ -687,7 +767,7 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
     }
     auto asKept = farthestAsKept(m, grid, worst);
     if (!asKept) return asKept.error();
-    if (asKept.value() < bestFar2) bestFar2 = asKept.value(), kept = m, bestSnapped = s.snapped;
+    if (asKept.value() < bestFar2) bestFar2 = asKept.value(), kept = m, keptLocked = locked, bestSnapped = s.snapped;
     measured = true;
     std::sort(far.begin(), far.end(), [](const Far& a, const Far& b) { return a.distance2 > b.distance2 || (a.distance2 == b.distance2 && a.vertex < b.vertex); });
     int moved = 0;
@@ -726,9 +806,10 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
     TriangleGrid grid(detail::trianglesOf(m));
     auto asKept = farthestAsKept(m, grid, -1);
     if (!asKept) return asKept.error();
-    if (asKept.value() < bestFar2) kept = std::move(m), bestSnapped = s.snapped;
+    if (asKept.value() < bestFar2) kept = std::move(m), keptLocked = locked, bestSnapped = s.snapped;
   }
   s.snapped = bestSnapped;
+  s.lockedCorners = std::move(keptLocked);
   if (stats) *stats = s;
   return kept;
 }

@@ -17,6 +17,20 @@
 namespace eigenquad {
 namespace {
 
+// The vertices marked in `mask` (one entry per vertex, or empty: none) and every vertex that
+// shares a quad with one of them.
+std::vector<char> withQuadNeighbours(const Mesh& quads, const std::vector<char>& mask) {
+  if (mask.empty()) return mask;
+  std::vector<char> grown = mask;
+  for (std::size_t f = 0; f < quads.faceCount(); ++f) {
+    bool touches = false;
+    for (int k = 0; k < 4; ++k) touches = touches || mask[static_cast<std::size_t>(quads.corner(f, k))] != 0;
+    if (touches)
+      for (int k = 0; k < 4; ++k) grown[static_cast<std::size_t>(quads.corner(f, k))] = 1;
+  }
+  return grown;
+}
+
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
@@ -49,6 +63,15 @@ RelaxOptions relaxOptionsOf(const RemeshParams& params) {
   ro.fixExtraordinary = params.fixExtraordinary;
   ro.step = params.relaxStep;
   ro.repairIterations = params.relaxRepair;
+  return ro;
+}
+
+RelaxOptions orthogonalOptionsOf(const RemeshParams& params) {
+  RelaxOptions ro = relaxOptionsOf(params);
+  ro.iterations = 0;
+  ro.repairIterations = 0;
+  ro.orthogonalIterations = params.orthogonalize;
+  ro.orthogonalWeight = params.orthogonalWeight;
   return ro;
 }
 
@@ -173,14 +196,23 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     out.timings.push_back({"relax", since(t0), std::to_string(params.relax) + " iterations" +
                                                    (rs.extraIterations > 0 ? " + " + std::to_string(rs.extraIterations) + " to undo inverted quads" : "")});
   }
+  std::vector<char> snappedCorners;  // empty: none
   if (params.snap > 0) {
     const auto t0 = Clock::now();
     SnapStats ss;
     auto snapped = snapToFeatures(out.mesh, *surface, snapOptionsOf(params), &ss);
     if (!snapped) return snapped.error();
+    snappedCorners = std::move(ss.lockedCorners);
     out.mesh = std::move(snapped.value());
     out.snapped = ss.snapped;
     out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
+  }
+  if (params.orthogonalize > 0 && params.relax > 0) {
+    const auto t0 = Clock::now();
+    auto orthogonal = relaxQuadMesh(out.mesh, *surface, withQuadNeighbours(out.mesh, snappedCorners), orthogonalOptionsOf(params));
+    if (!orthogonal) return orthogonal.error();
+    out.mesh = std::move(orthogonal.value());
+    out.timings.push_back({"orthogonalize", since(t0), std::to_string(params.orthogonalize) + " iterations"});
   }
   if (params.alignDiagonals)
     if (Status st = diagonalStage(out, *surface); !st) return st.error();
@@ -397,6 +429,13 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
       auto relaxed = relaxQuadMesh(res.mesh, fine, {}, ro);
       if (!relaxed) return relaxed.error();
       res.mesh = std::move(relaxed.value());
+    }
+    if (options.params.relax > 0 && options.params.orthogonalize > 0) {
+      RelaxOptions ro = orthogonalOptionsOf(options.params);
+      ro.slideBoundary = true;
+      auto orthogonal = relaxQuadMesh(res.mesh, fine, {}, ro);
+      if (!orthogonal) return orthogonal.error();
+      res.mesh = std::move(orthogonal.value());
     }
     if (Status aligned = diagonalStage(res, fine); !aligned) return aligned.error();
     if (options.params.fit > 0)  // against the open surface; the boundary vertices stay on its loops

@@ -681,3 +681,85 @@ TEST(ReferenceSurface, BadReferencesAreErrorsThatNameIt) {
   ASSERT_FALSE(relaxed.ok());
   EXPECT_NE(relaxed.error().message.find("the reference mesh"), std::string::npos) << relaxed.error().message;
 }
+
+// The orthogonality iterations (RelaxOptions::orthogonalIterations) pull corner angles towards
+// 90 degrees beyond what umbrella steps reach: a grid on a trapezoid, bilinear in its indices,
+// is a fixed point of the umbrella steps (the boundary held, every interior vertex already at
+// its neighbours' centroid), its lines meeting at up to ~30 degrees off square; orthogonality
+// steps bend them towards right angles, in the plane, without inverting a quad.
+TEST(QuadOpsOrthogonalize, RightAnglesBeyondTheUmbrellaFixedPoint) {
+  const int n = 12;
+  Mesh grid = makeQuadGrid(n);
+  for (std::size_t v = 0; v < grid.vertexCount(); ++v) grid.positions[3 * v + 1] *= 0.35 + 0.65 * grid.positions[3 * v];
+  const Mesh reference = makeGridDisk(2);
+  auto longer = relaxQuadMesh(grid, reference, {}, RelaxOptions{30, false, 1.0});
+  RelaxOptions orthogonal{0, false, 1.0};
+  orthogonal.orthogonalIterations = 30;
+  auto squared = relaxQuadMesh(grid, reference, {}, orthogonal);
+  ASSERT_TRUE(longer.ok() && squared.ok());
+  const double start = *qualityOf(grid).angleMeanDeviationDeg;
+  const double moreUmbrella = *qualityOf(*longer).angleMeanDeviationDeg;
+  const QuadQuality after = qualityOf(*squared);
+  std::printf("mean |angle - 90|: bilinear %.3f, 30 umbrella steps %.3f, 30 orthogonality steps %.3f\n", start, moreUmbrella, *after.angleMeanDeviationDeg);
+  EXPECT_GT(moreUmbrella, 0.99 * start) << "not an umbrella fixed point: the comparison says little";
+  EXPECT_LT(*after.angleMeanDeviationDeg, 0.75 * start);
+  EXPECT_GT(*after.scaledJacobianMin, 0.0);
+  EXPECT_EQ(squared->indices, grid.indices);
+  const std::vector<bool> border = boundaryVertices(grid);
+  for (std::size_t v = 0; v < grid.vertexCount(); ++v) {
+    EXPECT_NEAR(squared->positions[3 * v + 2], 0.0, 1e-12);
+    if (border[v]) EXPECT_EQ(squared->position(v), grid.position(v)) << "boundary vertex " << v << " moved";
+  }
+}
+
+// Orthogonality steps on two threads give the one-thread result to the bit (the halves, then
+// the seam, as the umbrella steps), keep fixed vertices where they are, and never invert a
+// quad on a curved reference.
+TEST(QuadOpsOrthogonalize, TwoThreadsGiveTheResultOfOneAndFixedVerticesStay) {
+  Mesh quads = makeQuadSphere(5);  // 6 146 vertices
+  ASSERT_GE(quads.vertexCount(), 4096u);
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v)
+    for (int a = 0; a < 3; ++a) quads.positions[3 * v + a] *= 1 + 0.02 * std::sin(7.0 * v + 3.0 * a);
+  const Mesh reference = makeIcosphere(4);
+  std::vector<char> fixed(quads.vertexCount(), 0);
+  for (std::size_t v = 0; v < quads.vertexCount(); v += 97) fixed[v] = 1;
+  Mesh results[2];
+  for (int threads : {1, 2}) {
+    RelaxOptions opts{0, false, 1.0};
+    opts.orthogonalIterations = 10;
+    opts.threads = threads;
+    auto r = relaxQuadMesh(quads, reference, fixed, opts);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    results[threads - 1] = std::move(*r);
+  }
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {
+    ASSERT_EQ(results[0].position(v), results[1].position(v)) << "vertex " << v;
+    if (fixed[v]) EXPECT_EQ(results[1].position(v), quads.position(v)) << "fixed vertex " << v << " moved";
+    moved += results[1].position(v) != quads.position(v);
+  }
+  EXPECT_GT(moved, quads.vertexCount() * 9 / 10);
+  EXPECT_GT(*qualityOf(results[1]).scaledJacobianMin, 0.0);
+  EXPECT_LT(*qualityOf(results[1]).angleMeanDeviationDeg, *qualityOf(quads).angleMeanDeviationDeg);
+}
+
+TEST(QuadOpsOrthogonalize, OptionsAreChecked) {
+  const Mesh quads = makeQuadSphere(2);
+  const Mesh reference = makeIcosphere(3);
+  for (int iterations : {-1, 100001}) {
+    RelaxOptions o;
+    o.orthogonalIterations = iterations;
+    auto r = relaxQuadMesh(quads, reference, {}, o);
+    ASSERT_FALSE(r.ok());
+    EXPECT_EQ(r.error().code, ErrorCode::InvalidArgument);
+    EXPECT_NE(r.error().message.find("orthogonality iterations"), std::string::npos) << r.error().message;
+  }
+  for (double weight : {-0.1, 10.5, std::nan("")}) {
+    RelaxOptions o;
+    o.orthogonalIterations = 1;
+    o.orthogonalWeight = weight;
+    auto r = relaxQuadMesh(quads, reference, {}, o);
+    ASSERT_FALSE(r.ok());
+    EXPECT_NE(r.error().message.find("spacing weight"), std::string::npos) << r.error().message;
+  }
+}

@@ -638,6 +638,57 @@ TEST(Remesh, SnappingPullsCornersOntoTheFeaturesTheQuadsCut) {
   EXPECT_GE(improved, 1) << "snapping brought no field's quads closer to the cube's edges";
 }
 
+// The orthogonality stage after the relaxation and snapping (RemeshParams::orthogonalize): it
+// is logged, squares the quads (smaller mean |angle - 90|), keeps the connectivity and
+// validity, and leaves the snapped corners and every vertex sharing a quad with one where the
+// snapping put them (moving those undid the snap: the distance to the cube's edges grew).
+TEST(Remesh, OrthogonalityStageKeepsTheSnappedCornersAndSquaresTheQuads) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeGenusSurface(1, 6, 0)).ok());
+  RemeshParams params;
+  params.field = 12;
+  params.d = 10;
+  params.snap = 0.003;
+  params.orthogonalize = 0;
+  auto plain = remesh(p, params);
+  params.orthogonalize = 20;
+  auto squared = remesh(p, params);
+  ASSERT_TRUE(plain.ok() && squared.ok());
+  auto logged = [](const RemeshResult& r) {
+    return std::count_if(r.timings.begin(), r.timings.end(), [](const StageLogEntry& e) { return e.stage == "orthogonalize"; });
+  };
+  EXPECT_EQ(logged(*plain), 0);
+  EXPECT_EQ(logged(*squared), 1);
+  EXPECT_TRUE(squared->valid);
+  EXPECT_EQ(squared->mesh.indices, plain->mesh.indices);
+  EXPECT_LT(*squared->quality.angleMeanDeviationDeg, *plain->quality.angleMeanDeviationDeg);
+  ASSERT_GT(plain->snapped, 0);
+  const Mesh& input = *p.mesh();
+  std::set<std::array<double, 3>> inputPoints;
+  for (std::size_t v = 0; v < input.vertexCount(); ++v) inputPoints.insert(input.position(v));
+  const Mesh& m = plain->mesh;
+  std::vector<char> kept(m.vertexCount(), 0);
+  for (std::size_t f = 0; f < m.faceCount(); ++f) {
+    bool snappedCorner = false;
+    for (int k = 0; k < 4; ++k) snappedCorner = snappedCorner || inputPoints.count(m.position(m.corner(f, k))) > 0;
+    if (snappedCorner)
+      for (int k = 0; k < 4; ++k) kept[m.corner(f, k)] = 1;
+  }
+  std::size_t held = 0, moved = 0;
+  for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+    if (kept[v]) {
+      EXPECT_EQ(squared->mesh.position(v), m.position(v)) << "vertex " << v << " at or next to a snapped corner moved";
+      ++held;
+    } else {
+      moved += squared->mesh.position(v) != m.position(v);
+    }
+  }
+  std::printf("%zu vertices, %d snapped, %zu held, %zu of the others moved; mean |angle - 90| %.3f -> %.3f\n", m.vertexCount(), plain->snapped, held,
+              moved, *plain->quality.angleMeanDeviationDeg, *squared->quality.angleMeanDeviationDeg);
+  EXPECT_GT(held, static_cast<std::size_t>(plain->snapped));
+  EXPECT_GT(moved, (m.vertexCount() - held) / 2);
+}
+
 // On a smooth ellipsoid (nothing to snap to) a remesh with snapping is never farther from the
 // input than one without, as the report measures it: after the diagonal alignment that follows
 // the snap. Comparing the snap's rounds without that alignment kept rounds that the alignment

@@ -98,6 +98,11 @@ struct RelaxOptions {
   // place among the reference's triangles). false: every projection reads the reference's own
   // (for the test that compares the two).
   bool copyLastTriangles = true;
+  // After the umbrella iterations: this many iterations of orthogonality steps (each free
+  // vertex takes a guarded descent step on the cos^2 of the corner angles it changes, plus
+  // orthogonalWeight times its edges' squared lengths over their mean). 0: none.
+  int orthogonalIterations = 0;
+  double orthogonalWeight = 0.05;
 };
 
 struct RelaxStats {
@@ -140,6 +145,7 @@ struct SnapOptions {
 struct SnapStats {
   int snapped = 0;  // corners moved onto reference vertices
   int rounds = 0;
+  std::vector<char> lockedCorners;  // per vertex of the result: 1 where a corner was snapped (the later orthogonality steps keep them)
 };
 Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats = nullptr);
 Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& reference, const SnapOptions& opts, SnapStats* stats = nullptr);

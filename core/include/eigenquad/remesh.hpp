@@ -46,6 +46,10 @@ struct RemeshParams {
                              // bunny00 at 10k quads, mean |angle - 90|: 13.7 deg at 30 x 1.0,
                              // 6.9 at 30 x 1.8, 5.2 at 60 x 1.8, 4.4 at 400 x 1.0 (see README)
   bool fixExtraordinary = false;
+  // After the relaxation and snapping (snapped corners kept): orthogonality iterations
+  // (RelaxOptions::orthogonalIterations, orthogonalOptionsOf; 0 or relax = 0: none).
+  int orthogonalize = 20;
+  double orthogonalWeight = 0.05;  // RelaxOptions::orthogonalWeight
   int relaxRepair = 60;      // then up to this many more while a quad is inverted (RelaxOptions::repairIterations)
   int subdivide = 0;         // Catmull-Clark levels
   // Feature snapping after the relaxation (snapToFeatures, quad_ops.hpp): the tolerance, a
@@ -88,6 +92,9 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params);
 // repair iterations (shared by remesh, open components and the web page's quad mesh).
 RelaxOptions relaxOptionsOf(const RemeshParams& params);
 
+// The orthogonality steps a remesh runs after the relaxation and snapping: relaxOptionsOf's
+// settings with no umbrella or repair iterations and params.orthogonalize orthogonality ones.
+RelaxOptions orthogonalOptionsOf(const RemeshParams& params);
 // The feature snapping a remesh runs when params.snap > 0: that tolerance, 5 rounds, corners
 // kept at scaled Jacobian >= 0.05, 20 relaxation iterations (relaxOptionsOf's settings) a round.
 SnapOptions snapOptionsOf(const RemeshParams& params);
