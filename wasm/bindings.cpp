@@ -499,14 +499,15 @@ class Session {
 
   // The quad mesh of level spec.level of the current complex: Pipeline::quadMesh (optimize,
   // parameterize and resample, cached: a new d re-runs only "resample"), then spec.relax
-  // iterations of tangential relaxation onto the input mesh, snapping (spec.snap), the diagonal
+  // iterations of tangential relaxation onto the input mesh, snapping (spec.snap), spec.orthogonalize orthogonality iterations, the diagonal
   // alignment (always), fitting (spec.fit) and spec.subdivide Catmull-Clark levels (none of
   // them cached), and the quality report of the result against the input. spec: {level (steps, integer in 0..hierarchy length; absent: the auto level),
-  // d (integer 1..256), relax (0..100000, default 0), subdivide (0..6, default 0),
+  // d (integer 1..256), relax (0..100000, default 0), orthogonalize (orthogonality iterations
+  // after the relaxation and snapping, 0..100000, default 0; none without relax), subdivide (0..6, default 0),
   // fixExtraordinary (boolean, default false), snap (feature snapping tolerance, 0..0.1 of the
   // bounding-box diagonal, default 0: off; remesh.hpp), fit (rounds of fitting along the normals,
   // integer 0..20, default 0: off; fit.hpp)}. progress: a function or undefined, told when
-  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'snap' | 'diagonals' | 'fit' | 'subdivide' |
+  // each stage starts ({phase: 'optimize' | 'parameterize' | 'resample' | 'relax' | 'snap' | 'orthogonalize' | 'diagonals' | 'fit' | 'subdivide' |
   // 'quality', operations: 0, seconds}); a cached stage is announced too and takes no time.
   val quadMesh(const val& spec, const val& progress) {
     return guarded("computing the quad mesh", [&] {
@@ -550,6 +551,7 @@ class Session {
       for (const auto& [stage, seconds] : timings_) t[stage] = seconds;
       eq::RemeshParams p;  // the CLI's relaxation step and repair, and its snapping settings
       p.relax = s->relax;
+      p.orthogonalize = s->orthogonalize;
       p.fixExtraordinary = s->fixExtraordinary;
       p.snap = s->snap;
       p.fit = s->fit;
@@ -570,6 +572,14 @@ class Session {
         if (!snapped) return errorValue(snapped.error());
         result = std::move(snapped.value());
         t["snap"] = since(tn);
+      }
+      if (s->orthogonalize > 0 && s->relax > 0) {
+        stageNotice(progress, "orthogonalize", t0);
+        const auto to = Clock::now();
+        auto squared = eq::orthogonalizeStage(result, input, p, snapStats.lockedCorners);
+        if (!squared) return errorValue(squared.error());
+        result = std::move(squared.value());
+        t["orthogonalize"] = since(to);
       }
       eq::DiagonalStats diagonalStats;
       {
@@ -611,6 +621,7 @@ class Session {
       j["d"] = s->d;
       j["relax"] = s->relax;
       j["relax_extra"] = relaxStats.extraIterations;
+      j["orthogonalize"] = s->orthogonalize;
       j["snap"] = s->snap;
       j["snapped"] = snapStats.snapped;
       j["fit"] = s->fit;
@@ -834,6 +845,7 @@ class Session {
     std::size_t steps = 0;
     int d = 0;
     int relax = 0;
+    int orthogonalize = 0;
     int subdivide = 0;
     bool fixExtraordinary = false;
     double snap = 0;
@@ -864,9 +876,10 @@ class Session {
     const int count = keys["length"].as<int>();
     for (int i = 0; i < count; ++i) {
       const std::string key = keys[i].as<std::string>();
-      if (key != "level" && key != "d" && key != "relax" && key != "subdivide" && key != "fixExtraordinary" && key != "snap" && key != "fit")
+      if (key != "level" && key != "d" && key != "relax" && key != "orthogonalize" && key != "subdivide" && key != "fixExtraordinary" && key != "snap" &&
+          key != "fit")
         return eq::Error{eq::ErrorCode::InvalidArgument,
-                         "unknown quad mesh parameter '" + key + "' (known: level, d, relax, subdivide, fixExtraordinary, snap, fit)"};
+                         "unknown quad mesh parameter '" + key + "' (known: level, d, relax, orthogonalize, subdivide, fixExtraordinary, snap, fit)"};
     }
     QuadSpec q;
     const std::size_t m = h.cancellations.size();
@@ -878,6 +891,8 @@ class Session {
     const int zero = 0;
     auto relax = quadInt(spec, "relax", 0, 100000, &zero);
     if (!relax) return relax.error();
+    auto orthogonalize = quadInt(spec, "orthogonalize", 0, 100000, &zero);
+    if (!orthogonalize) return orthogonalize.error();
     auto subdivide = quadInt(spec, "subdivide", 0, 6, &zero);
     if (!subdivide) return subdivide.error();
     auto fit = quadInt(spec, "fit", 0, eq::kMaxFitRounds, &zero);
@@ -900,6 +915,7 @@ class Session {
     q.steps = static_cast<std::size_t>(*level);
     q.d = *d;
     q.relax = *relax;
+    q.orthogonalize = *orthogonalize;
     q.subdivide = *subdivide;
     q.fit = *fit;
     return q;

@@ -221,6 +221,8 @@ export class EigenquadError extends Error {
  * @property {number} [level]      cancellations applied (0 .. ComplexResult.steps); absent: the auto level
  * @property {number} d            grid resolution, d x d quads per base cell; integer in 1..256
  * @property {number} [relax]      tangential relaxation iterations onto the input mesh, 0..100000 (default 0)
+ * @property {number} [orthogonalize]  then (after any snapping) iterations that pull quad corners towards 90 degrees,
+ *   snapped corners and their quads' other corners held; 0..100000 (default 0; none without relax)
  * @property {number} [subdivide]  Catmull-Clark levels applied after relaxing, 0..6 (default 0)
  * @property {boolean} [fixExtraordinary]  relaxation keeps vertices of valence != 4 in place (default false)
  * @property {number} [snap]       feature snapping after relaxing: input vertices farther than this fraction of the
@@ -253,6 +255,7 @@ export class EigenquadError extends Error {
  * @property {number} level
  * @property {number} d
  * @property {number} relax
+ * @property {number} orthogonalize   orthogonality iterations asked for
  * @property {number} subdivide
  * @property {number} collapsed_doublets
  * @property {number} threshold          persistence fraction of the level
@@ -261,7 +264,7 @@ export class EigenquadError extends Error {
  * @property {Record<string, number>} optimize  the base-complex optimization's statistics
  * @property {Record<string, number>} timings   seconds of each stage behind the result (read, mesh,
  *   operators, eigenbasis, complex, hierarchy, level, optimize, parameterize, resample, relax,
- *   subdivide, quality)
+ *   snap, orthogonalize, diagonals, fit, subdivide, quality)
  */
 
 /**
@@ -509,7 +512,7 @@ function checkLevelSpec(spec) {
   return /** @type {LevelSpec} */ ({ [key]: value });
 }
 
-const QUAD_KEYS = ['level', 'd', 'relax', 'subdivide', 'fixExtraordinary', 'snap', 'fit'];
+const QUAD_KEYS = ['level', 'd', 'relax', 'orthogonalize', 'subdivide', 'fixExtraordinary', 'snap', 'fit'];
 
 /**
  * Checks a components quad mesh spec: {targetQuads?: 100..200000, relax?: 0..1000}.
@@ -548,7 +551,7 @@ function checkQuadSpec(spec) {
     if (!QUAD_KEYS.includes(key)) throw new EigenquadError('invalidArgument', `unknown quad mesh parameter '${key}' (known: ${QUAD_KEYS.join(', ')})`);
   }
   /** @type {Record<string, number>} */
-  const ranges = { level: INT32_MAX, d: 256, relax: 100000, subdivide: 6, fit: 20 };
+  const ranges = { level: INT32_MAX, d: 256, relax: 100000, orthogonalize: 100000, subdivide: 6, fit: 20 };
   /** @type {Record<string, unknown>} */
   const out = {};
   if (s.d === undefined) throw new EigenquadError('invalidArgument', "quad mesh parameter 'd' is required (an integer in 1..256)");

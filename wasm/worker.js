@@ -79,7 +79,7 @@
  *   with the core's code; the session and its complex stay usable.
  * @property {number} id
  * @property {'quadMesh'} type
- * @property {import('./eigenquad.js').QuadMeshSpec} spec  {level, d, relax, subdivide, fixExtraordinary, snap, fit}; d is required
+ * @property {import('./eigenquad.js').QuadMeshSpec} spec  {level, d, relax, orthogonalize, subdivide, fixExtraordinary, snap, fit}; d is required
  *
  * @typedef {object} ParameterizationRequest  The unit-square map of each base cell of a level (the
  *   one behind its quad mesh: after a 'quadMesh' of that level nothing is recomputed). Errors as
@@ -120,7 +120,7 @@
  * @typedef {object} ProgressMessage  sent during an eigenbasis, complex or quadMesh request (at most about
  *   every 50 ms, and at each change of phase); not a reply: the request stays pending. Phases: the
  *   eigensolver's "factorization" and "iterations", then the stage starting: "complex" (complex);
- *   "optimize", "parameterize", "resample", "relax", "snap", "diagonals", "fit", "subdivide", "quality" (quadMesh)
+ *   "optimize", "parameterize", "resample", "relax", "snap", "orthogonalize", "diagonals", "fit", "subdivide", "quality" (quadMesh)
  * @property {number} id               the request's id
  * @property {'progress'} type
  * @property {string} phase            "factorization" | "iterations"

@@ -66,6 +66,12 @@ RelaxOptions relaxOptionsOf(const RemeshParams& params) {
   return ro;
 }
 
+Result<Mesh> orthogonalizeStage(const Mesh& quads, const ReferenceSurface& surface, const RemeshParams& params,
+                                const std::vector<char>& snappedCorners) {
+  if (params.orthogonalize == 0) return quads;
+  return relaxQuadMesh(quads, surface, withQuadNeighbours(quads, snappedCorners), orthogonalOptionsOf(params));
+}
+
 RelaxOptions orthogonalOptionsOf(const RemeshParams& params) {
   RelaxOptions ro = relaxOptionsOf(params);
   ro.iterations = 0;
@@ -209,7 +215,7 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   }
   if (params.orthogonalize > 0 && params.relax > 0) {
     const auto t0 = Clock::now();
-    auto orthogonal = relaxQuadMesh(out.mesh, *surface, withQuadNeighbours(out.mesh, snappedCorners), orthogonalOptionsOf(params));
+    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners);
     if (!orthogonal) return orthogonal.error();
     out.mesh = std::move(orthogonal.value());
     out.timings.push_back({"orthogonalize", since(t0), std::to_string(params.orthogonalize) + " iterations"});

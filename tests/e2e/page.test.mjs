@@ -342,6 +342,21 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     await fitToggle.uncheck();
     await waitForQuadReport(page, 'fit', 0);
 
+    // Square: the page asks for 20 orthogonality iterations; 0 leaves the relaxed quads less square.
+    assert.equal(eight.orthogonalize, 20, 'the page default');
+    const squareInput = page.locator('[data-testid=square-input]');
+    await squareInput.fill('0');
+    await squareInput.dispatchEvent('change');
+    const unsquared = await waitForQuadReport(page, 'orthogonalize', 0);
+    checkQuadReport(unsquared, 0, 'd = 8, no orthogonality steps');
+    assert.equal(unsquared.faces, eight.faces);
+    assert.equal(unsquared.timings.orthogonalize, undefined, 'no orthogonalize stage');
+    assert.ok(unsquared.angle_mean_deviation_deg > eight.angle_mean_deviation_deg,
+      `mean |angle - 90| ${unsquared.angle_mean_deviation_deg} without, ${eight.angle_mean_deviation_deg} with them`);
+    await squareInput.fill('20');
+    await squareInput.dispatchEvent('change');
+    await waitForQuadReport(page, 'orthogonalize', 20);
+
     // Exports: quads stay quads.
     const [objDownload] = await Promise.all([page.waitForEvent('download'), page.locator('[data-testid=export-obj]').click()]);
     const obj = fs.readFileSync(await objDownload.path(), 'utf8');

@@ -415,9 +415,9 @@ test('progress: a run shows each stage\'s name and time with a bar driven by the
     const running = seen.filter((r) => r.state === 'running');
     assert.ok(running.length > 0, 'the panel was running');
     const order = [...new Set(running.map((r) => r.stage))];
-    assert.deepEqual(order.filter((x) => ['read', 'eigenbasis', 'complex', 'optimize', 'parameterize', 'resample', 'relax', 'snap', 'diagonals', 'fit', 'quality'].includes(x)), order,
+    assert.deepEqual(order.filter((x) => ['read', 'eigenbasis', 'complex', 'optimize', 'parameterize', 'resample', 'relax', 'snap', 'orthogonalize', 'diagonals', 'fit', 'quality'].includes(x)), order,
       `known stage names: ${order}`);
-    for (const want of ['read', 'eigenbasis', 'complex', 'optimize', 'diagonals', 'quality']) assert.ok(order.includes(want), `stage ${want} was shown: ${order}`);
+    for (const want of ['read', 'eigenbasis', 'complex', 'optimize', 'orthogonalize', 'diagonals', 'quality']) assert.ok(order.includes(want), `stage ${want} was shown: ${order}`);
     assert.ok(order.indexOf('read') < order.indexOf('eigenbasis') && order.indexOf('eigenbasis') < order.indexOf('complex')
       && order.indexOf('complex') < order.indexOf('optimize') && order.indexOf('optimize') < order.indexOf('quality'), `in pipeline order: ${order}`);
     assert.ok(running.some((r) => /Eigenbasis \(band solve\).* s \(run \d+\.\d s\)/.test(r.label)), 'the label names the stage and its time');
@@ -438,14 +438,14 @@ test('progress: a run shows each stage\'s name and time with a bar driven by the
     const report = await readReport(page);
     const optimize = times.find((t) => t.stage === 'optimize');
     assert.equal(optimize.core, report.timings.optimize, 'the core\'s own time next to the page\'s');
-    for (const stage of ['parameterize', 'resample', 'diagonals', 'quality']) {
+    for (const stage of ['parameterize', 'resample', 'orthogonalize', 'diagonals', 'quality']) {
       assert.equal(times.find((t) => t.stage === stage)?.core, report.timings[stage], `${stage}: the core's time`);
     }
     console.log(`progress times: ${JSON.stringify(times.map((t) => [t.stage, t.ms, t.core]))}`);
     // The quad mesh's stages between its first and last notice: the page's time is the core's (the
     // notices carry the core's seconds, which place each start however the messages arrive), give or
     // take the posting; before, a burst of notices left the later stages at 0.00 s.
-    for (const t of times.filter((x) => ['parameterize', 'resample', 'relax'].includes(x.stage) && x.core !== null)) {
+    for (const t of times.filter((x) => ['parameterize', 'resample', 'relax', 'orthogonalize'].includes(x.stage) && x.core !== null)) {
       assert.ok(Math.abs(t.ms - 1000 * t.core) <= 5 + 0.25 * 1000 * t.core, `${t.stage}: the page's ${t.ms} ms against the core's ${t.core} s`);
     }
     await page.locator('.progress-details').evaluate((d) => { d.open = true; });

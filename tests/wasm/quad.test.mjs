@@ -25,7 +25,7 @@ const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'ge
   'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
-  'mesh', 'field', 'd', 'relax', 'relax_extra', 'snap', 'snapped', 'fit', 'rotated_quads', 'subdivide', 'sliver_ratio',
+  'mesh', 'field', 'd', 'relax', 'relax_extra', 'orthogonalize', 'snap', 'snapped', 'fit', 'rotated_quads', 'subdivide', 'sliver_ratio',
   'collapsed_doublets', 'cleanup', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
@@ -179,6 +179,35 @@ test('snap: on the bunny, corners pulled onto the tips and rims the quads cut, t
     assert.equal(typeof snapped.report.timings.snap, 'number');
     assert.throws(() => session.quadMesh({ level: level.steps, d: 3, snap: 0.5 }), /snap/);
     assert.throws(() => session.quadMesh({ level: level.steps, d: 3, snap: 'yes' }), /snap/);
+  });
+});
+
+test('orthogonalize: after the relaxation, corners pulled towards 90 degrees, the same connectivity, snapped corners kept; bad counts are errors', () => {
+  withSession(bunnyObj, 'bunny.obj', (session) => {
+    const level = complexOf(session, 12);
+    const plain = session.quadMesh({ level: level.steps, d: 8, relax: 60 });
+    const squared = session.quadMesh({ level: level.steps, d: 8, relax: 60, orthogonalize: 20 });
+    assert.equal(plain.report.orthogonalize, 0);
+    assert.equal(squared.report.orthogonalize, 20);
+    assert.equal(plain.report.timings.orthogonalize, undefined);
+    assert.equal(typeof squared.report.timings.orthogonalize, 'number');
+    assert.ok(sameQuadsUpToRotation(squared.quads, plain.quads), 'the same quads');
+    assert.ok(squared.report.angle_mean_deviation_deg < 0.9 * plain.report.angle_mean_deviation_deg,
+      `mean |angle - 90| ${plain.report.angle_mean_deviation_deg} -> ${squared.report.angle_mean_deviation_deg}`);
+    assert.ok(squared.report.scaled_jacobian_min > 0);
+    // With snapping first: the snapped corners stay on the input's vertices.
+    const snapped = session.quadMesh({ level: level.steps, d: 8, relax: 60, snap: 0.005 });
+    const both = session.quadMesh({ level: level.steps, d: 8, relax: 60, snap: 0.005, orthogonalize: 20 });
+    assert.ok(snapped.report.snapped > 0);
+    let held = 0;
+    for (let v = 0; v < snapped.positions.length / 3; ++v) {
+      const same = [0, 1, 2].every((a) => snapped.positions[3 * v + a] === both.positions[3 * v + a]);
+      held += same;
+    }
+    assert.ok(held >= snapped.report.snapped, `${held} vertices held, ${snapped.report.snapped} snapped`);
+    assert.ok(held < snapped.positions.length / 3, 'the others moved');
+    expectError(() => session.quadMesh({ level: level.steps, d: 4, relax: 2, orthogonalize: -1 }), 'invalidArgument', /'orthogonalize'/);
+    expectError(() => session.quadMesh({ level: level.steps, d: 4, relax: 2, orthogonalize: 1.5 }), 'invalidArgument', /'orthogonalize'/);
   });
 });
 
@@ -452,11 +481,11 @@ test('quadMesh progress: each stage is announced once, in pipeline order; a bad 
   withSession(meshes[0].off, meshes[0].file, (s) => {
     const level = complexOf(s);
     const seen = [];
-    const q = s.quadMesh({ level: level.steps, d: 4, relax: 3, subdivide: 1 }, (p) => {
+    const q = s.quadMesh({ level: level.steps, d: 4, relax: 3, orthogonalize: 2, subdivide: 1 }, (p) => {
       seen.push(p.phase);
       assert.equal(typeof p.seconds, 'number');
     });
-    assert.deepEqual(seen, ['optimize', 'parameterize', 'resample', 'relax', 'diagonals', 'subdivide', 'quality']);
+    assert.deepEqual(seen, ['optimize', 'parameterize', 'resample', 'relax', 'orthogonalize', 'diagonals', 'subdivide', 'quality']);
     assert.equal(q.report.subdivide, 1);
     const plain = [];
     s.quadMesh({ level: level.steps, d: 5 }, (p) => plain.push(p.phase));

@@ -116,6 +116,7 @@ const quadPanel = new QuadPanel(
     d: /** @type {HTMLInputElement} */ ($('[data-testid="d-slider"]')),
     dValue: $('[data-testid="d-value"]'),
     relax: /** @type {HTMLInputElement} */ ($('[data-testid="relax-input"]')),
+    square: /** @type {HTMLInputElement} */ ($('[data-testid="square-input"]')),
     snap: /** @type {HTMLInputElement} */ ($('[data-testid="snap-toggle"]')),
     fit: /** @type {HTMLInputElement} */ ($('[data-testid="fit-toggle"]')),
     remesh: /** @type {HTMLButtonElement} */ ($('[data-testid="remesh-button"]')),
@@ -550,7 +551,7 @@ let quadStep = 'quads';
 
 /** @param {number} steps */
 function quadSpec(steps) {
-  const spec = { level: steps, d: quadPanel.d, relax: quadPanel.relax };
+  const spec = { level: steps, d: quadPanel.d, relax: quadPanel.relax, orthogonalize: quadPanel.square };
   if (quadPanel.snap > 0) spec.snap = quadPanel.snap;
   if (quadPanel.fit > 0) spec.fit = quadPanel.fit;
   if (quadStep === 'subdivided') spec.subdivide = 1;
@@ -696,7 +697,7 @@ function describeStep() {
       : 'The parameterization is being copied from the worker.';
   } else {
     const dev = typeof r.angle_mean_deviation_deg === 'number' ? `${r.angle_mean_deviation_deg.toFixed(1)}°` : '—';
-    text = `${fmt(r.cells)} cells × ${r.d} × ${r.d}${r.subdivide ? ` × 4^${r.subdivide}` : ''} → ${fmt(r.faces)} quads, relax ${r.relax}; `
+    text = `${fmt(r.cells)} cells × ${r.d} × ${r.d}${r.subdivide ? ` × 4^${r.subdivide}` : ''} → ${fmt(r.faces)} quads, relax ${r.relax}, square ${r.orthogonalize ?? 0}; `
       + `${fmt(r.irregular_vertices)} irregular vertices, mean |angle − 90°| ${dev}.`;
   }
   stepper.setNumbers(text);
@@ -836,7 +837,7 @@ function exportQuads(format) {
   const { positions, quads, report } = shownQuads;
   const comment = report.components
     ? `eigenquad quad mesh of ${current.name}: ${report.components.length} component(s), each with its own eigenfield and d, ${report.boundary_loops} boundary loop(s), relax ${report.relax}`
-    : `eigenquad quad mesh of ${current.name}: eigenfield ${report.field}, level ${report.level}, d = ${report.d}, relax ${report.relax}`;
+    : `eigenquad quad mesh of ${current.name}: eigenfield ${report.field}, level ${report.level}, d = ${report.d}, relax ${report.relax}, square ${report.orthogonalize ?? 0}`;
   const text = format === 'obj' ? quadsToObj(positions, quads, comment) : quadsToPly(positions, quads, comment);
   const base = current.name.replace(/\.[^.]*$/, '') || 'mesh';
   const link = document.createElement('a');

@@ -3,7 +3,7 @@
 // stages, and afterwards the time of every stage of the last run.
 //
 // What moves it: the worker's 'progress' messages (the eigensolver's phases, then one notice as
-// each later stage starts: complex, optimize, parameterize, resample, relax, snap, diagonals,
+// each later stage starts: complex, optimize, parameterize, resample, relax, snap, orthogonalize, diagonals,
 // fit, subdivide, quality; see wasm/worker.js) and the status line's stages (reading). A stage's time is the
 // page's wall clock from its start to the next stage's start (what a person waits); the core's
 // own seconds for it (the report's timings, or the load reply) are listed next to it.
@@ -23,6 +23,7 @@ export const PROGRESS_STAGES = [
   ['resample', 'Resampling d × d per cell'],
   ['relax', 'Relaxation'],
   ['snap', 'Feature snapping'],
+  ['orthogonalize', 'Squaring the corners'],
   ['diagonals', 'Diagonal alignment'],
   ['fit', 'Fitting to the input'],
   ['subdivide', 'Catmull–Clark'],

@@ -1,5 +1,5 @@
 // The side panel's quad mesh section: the d slider (re-resamples the same base complex), the
-// relaxation iterations, feature snapping and fitting (on/off), "Remesh this level" (the persistence slider's level), the export
+// relaxation and orthogonality iterations, feature snapping and fitting (on/off), "Remesh this level" (the persistence slider's level), the export
 // buttons, a table of the quality report, a note on failure, and as JSON for tests:
 // data-testid="report" the quality report (the CLI's `remesh --report` keys; empty while a
 // quad mesh is being made or when there is none) and data-testid="quad-log" the stage log of
@@ -14,7 +14,7 @@ const seconds = (t) => (typeof t === 'number' ? `${(1000 * t).toFixed(t < 0.01 ?
 const ROWS = [
   { label: 'Quads', value: (r) => integer(r.faces) },
   { label: 'Base cells', value: (r) => integer(r.cells) },
-  { label: 'Level · d · relax', value: (r) => `${r.level} · ${r.d} · ${r.relax}` },
+  { label: 'Level · d · relax · square', value: (r) => `${r.level} · ${r.d} · ${r.relax} · ${r.orthogonalize ?? 0}` },
   { label: 'Pure quad · closed · manifold', value: (r) => [r.pure_quad, r.closed, r.manifold].map((b) => (b ? 'yes' : 'no')).join(' · ') },
   { label: 'Genus', value: (r) => integer(r.genus) },
   { label: 'Irregular vertices', value: (r) => integer(r.irregular_vertices) },
@@ -25,7 +25,7 @@ const ROWS = [
   { label: 'Snapped corners', value: (r) => (r.snap > 0 ? `${integer(r.snapped)} (at ${percent(r.snap)})` : 'off') },
   { label: 'Quads drawn along their other diagonal', value: (r) => integer(r.rotated_quads) },
   { label: 'Fitted offsets (max, of bbox diagonal)', value: (r) => (r.fit > 0 && r.fitted ? percent(r.fitted.max_offset) : 'off') },
-  { label: 'relax · snap · diagonals · fit · quality', value: (r) => ['relax', 'snap', 'diagonals', 'fit', 'quality'].map((k) => seconds(r.timings?.[k])).join(' · ') },
+  { label: 'relax · snap · square · diagonals · fit · quality', value: (r) => ['relax', 'snap', 'orthogonalize', 'diagonals', 'fit', 'quality'].map((k) => seconds(r.timings?.[k])).join(' · ') },
 ];
 
 /** Feature snapping's tolerance when the toggle is on (a fraction of the bounding-box diagonal). */
@@ -37,10 +37,12 @@ export const D_MIN = 1;
 export const D_MAX = 32;
 export const DEFAULT_D = 12;
 export const DEFAULT_RELAX = 10;
+/** Orthogonality iterations after the relaxation when the input is unreadable (the page's field says 20, the CLI's default). */
+export const DEFAULT_SQUARE = 20;
 
 export class QuadPanel {
   /**
-   * @param {{d: HTMLInputElement, dValue: HTMLElement, relax: HTMLInputElement, snap: HTMLInputElement, fit: HTMLInputElement, remesh: HTMLButtonElement,
+   * @param {{d: HTMLInputElement, dValue: HTMLElement, relax: HTMLInputElement, square: HTMLInputElement, snap: HTMLInputElement, fit: HTMLInputElement, remesh: HTMLButtonElement,
    *   exportObj: HTMLButtonElement, exportPly: HTMLButtonElement, table: HTMLElement, note: HTMLElement,
    *   report: HTMLElement, log: HTMLElement}} elements
    * @param {{onD: (d: number) => void, onSnap: () => void, onFit: () => void, onRemesh: () => void, onExport: (format: 'obj' | 'ply') => void}} handlers
@@ -59,6 +61,10 @@ export class QuadPanel {
       this.el.relax.value = String(this.relax);
       onRemesh();
     });
+    this.el.square.addEventListener('change', () => {
+      this.el.square.value = String(this.square);
+      onRemesh();
+    });
     this.el.snap.addEventListener('change', () => onSnap());
     this.el.fit.addEventListener('change', () => onFit());
     this.el.remesh.addEventListener('click', () => onRemesh());
@@ -74,6 +80,12 @@ export class QuadPanel {
   get relax() {
     const value = Math.round(Number(this.el.relax.value));
     return Number.isFinite(value) ? Math.min(200, Math.max(0, value)) : DEFAULT_RELAX;
+  }
+
+  /** Orthogonality iterations after the relaxation (0: none), 0..200. */
+  get square() {
+    const value = Math.round(Number(this.el.square.value));
+    return Number.isFinite(value) ? Math.min(200, Math.max(0, value)) : DEFAULT_SQUARE;
   }
 
   /** The snapping tolerance asked for (0: off). */
@@ -99,6 +111,7 @@ export class QuadPanel {
   setControls(enabled) {
     this.el.d.disabled = !enabled;
     this.el.relax.disabled = !enabled;
+    this.el.square.disabled = !enabled;
     this.el.snap.disabled = !enabled;
     this.el.fit.disabled = !enabled;
     this.el.remesh.disabled = !enabled;

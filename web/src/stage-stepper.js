@@ -69,7 +69,8 @@ export const STEPS = [
     label: 'Quad mesh',
     needs: 'quads',
     text: 'The d × d grids of all cells form one closed quad mesh; tangential relaxation (the Relax count) '
-      + 'moves vertices along the surface towards evenly shaped quads. Irregular vertices (valence ≠ 4) sit only '
+      + 'moves vertices along the surface towards evenly shaped quads, then the Square count of orthogonality steps '
+      + 'pulls each corner towards 90°. Irregular vertices (valence ≠ 4) sit only '
       + 'at the base complex\'s corners: cyan dots valence 3, magenta 5 or more.',
   },
   {

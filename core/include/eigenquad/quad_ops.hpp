@@ -43,6 +43,21 @@
 // of the quad's corner normals as in measureQuadMesh, would become <= 0 and smaller than it
 // was, or the quad's normal would turn by more than 90 degrees. So relaxation never inverts a
 // quad that was not inverted, and never produces NaN.
+// Orthogonality steps (opts.orthogonalIterations, after the umbrella iterations, the
+// untangling and any repair; then the untangling once more): umbrella steps settle on the
+// discrete harmonic layout of the grid, whose lines need not cross at right angles (a grid
+// bilinear over a trapezoid is already one; elephant's is sheared everywhere at 17 degrees).
+// Each iteration visits the free vertices in the same order and moves v down the gradient, in
+// its tangent plane, of
+//     E_v(p) = sum of cos^2(theta) over the corners whose angle p changes (v's own corner and
+//              its two neighbours' corners in each of its quads)
+//              + orthogonalWeight * sum over v's edges of |p - u|^2 / h^2
+// (h^2 the mean squared length of v's edges before the move; the second term keeps the spacing
+// from collapsing): p' = project(p - h^2 g / (2 (orthogonalWeight * valence + 4))), the step at
+// most 0.3 h, halved up to three times until E_v(p') < E_v(p), then the same guard as above.
+// bunny00 at field 30, d 17 after 60 umbrella iterations: 4.10 deg -> 2.82 after 20 of these,
+// 1.92 after 60; elephant 17.1 -> 9.0, 7.6 (README, Numbers). Each costs about twice an
+// umbrella iteration.
 // Fixed vertices (never moved, not even projected): fixed[v] != 0; boundary vertices (on an
 // edge with one face) unless opts.slideBoundary (then they move along the reference's
 // boundary polylines, see RelaxOptions); with opts.fixExtraordinary, vertices whose valence (distinct incident
@@ -51,7 +66,8 @@
 // Preconditions (else InvalidArgument with a sentence): quads as for catmullClark (an edge
 // shared by more than 2 faces is NonManifold); reference has
 // degree 3, at least one face, indices in range, finite positions; fixed is empty or has
-// one entry per quad-mesh vertex; iterations in [0, 100000]; step finite in (0, 1].
+// one entry per quad-mesh vertex; iterations and orthogonalIterations in [0, 100000]; step
+// finite in (0, 2); orthogonalWeight in [0, 10].
 #pragma once
 
 #include <vector>
