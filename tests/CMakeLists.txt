@@ -20,6 +20,8 @@ add_executable(eigenquad_tests
   core/test_boundary.cpp
 )
 target_link_libraries(eigenquad_tests PRIVATE eigenquad_core GTest::gtest GTest::gtest_main)
+# Tests of core/src/detail helpers include them; their own includes are relative to core/src.
+target_include_directories(eigenquad_tests PRIVATE ${PROJECT_SOURCE_DIR}/core/src)
 # The bit-for-bit comparisons of detail::CompactLdlt with Eigen's SimplicialLDLT and of
 # detail::SweepKernels with their defined order (as in core/): no contraction.
 set_source_files_properties(core/test_eigenbasis.cpp core/test_basis_sweep.cpp PROPERTIES COMPILE_OPTIONS "$<$<CXX_COMPILER_ID:GNU,Clang>:-ffp-contract=off>")

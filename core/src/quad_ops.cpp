@@ -453,42 +453,35 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
   // cross-core wake-up often costs as much as a phase; see README.)
   const RelaxOrder order = relaxOrder(quads, faceStart, vf, colourClasses(quads, faceStart, vf, locked));
   detail::ThreadPair team(opts.threads > 0 ? opts.threads : nv >= kParallelItems ? detail::stageThreads() : 1);
-  // The orthogonality energy of vertex v at p: sum of cos^2 of the corner angles its position
+  // The orthogonality energy of a vertex at p: sum of cos^2 of the corner angles its position
   // changes (its own and its two neighbours' in each of its quads) plus
   // orthogonalWeight * sum over its edges of |p - u|^2 / h2 (h2: its mean squared edge length
   // before the move), which keeps the spacing even. With `grad`, also the gradient in p.
-  auto angleEnergy = [&](std::size_t v, const Vec3& p, double h2, Vec3* grad) {
-    double e = 0;
-    Vec3 g{0, 0, 0};
+  using detail::StarQuad;
+  auto starOf = [&](std::size_t v, std::vector<StarQuad>& star) {
+    star.clear();
     for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i) {
       const uint32_t f = vf[i];
-      const std::array<Vec3, 4> q = quadCorners(f, v, p);
       int kv = 0;
       while (kv < 4 && static_cast<std::size_t>(m.corner(f, kv)) != v) ++kv;
-      // Edge k runs from corner k to k + 1: all four change with v's corners and its neighbours'.
-      std::array<Vec3, 4> edge;
-      std::array<double, 4> len;
-      for (int k = 0; k < 4; ++k) {
-        edge[k] = sub(q[(k + 1) % 4], q[k]);
-        len[k] = norm(edge[k]);
-        if (!(len[k] > 0)) return std::numeric_limits<double>::infinity();
-      }
-      for (int d = 3; d <= 5; ++d) {
-        const int k = (kv + d) % 4, km = (k + 3) % 4;
-        // Corner k between e1 = edge k and e2 = -edge (k - 1).
-        const Vec3& e1 = edge[k];
-        const Vec3 e2 = scale(edge[km], -1.0);
-        const double l1 = len[k], l2 = len[km];
-        const double c = dot(e1, e2) / (l1 * l2);
-        e += c * c;
-        if (!grad) continue;
-        const Vec3 d1 = sub(scale(e2, 1 / (l1 * l2)), scale(e1, c / (l1 * l1)));
-        const Vec3 d2 = sub(scale(e1, 1 / (l1 * l2)), scale(e2, c / (l2 * l2)));
-        if (d == 4) g = sub(g, scale(add(d1, d2), 2 * c));  // corner k is v
-        else if (d == 3) g = add(g, scale(d1, 2 * c));      // v follows corner k
-        else g = add(g, scale(d2, 2 * c));                  // v precedes corner k
-      }
+      StarQuad s;
+      s.a = at(static_cast<std::size_t>(m.corner(f, (kv + 1) % 4)));
+      s.o = at(static_cast<std::size_t>(m.corner(f, (kv + 2) % 4)));
+      s.b = at(static_cast<std::size_t>(m.corner(f, (kv + 3) % 4)));
+      s.ao = sub(s.o, s.a);
+      s.ob = sub(s.b, s.o);
+      const double lao = dot(s.ao, s.ao), lob = dot(s.ob, s.ob);
+      if (!(lao > 0 && lob > 0)) return false;
+      s.iao = 1 / std::sqrt(lao);
+      s.iob = 1 / std::sqrt(lob);
+      star.push_back(s);
     }
+    return true;
+  };
+  auto angleEnergy = [&](std::size_t v, const std::vector<StarQuad>& star, const Vec3& p, double h2, Vec3* grad) {
+    Vec3 g{0, 0, 0};
+    double e = detail::cornerCosineEnergy(star, p, grad ? &g : nullptr);
+    if (!std::isfinite(e)) return e;
     for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) {
       const Vec3 u = sub(p, at(static_cast<std::size_t>(nb[i])));
       e += opts.orthogonalWeight * dot(u, u) / h2;
@@ -511,6 +504,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
       // one cache line from both cores at every move.)
       auto moveAll = [&](const std::vector<uint32_t>& members, int worker) {
         std::vector<Guard> before;
+        std::vector<StarQuad> star;
         for (const uint32_t vertex : members) {
           const std::size_t v = vertex;
           const Vec3 p = at(v);
@@ -557,8 +551,9 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
           const auto valence = static_cast<double>(nbStart[v + 1] - nbStart[v]);
           h2 /= valence;
           if (!(h2 > 0)) continue;
+          if (!starOf(v, star)) continue;
           Vec3 g{0, 0, 0};
-          const double e0 = angleEnergy(v, p, h2, &g);
+          const double e0 = angleEnergy(v, star, p, h2, &g);
           if (!std::isfinite(e0)) continue;
           g = sub(g, scale(normal, dot(g, normal)));
           Vec3 move = scale(g, -h2 / (2 * (opts.orthogonalWeight * valence + kOrthogonalCurvature)));
@@ -568,7 +563,7 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
           for (int attempt = 0; attempt < 4; ++attempt, move = scale(move, 0.5)) {
             const Vec3 target = project(v, add(p, move), p, worker);
             if (!finite(target)) break;
-            if (!(angleEnergy(v, target, h2, nullptr) < e0)) continue;
+            if (!(angleEnergy(v, star, target, h2, nullptr) < e0)) continue;
             if (guarded(target)) set(v, target);
             break;
           }

@@ -15,6 +15,7 @@
 #include "eigenquad/generate.hpp"
 #include "eigenquad/quad_ops.hpp"
 #include "eigenquad/quad_quality.hpp"
+#include "../../core/src/detail/quad_shape.hpp"
 #include "../../core/src/detail/triangle_grid.hpp"
 #include "quad_meshes.hpp"
 
@@ -694,15 +695,17 @@ TEST(QuadOpsOrthogonalize, RightAnglesBeyondTheUmbrellaFixedPoint) {
   const Mesh reference = makeGridDisk(2);
   auto longer = relaxQuadMesh(grid, reference, {}, RelaxOptions{30, false, 1.0});
   RelaxOptions orthogonal{0, false, 1.0};
-  orthogonal.orthogonalIterations = 30;
+  orthogonal.orthogonalIterations = 60;
   auto squared = relaxQuadMesh(grid, reference, {}, orthogonal);
   ASSERT_TRUE(longer.ok() && squared.ok());
   const double start = *qualityOf(grid).angleMeanDeviationDeg;
   const double moreUmbrella = *qualityOf(*longer).angleMeanDeviationDeg;
   const QuadQuality after = qualityOf(*squared);
-  std::printf("mean |angle - 90|: bilinear %.3f, 30 umbrella steps %.3f, 30 orthogonality steps %.3f\n", start, moreUmbrella, *after.angleMeanDeviationDeg);
+  std::printf("mean |angle - 90|: bilinear %.3f, 30 umbrella steps %.3f, 60 orthogonality steps %.3f\n", start, moreUmbrella, *after.angleMeanDeviationDeg);
   EXPECT_GT(moreUmbrella, 0.99 * start) << "not an umbrella fixed point: the comparison says little";
-  EXPECT_LT(*after.angleMeanDeviationDeg, 0.75 * start);
+  // 0.64 x with the gradient right; 0.75 x with one corner's sign wrong (a step that still
+  // lowers the energy, by less).
+  EXPECT_LT(*after.angleMeanDeviationDeg, 0.7 * start);
   EXPECT_GT(*after.scaledJacobianMin, 0.0);
   EXPECT_EQ(squared->indices, grid.indices);
   const std::vector<bool> border = boundaryVertices(grid);
@@ -762,4 +765,49 @@ TEST(QuadOpsOrthogonalize, OptionsAreChecked) {
     ASSERT_FALSE(r.ok());
     EXPECT_NE(r.error().message.find("spacing weight"), std::string::npos) << r.error().message;
   }
+}
+
+// The orthogonality energy's gradient (detail::cornerCosineEnergy) against central differences,
+// on random stars of 3 to 6 quads: each of the three corner terms has its own sign pattern, and
+// a wrong sign still gives a descent direction often enough to pass the tests above.
+TEST(QuadOpsOrthogonalize, CornerEnergyGradientMatchesDifferences) {
+  unsigned state = 5u;
+  for (int trial = 0; trial < 40; ++trial) {
+    const int quads = 3 + trial % 4;
+    std::vector<detail::StarQuad> star;
+    for (int i = 0; i < quads; ++i) {
+      detail::StarQuad s;
+      const double t = 2 * 3.14159265358979323846 * i / quads;
+      s.a = {std::cos(t) + 0.3 * jitter(state), std::sin(t) + 0.3 * jitter(state), 0.2 * jitter(state)};
+      s.o = {1.4 * std::cos(t + 1.0) + 0.3 * jitter(state), 1.4 * std::sin(t + 1.0) + 0.3 * jitter(state), 0.2 * jitter(state)};
+      s.b = {std::cos(t + 2.0) + 0.3 * jitter(state), std::sin(t + 2.0) + 0.3 * jitter(state), 0.2 * jitter(state)};
+      for (int k = 0; k < 3; ++k) s.ao[k] = s.o[k] - s.a[k], s.ob[k] = s.b[k] - s.o[k];
+      s.iao = 1 / norm(s.ao);
+      s.iob = 1 / norm(s.ob);
+      star.push_back(s);
+    }
+    const Vec3 p{0.1 * jitter(state), 0.1 * jitter(state), 0.1 * jitter(state)};
+    Vec3 g{};
+    const double e = detail::cornerCosineEnergy(star, p, &g);
+    ASSERT_TRUE(std::isfinite(e));
+    EXPECT_EQ(detail::cornerCosineEnergy(star, p, nullptr), e);
+    for (int k = 0; k < 3; ++k) {
+      const double h = 1e-6;
+      Vec3 up = p, down = p;
+      up[k] += h;
+      down[k] -= h;
+      const double numeric = (detail::cornerCosineEnergy(star, up, nullptr) - detail::cornerCosineEnergy(star, down, nullptr)) / (2 * h);
+      EXPECT_NEAR(g[k], numeric, 1e-6 * (1 + std::abs(numeric))) << "trial " << trial << ", coordinate " << k;
+    }
+  }
+  // On a corner: infinite, so the step is refused.
+  std::vector<detail::StarQuad> one(1);
+  one[0].a = {1, 0, 0};
+  one[0].o = {1, 1, 0};
+  one[0].b = {0, 1, 0};
+  one[0].ao = {0, 1, 0};
+  one[0].ob = {-1, 0, 0};
+  one[0].iao = one[0].iob = 1;
+  EXPECT_TRUE(std::isinf(detail::cornerCosineEnergy(one, Vec3{1, 0, 0}, nullptr)));
+  EXPECT_NEAR(detail::cornerCosineEnergy(one, Vec3{0, 0, 0}, nullptr), 0.0, 1e-15);  // a unit square
 }

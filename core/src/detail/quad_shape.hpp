@@ -10,6 +10,7 @@
 
 #include <array>
 #include <cmath>
+#include <limits>
 
 #include "detail/triangle_grid.hpp"
 
@@ -65,6 +66,41 @@ inline QuadShape quadSignShape(const std::array<Vec3, 4>& p) {
   s.normal = n;
   s.sjMin = 1;
   return s;
+}
+
+// The quads around a vertex v for the relaxation's orthogonality steps: each quad (v, a, o, b)
+// in winding order, with its two edges away from v (fixed while v moves) and their inverse
+// lengths.
+struct StarQuad {
+  Vec3 a, o, b;
+  Vec3 ao, ob;      // o - a, b - o
+  double iao, iob;  // 1 / |ao|, 1 / |ob|
+};
+
+// Sum over the quads of `star` of cos^2 of the three corner angles that v's position p
+// changes (at v, at a, at b); with `grad`, its gradient in p. Infinite when p sits on a or b.
+template <class Star>
+double cornerCosineEnergy(const Star& star, const Vec3& p, Vec3* grad) {
+  double e = 0;
+  Vec3 g{0, 0, 0};
+  for (const StarQuad& s : star) {
+    const Vec3 va = sub(s.a, p), vb = sub(s.b, p);  // edge v -> a; minus edge b -> v
+    const double la = dot(va, va), lb = dot(vb, vb);
+    if (!(la > 0 && lb > 0)) return std::numeric_limits<double>::infinity();
+    const double ia = 1 / std::sqrt(la), ib = 1 / std::sqrt(lb);
+    const double cv = dot(va, vb) * ia * ib;        // at v, between v -> a and v -> b
+    const double ca = -dot(s.ao, va) * s.iao * ia;  // at a, between a -> o and a -> v
+    const double cb = dot(vb, s.ob) * ib * s.iob;   // at b, between b -> v and b -> o
+    e += cv * cv + ca * ca + cb * cb;
+    if (!grad) continue;
+    // d cos / d p of each corner: its derivatives in its two edges, with the sign p has in them.
+    const Vec3 dv = scale(add(sub(scale(vb, ia * ib), scale(va, cv * ia * ia)), sub(scale(va, ia * ib), scale(vb, cv * ib * ib))), -1.0);
+    const Vec3 da = add(scale(s.ao, s.iao * ia), scale(va, ca * ia * ia));   // a -> v = p - a
+    const Vec3 db = add(scale(s.ob, -ib * s.iob), scale(vb, cb * ib * ib));  // b -> v = p - b
+    g = add(g, add(scale(dv, 2 * cv), add(scale(da, 2 * ca), scale(db, 2 * cb))));
+  }
+  if (grad) *grad = g;
+  return e;
 }
 
 // The smallest corner scaled Jacobian of face f of a quad mesh.
