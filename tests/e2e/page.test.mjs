@@ -355,7 +355,26 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
       `mean |angle - 90| ${unsquared.angle_mean_deviation_deg} without, ${eight.angle_mean_deviation_deg} with them`);
     await squareInput.fill('20');
     await squareInput.dispatchEvent('change');
-    await waitForQuadReport(page, 'orthogonalize', 20);
+    const squared = await waitForQuadReport(page, 'orthogonalize', 20);
+
+    // Colour by corner angles: the quad view's own figure is the report's mean |angle - 90|.
+    const plainView = await page.locator('#viewport canvas').screenshot();
+    await page.locator('[data-testid=colour-mode]').selectOption('angles');
+    await frames(page);
+    assert.equal(await viewport.getAttribute('data-colour'), 'angles');
+    assert.equal(await viewport.getAttribute('data-view'), 'quads');
+    assert.equal(await page.locator('[data-testid=angle-legend]').isVisible(), true);
+    const drawnDeviation = Number(await viewport.getAttribute('data-angle-deviation'));
+    assert.ok(Math.abs(drawnDeviation - squared.angle_mean_deviation_deg) < 1e-9 * squared.angle_mean_deviation_deg + 1e-12,
+      `the colours' mean ${drawnDeviation} deg = the report's ${squared.angle_mean_deviation_deg}`);
+    const angleView = await page.locator('#viewport canvas').screenshot();
+    assert.ok(!angleView.equals(plainView), 'the angle colours differ from the plain quads');
+    await page.locator('#viewport canvas').screenshot({ path: path.join(screenshotDir, 'quad-mesh-angles.png') });
+    await page.locator('[data-testid=colour-mode]').selectOption('eigenfield');
+    await frames(page);
+    assert.equal(await page.locator('[data-testid=angle-legend]').isVisible(), false);
+    await page.locator('[data-testid=view-mode]').selectOption('quads');
+    await frames(page);
 
     // Exports: quads stay quads.
     const [objDownload] = await Promise.all([page.waitForEvent('download'), page.locator('[data-testid=export-obj]').click()]);

@@ -45,6 +45,7 @@ const ui = {
   fileInput: /** @type {HTMLInputElement} */ ($('[data-testid="mesh-input"]')),
   wireframe: /** @type {HTMLInputElement} */ ($('[data-testid="wireframe-toggle"]')),
   colourMode: /** @type {HTMLSelectElement} */ ($('[data-testid="colour-mode"]')),
+  angleLegend: $('[data-testid="angle-legend"]'),
   viewMode: /** @type {HTMLSelectElement} */ ($('[data-testid="view-mode"]')),
   report: new ReportPanel({
     title: $('#report-title'),
@@ -521,7 +522,7 @@ function clearQuads() {
   quadView.clearBase();
   paramView.clear();
   quadPanel.reset();
-  for (const key of ['quads', 'quadEdges', 'extraordinary', 'paramCells', 'baseStage', 'baseMarks']) delete ui.viewport.dataset[key];
+  for (const key of ['quads', 'quadEdges', 'extraordinary', 'angleDeviation', 'paramCells', 'baseStage', 'baseMarks']) delete ui.viewport.dataset[key];
   applyViewMode();
 }
 
@@ -798,6 +799,7 @@ function showQuads(reply) {
   ui.viewport.dataset.quads = String(quadView.stats.quads);
   ui.viewport.dataset.quadEdges = String(quadView.stats.edges);
   ui.viewport.dataset.extraordinary = String(quadView.stats.extraordinary);
+  ui.viewport.dataset.angleDeviation = String(quadView.stats.angleDeviation);
 }
 
 /**
@@ -1008,7 +1010,19 @@ ui.viewMode.addEventListener('change', () => {
 });
 
 ui.colourMode.addEventListener('change', () => {
-  complexView.setColourMode(/** @type {any} */ (ui.colourMode.value));
+  const angles = ui.colourMode.value === 'angles';
+  complexView.setColourMode(/** @type {any} */ (angles ? 'eigenfield' : ui.colourMode.value));
+  quadView.setColourByAngle(angles);
+  ui.angleLegend.hidden = !angles;
+  ui.viewport.dataset.colour = ui.colourMode.value;
+  if (angles) {
+    // The colours are the quad mesh's.
+    if (shownQuads && ui.viewMode.value !== 'quads') {
+      ui.viewMode.value = 'quads';
+      applyViewMode();
+    }
+    return;
+  }
   // Slider moves leave the labels out while the field colours the surface: fetch the shown level's.
   if (ui.colourMode.value === 'cells' && shownLevel && !shownLevel.cellOfTriangle) requestLevel(shownLevel.steps);
   showComplexView(); // the colours are the complex view's
@@ -1032,7 +1046,10 @@ function showComplexView() {
   ui.viewMode.value = 'eigenfield';
   applyViewMode();
 }
-complexView.setColourMode(/** @type {any} */ (ui.colourMode.value));
+complexView.setColourMode(/** @type {any} */ (ui.colourMode.value === 'angles' ? 'eigenfield' : ui.colourMode.value));
+quadView.setColourByAngle(ui.colourMode.value === 'angles');
+ui.angleLegend.hidden = ui.colourMode.value !== 'angles';
+ui.viewport.dataset.colour = ui.colourMode.value;
 
 boot().catch((error) => {
   console.error('eigenquad: start-up failed', error);

@@ -15,6 +15,9 @@ import { LineMaterial } from 'three/addons/lines/LineMaterial.js';
 import { ArcLines } from './arc-lines.js';
 
 const QUAD_COLOR = 0xd9c7ab;
+/** Corner-angle colouring: a quad's mean |angle − 90°| from 0 (the quad colour) to ANGLE_FULL_DEG and beyond (red). */
+export const ANGLE_FULL_DEG = 30;
+const ANGLE_STOPS = [new THREE.Color(QUAD_COLOR), new THREE.Color(0xe8893a), new THREE.Color(0xb3122e)];
 const EDGE_COLOR = 0x15181c;
 const VALENCE_COLORS = { low: new THREE.Color(0x2fd3e0), high: new THREE.Color(0xff3bd5), other: new THREE.Color(0xffe14d) };
 const POINT_SIZE_PX = 9;
@@ -60,6 +63,36 @@ export function quadEdges(quads, vertexCount) {
   return { edges: Uint32Array.from(edges), valence, boundary };
 }
 
+/**
+ * The mean |angle − 90°| of each quad's four corners, in degrees: the angle between the
+ * corner's two edges, atan2(|u × w|, u · w), as the quality report measures it (its
+ * angle_mean_deviation_deg is the mean of these over the quads; a zero-length edge gives 0°).
+ * @param {ArrayLike<number>} positions @param {ArrayLike<number>} quads @returns {Float64Array}
+ */
+export function quadAngleDeviations(positions, quads) {
+  const out = new Float64Array(quads.length / 4);
+  for (let f = 0; f < out.length; f++) {
+    let sum = 0;
+    for (let k = 0; k < 4; k++) {
+      const c = 3 * quads[4 * f + k], a = 3 * quads[4 * f + ((k + 1) % 4)], b = 3 * quads[4 * f + ((k + 3) % 4)];
+      const ux = positions[a] - positions[c], uy = positions[a + 1] - positions[c + 1], uz = positions[a + 2] - positions[c + 2];
+      const wx = positions[b] - positions[c], wy = positions[b + 1] - positions[c + 1], wz = positions[b + 2] - positions[c + 2];
+      const cx = uy * wz - uz * wy, cy = uz * wx - ux * wz, cz = ux * wy - uy * wx;
+      const theta = (Math.atan2(Math.sqrt(cx * cx + cy * cy + cz * cz), ux * wx + uy * wy + uz * wz) * 180) / Math.PI;
+      sum += Math.abs(theta - 90);
+    }
+    out[f] = sum / 4;
+  }
+  return out;
+}
+
+/** @param {number} deviation degrees @param {THREE.Color} into */
+function angleColour(deviation, into) {
+  const t = Math.min(1, Math.max(0, deviation / ANGLE_FULL_DEG)) * (ANGLE_STOPS.length - 1);
+  const i = Math.min(ANGLE_STOPS.length - 2, Math.floor(t));
+  return into.copy(ANGLE_STOPS[i]).lerp(ANGLE_STOPS[i + 1], t - i);
+}
+
 export class QuadView {
   /** @param {import('./viewer.js').Viewer} viewer */
   constructor(viewer) {
@@ -70,6 +103,15 @@ export class QuadView {
       metalness: 0.0,
       side: THREE.DoubleSide,
       // The edges lie exactly on the faces: push the faces back so the lines win.
+      polygonOffset: true,
+      polygonOffsetFactor: 1.5,
+      polygonOffsetUnits: 1.5,
+    });
+    this.angleMaterial = new THREE.MeshStandardMaterial({
+      vertexColors: true,
+      roughness: 0.6,
+      metalness: 0.0,
+      side: THREE.DoubleSide,
       polygonOffset: true,
       polygonOffsetFactor: 1.5,
       polygonOffsetUnits: 1.5,
@@ -93,8 +135,14 @@ export class QuadView {
     this.base = null;
     this.baseVisible = false;
     this.visible = true;
-    /** counts of what is drawn, for the page (and tests) */
-    this.stats = { quads: 0, edges: 0, extraordinary: 0 };
+    /** each quad coloured by its corners' deviation from 90° instead of plain */
+    this.byAngle = false;
+    /** @type {THREE.Mesh | null} */
+    this.plainFaces = null;
+    /** @type {THREE.Mesh | null} */
+    this.angleFaces = null;
+    /** counts of what is drawn, for the page (and tests); angleDeviation: the mean over the quads of quadAngleDeviations */
+    this.stats = { quads: 0, edges: 0, extraordinary: 0, angleDeviation: 0 };
   }
 
   /**
@@ -126,7 +174,42 @@ export class QuadView {
     faces.setIndex(new THREE.BufferAttribute(triangles, 1));
     faces.computeVertexNormals();
     faces.computeBoundingSphere();
-    group.add(new THREE.Mesh(faces, this.surfaceMaterial));
+    const plain = new THREE.Mesh(faces, this.surfaceMaterial);
+    group.add(plain);
+
+    // The same faces coloured by corner angle: unshared vertices (one colour per quad), the
+    // shared vertices' smooth normals.
+    const deviation = quadAngleDeviations(positions, quads);
+    const normal = faces.getAttribute('normal');
+    const flatPosition = new Float32Array(triangles.length * 3), flatNormal = new Float32Array(triangles.length * 3);
+    const flatColour = new Float32Array(triangles.length * 3);
+    const colour = new THREE.Color();
+    let deviationSum = 0;
+    for (let t = 0; t < triangles.length; t++) {
+      const v = triangles[t];
+      if (t % 6 === 0) {
+        angleColour(deviation[t / 6], colour);
+        deviationSum += deviation[t / 6];
+      }
+      for (let a = 0; a < 3; a++) {
+        flatPosition[3 * t + a] = local[3 * v + a];
+        flatNormal[3 * t + a] = normal.array[3 * v + a];
+      }
+      flatColour[3 * t] = colour.r;
+      flatColour[3 * t + 1] = colour.g;
+      flatColour[3 * t + 2] = colour.b;
+    }
+    const angleGeometry = new THREE.BufferGeometry();
+    angleGeometry.setAttribute('position', new THREE.BufferAttribute(flatPosition, 3));
+    angleGeometry.setAttribute('normal', new THREE.BufferAttribute(flatNormal, 3));
+    angleGeometry.setAttribute('color', new THREE.BufferAttribute(flatColour, 3));
+    angleGeometry.computeBoundingSphere();
+    const angled = new THREE.Mesh(angleGeometry, this.angleMaterial);
+    angled.name = 'quad-angles';
+    group.add(angled);
+    this.plainFaces = plain;
+    this.angleFaces = angled;
+    this.applyColouring();
 
     // The quad edges.
     const { edges, valence, boundary } = quadEdges(quads, n);
@@ -163,7 +246,7 @@ export class QuadView {
     group.visible = this.visible;
     this.viewer.surface.add(group);
     this.group = group;
-    this.stats = { quads: quads.length / 4, edges: edges.length / 2, extraordinary: xyz.length / 3 };
+    this.stats = { quads: quads.length / 4, edges: edges.length / 2, extraordinary: xyz.length / 3, angleDeviation: quads.length > 0 ? deviationSum / (quads.length / 4) : 0 };
     this.viewer.requestRender();
   }
 
@@ -241,6 +324,18 @@ export class QuadView {
   }
 
   /** @param {boolean} on */
+  /** Colours each quad by its corners' mean deviation from 90° (true) or plainly. @param {boolean} on */
+  setColourByAngle(on) {
+    this.byAngle = on;
+    this.applyColouring();
+    this.viewer.requestRender();
+  }
+
+  applyColouring() {
+    if (this.plainFaces) this.plainFaces.visible = !this.byAngle;
+    if (this.angleFaces) this.angleFaces.visible = this.byAngle;
+  }
+
   setVisible(on) {
     this.visible = on;
     this.viewer.setShown(this.group, on);
@@ -259,7 +354,9 @@ export class QuadView {
       this.group = null;
       this.viewer.requestRender();
     }
-    this.stats = { quads: 0, edges: 0, extraordinary: 0 };
+    this.plainFaces = null;
+    this.angleFaces = null;
+    this.stats = { quads: 0, edges: 0, extraordinary: 0, angleDeviation: 0 };
   }
 }
 
