@@ -144,6 +144,10 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (params.field < 1) return Error{ErrorCode::InvalidArgument, "the eigenfield index must be >= 1 (field 0 is the constant)"};
   if (params.relax < 0 || params.relax > 10000)
     return Error{ErrorCode::InvalidArgument, "relax must lie in [0, 10000], not " + std::to_string(params.relax)};
+  if (params.orthogonalize < 0 || params.orthogonalize > 100000)
+    return Error{ErrorCode::InvalidArgument, "orthogonalize must lie in [0, 100000] iterations, not " + std::to_string(params.orthogonalize)};
+  if (!(params.orthogonalWeight >= 0 && params.orthogonalWeight <= 10))
+    return Error{ErrorCode::InvalidArgument, "the orthogonality spacing weight must lie in [0, 10], not " + std::to_string(params.orthogonalWeight)};
   if (params.subdivide < 0 || params.subdivide > 6)
     return Error{ErrorCode::InvalidArgument, "subdivide must lie in [0, 6], not " + std::to_string(params.subdivide)};
   if (!(params.snap >= 0 && params.snap <= kMaxSnapTolerance))

@@ -580,6 +580,12 @@ TEST(Remesh, BadParametersAreErrors) {
   r.subdivide = 7;
   EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
   r = RemeshParams{};
+  r.orthogonalize = -1;  // not skipped as "none": an error
+  EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
+  r = RemeshParams{};
+  r.orthogonalWeight = std::nan("");
+  EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
+  r = RemeshParams{};
   r.autoLevel = false;
   r.persistence = 2;
   EXPECT_EQ(remesh(p, r).error().code, ErrorCode::InvalidArgument);
