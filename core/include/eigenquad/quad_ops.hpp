@@ -56,7 +56,7 @@
 // from collapsing): p' = project(p - h^2 g / (2 (orthogonalWeight * valence + 4))), the step at
 // most 0.3 h, halved up to three times until E_v(p') < E_v(p), then the same guard as above.
 // bunny00 at field 30, d 17 after 60 umbrella iterations: 4.10 deg -> 2.82 after 20 of these,
-// 1.92 after 60; elephant 17.1 -> 9.0, 7.6 (README, Numbers). Each costs about twice an
+// 1.93 after 60; elephant 17.1 -> 9.0, 7.6 (README, Numbers). Each costs two to three times an
 // umbrella iteration.
 // Fixed vertices (never moved, not even projected): fixed[v] != 0; boundary vertices (on an
 // edge with one face) unless opts.slideBoundary (then they move along the reference's
