@@ -27,6 +27,7 @@
 #include <exception>
 #include <memory>
 #include <new>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -573,9 +574,11 @@ class Session {
         result = std::move(snapped.value());
         t["snap"] = since(tn);
       }
+      std::optional<double> angleBefore;  // the orthogonality stage's starting mean |angle - 90|
       if (s->orthogonalize > 0 && s->relax > 0) {
         stageNotice(progress, "orthogonalize", t0);
         const auto to = Clock::now();
+        angleBefore = eq::meanAngleDeviationDeg(result);
         auto squared = eq::orthogonalizeStage(result, input, p, snapStats.lockedCorners);
         if (!squared) return errorValue(squared.error());
         result = std::move(squared.value());
@@ -622,6 +625,7 @@ class Session {
       j["relax"] = s->relax;
       j["relax_extra"] = relaxStats.extraIterations;
       j["orthogonalize"] = s->orthogonalize;
+      j["angle_mean_deviation_before_orthogonalize_deg"] = angleBefore ? nlohmann::ordered_json(*angleBefore) : nlohmann::ordered_json();
       j["snap"] = s->snap;
       j["snapped"] = snapStats.snapped;
       j["fit"] = s->fit;

@@ -256,6 +256,8 @@ export class EigenquadError extends Error {
  * @property {number} d
  * @property {number} relax
  * @property {number} orthogonalize   orthogonality iterations asked for
+ * @property {number | null} angle_mean_deviation_before_orthogonalize_deg  the mean |angle - 90| those iterations started
+ *   from (null when they did not run)
  * @property {number} subdivide
  * @property {number} collapsed_doublets
  * @property {number} threshold          persistence fraction of the level

@@ -633,6 +633,7 @@ int runRemesh(const RemeshArgs& a) {
     j["relax"] = a.relax;
     j["relax_extra"] = r.relaxExtra;
     j["orthogonalize"] = a.orthogonalize;
+    j["angle_mean_deviation_before_orthogonalize_deg"] = r.angleBeforeOrthogonalizeDeg ? nlohmann::ordered_json(*r.angleBeforeOrthogonalizeDeg) : nlohmann::ordered_json();
     j["snap"] = a.snap;
     j["snapped"] = r.snapped;
     j["fit"] = a.fit;

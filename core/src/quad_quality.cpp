@@ -30,6 +30,19 @@ using detail::trianglesOf;
 using detail::Vec3;
 
 constexpr double kPi = 3.14159265358979323846;
+
+// The angle at corner k of quad p, in degrees: atan2(|e_next x e_prev|, e_next . e_prev).
+double cornerAngleDeg(const std::array<Vec3, 4>& p, int k) {
+  const Vec3 eNext = sub(p[(k + 1) % 4], p[k]), ePrev = sub(p[(k + 3) % 4], p[k]);
+  return std::atan2(norm(cross(eNext, ePrev)), dot(eNext, ePrev)) * 180.0 / kPi;
+}
+
+std::array<Vec3, 4> quadCornersOf(const Mesh& quads, std::size_t f) {
+  std::array<Vec3, 4> p;
+  for (int k = 0; k < 4; ++k) p[k] = quads.position(quads.corner(f, k));
+  return p;
+}
+
 // Both one-sided distances on two threads from this many samples together.
 constexpr std::size_t kParallelSamples = 8192;
 
@@ -152,12 +165,9 @@ Result<QuadQuality> measureAll(const Mesh& quads, const Mesh* reference, const T
     double devSum = 0, angMin = 180, angMax = 0, sjMin = 1;
     std::size_t bad = 0;
     for (std::size_t f = 0; f < quads.faceCount(); ++f) {
-      std::array<Vec3, 4> p;
-      for (int k = 0; k < 4; ++k) p[k] = quads.position(quads.corner(f, k));
+      const std::array<Vec3, 4> p = quadCornersOf(quads, f);
       for (int k = 0; k < 4; ++k) {
-        const Vec3 eNext = sub(p[(k + 1) % 4], p[k]), ePrev = sub(p[(k + 3) % 4], p[k]);
-        const double c = norm(cross(eNext, ePrev));
-        const double theta = std::atan2(c, dot(eNext, ePrev)) * 180.0 / kPi;
+        const double theta = cornerAngleDeg(p, k);
         devSum += std::abs(theta - 90.0);
         angMin = std::min(angMin, theta);
         angMax = std::max(angMax, theta);
@@ -249,6 +259,16 @@ std::string qualityToJson(const QuadQuality& q, int indent) {
   j["input_to_output_max"] = opt(q.inputToOutputMax);
   j["output_to_input_max"] = opt(q.outputToInputMax);
   return j.dump(indent);
+}
+
+double meanAngleDeviationDeg(const Mesh& quads) {
+  if (quads.degree != 4 || quads.faceCount() == 0) return std::nan("");
+  double devSum = 0;
+  for (std::size_t f = 0; f < quads.faceCount(); ++f) {
+    const std::array<Vec3, 4> p = quadCornersOf(quads, f);
+    for (int k = 0; k < 4; ++k) devSum += std::abs(cornerAngleDeg(p, k) - 90.0);
+  }
+  return devSum / (4.0 * static_cast<double>(quads.faceCount()));
 }
 
 }  // namespace eigenquad

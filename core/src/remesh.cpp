@@ -219,6 +219,7 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   }
   if (params.orthogonalize > 0 && params.relax > 0) {
     const auto t0 = Clock::now();
+    out.angleBeforeOrthogonalizeDeg = meanAngleDeviationDeg(out.mesh);
     auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners);
     if (!orthogonal) return orthogonal.error();
     out.mesh = std::move(orthogonal.value());

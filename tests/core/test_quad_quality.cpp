@@ -293,3 +293,20 @@ TEST(QuadQuality, JsonHasTheDocumentedKeys) {
   EXPECT_DOUBLE_EQ(jd["hausdorff"].get<double>(),
                    std::max(jd["input_to_output_max"].get<double>(), jd["output_to_input_max"].get<double>()));
 }
+
+// meanAngleDeviationDeg is the report's angle figure alone: the same bits on a relaxed-looking
+// sphere of quads and on a jittered one, NaN for a triangle mesh or no faces.
+TEST(QuadQuality, MeanAngleDeviationAloneIsTheReportsFigure) {
+  Mesh quads = eigenquad::testing::makeQuadSphere(3);
+  for (int pass = 0; pass < 2; ++pass) {
+    auto q = measureQuadMesh(quads);
+    ASSERT_TRUE(q.ok() && q->angleMeanDeviationDeg);
+    EXPECT_EQ(meanAngleDeviationDeg(quads), *q->angleMeanDeviationDeg);
+    EXPECT_GT(meanAngleDeviationDeg(quads), 0.0);
+    for (std::size_t v = 0; v < quads.vertexCount(); ++v) quads.positions[3 * v] *= 1 + 0.1 * std::sin(3.0 * v);
+  }
+  EXPECT_TRUE(std::isnan(meanAngleDeviationDeg(makeIcosphere(1))));
+  Mesh empty;
+  empty.degree = 4;
+  EXPECT_TRUE(std::isnan(meanAngleDeviationDeg(empty)));
+}

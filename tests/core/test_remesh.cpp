@@ -668,6 +668,10 @@ TEST(Remesh, OrthogonalityStageKeepsTheSnappedCornersAndSquaresTheQuads) {
   EXPECT_TRUE(squared->valid);
   EXPECT_EQ(squared->mesh.indices, plain->mesh.indices);
   EXPECT_LT(*squared->quality.angleMeanDeviationDeg, *plain->quality.angleMeanDeviationDeg);
+  // What the stage started from: the mesh the run without it ends with.
+  EXPECT_FALSE(plain->angleBeforeOrthogonalizeDeg.has_value());
+  ASSERT_TRUE(squared->angleBeforeOrthogonalizeDeg.has_value());
+  EXPECT_NEAR(*squared->angleBeforeOrthogonalizeDeg, *plain->quality.angleMeanDeviationDeg, 1e-9);
   ASSERT_GT(plain->snapped, 0);
   const Mesh& input = *p.mesh();
   std::set<std::array<double, 3>> inputPoints;

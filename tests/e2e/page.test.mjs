@@ -353,9 +353,13 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.equal(unsquared.timings.orthogonalize, undefined, 'no orthogonalize stage');
     assert.ok(unsquared.angle_mean_deviation_deg > eight.angle_mean_deviation_deg,
       `mean |angle - 90| ${unsquared.angle_mean_deviation_deg} without, ${eight.angle_mean_deviation_deg} with them`);
+    assert.doesNotMatch(await page.locator('#quad-table').textContent(), /before squaring/, 'no starting figure without the stage');
     await squareInput.fill('20');
     await squareInput.dispatchEvent('change');
     const squared = await waitForQuadReport(page, 'orthogonalize', 20);
+    assert.ok(Math.abs(squared.angle_mean_deviation_before_orthogonalize_deg - unsquared.angle_mean_deviation_deg) < 1e-9,
+      'the stage started from the mesh shown without it');
+    assert.match(await page.locator('#quad-table').textContent(), /\d\.\d° \(\d+\.\d° before squaring\)/);
 
     // Colour by corner angles: the quad view's own figure is the report's mean |angle - 90|.
     const plainView = await page.locator('#viewport canvas').screenshot();

@@ -25,7 +25,7 @@ const REPORT_KEYS = ['faces', 'pure_quad', 'closed', 'manifold', 'oriented', 'ge
   'valence_histogram', 'irregular_vertices',
   'valence2_vertices', 'angle_mean_deviation_deg', 'angle_min_deg', 'angle_max_deg', 'scaled_jacobian_min',
   'scaled_jacobian_below_0_3', 'edge_length_variation', 'hausdorff', 'rms', 'input_to_output_max', 'output_to_input_max',
-  'mesh', 'field', 'd', 'relax', 'relax_extra', 'orthogonalize', 'snap', 'snapped', 'fit', 'rotated_quads', 'subdivide', 'sliver_ratio',
+  'mesh', 'field', 'd', 'relax', 'relax_extra', 'orthogonalize', 'angle_mean_deviation_before_orthogonalize_deg', 'snap', 'snapped', 'fit', 'rotated_quads', 'subdivide', 'sliver_ratio',
   'collapsed_doublets', 'cleanup', 'threshold', 'cells', 'critical_points', 'optimize', 'timings'];
 
 /** The complex of eigenfield 12 (band mode, as the web page asks) at its auto level. */
@@ -194,6 +194,9 @@ test('orthogonalize: after the relaxation, corners pulled towards 90 degrees, th
     assert.ok(sameQuadsUpToRotation(squared.quads, plain.quads), 'the same quads');
     assert.ok(squared.report.angle_mean_deviation_deg < 0.9 * plain.report.angle_mean_deviation_deg,
       `mean |angle - 90| ${plain.report.angle_mean_deviation_deg} -> ${squared.report.angle_mean_deviation_deg}`);
+    assert.equal(plain.report.angle_mean_deviation_before_orthogonalize_deg, null, 'no stage, no starting figure');
+    assert.ok(Math.abs(squared.report.angle_mean_deviation_before_orthogonalize_deg - plain.report.angle_mean_deviation_deg) < 1e-9,
+      `the stage started from the relaxed mesh's ${plain.report.angle_mean_deviation_deg}: ${squared.report.angle_mean_deviation_before_orthogonalize_deg}`);
     assert.ok(squared.report.scaled_jacobian_min > 0);
     // With snapping first: the snapped corners stay on the input's vertices.
     const snapped = session.quadMesh({ level: level.steps, d: 8, relax: 60, snap: 0.005 });

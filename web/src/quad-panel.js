@@ -18,7 +18,13 @@ const ROWS = [
   { label: 'Pure quad · closed · manifold', value: (r) => [r.pure_quad, r.closed, r.manifold].map((b) => (b ? 'yes' : 'no')).join(' · ') },
   { label: 'Genus', value: (r) => integer(r.genus) },
   { label: 'Irregular vertices', value: (r) => integer(r.irregular_vertices) },
-  { label: 'Mean |angle − 90°|', value: (r) => (typeof r.angle_mean_deviation_deg === 'number' ? `${r.angle_mean_deviation_deg.toFixed(1)}°` : '—') },
+  {
+    label: 'Mean |angle − 90°|',
+    value: (r) => (typeof r.angle_mean_deviation_deg !== 'number' ? '—'
+      : typeof r.angle_mean_deviation_before_orthogonalize_deg === 'number'
+        ? `${r.angle_mean_deviation_deg.toFixed(1)}° (${r.angle_mean_deviation_before_orthogonalize_deg.toFixed(1)}° before squaring)`
+        : `${r.angle_mean_deviation_deg.toFixed(1)}°`),
+  },
   { label: 'Min scaled Jacobian', value: (r) => decimal(r.scaled_jacobian_min) },
   { label: 'Hausdorff (of bbox diagonal)', value: (r) => percent(r.hausdorff) },
   { label: 'optimize · parameterize · resample', value: (r) => ['optimize', 'parameterize', 'resample'].map((k) => seconds(r.timings?.[k])).join(' · ') },

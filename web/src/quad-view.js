@@ -97,25 +97,10 @@ export class QuadView {
   /** @param {import('./viewer.js').Viewer} viewer */
   constructor(viewer) {
     this.viewer = viewer;
-    this.surfaceMaterial = new THREE.MeshStandardMaterial({
-      color: QUAD_COLOR,
-      roughness: 0.6,
-      metalness: 0.0,
-      side: THREE.DoubleSide,
-      // The edges lie exactly on the faces: push the faces back so the lines win.
-      polygonOffset: true,
-      polygonOffsetFactor: 1.5,
-      polygonOffsetUnits: 1.5,
-    });
-    this.angleMaterial = new THREE.MeshStandardMaterial({
-      vertexColors: true,
-      roughness: 0.6,
-      metalness: 0.0,
-      side: THREE.DoubleSide,
-      polygonOffset: true,
-      polygonOffsetFactor: 1.5,
-      polygonOffsetUnits: 1.5,
-    });
+    // The edges lie exactly on the faces: push the faces back so the lines win.
+    const faceLook = { roughness: 0.6, metalness: 0.0, side: THREE.DoubleSide, polygonOffset: true, polygonOffsetFactor: 1.5, polygonOffsetUnits: 1.5 };
+    this.surfaceMaterial = new THREE.MeshStandardMaterial({ color: QUAD_COLOR, ...faceLook });
+    this.angleMaterial = new THREE.MeshStandardMaterial({ vertexColors: true, ...faceLook });
     this.edgeMaterial = new THREE.LineBasicMaterial({ color: EDGE_COLOR });
     this.pointMaterial = new THREE.PointsMaterial({ size: POINT_SIZE_PX, sizeAttenuation: false, vertexColors: true, depthTest: true });
     this.baseSurfaceMaterial = new THREE.MeshStandardMaterial({

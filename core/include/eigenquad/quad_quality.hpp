@@ -92,6 +92,11 @@ Result<QuadQuality> measureQuadMesh(const Mesh& quads, const Mesh* reference = n
 // The same against a prepared reference (its closest-point grid is not built again).
 Result<QuadQuality> measureQuadMesh(const Mesh& quads, const ReferenceSurface& reference);
 
+// QuadQuality::angleMeanDeviationDeg alone (the same sum in the same order, so the same bits),
+// without the rest of the report: for showing what a stage changed. NaN unless degree 4 with
+// faces; indices must be in range (measureQuadMesh checks them).
+double meanAngleDeviationDeg(const Mesh& quads);
+
 // Keys: faces, pure_quad, closed, manifold, oriented, genus, boundary_loops,
 // euler_characteristic, valence_histogram ({"3": n, ...}),
 // irregular_vertices, valence2_vertices, angle_mean_deviation_deg, angle_min_deg, angle_max_deg,

@@ -22,6 +22,7 @@
 
 #include <cstddef>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -78,6 +79,7 @@ struct RemeshResult {
   std::size_t cells = 0;
   int collapsedDoublets = 0;
   int relaxExtra = 0;        // iterations the relaxation added to undo inverted quads
+  std::optional<double> angleBeforeOrthogonalizeDeg;  // mean |angle - 90| the orthogonality stage started from (when it ran)
   int snapped = 0;           // corners feature snapping moved onto input vertices
   FitStats fitted;           // the fitting's figures (rounds = 0: not run)
   int rotatedQuads = 0;      // quads alignDiagonals started at their other diagonal
