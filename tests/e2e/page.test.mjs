@@ -342,6 +342,11 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     await fitToggle.uncheck();
     await waitForQuadReport(page, 'fit', 0);
 
+    // The side panel holds its controls without scrolling sideways (the quad row once pushed
+    // "Remesh this level" past the panel's edge).
+    const sideways = await page.locator('.panel').evaluate((el) => el.scrollWidth - el.clientWidth);
+    assert.ok(sideways <= 0, `the panel is ${sideways} px wider than it shows`);
+
     // Square: the page asks for 20 orthogonality iterations; 0 leaves the relaxed quads less square.
     assert.equal(eight.orthogonalize, 20, 'the page default');
     const squareInput = page.locator('[data-testid=square-input]');
