@@ -575,12 +575,13 @@ class Session {
         t["snap"] = since(tn);
       }
       std::optional<double> angleBefore;  // the orthogonality stage's starting mean |angle - 90|
-      if (s->orthogonalize > 0 && s->relax > 0) {
+      if (eq::runsOrthogonalize(p)) {
         stageNotice(progress, "orthogonalize", t0);
         const auto to = Clock::now();
-        angleBefore = eq::meanAngleDeviationDeg(result);
-        auto squared = eq::orthogonalizeStage(result, input, p, snapStats.lockedCorners);
+        double before = 0;
+        auto squared = eq::orthogonalizeStage(result, input, p, snapStats.lockedCorners, false, &before);
         if (!squared) return errorValue(squared.error());
+        angleBefore = before;
         result = std::move(squared.value());
         t["orthogonalize"] = since(to);
       }

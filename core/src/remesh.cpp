@@ -66,10 +66,15 @@ RelaxOptions relaxOptionsOf(const RemeshParams& params) {
   return ro;
 }
 
+bool runsOrthogonalize(const RemeshParams& params) { return params.orthogonalize > 0 && params.relax > 0; }
+
 Result<Mesh> orthogonalizeStage(const Mesh& quads, const ReferenceSurface& surface, const RemeshParams& params,
-                                const std::vector<char>& snappedCorners) {
-  if (params.orthogonalize == 0) return quads;
-  return relaxQuadMesh(quads, surface, withQuadNeighbours(quads, snappedCorners), orthogonalOptionsOf(params));
+                                const std::vector<char>& snappedCorners, bool slideBoundary, double* angleBeforeDeg) {
+  if (!runsOrthogonalize(params)) return quads;
+  if (angleBeforeDeg) *angleBeforeDeg = meanAngleDeviationDeg(quads);
+  RelaxOptions ro = orthogonalOptionsOf(params);
+  ro.slideBoundary = slideBoundary;
+  return relaxQuadMesh(quads, surface, withQuadNeighbours(quads, snappedCorners), ro);
 }
 
 RelaxOptions orthogonalOptionsOf(const RemeshParams& params) {
@@ -217,11 +222,12 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     out.snapped = ss.snapped;
     out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
   }
-  if (params.orthogonalize > 0 && params.relax > 0) {
+  if (runsOrthogonalize(params)) {
     const auto t0 = Clock::now();
-    out.angleBeforeOrthogonalizeDeg = meanAngleDeviationDeg(out.mesh);
-    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners);
+    double before = 0;
+    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners, false, &before);
     if (!orthogonal) return orthogonal.error();
+    out.angleBeforeOrthogonalizeDeg = before;
     out.mesh = std::move(orthogonal.value());
     out.timings.push_back({"orthogonalize", since(t0), std::to_string(params.orthogonalize) + " iterations"});
   }
@@ -434,21 +440,21 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
     o.ringQuads = st.ringQuads;
     o.targetDoublings = attempt;
     res.mesh = std::move(reopened.value());
+    // The open input's closest-point index, once for the relaxation, the orthogonality steps,
+    // the alignment and the quality report (each built its own from `fine` before).
+    auto surface = ReferenceSurface::build(fine);
+    if (!surface) return surface.error();
     if (options.params.relax > 0) {
       RelaxOptions ro = relaxOptionsOf(options.params);
       ro.slideBoundary = true;
-      auto relaxed = relaxQuadMesh(res.mesh, fine, {}, ro);
+      auto relaxed = relaxQuadMesh(res.mesh, *surface.value(), {}, ro);
       if (!relaxed) return relaxed.error();
       res.mesh = std::move(relaxed.value());
     }
-    if (options.params.relax > 0 && options.params.orthogonalize > 0) {
-      RelaxOptions ro = orthogonalOptionsOf(options.params);
-      ro.slideBoundary = true;
-      auto orthogonal = relaxQuadMesh(res.mesh, fine, {}, ro);
-      if (!orthogonal) return orthogonal.error();
-      res.mesh = std::move(orthogonal.value());
-    }
-    if (Status aligned = diagonalStage(res, fine); !aligned) return aligned.error();
+    auto orthogonal = orthogonalizeStage(res.mesh, *surface.value(), options.params, {}, true);
+    if (!orthogonal) return orthogonal.error();
+    res.mesh = std::move(orthogonal.value());
+    if (Status aligned = diagonalStage(res, *surface.value()); !aligned) return aligned.error();
     if (options.params.fit > 0)  // against the open surface; the boundary vertices stay on its loops
       if (Status fit = fitStage(res, fine, options.params); !fit) return fit.error();
     if (options.params.subdivide > 0) {
@@ -456,7 +462,7 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
       if (!sub) return sub.error();
       res.mesh = std::move(sub.value());
     }
-    auto quality = measureQuadMesh(res.mesh, &fine);
+    auto quality = measureQuadMesh(res.mesh, *surface.value());
     if (!quality) return quality.error();
     res.quality = std::move(quality.value());
     res.valid = isValidFor(res.quality, report.boundaryLoops, report.eulerCharacteristic);

@@ -98,12 +98,17 @@ RelaxOptions relaxOptionsOf(const RemeshParams& params);
 // settings with no umbrella or repair iterations and params.orthogonalize orthogonality ones.
 RelaxOptions orthogonalOptionsOf(const RemeshParams& params);
 
+// Whether a remesh with these params runs that stage: orthogonalize > 0 after a relaxation.
+bool runsOrthogonalize(const RemeshParams& params);
+
 // That stage on `quads` (relaxed and snapped against `surface`): the corners the snapping
 // locked (SnapStats::lockedCorners; empty: none) and every vertex sharing a quad with one stay
 // where they are (their neighbours moving undid the snap: bunny00's out -> in distance
-// 0.50 -> 0.73 % with the snapped corners alone held). params.orthogonalize = 0: `quads` as is.
+// 0.50 -> 0.73 % with the snapped corners alone held); `slideBoundary` as RelaxOptions'
+// (open components). `angleBeforeDeg`, when given, receives the mean |angle - 90| the stage
+// starts from (meanAngleDeviationDeg of `quads`). Unless runsOrthogonalize(params): `quads` as is.
 Result<Mesh> orthogonalizeStage(const Mesh& quads, const ReferenceSurface& surface, const RemeshParams& params,
-                                const std::vector<char>& snappedCorners);
+                                const std::vector<char>& snappedCorners, bool slideBoundary = false, double* angleBeforeDeg = nullptr);
 // The feature snapping a remesh runs when params.snap > 0: that tolerance, 5 rounds, corners
 // kept at scaled Jacobian >= 0.05, 20 relaxation iterations (relaxOptionsOf's settings) a round.
 SnapOptions snapOptionsOf(const RemeshParams& params);
