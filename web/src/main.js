@@ -1009,13 +1009,21 @@ ui.viewMode.addEventListener('change', () => {
   describeStep();
 });
 
-ui.colourMode.addEventListener('change', () => {
+/**
+ * The colour mode on the views: 'eigenfield' or 'cells' colour the complex view's surface,
+ * 'angles' the quad mesh (the complex view then shows the field). @returns {boolean} 'angles'
+ */
+function applyColourMode() {
   const angles = ui.colourMode.value === 'angles';
   complexView.setColourMode(/** @type {any} */ (angles ? 'eigenfield' : ui.colourMode.value));
   quadView.setColourByAngle(angles);
   ui.angleLegend.hidden = !angles;
   ui.viewport.dataset.colour = ui.colourMode.value;
-  if (angles) {
+  return angles;
+}
+
+ui.colourMode.addEventListener('change', () => {
+  if (applyColourMode()) {
     // The colours are the quad mesh's.
     if (shownQuads && ui.viewMode.value !== 'quads') {
       ui.viewMode.value = 'quads';
@@ -1046,10 +1054,7 @@ function showComplexView() {
   ui.viewMode.value = 'eigenfield';
   applyViewMode();
 }
-complexView.setColourMode(/** @type {any} */ (ui.colourMode.value === 'angles' ? 'eigenfield' : ui.colourMode.value));
-quadView.setColourByAngle(ui.colourMode.value === 'angles');
-ui.angleLegend.hidden = ui.colourMode.value !== 'angles';
-ui.viewport.dataset.colour = ui.colourMode.value;
+applyColourMode();
 
 boot().catch((error) => {
   console.error('eigenquad: start-up failed', error);
