@@ -1324,11 +1324,24 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   const int passes = options.straighten ? options.maxPasses : 1;
   // Rerouting passes (every arc, or only those sharing nodes), until no arc shares a node and
   // the total length stops falling, or `passes` of them.
+  // After a refinement (OptimizeOptions::sharedArcsFirst), each pass reroutes the arcs that
+  // still share nodes before the others: the room the refinement made goes to them first.
+  bool refined = false;
+  std::vector<char> rerouted;
   auto runPasses = [&](bool everyArc) {
     for (int pass = 0; pass < passes; ++pass) {
       ++out.stats.passes;
-      for (std::size_t a = 0; a < out.arcs.size(); ++a)
-        if (everyArc || opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a);
+      if (refined && options.sharedArcsFirst) {
+        rerouted.assign(out.arcs.size(), 0);
+        for (std::size_t a = 0; a < out.arcs.size(); ++a)
+          if (opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a), rerouted[a] = 1;
+        if (everyArc)
+          for (std::size_t a = 0; a < out.arcs.size(); ++a)
+            if (!rerouted[a]) opt.reroute(a);
+      } else {
+        for (std::size_t a = 0; a < out.arcs.size(); ++a)
+          if (everyArc || opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a);
+      }
       double now = 0;
       bool shared = false;
       for (BaseArc& a : out.arcs) {
@@ -1353,6 +1366,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     for (std::size_t i = 0; i < refine.size(); ++i) opt.refineAround(refine[i], i + 1 < refine.size());  // the last one's stars: below
     out.stats.splitEdges += opt.splitBridges(true);
     out.stats.refinedNodes += static_cast<int>(refine.size());
+    refined = true;
   }
   // Sliver merging, once the complex is valid; then the merged arcs are straightened.
   bool assembled = false;  // out.cells match the arcs (no merge since they were assembled)

@@ -155,7 +155,8 @@ Result<std::shared_ptr<const OptimizedComplex>> Pipeline::optimized(std::size_t 
       optimizeOptions_.straighten == options.straighten && optimizeOptions_.minExtremumValence == options.minExtremumValence &&
       optimizeOptions_.sliverRatio == options.sliverRatio && optimizeOptions_.keepSnapshots == options.keepSnapshots &&
       optimizeOptions_.quickMoves == options.quickMoves && optimizeOptions_.reuseSearches == options.reuseSearches &&
-      optimizeOptions_.localityOrder == options.localityOrder)
+      optimizeOptions_.localityOrder == options.localityOrder && optimizeOptions_.checkEntry == options.checkEntry &&
+      optimizeOptions_.sharedArcsFirst == options.sharedArcsFirst)
     return optimized_;
   auto l = level(steps);
   if (!l) return l.error();

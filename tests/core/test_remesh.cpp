@@ -324,6 +324,53 @@ int expectSameOptimization(const OptimizeOptions& x, const OptimizeOptions& y,
   return compared;
 }
 
+// After a refinement the passes reroute the arcs that still share nodes first
+// (OptimizeOptions::sharedArcsFirst): on the generated surfaces of genus 1-3, fields that index
+// order cannot separate ("arc ... cannot be separated": a neighbour's straightening took the
+// room beside a bundle of merged arcs) are built, every field index order builds is built too,
+// each gives a valid quad surface, and where no refinement ran the two orders give the same arcs.
+TEST(Remesh, SharedArcsFirstSeparateBundlesIndexOrderCannot) {
+  OptimizeOptions first, indexOrder;
+  indexOrder.sharedArcsFirst = false;
+  int builtFirst = 0, builtIndex = 0, unrefined = 0;
+  for (const Surface& s : surfaces()) {
+    const long genus = genusOf(s.mesh);
+    if (genus == 0) continue;
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    for (int field = 4; field <= 16; ++field) {
+      EigenParams ep;
+      ep.k = 25;
+      ASSERT_TRUE(p.complex(ep, field).ok());
+      const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+      const std::string what = std::string(s.name) + " field " + std::to_string(field);
+      auto a = p.optimized(steps, first);
+      auto b = p.optimized(steps, indexOrder);
+      if (b) {
+        EXPECT_TRUE(a.ok()) << what << ": index order builds it, shared arcs first does not: " << a.error().message;
+      } else {
+        EXPECT_NE(b.error().message.find("cannot be separated"), std::string::npos) << what << ": " << b.error().message;
+      }
+      builtFirst += a.ok();
+      builtIndex += b.ok();
+      if (a && b && a.value()->stats.refinedNodes == 0) {
+        ++unrefined;
+        ASSERT_EQ(a.value()->arcs.size(), b.value()->arcs.size()) << what;
+        for (std::size_t i = 0; i < a.value()->arcs.size(); ++i) EXPECT_EQ(a.value()->arcs[i].nodes, b.value()->arcs[i].nodes) << what << " arc " << i;
+      }
+      if (!a) continue;
+      auto q = p.quadMesh(steps, 4, first);
+      ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
+      auto quality = measureQuadMesh(q.value()->mesh, &s.mesh);
+      ASSERT_TRUE(quality.ok());
+      expectQuadSurface(*quality, genus, what);
+    }
+  }
+  EXPECT_GE(builtFirst, builtIndex + 4) << "shared arcs first built " << builtFirst << " fields, index order " << builtIndex;
+  EXPECT_GT(unrefined, 5) << "too few fields without refinement to compare the two orders on";
+  std::printf("fields built: shared arcs first %d, index order %d (%d compared without refinement)\n", builtFirst, builtIndex, unrefined);
+}
+
 // The optimizer's shortcut for moves between two simple quad cells (relabel only between the
 // old and the new path) gives exactly what the general move gives.
 TEST(Remesh, QuickMovesGiveTheGeneralMovesResult) {

@@ -32,7 +32,8 @@
 //     `maxPasses`. Arcs that still share nodes have no room between them at this resolution
 //     (an extremum reached by more arcs than its star has free edges): every sub-triangle
 //     around their extremum and their shared nodes is split in 3 at its centroid (the work
-//     mesh stays conforming), and the passes run again, up to 3 times.
+//     mesh stays conforming), and the passes run again, up to 3 times, the arcs that still share
+//     nodes first (OptimizeOptions::sharedArcsFirst).
 //  4. Every arc must then share no node with another arc but its ends, and every cell must be
 //     a quad disk: otherwise Unsupported, naming the arc or cell and the likely cause (the mesh
 //     is too coarse for this many cells near that extremum).
@@ -88,6 +89,13 @@ struct OptimizeOptions {
   // where that search could reach (see reroute in optimize.cpp); the answer would be the
   // same. false: searched whenever its cells changed at all (for tests that compare the two).
   bool reuseSearches = true;
+  // After a refinement (step 3), each pass reroutes the arcs that still share nodes before the
+  // others, so the room the refinement made goes to them: in index order, a neighbouring arc's
+  // straightening could take it first and leave a strip with no free node beside a bundle of
+  // merged arcs (elephant, field 40: a 4-arc bundle into a valence-10 minimum). Passes before any
+  // refinement keep the index order (the same results there). false: index order throughout
+  // (for the test that compares the two).
+  bool sharedArcsFirst = true;
   // A search first checks that its end can be entered at all (the start is next to it, or a
   // neighbour of it may carry the path); when not, it is answered "no path" without flooding
   // everything reachable from the start. The same answers. false: every search runs (for the
