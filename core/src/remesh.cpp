@@ -306,6 +306,27 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     if (coarseA != coarseB) return coarseB;
     return a.distance < b.distance;
   });
+  // The candidates alternate between that order and the finest layouts first: most cells among
+  // the quad counts in the same kTargetBand-wide band of distance (a finer base complex follows
+  // more of the surface: elephant at 10k quads, field 35's 68 cells at d = 12 come 1.4 % of the
+  // diagonal from the input, the fields whose counts land nearer, 26 and 37 with 44 and 60
+  // cells, 3.8 and 4.2 %).
+  {
+    auto band = [](const Option& o) { return static_cast<long>(o.distance / kTargetBand); };
+    std::vector<Option> finest = options;
+    std::stable_sort(finest.begin(), finest.end(), [&](const Option& a, const Option& b) {
+      const bool coarseA = a.d > dPreferred, coarseB = b.d > dPreferred;
+      if (coarseA != coarseB) return coarseB;
+      if (band(a) != band(b)) return band(a) < band(b);
+      return a.cells > b.cells;
+    });
+    std::vector<Option> both;
+    std::vector<char> taken(static_cast<std::size_t>(lastField) + 1, 0);
+    for (std::size_t i = 0; i < options.size(); ++i)
+      for (const Option* o : {&options[i], &finest[i]})
+        if (!taken[static_cast<std::size_t>(o->field)]) taken[static_cast<std::size_t>(o->field)] = 1, both.push_back(*o);
+    options = std::move(both);
+  }
   bool anyValid = false;
   std::vector<RemeshResult> results;
   int remeshed = 0;

@@ -187,6 +187,45 @@ TEST(Remesh, TargetSearchGivesAValidMeshNearTheTarget) {
   }
 }
 
+// The target search's candidates come from two rankings in turn: even with two candidates, the
+// finer field whose quad count is nearest the target and the one of most cells among the counts
+// in the nearest band of width kTargetBand (of those that did not fail) are both remeshed.
+TEST(Remesh, TargetSearchTakesTheNearestAndTheFinestLayout) {
+  int differ = 0;
+  for (const Surface& s : surfaces()) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    for (long quads : {700, 1500}) {
+      TargetOptions t;
+      t.targetQuads = quads;
+      t.lastField = 30;
+      t.candidates = 2;
+      auto r = remeshToTarget(p, t, RemeshParams{});
+      ASSERT_TRUE(r.ok()) << s.name << ": " << r.error().message;
+      const int dPreferred = preferredMaxD(t);
+      const TargetResult::Tried* nearest = nullptr;
+      const TargetResult::Tried* finest = nullptr;
+      auto distanceOf = [&](const TargetResult::Tried& x) {
+        return std::abs(static_cast<double>(x.cells) * x.d * x.d - t.targetQuads) / t.targetQuads;
+      };
+      for (const auto& x : r->tried) {
+        if (x.cells == 0 || x.d > dPreferred || distanceOf(x) > t.tolerance || (!x.remeshed && !x.error.empty())) continue;
+        if (!nearest || distanceOf(x) < distanceOf(*nearest)) nearest = &x;
+        const long band = static_cast<long>(distanceOf(x) / kTargetBand);
+        const long finestBand = finest ? static_cast<long>(distanceOf(*finest) / kTargetBand) : 0;
+        if (!finest || band < finestBand || (band == finestBand && x.cells > finest->cells) ||
+            (band == finestBand && x.cells == finest->cells && distanceOf(x) < distanceOf(*finest)))
+          finest = &x;
+      }
+      ASSERT_TRUE(nearest && finest) << s.name;
+      EXPECT_TRUE(nearest->remeshed) << s.name << " at " << quads << " quads: field " << nearest->field << " (nearest count) was not a candidate";
+      EXPECT_TRUE(finest->remeshed) << s.name << " at " << quads << " quads: field " << finest->field << " (" << finest->cells << " cells) was not a candidate";
+      differ += nearest != finest;
+    }
+  }
+  EXPECT_GT(differ, 1) << "the two rankings agreed on almost every surface: the test says little";
+}
+
 // The base complex: arcs share no node but their ends, every cell's four sides are its arcs,
 // straightening never lengthens the arcs, 2 cells per saddle.
 TEST(Remesh, BaseComplexArcsAreDisjointAndShorter) {

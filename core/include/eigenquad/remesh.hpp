@@ -9,10 +9,12 @@
 // remeshToTarget(): the eigenfield and d that land near N quads with the best mesh. For each
 // field j in [firstField, lastField] the complex and its automatic level are computed (cheap:
 // no new eigensolve, one extraction each) and d_j = round(sqrt(N / cells_j)), clamped to
-// [minD, 64]; fields whose quad count cells_j * d_j^2 is within `tolerance` of N are ranked by
-// that distance, those of at least kPreferredCells cells (d_j <= round(sqrt(N / 16))) before
-// the coarser ones, and the first `candidates` of them are remeshed (up to 3 x `candidates`
-// while none of them is valid). The winner is, among the valid meshes (no inverted quad: scaled
+// [minD, 64]; fields whose quad count cells_j * d_j^2 is within `tolerance` of N are ranked
+// two ways, those of at least kPreferredCells cells (d_j <= round(sqrt(N / 16))) before the
+// coarser ones in both: by that distance, and by most cells among the distances in the same
+// band of width kTargetBand (a finer base complex follows more of the surface). Taking fields
+// from the two rankings in turn, the first `candidates` that remesh are the candidates (up to
+// 3 x `candidates` while none of them is valid). The winner is, among the valid meshes (no inverted quad: scaled
 // Jacobian > 0 everywhere, no valence-2 vertex) that are close to the input (Hausdorff
 // distance within 1.25 x the closest candidate's, or under 0.5 % of the diagonal), the one with
 // the smallest mean |angle - 90|; when no candidate is valid, the one with the largest minimum scaled
@@ -132,11 +134,14 @@ Mesh refineCoarseMesh(const Mesh& mesh, long minVertices, int& levels);
 
 // remeshToTarget's fields of fewer cells come after the others (see above).
 constexpr double kPreferredCells = 16;
+// Quad counts whose relative distances to the target lie in the same band of this width are
+// equally near for the target search's second ranking (see remeshToTarget).
+constexpr double kTargetBand = 0.025;
 
 struct TargetOptions {
   long targetQuads = 4000;
   int firstField = 4, lastField = 40;
-  int candidates = 4;
+  int candidates = 6;
   double tolerance = 0.35;   // relative distance of cells * d^2 from the target
   int minD = 3;
 };
