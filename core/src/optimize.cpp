@@ -316,6 +316,7 @@ class Optimizer {
     fn(nodeCount_, true, int32_t{0});
     fn(search_, true, SearchNode{});
     fn(boundaryStamp_, true, uint32_t{0});
+    fn(corridor_, true, uint32_t{0});
     fn(scratch_, false, int32_t{-1});
     fn(stamp_, false, uint32_t{0});
     fn(inCell_, false, char{0});
@@ -618,7 +619,45 @@ class Optimizer {
 
   enum class Outcome { Moved, SamePath, NoPath, Rejected };
 
+  // Near-path retries (OptimizeOptions::corridorRetries), once enabled: an arc that shares nodes
+  // and whose shortest path was refused (its cells would not stay quad disks: the path went
+  // around the far side of a cell, hugging another arc there) searches again with its path kept
+  // within 2, then 4, then 8 rings of nodes around its present one.
+  void enableCorridorRetries() { corridorRetries_ = true; }
+
   Outcome rerouteIn(std::size_t ai, int32_t L, int32_t R) {
+    const Outcome first = rerouteOnce(ai, L, R);
+    if (first != Outcome::Rejected || !corridorRetries_ || sharedNode(o_.arcs[ai]) == kNone) return first;
+    for (const int rings : {2, 4, 8}) {
+      markCorridor(o_.arcs[ai].nodes, rings);
+      corridorOn_ = true;
+      const Outcome again = rerouteOnce(ai, L, R);
+      corridorOn_ = false;
+      if (again == Outcome::Moved) return again;
+    }
+    return first;
+  }
+
+  // Marks the nodes within `rings` edges of the path (corridor_ == corridorEpoch_).
+  void markCorridor(const std::vector<int32_t>& path, int rings) {
+    ++corridorEpoch_;
+    std::vector<int32_t> frontier;
+    for (const int32_t n : path)
+      if (corridor_[n] != corridorEpoch_) corridor_[n] = corridorEpoch_, frontier.push_back(n);
+    std::vector<int32_t> next;
+    for (int r = 0; r < rings; ++r) {
+      next.clear();
+      for (const int32_t u : frontier)
+        for (int32_t k = starStart_[u]; k < starStart_[u + 1]; ++k)
+          for (int j = 0; j < 3; ++j) {
+            const int32_t v = o_.triangles[3 * static_cast<std::size_t>(star_[k]) + j];
+            if (corridor_[v] != corridorEpoch_) corridor_[v] = corridorEpoch_, next.push_back(v);
+          }
+      frontier.swap(next);
+    }
+  }
+
+  Outcome rerouteOnce(std::size_t ai, int32_t L, int32_t R) {
     BaseArc& a = o_.arcs[ai];
     const int32_t S = a.nodes.front(), X = a.nodes.back();
     // The shortcut needs arcs that share no node, this one included (checked before it is
@@ -999,7 +1038,7 @@ class Optimizer {
   bool allowedNode(int32_t n, const Labels& cells) {
     SearchNode& sn = search_[n];
     if (sn.stamp == epoch_ && sn.allowed != 0) return sn.allowed > 0;
-    const bool ok = nodeUse_[n] == 0 && critical_[n] == kNone && starInside(n, cells);
+    const bool ok = nodeUse_[n] == 0 && critical_[n] == kNone && (!corridorOn_ || corridor_[n] == corridorEpoch_) && starInside(n, cells);
     touch(n);
     sn.allowed = ok ? 1 : -1;
     return ok;
@@ -1216,6 +1255,10 @@ class Optimizer {
   bool quickMoves_ = true;
   bool reuseSearches_ = true;  // reroute: skip searches that far changes cannot affect
   bool checkEntry_ = true;     // shortestPath: answer at once when X cannot be entered
+  // rerouteIn's near-path retries: enabled (after a refinement), and searching in one now.
+  bool corridorRetries_ = false, corridorOn_ = false;
+  std::vector<uint32_t> corridor_;
+  uint32_t corridorEpoch_ = 0;
   bool sidesValid_ = false;
   std::vector<std::vector<int32_t>> cellArcs_;
   std::vector<uint32_t> boundaryStamp_;
@@ -1367,6 +1410,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     out.stats.splitEdges += opt.splitBridges(true);
     out.stats.refinedNodes += static_cast<int>(refine.size());
     refined = true;
+    if (options.corridorRetries) opt.enableCorridorRetries();
   }
   // Sliver merging, once the complex is valid; then the merged arcs are straightened.
   bool assembled = false;  // out.cells match the arcs (no merge since they were assembled)

@@ -156,7 +156,7 @@ Result<std::shared_ptr<const OptimizedComplex>> Pipeline::optimized(std::size_t 
       optimizeOptions_.sliverRatio == options.sliverRatio && optimizeOptions_.keepSnapshots == options.keepSnapshots &&
       optimizeOptions_.quickMoves == options.quickMoves && optimizeOptions_.reuseSearches == options.reuseSearches &&
       optimizeOptions_.localityOrder == options.localityOrder && optimizeOptions_.checkEntry == options.checkEntry &&
-      optimizeOptions_.sharedArcsFirst == options.sharedArcsFirst)
+      optimizeOptions_.sharedArcsFirst == options.sharedArcsFirst && optimizeOptions_.corridorRetries == options.corridorRetries)
     return optimized_;
   auto l = level(steps);
   if (!l) return l.error();

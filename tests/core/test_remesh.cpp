@@ -410,6 +410,63 @@ TEST(Remesh, SharedArcsFirstSeparateBundlesIndexOrderCannot) {
   std::printf("fields built: shared arcs first %d, index order %d (%d compared without refinement)\n", builtFirst, builtIndex, unrefined);
 }
 
+// A sphere with six limbs (an icosphere of 2 562 vertices pushed out by up to `length` radii
+// within 32 degrees of six directions): the steepest paths of its eigenfields run along the
+// limbs in bundles, as on elephant's trunk and legs.
+Mesh limbedSphere(double length) {
+  Mesh m = makeIcosphere(4);
+  const double dirs[6][3] = {{1, 0, 0}, {-0.5, 0.86, 0}, {-0.5, -0.86, 0}, {0, 0, 1}, {0.3, 0.3, -0.9}, {-0.6, 0.2, 0.77}};
+  for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+    double* p = &m.positions[3 * v];
+    const double r = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    double grow = 1;
+    for (const auto& d : dirs) {
+      const double c = (p[0] * d[0] + p[1] * d[1] + p[2] * d[2]) / (r * std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
+      if (c > 0.85) grow += length * std::sqrt((c - 0.85) / 0.15);
+    }
+    for (int a = 0; a < 3; ++a) p[a] *= grow;
+  }
+  return m;
+}
+
+// After a refinement, an arc that still shares nodes and whose shortest path was refused
+// searches again near its path (OptimizeOptions::corridorRetries): on limbed spheres, fields
+// that fail without the retries ("cannot be separated") are built, every field built without
+// them is built with them, and each gives a valid quad surface.
+TEST(Remesh, CorridorRetriesSeparateBundlesAlongLimbs) {
+  OptimizeOptions retries, none;
+  none.corridorRetries = false;
+  int builtRetries = 0, builtNone = 0;
+  for (double length : {2.5, 3.0, 3.5, 4.0}) {
+    const Mesh mesh = limbedSphere(length);
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(mesh).ok());
+    for (int field = 4; field <= 8; ++field) {
+      EigenParams ep;
+      ep.k = 25;
+      ASSERT_TRUE(p.complex(ep, field).ok());
+      const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+      const std::string what = "limbs " + std::to_string(length) + " field " + std::to_string(field);
+      auto a = p.optimized(steps, retries);
+      auto b = p.optimized(steps, none);
+      if (b) {
+        EXPECT_TRUE(a.ok()) << what << ": built without retries, not with them: " << a.error().message;
+      } else {
+        EXPECT_NE(b.error().message.find("cannot be separated"), std::string::npos) << what << ": " << b.error().message;
+      }
+      builtRetries += a.ok();
+      builtNone += b.ok();
+      if (!a) continue;
+      auto q = p.quadMesh(steps, 4, retries);
+      ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
+      auto quality = measureQuadMesh(q.value()->mesh, &mesh);
+      ASSERT_TRUE(quality.ok());
+      expectQuadSurface(*quality, 0, what);
+    }
+  }
+  EXPECT_GE(builtRetries, builtNone + 3) << "with retries " << builtRetries << " fields, without " << builtNone;
+}
+
 // The optimizer's shortcut for moves between two simple quad cells (relabel only between the
 // old and the new path) gives exactly what the general move gives.
 TEST(Remesh, QuickMovesGiveTheGeneralMovesResult) {

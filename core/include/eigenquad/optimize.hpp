@@ -96,6 +96,10 @@ struct OptimizeOptions {
   // refinement keep the index order (the same results there). false: index order throughout
   // (for the test that compares the two).
   bool sharedArcsFirst = true;
+  // After a refinement, an arc that still shares nodes and whose shortest path was refused
+  // (a cell would stop being a quad disk) searches again within 2, 4, then 8 rings of nodes
+  // around its present path. false: no retries (for the test that compares the two).
+  bool corridorRetries = true;
   // A search first checks that its end can be entered at all (the start is next to it, or a
   // neighbour of it may carry the path); when not, it is answered "no path" without flooding
   // everything reachable from the start. The same answers. false: every search runs (for the
