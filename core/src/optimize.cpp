@@ -633,7 +633,10 @@ class Optimizer {
       corridorOn_ = true;
       const Outcome again = rerouteOnce(ai, L, R);
       corridorOn_ = false;
-      if (again == Outcome::Moved) return again;
+      if (again == Outcome::Moved) {
+        ++o_.stats.corridorMoves;
+        return again;
+      }
     }
     return first;
   }

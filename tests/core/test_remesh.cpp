@@ -436,7 +436,7 @@ Mesh limbedSphere(double length) {
 TEST(Remesh, CorridorRetriesSeparateBundlesAlongLimbs) {
   OptimizeOptions retries, none;
   none.corridorRetries = false;
-  int builtRetries = 0, builtNone = 0;
+  int builtRetries = 0, builtNone = 0, nearPathMoves = 0;
   for (double length : {2.5, 3.0, 3.5, 4.0}) {
     const Mesh mesh = limbedSphere(length);
     Pipeline p;
@@ -456,7 +456,9 @@ TEST(Remesh, CorridorRetriesSeparateBundlesAlongLimbs) {
       }
       builtRetries += a.ok();
       builtNone += b.ok();
+      if (b) EXPECT_EQ(b.value()->stats.corridorMoves, 0) << what;
       if (!a) continue;
+      nearPathMoves += a.value()->stats.corridorMoves;
       auto q = p.quadMesh(steps, 4, retries);
       ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
       auto quality = measureQuadMesh(q.value()->mesh, &mesh);
@@ -465,6 +467,7 @@ TEST(Remesh, CorridorRetriesSeparateBundlesAlongLimbs) {
     }
   }
   EXPECT_GE(builtRetries, builtNone + 3) << "with retries " << builtRetries << " fields, without " << builtNone;
+  EXPECT_GE(nearPathMoves, builtRetries - builtNone) << "every field the retries rescued needs a move they found";
 }
 
 // The optimizer's shortcut for moves between two simple quad cells (relabel only between the

@@ -397,11 +397,11 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.match(ply, new RegExp(`element face ${eight.faces}\\n`));
     assert.ok(ply.trimEnd().split('\n').slice(-eight.faces).every((l) => l.startsWith('4 ')), 'PLY faces with 4 indices');
 
-    // Eigenfield 10 of the bunny cannot be optimized: an error status with the core's
+    // Eigenfield 39 of the bunny cannot be optimized: an error status with the core's
     // message, and the page still works (the default field again gives a quad mesh).
     const fieldInput = page.locator('[data-testid=field-input]');
     await fieldInput.evaluate((input) => {
-      input.value = '10';
+      input.value = '39';
       input.dispatchEvent(new Event('change', { bubbles: true }));
     });
     const failure = await waitForStage(page, 'error');
@@ -409,7 +409,7 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     assert.equal(await page.locator('[data-testid=status]').getAttribute('data-code'), 'unsupported');
     assert.equal(await page.locator('[data-testid=quad-note]').isVisible(), true);
     assert.equal((await page.locator('[data-testid=report]').textContent()).trim(), '');
-    await page.screenshot({ path: path.join(screenshotDir, 'quad-error-field10.png') });
+    await page.screenshot({ path: path.join(screenshotDir, 'quad-error-field39.png') });
     await fieldInput.evaluate((input, field) => {
       input.value = String(field);
       input.dispatchEvent(new Event('change', { bubbles: true }));

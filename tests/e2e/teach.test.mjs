@@ -527,6 +527,8 @@ test('the stage stepper walks from the raw complex to Catmull-Clark, explaining 
       `arc lengths before and after: "${await numbers.textContent()}"`);
     assert.ok(o.arc_length_after < o.arc_length_before, 'straightening shortens the arcs');
     assert.match(await numbers.textContent(), new RegExp(`${base.cells} base cells`));
+    assert.ok((await numbers.textContent()).includes(`${o.refined_extrema} crowded extrema refined`),
+      `the refinement's count is shown: "${await numbers.textContent()}"`);
     await frames(page);
     const straightShot = await page.locator('#viewport canvas').screenshot();
     await page.screenshot({ path: path.join(screenshotDir, 'step-4-straightened.png') });

@@ -257,7 +257,7 @@ test('fit: vertices moved along their normals, the same connectivity, the input 
   });
 });
 
-test('the bunny: field 12 (the page default) at d = 12 gives about 2000 quads; field 10 fails in optimize and the session stays usable', () => {
+test('the bunny: field 12 at d = 12 gives about 2000 quads; field 39 fails in optimize and the session stays usable', () => {
   withSession(bunnyObj, 'bunny.obj', (session) => {
     const level = complexOf(session, 12);
     const q = session.quadMesh({ level: level.steps, d: 12, relax: 10 });
@@ -268,8 +268,9 @@ test('the bunny: field 12 (the page default) at d = 12 gives about 2000 quads; f
     assert.ok(q.report.faces >= 1500 && q.report.faces <= 4000, `faces ${q.report.faces}`);
     checkArrays(q, 'bunny');
 
-    const ten = complexOf(session, 10);
-    expectError(() => session.quadMesh({ level: ten.steps, d: 12 }), 'unsupported', /cannot be separated/);
+    // (Field 10 failed here until session 18's separation order; of fields 4..40 only 39 still does.)
+    const failing = complexOf(session, 39);
+    expectError(() => session.quadMesh({ level: failing.steps, d: 12 }), 'unsupported', /cannot be separated/);
     // The complex is still current: another level or field works.
     const again = complexOf(session, 12);
     assert.equal(session.quadMesh({ level: again.steps, d: 8 }).report.pure_quad, true);

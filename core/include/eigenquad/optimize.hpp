@@ -141,6 +141,7 @@ struct OptimizeStats {
   int unenterable = 0;           // of them, answered "no path" by OptimizeOptions::checkEntry
   int keptAfterLosses = 0;       // arcs not searched again as their cells only gave triangles up near them (reuseSearches)
   int refinedNodes = 0;          // extrema whose star was split to make room (see step 3)
+  int corridorMoves = 0;         // of movedArcs, found by a near-path retry (OptimizeOptions::corridorRetries)
   int splitEdges = 0;            // bridges split (see step 3)
   double lengthBefore = 0;       // total arc length after step 1 (merged parts counted per arc)
   double lengthAfter = 0;
