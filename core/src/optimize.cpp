@@ -577,8 +577,9 @@ class Optimizer {
     }
     ++o_.stats.searches;
     const Outcome outcome = rerouteIn(ai, L, R);
+    // (A move found near the old path is no shortest path of L u R: not one to keep unsearched.)
     last = Attempt{L, R, cellVersion_[L], cellVersion_[R], meshVersion_, outcome == Outcome::Moved || outcome == Outcome::SamePath};
-    return outcome == Outcome::Moved;
+    return outcome == Outcome::Moved || outcome == Outcome::MovedNearPath;
   }
 
   // What the changes of `cell` after version `since` did where a search for arc a's path
@@ -617,7 +618,7 @@ class Optimizer {
     changes_[cell].push_back({cellVersion_[cell], box, gained});
   }
 
-  enum class Outcome { Moved, SamePath, NoPath, Rejected };
+  enum class Outcome { Moved, MovedNearPath, SamePath, NoPath, Rejected };
 
   // Near-path retries (OptimizeOptions::corridorRetries), once enabled: an arc that shares nodes
   // and whose shortest path was refused (its cells would not stay quad disks: the path went
@@ -631,11 +632,12 @@ class Optimizer {
     for (const int rings : {2, 4, 8}) {
       markCorridor(o_.arcs[ai].nodes, rings);
       corridorOn_ = true;
+      ++o_.stats.searches;
       const Outcome again = rerouteOnce(ai, L, R);
       corridorOn_ = false;
       if (again == Outcome::Moved) {
         ++o_.stats.corridorMoves;
-        return again;
+        return Outcome::MovedNearPath;
       }
     }
     return first;
