@@ -1432,14 +1432,35 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   } else {
     snapshot(out.snapshots.afterMerging);
   }
+  // Arc a still shares node n: name the arc or critical point it shares it with and where they run.
+  auto separationError = [&](std::size_t a, int32_t n) {
+    const BaseArc& arc = out.arcs[a];
+    auto extremum = [&](const BaseArc& x) {
+      const BaseCriticalPoint& e = out.criticalPoints[static_cast<std::size_t>(x.extremum)];
+      return std::string(e.type == CriticalType::Minimum ? "the minimum" : "the maximum") + " at subdivision node " + str(order.original(e.node)) +
+             ", reached by " + str(e.valence) + " arcs";
+    };
+    std::size_t other = out.arcs.size();
+    for (std::size_t b = 0; b < out.arcs.size() && other == out.arcs.size(); ++b)
+      if (b != a && std::find(out.arcs[b].nodes.begin() + 1, out.arcs[b].nodes.end() - 1, n) != out.arcs[b].nodes.end() - 1) other = b;
+    std::string from, why;
+    if (other == out.arcs.size()) {
+      from = "a critical point";
+      why = "it runs through it on its way to " + extremum(arc);
+    } else {
+      from = "arc " + str(static_cast<long>(other));
+      why = out.arcs[other].extremum == arc.extremum ? "both run into " + extremum(arc)
+                                                       : "one runs into " + extremum(arc) + ", the other into " + extremum(out.arcs[other]);
+    }
+    return Error{ErrorCode::Unsupported, "arc " + str(static_cast<long>(a)) + " cannot be separated from " + from + " at subdivision node " +
+                                             str(order.original(n)) + " (" + why +
+                                             "): the optimizer found no room between them there for this many cells; choose another field or a larger persistence"};
+  };
   for (std::size_t a = 0; a < out.arcs.size(); ++a) {
     BaseArc& arc = out.arcs[a];
     arc.length = opt.length(arc.nodes);
     out.stats.lengthAfter += arc.length;
-    if (const int32_t n = opt.sharedNode(arc); n != kNone) {
-      return Error{ErrorCode::Unsupported, "arc " + str(static_cast<long>(a)) + " cannot be separated from another arc at subdivision node " +
-                                               str(order.original(n)) + ": the mesh is too coarse there for this many cells; choose a lower field or a larger persistence"};
-    }
+    if (const int32_t n = opt.sharedNode(arc); n != kNone) return separationError(a, n);
   }
   if (!assembled)
     if (auto st = opt.assembleCells(); !st) return st.error();

@@ -11,6 +11,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <functional>
+#include <regex>
 #include <set>
 #include <tuple>
 
@@ -388,7 +389,12 @@ TEST(Remesh, SharedArcsFirstSeparateBundlesIndexOrderCannot) {
       if (b) {
         EXPECT_TRUE(a.ok()) << what << ": index order builds it, shared arcs first does not: " << a.error().message;
       } else {
-        EXPECT_NE(b.error().message.find("cannot be separated"), std::string::npos) << what << ": " << b.error().message;
+        // The failure names the arc, what it shares a node with, where, and the extremum they run into.
+        EXPECT_TRUE(std::regex_search(b.error().message,
+                                      std::regex("^arc \\d+ cannot be separated from (arc \\d+|a critical point) at subdivision node \\d+ "
+                                                 "\\((both run into|one runs into|it runs through it on its way to) the (minimum|maximum) at "
+                                                 "subdivision node \\d+, reached by \\d+ arcs")))
+            << what << ": " << b.error().message;
       }
       builtFirst += a.ok();
       builtIndex += b.ok();

@@ -35,8 +35,9 @@
 //     mesh stays conforming), and the passes run again, up to 3 times, the arcs that still share
 //     nodes first (OptimizeOptions::sharedArcsFirst).
 //  4. Every arc must then share no node with another arc but its ends, and every cell must be
-//     a quad disk: otherwise Unsupported, naming the arc or cell and the likely cause (the mesh
-//     is too coarse for this many cells near that extremum).
+//     a quad disk: otherwise Unsupported, naming the arc (with the arc or critical point it
+//     shares a node with, the node, and the extremum they run into and its arc count) or the
+//     cell, and the likely cause (no room for this many cells near that extremum).
 //  5. Sliver merging (Sec. 5.2): two nearby saddles joined to far-away extrema make a long thin
 //     cell (min, sA, max, sB). Criterion: |sA - sB| < sliverRatio * |min - max| (Euclidean
 //     distances of the corner nodes; a square cell has ratio 1, a diamond of width w and length
