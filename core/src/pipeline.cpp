@@ -151,13 +151,7 @@ Result<SimplifiedComplex> Pipeline::level(std::size_t steps) {
 
 Result<std::shared_ptr<const OptimizedComplex>> Pipeline::optimized(std::size_t steps, const OptimizeOptions& options) {
   if (!hierarchy_ || !complex_) return Error{ErrorCode::InvalidArgument, "no complex has been computed yet"};
-  if (optimized_ && optimizedSteps_ == steps && optimizeOptions_.maxPasses == options.maxPasses &&
-      optimizeOptions_.straighten == options.straighten && optimizeOptions_.minExtremumValence == options.minExtremumValence &&
-      optimizeOptions_.sliverRatio == options.sliverRatio && optimizeOptions_.keepSnapshots == options.keepSnapshots &&
-      optimizeOptions_.quickMoves == options.quickMoves && optimizeOptions_.reuseSearches == options.reuseSearches &&
-      optimizeOptions_.localityOrder == options.localityOrder && optimizeOptions_.checkEntry == options.checkEntry &&
-      optimizeOptions_.sharedArcsFirst == options.sharedArcsFirst && optimizeOptions_.corridorRetries == options.corridorRetries)
-    return optimized_;
+  if (optimized_ && optimizedSteps_ == steps && optimizeOptions_ == options) return optimized_;
   auto l = level(steps);
   if (!l) return l.error();
   const auto t0 = Clock::now();

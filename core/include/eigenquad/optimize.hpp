@@ -106,6 +106,14 @@ struct OptimizeOptions {
   // everything reachable from the start. The same answers. false: every search runs (for the
   // test that compares the two).
   bool checkEntry = true;
+
+  // Every field (the pipeline caches a base complex by these; a new option belongs here too).
+  bool operator==(const OptimizeOptions& o) const {
+    return maxPasses == o.maxPasses && straighten == o.straighten && minExtremumValence == o.minExtremumValence &&
+           sliverRatio == o.sliverRatio && keepSnapshots == o.keepSnapshots && quickMoves == o.quickMoves &&
+           localityOrder == o.localityOrder && reuseSearches == o.reuseSearches && sharedArcsFirst == o.sharedArcsFirst &&
+           corridorRetries == o.corridorRetries && checkEntry == o.checkEntry;
+  }
 };
 
 struct BaseCriticalPoint {
