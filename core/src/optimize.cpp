@@ -1379,17 +1379,13 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   auto runPasses = [&](bool everyArc) {
     for (int pass = 0; pass < passes; ++pass) {
       ++out.stats.passes;
-      if (refined && options.sharedArcsFirst) {
-        rerouted.assign(out.arcs.size(), 0);
+      rerouted.assign(out.arcs.size(), 0);
+      if (refined && options.sharedArcsFirst)
         for (std::size_t a = 0; a < out.arcs.size(); ++a)
           if (opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a), rerouted[a] = 1;
-        if (everyArc)
-          for (std::size_t a = 0; a < out.arcs.size(); ++a)
-            if (!rerouted[a]) opt.reroute(a);
-      } else {
-        for (std::size_t a = 0; a < out.arcs.size(); ++a)
-          if (everyArc || opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a);
-      }
+      // (A move takes only free nodes, so an arc not sharing one above does not share one now.)
+      for (std::size_t a = 0; a < out.arcs.size(); ++a)
+        if (!rerouted[a] && (everyArc || opt.sharedNode(out.arcs[a]) != kNone)) opt.reroute(a);
       double now = 0;
       bool shared = false;
       for (BaseArc& a : out.arcs) {

@@ -301,9 +301,9 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
   // 4 cells, d = 50, 10.8 deg; field 27, 34 cells, d = 17, 5.2 deg), however exactly its quad
   // count meets the target. They stay candidates when no finer field is.
   const int dPreferred = preferredMaxD(target);
+  auto coarse = [&](const Option& o) { return o.d > dPreferred; };
   std::stable_sort(options.begin(), options.end(), [&](const Option& a, const Option& b) {
-    const bool coarseA = a.d > dPreferred, coarseB = b.d > dPreferred;
-    if (coarseA != coarseB) return coarseB;
+    if (coarse(a) != coarse(b)) return coarse(b);
     return a.distance < b.distance;
   });
   // The candidates alternate between that order and the finest layouts first: most cells among
@@ -315,8 +315,7 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     auto band = [](const Option& o) { return static_cast<long>(o.distance / kTargetBand); };
     std::vector<Option> finest = options;
     std::stable_sort(finest.begin(), finest.end(), [&](const Option& a, const Option& b) {
-      const bool coarseA = a.d > dPreferred, coarseB = b.d > dPreferred;
-      if (coarseA != coarseB) return coarseB;
+      if (coarse(a) != coarse(b)) return coarse(b);
       if (band(a) != band(b)) return band(a) < band(b);
       return a.cells > b.cells;
     });
