@@ -840,10 +840,7 @@ class Optimizer {
     o_.cells.clear();
     for (std::size_t c = 0; c < members.size(); ++c) {
       const detail::CellDisk d = disk(members[c]);
-      if (!quadDisk(d))
-        return Error{ErrorCode::Unsupported, "cell " + str(static_cast<long>(c)) + " of the base complex is not a quadrilateral disk (" +
-                                                 str(static_cast<long>(d.cornerAt.size())) +
-                                                 " corners): the mesh is too coarse for this many cells there; choose a lower field or a larger persistence"};
+      if (!quadDisk(d)) return notQuadError(c, d);
       const std::size_t m = d.loop.size();
       std::size_t c0 = 0;
       while (o_.criticalPoints[critical_[d.localNode[d.loop[d.cornerAt[c0]]]]].type != CriticalType::Minimum) ++c0;
@@ -988,6 +985,46 @@ class Optimizer {
   char isQuadCell(const std::vector<int32_t>& tris) {
     const detail::CellShape s = shape(tris);
     return s.disk ? quadCorners(s.corners) : 0;
+  }
+
+  // Why a final cell is not a quad, from what its boundary passes.
+  Error notQuadError(std::size_t c, const detail::CellDisk& d) const {
+    auto name = [&](int32_t cp) {
+      const BaseCriticalPoint& p = o_.criticalPoints[static_cast<std::size_t>(cp)];
+      const char* type = p.type == CriticalType::Minimum ? "minimum" : p.type == CriticalType::Maximum ? "maximum" : "saddle";
+      return std::string(type) + " at subdivision node " + str(order_.original(p.node));
+    };
+    const std::string cell = "cell " + str(static_cast<long>(c)) + " of the base complex";
+    if (!d.disk)
+      return Error{ErrorCode::Unsupported, cell + " is not a disk once its arcs are separated (its arcs enclose a handle or pinch it); "
+                                                  "choose another field or a larger persistence"};
+    std::vector<int32_t> corners;
+    for (int32_t at : d.cornerAt) corners.push_back(critical_[d.localNode[d.loop[at]]]);
+    // A saddle passed on both sides of an extremum: both of its arcs into that extremum bound
+    // the cell with nothing between them (alone, the cell has two corners; more often it is
+    // one side of a larger cell).
+    const std::size_t n = corners.size();
+    for (std::size_t k = 0; n >= 2 && k < n; ++k) {
+      const int32_t saddle = corners[(k + n - 1) % n], extremum = corners[k];
+      const BaseCriticalPoint& s = o_.criticalPoints[static_cast<std::size_t>(saddle)];
+      const BaseCriticalPoint& e = o_.criticalPoints[static_cast<std::size_t>(extremum)];
+      if (corners[(k + 1) % n] != saddle || s.type != CriticalType::Saddle || e.type == CriticalType::Saddle) continue;
+      const bool max = e.type == CriticalType::Maximum;
+      if (e.valence == 1)
+        return Error{ErrorCode::Unsupported, cell + " is not a quadrilateral (" + str(static_cast<long>(n)) + " corners): it surrounds the " +
+                                                 name(extremum) + ", reached by a single arc (from the " + name(saddle) +
+                                                 "), a slit inside the cell; choose another field or a larger persistence"};
+      return Error{ErrorCode::Unsupported, cell + (n == 2 ? " has only two corners" : " is not a quadrilateral (" + str(static_cast<long>(n)) + " corners)") +
+                                               ": " + (s.valence == 4 ? "both " : "two ") + (max ? "ascending" : "descending") + " arcs of the " +
+                                               name(saddle) + " run into the " + name(extremum) + " (reached by " + str(e.valence) + " arcs) with no " +
+                                               (max ? "minimum" : "maximum") +
+                                               " between them; choose another field or a larger persistence"};
+    }
+    std::string list;
+    for (std::size_t k = 0; k < corners.size(); ++k) list += (k ? ", " : "") + name(corners[k]);
+    return Error{ErrorCode::Unsupported, cell + " is not a quadrilateral: its boundary passes " + str(static_cast<long>(corners.size())) +
+                                             " critical points" + (corners.empty() ? std::string() : " (" + list + ")") +
+                                             " instead of a minimum, a saddle, a maximum and a saddle; choose another field or a larger persistence"};
   }
 
   char quadDisk(const detail::CellDisk& d) const {

@@ -435,6 +435,85 @@ Mesh limbedSphere(double length) {
   return m;
 }
 
+// A sphere pushed out into limbs along `dirs` (unit vectors): by up to `length` radii where
+// the direction's cosine exceeds `width`. The directions below came from a seeded search for
+// fields whose final cells are not quadrilaterals.
+Mesh sphereWithLimbs(const std::vector<std::array<double, 3>>& dirs, double length, double width) {
+  Mesh m = makeIcosphere(4);
+  for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+    double* p = &m.positions[3 * v];
+    const double r = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    double grow = 1;
+    for (const auto& d : dirs) {
+      const double c = (p[0] * d[0] + p[1] * d[1] + p[2] * d[2]) / r;
+      if (c > width) grow += length * std::sqrt((c - width) / (1 - width));
+    }
+    for (int a = 0; a < 3; ++a) p[a] *= grow;
+  }
+  return m;
+}
+
+// A final cell that is not a quadrilateral says why, from the corners its boundary passes: a
+// cell of two corners (both ascending arcs of a saddle into one maximum, nothing between them)
+// and a cell around a slit (a maximum reached by one arc). Both are fields that build once slits
+// are cancelled (minExtremumValence 2), into valid quad surfaces. (The old message blamed a
+// too coarse mesh.)
+TEST(Remesh, CellsThatAreNotQuadrilateralsSayWhy) {
+  struct Case {
+    std::vector<std::array<double, 3>> dirs;
+    double length, width;
+    int field;
+    const char* pattern;
+  };
+  const std::vector<Case> cases = {
+      {{{-0.44706927583415118, -0.1744192059631092, -0.87732947243115356},
+        {-0.41127232207039549, -0.78479137536890309, 0.46363517364994017},
+        {0.82834149172527249, 0.34830446766738382, 0.43878738688491353},
+        {0.57781331005637671, 0.22495818934209602, -0.78455439057443255},
+        {0.76306929229886322, 0.21497480407115516, 0.60951709472752302},
+        {-0.7788422074245267, -0.59443248457878839, -0.20013704607488136},
+        {0.56527520021700617, -0.52374623948166521, -0.63730198858032583},
+        {-0.49115264495847738, -0.74339126277860534, -0.45402478982399469}},
+       1.5, 0.9, 5,
+       "cell [0-9]+ of the base complex has only two corners: both (ascending|descending) arcs of the saddle at subdivision node [0-9]+ "
+       "run into the (maximum|minimum) at subdivision node [0-9]+ \\(reached by [0-9]+ arcs\\) with no (minimum|maximum) between them; "
+       "choose another field or a larger persistence"},
+      {{{-0.55289637168556227, -0.8327630303870529, -0.028483984930358731},
+        {0.27271270261158487, -0.74649107500183109, -0.60694221864762021},
+        {-0.19143683770665604, -0.98120673611772569, 0.024192522937371504},
+        {-0.35743438682858292, -0.38937086065151366, 0.84889987159144664},
+        {0.7175604447586672, -0.440659532152745, 0.53937573623650115}},
+       3.0, 0.85, 14,
+       "cell [0-9]+ of the base complex is not a quadrilateral \\([0-9]+ corners\\): it surrounds the (maximum|minimum) at subdivision "
+       "node [0-9]+, reached by a single arc \\(from the saddle at subdivision node [0-9]+\\), a slit inside the cell; choose another field "
+       "or a larger persistence"},
+  };
+  for (const Case& c : cases) {
+    const std::string what = "field " + std::to_string(c.field);
+    const Mesh mesh = sphereWithLimbs(c.dirs, c.length, c.width);
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(mesh).ok());
+    EigenParams ep;
+    ep.k = 32;
+    ASSERT_TRUE(p.complex(ep, c.field).ok()) << what;
+    const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+    auto kept = p.optimized(steps, OptimizeOptions{});
+    ASSERT_FALSE(kept.ok()) << what << ": builds with every extremum kept; the case no longer tests the message";
+    EXPECT_EQ(kept.error().code, ErrorCode::Unsupported);
+    EXPECT_TRUE(std::regex_match(kept.error().message, std::regex(c.pattern))) << what << ": " << kept.error().message;
+    OptimizeOptions noSlits;
+    noSlits.minExtremumValence = 2;
+    auto built = p.optimized(steps, noSlits);
+    ASSERT_TRUE(built.ok()) << what << ": " << built.error().message;
+    EXPECT_GT(built.value()->stats.cleanupCancellations, 0) << what;
+    auto q = p.quadMesh(steps, 4, noSlits);
+    ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
+    auto quality = measureQuadMesh(q.value()->mesh, &mesh);
+    ASSERT_TRUE(quality.ok());
+    expectQuadSurface(*quality, 0, what);
+  }
+}
+
 // After a refinement, an arc that still shares nodes and whose shortest path was refused
 // searches again near its path (OptimizeOptions::corridorRetries): on limbed spheres, fields
 // that fail without the retries ("cannot be separated") are built, every field built without

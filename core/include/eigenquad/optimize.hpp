@@ -66,9 +66,12 @@ namespace eigenquad {
 struct OptimizeOptions {
   int maxPasses = 8;         // rerouting passes (the first separates merged arcs)
   bool straighten = true;    // false: one pass, only the arcs that share nodes are moved
-  // Step 1 cancels extrema reached by fewer arcs than this. 2 (the default) removes slits
-  // only; valence-2 extrema stay (quadrangulate.hpp collapses their doublets): cancelling
-  // them too (3) also removes salient tips such as a bunny's ears, which the grid then misses.
+  // Step 1 cancels extrema reached by fewer arcs than this. 1 (the default) keeps every
+  // extremum. 2 removes slits: an extremum reached by one arc, inside the cell around that arc
+  // (a cell that is no quadrilateral then fails: "... surrounds the maximum at ..."); but the
+  // cancellations cascade and take tips with them (cow at 2000 quads: every candidate of the
+  // target search 15-17 % of the diagonal from the input, against 9.7 % for the pick with 1).
+  // 3 also cancels valence-2 extrema (quadrangulate.hpp collapses their doublets otherwise).
   int minExtremumValence = 1;
   // Step 5: a cell (min, sA, max, sB) whose saddle diagonal |sA - sB| is shorter than
   // sliverRatio x its extremum diagonal |min - max| is a sliver; its saddles are merged into
