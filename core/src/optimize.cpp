@@ -314,6 +314,7 @@ class Optimizer {
     fn(nodeUse_, true, int32_t{0});
     fn(critical_, true, kNone);
     fn(nodeCount_, true, int32_t{0});
+    fn(nodeLocal_, true, int32_t{-1});
     fn(search_, true, SearchNode{});
     fn(boundaryStamp_, true, uint32_t{0});
     fn(corridor_, true, uint32_t{0});
@@ -620,11 +621,55 @@ class Optimizer {
 
   enum class Outcome { Moved, MovedNearPath, SamePath, NoPath, Rejected };
 
+  // Around its saddle, a saddle's arcs alternate descending / ascending (its lower and upper
+  // wedges alternate). A move between cells that are not both quads can take an arc out past
+  // its neighbour there (the new path leaves the saddle on the other side of another arc):
+  // then two arcs of one kind are neighbours and the cell between them, with no extremum of
+  // the other kind, cannot become a quadrilateral. Counts the pairs of neighbouring arcs of
+  // one kind around arc ai's saddle with ai's first node after the saddle at `first`
+  // (neighbours by the order of their first nodes around the saddle; 0 when it cannot tell).
+  int sameKindNeighbours(std::size_t ai, int32_t first) const {
+    const BaseArc& a = o_.arcs[ai];
+    const int32_t S = a.nodes.front();
+    // The link of S as a cycle: each star triangle gives the edge between its other two corners.
+    std::vector<std::pair<int32_t, int32_t>> link;
+    for (int32_t k = starStart_[S]; k < starStart_[S + 1]; ++k) {
+      const int32_t t = star_[k];
+      int j = 0;
+      while (j < 3 && o_.triangles[3 * t + j] != S) ++j;
+      if (j == 3) return 0;
+      link.push_back({o_.triangles[3 * t + (j + 1) % 3], o_.triangles[3 * t + (j + 2) % 3]});
+    }
+    if (link.empty()) return 0;
+    std::vector<int32_t> ring{link[0].first};
+    while (ring.size() <= link.size()) {
+      auto it = std::find_if(link.begin(), link.end(), [&](const std::pair<int32_t, int32_t>& e) { return e.first == ring.back(); });
+      if (it == link.end()) return 0;  // S on a boundary or a non-manifold link
+      if (it->second == ring.front()) break;
+      ring.push_back(it->second);
+    }
+    if (ring.size() != link.size()) return 0;
+    std::vector<std::pair<int, int>> around;  // (position of the first node, kind)
+    for (std::size_t b = 0; b < o_.arcs.size(); ++b) {
+      const BaseArc& arc = o_.arcs[b];
+      if (arc.nodes.size() < 2 || arc.nodes.front() != S) continue;
+      const int32_t n = b == ai ? first : arc.nodes[1];
+      const auto pos = std::find(ring.begin(), ring.end(), n);
+      if (pos == ring.end()) return 0;
+      around.push_back({static_cast<int>(pos - ring.begin()), static_cast<int>(arc.kind)});
+    }
+    std::sort(around.begin(), around.end());
+    int same = 0;
+    for (std::size_t i = 0; i < around.size(); ++i) same += around[i].second == around[(i + 1) % around.size()].second;
+    return same;
+  }
+
   // Near-path retries (OptimizeOptions::corridorRetries), once enabled: an arc that shares nodes
   // and whose shortest path was refused (its cells would not stay quad disks: the path went
   // around the far side of a cell, hugging another arc there) searches again with its path kept
   // within 2, then 4, then 8 rings of nodes around its present one.
   void enableCorridorRetries() { corridorRetries_ = true; }
+  void keepSaddleOrder(bool on) { keepSaddleOrder_ = on; }
 
   Outcome rerouteIn(std::size_t ai, int32_t L, int32_t R) {
     const Outcome first = rerouteOnce(ai, L, R);
@@ -678,6 +723,12 @@ class Optimizer {
     if (path.empty() || path == a.nodes || (ownAllowed && !(length(path) < length(a.nodes)))) {
       mark(a.nodes, +1);
       return path.empty() ? Outcome::NoPath : Outcome::SamePath;
+    }
+    if (keepSaddleOrder_ && path[1] != a.nodes[1] && !(isQuad_[L] && isQuad_[R]) &&
+        sameKindNeighbours(ai, path[1]) > sameKindNeighbours(ai, a.nodes[1])) {
+      mark(a.nodes, +1);
+      ++o_.stats.rejectedMoves;
+      return Outcome::Rejected;
     }
     mark(path, +1);
     // Where the cells change: the triangles that change sides, and both paths.
@@ -974,7 +1025,7 @@ class Optimizer {
 
   detail::CellDisk disk(const std::vector<int32_t>& tris) {
     return detail::buildCellDisk(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), scratch_,
-                                 [&](int32_t n) { return critical_[n] != kNone; });
+                                 [&](int32_t n) { return critical_[n] != kNone; }, &nodeLocal_);
   }
 
   detail::CellShape shape(const std::vector<int32_t>& tris) {
@@ -1308,6 +1359,8 @@ class Optimizer {
   // traceCell scratch: per sub-triangle, per node.
   std::vector<char> inCell_;
   std::vector<int32_t> nodeCount_;
+  std::vector<int32_t> nodeLocal_;  // per node, -1: buildCellDisk's shortcut
+  bool keepSaddleOrder_ = true;
 };
 
 }  // namespace
@@ -1394,6 +1447,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   });
   order.toWork(out);
   Optimizer opt(out, order, options.quickMoves, options.reuseSearches, options.checkEntry);
+  opt.keepSaddleOrder(options.keepSaddleOrder);
   if (auto st = opt.labelCells(); !st) return st.error();
   out.stats.splitEdges += opt.splitBridges();
   for (BaseArc& a : out.arcs) out.stats.lengthBefore += opt.length(a.nodes);

@@ -212,7 +212,7 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
   // the same patches as one thread's), the first failing cell's error reported.
   const int threads = base.cells.size() >= 2 ? detail::stageThreads() : 1;
   struct Scratch {
-    std::vector<int32_t> scratch, where, coarse;
+    std::vector<int32_t> scratch, where, coarse, nodeLocal;
   };
   std::vector<Scratch> work(static_cast<std::size_t>(threads));
   CellParameterization out;
@@ -223,10 +223,11 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
       own.scratch.assign(tris, -1);
       own.where.assign(tris, -1);
       own.coarse.assign(static_cast<std::size_t>(std::max(0, base.meshFaces)), -1);
+      own.nodeLocal.assign(base.positions.size() / 3, -1);
     }
     std::vector<int32_t>&scratch = own.scratch, &where = own.where, &coarse = own.coarse;
     const detail::CellDisk d = detail::buildCellDisk(members[c], base.triangles.data(), base.adjacency.data(), base.arcEdge.data(),
-                                                     scratch, [&](int32_t n) { return critical[n] >= 0; });
+                                                     scratch, [&](int32_t n) { return critical[n] >= 0; }, &own.nodeLocal);
     if (!d.disk || d.cornerAt.size() != 4)
       return Error{ErrorCode::Internal, "check failed: cell " + str(static_cast<long>(c)) + " is not a disk with 4 corners"};
     const BaseCell& cell = base.cells[c];

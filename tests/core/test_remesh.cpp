@@ -453,12 +453,13 @@ Mesh sphereWithLimbs(const std::vector<std::array<double, 3>>& dirs, double leng
   return m;
 }
 
-// A final cell that is not a quadrilateral says why, from the corners its boundary passes: a
-// cell of two corners (both ascending arcs of a saddle into one maximum, nothing between them)
-// and a cell around a slit (a maximum reached by one arc). Both are fields that build once slits
-// are cancelled (minExtremumValence 2), into valid quad surfaces. (The old message blamed a
-// too coarse mesh.)
-TEST(Remesh, CellsThatAreNotQuadrilateralsSayWhy) {
+// Moves that would take an arc out of its saddle past a neighbouring arc are refused
+// (OptimizeOptions::keepSaddleOrder): two generated limbed spheres whose fields then build
+// into valid quad surfaces. With such moves allowed, they fail at the end, and the error says
+// why from the corners the cell's boundary passes: a cell of two corners (both ascending arcs of
+// a saddle into one maximum, nothing between them) and a cell around a slit (a maximum reached
+// by one arc). (The old message blamed a too coarse mesh.)
+TEST(Remesh, SaddleOrderKeptAndCellsThatAreNotQuadrilateralsSayWhy) {
   struct Case {
     std::vector<std::array<double, 3>> dirs;
     double length, width;
@@ -497,16 +498,16 @@ TEST(Remesh, CellsThatAreNotQuadrilateralsSayWhy) {
     ep.k = 32;
     ASSERT_TRUE(p.complex(ep, c.field).ok()) << what;
     const std::size_t steps = autoSteps(*p.hierarchy()).steps;
-    auto kept = p.optimized(steps, OptimizeOptions{});
-    ASSERT_FALSE(kept.ok()) << what << ": builds with every extremum kept; the case no longer tests the message";
-    EXPECT_EQ(kept.error().code, ErrorCode::Unsupported);
-    EXPECT_TRUE(std::regex_match(kept.error().message, std::regex(c.pattern))) << what << ": " << kept.error().message;
-    OptimizeOptions noSlits;
-    noSlits.minExtremumValence = 2;
-    auto built = p.optimized(steps, noSlits);
+    OptimizeOptions anyOrder;
+    anyOrder.keepSaddleOrder = false;
+    auto reordered = p.optimized(steps, anyOrder);
+    ASSERT_FALSE(reordered.ok()) << what << ": builds with every move allowed; the case no longer tests the order or the message";
+    EXPECT_EQ(reordered.error().code, ErrorCode::Unsupported);
+    EXPECT_TRUE(std::regex_match(reordered.error().message, std::regex(c.pattern))) << what << ": " << reordered.error().message;
+    auto built = p.optimized(steps, OptimizeOptions{});
     ASSERT_TRUE(built.ok()) << what << ": " << built.error().message;
-    EXPECT_GT(built.value()->stats.cleanupCancellations, 0) << what;
-    auto q = p.quadMesh(steps, 4, noSlits);
+    EXPECT_EQ(built.value()->stats.cleanupCancellations, 0) << what;
+    auto q = p.quadMesh(steps, 4, OptimizeOptions{});
     ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
     auto quality = measureQuadMesh(q.value()->mesh, &mesh);
     ASSERT_TRUE(quality.ok());

@@ -109,13 +109,19 @@ struct OptimizeOptions {
   // everything reachable from the start. The same answers. false: every search runs (for the
   // test that compares the two).
   bool checkEntry = true;
+  // Around a saddle its arcs alternate descending / ascending. A move between two cells that
+  // are not both quads (arcs still merged) may take an arc's path out of the saddle past a
+  // neighbouring arc; two arcs of one kind are then neighbours and the cell between them can
+  // never be a quadrilateral (it fails at the end: "has only two corners", "surrounds the
+  // maximum ..."). Such moves are refused. false: allowed (for the test that compares the two).
+  bool keepSaddleOrder = true;
 
   // Every field (the pipeline caches a base complex by these; a new option belongs here too).
   bool operator==(const OptimizeOptions& o) const {
     return maxPasses == o.maxPasses && straighten == o.straighten && minExtremumValence == o.minExtremumValence &&
            sliverRatio == o.sliverRatio && keepSnapshots == o.keepSnapshots && quickMoves == o.quickMoves &&
            localityOrder == o.localityOrder && reuseSearches == o.reuseSearches && sharedArcsFirst == o.sharedArcsFirst &&
-           corridorRetries == o.corridorRetries && checkEntry == o.checkEntry;
+           corridorRetries == o.corridorRetries && checkEntry == o.checkEntry && keepSaddleOrder == o.keepSaddleOrder;
   }
 };
 

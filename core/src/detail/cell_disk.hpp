@@ -24,17 +24,87 @@ struct CellDisk {
   bool disk = false;
 };
 
+// The Euler characteristic check and the boundary loop of buildCellDisk.
+template <class IsCritical>
+CellDisk closeCellDisk(CellDisk d, std::vector<int32_t> next, std::size_t n, std::size_t boundaryHalfEdges, bool manifold,
+                       IsCritical&& isCritical) {
+  const long edges = static_cast<long>((3 * n + boundaryHalfEdges) / 2);
+  const long chi = static_cast<long>(d.localNode.size()) - edges + static_cast<long>(n);
+  if (!manifold || chi != 1 || boundaryHalfEdges == 0) return d;
+  int32_t start = -1;
+  for (std::size_t v = 0; v < next.size() && start < 0; ++v)
+    if (next[v] >= 0) start = static_cast<int32_t>(v);
+  int32_t v = start;
+  do {
+    d.loop.push_back(v);
+    v = next[v];
+  } while (v >= 0 && v != start && d.loop.size() <= boundaryHalfEdges);
+  if (v != start || d.loop.size() != boundaryHalfEdges) return d;
+  for (std::size_t i = 0; i < d.loop.size(); ++i)
+    if (isCritical(d.localNode[d.loop[i]])) d.cornerAt.push_back(static_cast<int32_t>(i));
+  d.disk = true;
+  return d;
+}
+
 // `cellTris`: the cell's sub-triangles. `scratch`: one int per sub-triangle, all -1 on entry
 // and on return. `arcEdge[3t + i] > 0` when edge (v[i], v[i+1]) of t lies on an arc.
 // `isCritical(node)` tells the corners.
+// `nodeLocal` (optional; one int per node, all -1 on entry and on return) takes a shortcut
+// with the same result: where no node has two outgoing boundary half-edges (no slit, no
+// pinch), each node the cell touches is one local vertex, numbered in the same order (first
+// corner first), and the corners need no union-find (bunny00's cells: 453k sub-triangles).
 template <class IsCritical>
 CellDisk buildCellDisk(const std::vector<int32_t>& cellTris, const int32_t* triangles, const int32_t* adjacency,
-                       const int32_t* arcEdge, std::vector<int32_t>& scratch, IsCritical&& isCritical) {
+                       const int32_t* arcEdge, std::vector<int32_t>& scratch, IsCritical&& isCritical,
+                       std::vector<int32_t>* nodeLocal = nullptr) {
   CellDisk d;
   const std::size_t n = cellTris.size();
   for (std::size_t k = 0; k < n; ++k) scratch[cellTris[k]] = static_cast<int32_t>(k);
-  UnionFind uf(3 * n);
   std::size_t boundaryHalfEdges = 0;
+  if (nodeLocal) {
+    // Outgoing boundary half-edges per node (counted in nodeLocal from -1), then reset.
+    std::vector<int32_t>& count = *nodeLocal;
+    bool single = true;
+    for (std::size_t k = 0; k < n; ++k) {
+      const int32_t t = cellTris[k];
+      for (int i = 0; i < 3; ++i) {
+        const int32_t o = adjacency[3 * t + i];
+        if (!(o < 0 || scratch[o] < 0 || arcEdge[3 * t + i] > 0)) continue;
+        ++boundaryHalfEdges;
+        if (++count[triangles[3 * t + i]] > 0) single = false;
+      }
+    }
+    for (std::size_t k = 0; k < n; ++k) {
+      const int32_t t = cellTris[k];
+      for (int i = 0; i < 3; ++i) count[triangles[3 * t + i]] = -1;
+    }
+    if (single) {
+      std::vector<int32_t>& local = *nodeLocal;
+      d.tris.resize(3 * n);
+      for (std::size_t c = 0; c < 3 * n; ++c) {
+        const int32_t node = triangles[3 * cellTris[c / 3] + c % 3];
+        if (local[node] < 0) {
+          local[node] = static_cast<int32_t>(d.localNode.size());
+          d.localNode.push_back(node);
+        }
+        d.tris[c] = local[node];
+      }
+      for (int32_t node : d.localNode) local[node] = -1;
+      std::vector<int32_t> next(d.localNode.size(), -1);
+      for (std::size_t k = 0; k < n; ++k) {
+        const int32_t t = cellTris[k];
+        for (int i = 0; i < 3; ++i) {
+          const int32_t o = adjacency[3 * t + i];
+          if (!(o < 0 || scratch[o] < 0 || arcEdge[3 * t + i] > 0)) continue;
+          next[d.tris[3 * k + i]] = d.tris[3 * k + (i + 1) % 3];
+        }
+      }
+      for (int32_t t : cellTris) scratch[t] = -1;
+      return closeCellDisk(std::move(d), std::move(next), n, boundaryHalfEdges, true, isCritical);
+    }
+    boundaryHalfEdges = 0;
+  }
+  UnionFind uf(3 * n);
   for (std::size_t k = 0; k < n; ++k) {
     const int32_t t = cellTris[k];
     for (int i = 0; i < 3; ++i) {
@@ -77,23 +147,9 @@ CellDisk buildCellDisk(const std::vector<int32_t>& cellTris, const int32_t* tria
     }
   }
   for (int32_t t : cellTris) scratch[t] = -1;
-  const long edges = static_cast<long>((3 * n + boundaryHalfEdges) / 2);
-  const long chi = static_cast<long>(d.localNode.size()) - edges + static_cast<long>(n);
-  if (!manifold || chi != 1 || boundaryHalfEdges == 0) return d;
-  int32_t start = -1;
-  for (std::size_t v = 0; v < next.size() && start < 0; ++v)
-    if (next[v] >= 0) start = static_cast<int32_t>(v);
-  int32_t v = start;
-  do {
-    d.loop.push_back(v);
-    v = next[v];
-  } while (v >= 0 && v != start && d.loop.size() <= boundaryHalfEdges);
-  if (v != start || d.loop.size() != boundaryHalfEdges) return d;
-  for (std::size_t i = 0; i < d.loop.size(); ++i)
-    if (isCritical(d.localNode[d.loop[i]])) d.cornerAt.push_back(static_cast<int32_t>(i));
-  d.disk = true;
-  return d;
+  return closeCellDisk(std::move(d), std::move(next), n, boundaryHalfEdges, manifold, isCritical);
 }
+
 
 // Whether a cell is a disk, and its corners in loop order, without building its local
 // vertices: the same answer as buildCellDisk(...).disk and the critical nodes of its loop,
