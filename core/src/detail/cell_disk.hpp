@@ -61,6 +61,11 @@ CellDisk buildCellDisk(const std::vector<int32_t>& cellTris, const int32_t* tria
   const std::size_t n = cellTris.size();
   for (std::size_t k = 0; k < n; ++k) scratch[cellTris[k]] = static_cast<int32_t>(k);
   std::size_t boundaryHalfEdges = 0;
+  // Half-edge i of t is on the cell's boundary: across it another cell, no triangle, or an arc.
+  auto boundary = [&](int32_t t, int i) {
+    const int32_t o = adjacency[3 * t + i];
+    return o < 0 || scratch[o] < 0 || arcEdge[3 * t + i] > 0;
+  };
   if (nodeLocal) {
     // Outgoing boundary half-edges per node (counted in nodeLocal from -1), then reset.
     std::vector<int32_t>& count = *nodeLocal;
@@ -68,8 +73,7 @@ CellDisk buildCellDisk(const std::vector<int32_t>& cellTris, const int32_t* tria
     for (std::size_t k = 0; k < n; ++k) {
       const int32_t t = cellTris[k];
       for (int i = 0; i < 3; ++i) {
-        const int32_t o = adjacency[3 * t + i];
-        if (!(o < 0 || scratch[o] < 0 || arcEdge[3 * t + i] > 0)) continue;
+        if (!boundary(t, i)) continue;
         ++boundaryHalfEdges;
         if (++count[triangles[3 * t + i]] > 0) single = false;
       }
@@ -93,11 +97,8 @@ CellDisk buildCellDisk(const std::vector<int32_t>& cellTris, const int32_t* tria
       std::vector<int32_t> next(d.localNode.size(), -1);
       for (std::size_t k = 0; k < n; ++k) {
         const int32_t t = cellTris[k];
-        for (int i = 0; i < 3; ++i) {
-          const int32_t o = adjacency[3 * t + i];
-          if (!(o < 0 || scratch[o] < 0 || arcEdge[3 * t + i] > 0)) continue;
-          next[d.tris[3 * k + i]] = d.tris[3 * k + (i + 1) % 3];
-        }
+        for (int i = 0; i < 3; ++i)
+          if (boundary(t, i)) next[d.tris[3 * k + i]] = d.tris[3 * k + (i + 1) % 3];
       }
       for (int32_t t : cellTris) scratch[t] = -1;
       return closeCellDisk(std::move(d), std::move(next), n, boundaryHalfEdges, true, isCritical);
@@ -139,8 +140,7 @@ CellDisk buildCellDisk(const std::vector<int32_t>& cellTris, const int32_t* tria
   for (std::size_t k = 0; k < n; ++k) {
     const int32_t t = cellTris[k];
     for (int i = 0; i < 3; ++i) {
-      const int32_t o = adjacency[3 * t + i];
-      if (!(o < 0 || scratch[o] < 0 || arcEdge[3 * t + i] > 0)) continue;
+      if (!boundary(t, i)) continue;
       const int32_t from = d.tris[3 * k + i], to = d.tris[3 * k + (i + 1) % 3];
       if (next[from] >= 0) manifold = false;
       next[from] = to;
