@@ -173,25 +173,22 @@ CellShape traceCell(const std::vector<int32_t>& cellTris, const int32_t* triangl
     const int32_t o = adjacency[3 * t + i];
     return o < 0 || !inCell[o] || arcEdge[3 * t + i] > 0;
   };
-  // nodeCount: 1 + outgoing boundary half-edges for every node the cell touches.
+  // nodeCount: 1 for a node the cell touches, 2 once it has an outgoing boundary half-edge.
+  // V = sum over nodes of max(1, b) = nodes + B - (nodes with b > 0).
   std::size_t boundaryHalfEdges = 0;
   int32_t startT = -1;
   int startI = 0;
-  for (int32_t t : cellTris)
-    for (int i = 0; i < 3; ++i) {
-      int32_t& c = nodeCount[triangles[3 * t + i]];
-      if (c == 0) c = 1;
-      if (boundary(t, i)) {
-        ++c;
-        ++boundaryHalfEdges;
-        if (startT < 0) startT = t, startI = i;
-      }
-    }
   long vertices = 0;
   for (int32_t t : cellTris)
     for (int i = 0; i < 3; ++i) {
       int32_t& c = nodeCount[triangles[3 * t + i]];
-      if (c > 0) vertices += std::max(1, c - 1), c = -1;  // counted: mark
+      if (c == 0) c = 1, ++vertices;
+      if (boundary(t, i)) {
+        if (c == 1) c = 2, --vertices;
+        ++vertices;
+        ++boundaryHalfEdges;
+        if (startT < 0) startT = t, startI = i;
+      }
     }
   for (int32_t t : cellTris)
     for (int i = 0; i < 3; ++i) nodeCount[triangles[3 * t + i]] = 0;
