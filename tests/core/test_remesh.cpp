@@ -657,7 +657,9 @@ TEST(Remesh, LocalityOrderGivesTheSubdivisionOrdersResult) {
 
 // traceCell (the optimizer's quick disk test) gives buildCellDisk's answer: on every cell of
 // base complexes, and on sets that are not disks or not cells (a cell with a hole punched in
-// it, a cell missing a boundary triangle, two neighbouring cells, a scattered subset).
+// it, a cell missing a boundary triangle, two neighbouring cells, a scattered subset). And
+// buildCellDisk's shortcut (a local vertex per node when no node has two outgoing boundary
+// half-edges) gives the union-find's disk on every set, field by field.
 TEST(Remesh, QuickCellTraceAgreesWithTheCellDisk) {
   int disks = 0, nonDisks = 0;
   for (const Surface& s : surfaces()) {
@@ -692,10 +694,17 @@ TEST(Remesh, QuickCellTraceAgreesWithTheCellDisk) {
         sets.push_back(two);
       }
     }
-    std::vector<int32_t> scratch(tris, -1), nodeCount(nodes, 0);
+    std::vector<int32_t> scratch(tris, -1), nodeCount(nodes, 0), nodeLocal(nodes, -1);
     std::vector<char> inCell(tris, 0);
     for (const std::vector<int32_t>& set : sets) {
       const detail::CellDisk d = detail::buildCellDisk(set, b.triangles.data(), b.adjacency.data(), b.arcEdge.data(), scratch, isCritical);
+      const detail::CellDisk f =
+          detail::buildCellDisk(set, b.triangles.data(), b.adjacency.data(), b.arcEdge.data(), scratch, isCritical, &nodeLocal);
+      ASSERT_EQ(f.disk, d.disk) << s.name << ": the shortcut, a set of " << set.size() << " sub-triangles";
+      ASSERT_EQ(f.localNode, d.localNode) << s.name;
+      ASSERT_EQ(f.tris, d.tris) << s.name;
+      ASSERT_EQ(f.loop, d.loop) << s.name;
+      ASSERT_EQ(f.cornerAt, d.cornerAt) << s.name;
       const detail::CellShape q = detail::traceCell(set, b.triangles.data(), b.adjacency.data(), b.arcEdge.data(), inCell, nodeCount, isCritical);
       ASSERT_EQ(q.disk, d.disk) << s.name << ": a set of " << set.size() << " sub-triangles";
       (d.disk ? disks : nonDisks) += 1;
@@ -712,6 +721,8 @@ TEST(Remesh, QuickCellTraceAgreesWithTheCellDisk) {
       EXPECT_TRUE(rotation) << s.name << ": the corners in another order";
     }
     for (int32_t v : nodeCount) ASSERT_EQ(v, 0);
+    for (int32_t v : nodeLocal) ASSERT_EQ(v, -1);
+    for (int32_t v : scratch) ASSERT_EQ(v, -1);
     for (char v : inCell) ASSERT_EQ(v, 0);
   }
   EXPECT_GT(disks, 20);

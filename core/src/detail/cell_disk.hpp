@@ -150,7 +150,6 @@ CellDisk buildCellDisk(const std::vector<int32_t>& cellTris, const int32_t* tria
   return closeCellDisk(std::move(d), std::move(next), n, boundaryHalfEdges, manifold, isCritical);
 }
 
-
 // Whether a cell is a disk, and its corners in loop order, without building its local
 // vertices: the same answer as buildCellDisk(...).disk and the critical nodes of its loop,
 // at a fraction of the cost (the optimizer asks it for every tried move). Around a node the
