@@ -728,6 +728,7 @@ class Optimizer {
         sameKindNeighbours(ai, path[1]) > sameKindNeighbours(ai, a.nodes[1])) {
       mark(a.nodes, +1);
       ++o_.stats.rejectedMoves;
+      ++o_.stats.saddleOrderRefusals;
       return Outcome::Rejected;
     }
     mark(path, +1);

@@ -629,7 +629,7 @@ std::string baseComplexJson(const OptimizedComplex& b) {
   j["cells"] = b.cells.size();
   j["critical_points"] = {{"minima", b.minima}, {"saddles", b.saddles}, {"maxima", b.maxima}, {"merged_saddles", merged}};
   j["optimize"] = {{"cleanup_cancellations", s.cleanupCancellations}, {"passes", s.passes},
-                   {"moved_arcs", s.movedArcs}, {"quick_moves", s.quickMoves}, {"rejected_moves", s.rejectedMoves}, {"searches", s.searches}, {"unenterable_searches", s.unenterable}, {"kept_after_losses", s.keptAfterLosses},
+                   {"moved_arcs", s.movedArcs}, {"quick_moves", s.quickMoves}, {"rejected_moves", s.rejectedMoves}, {"saddle_order_refusals", s.saddleOrderRefusals}, {"searches", s.searches}, {"unenterable_searches", s.unenterable}, {"kept_after_losses", s.keptAfterLosses},
                    {"split_edges", s.splitEdges}, {"refined_extrema", s.refinedNodes}, {"near_path_moves", s.corridorMoves},
                    {"merged_slivers", s.mergedSlivers},
                    {"smallest_sliver_ratio", std::isfinite(s.smallestSliverRatio) ? nlohmann::ordered_json(s.smallestSliverRatio) : nullptr},

@@ -507,6 +507,8 @@ TEST(Remesh, SaddleOrderKeptAndCellsThatAreNotQuadrilateralsSayWhy) {
     auto built = p.optimized(steps, OptimizeOptions{});
     ASSERT_TRUE(built.ok()) << what << ": " << built.error().message;
     EXPECT_EQ(built.value()->stats.cleanupCancellations, 0) << what;
+    EXPECT_GT(built.value()->stats.saddleOrderRefusals, 0) << what;
+    EXPECT_LE(built.value()->stats.saddleOrderRefusals, built.value()->stats.rejectedMoves) << what;
     auto q = p.quadMesh(steps, 4, OptimizeOptions{});
     ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
     auto quality = measureQuadMesh(q.value()->mesh, &mesh);

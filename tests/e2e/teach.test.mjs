@@ -529,6 +529,8 @@ test('the stage stepper walks from the raw complex to Catmull-Clark, explaining 
     assert.match(await numbers.textContent(), new RegExp(`${base.cells} base cells`));
     assert.ok((await numbers.textContent()).includes(`${o.refined_extrema} crowded extrema refined`),
       `the refinement's count is shown: "${await numbers.textContent()}"`);
+    assert.equal((await numbers.textContent()).includes(`${o.saddle_order_refusals} would have taken an arc out of its saddle past its neighbour`),
+      o.saddle_order_refusals > 0, `the saddle-order refusals (${o.saddle_order_refusals}) are shown when there are any: "${await numbers.textContent()}"`);
     await frames(page);
     const straightShot = await page.locator('#viewport canvas').screenshot();
     await page.screenshot({ path: path.join(screenshotDir, 'step-4-straightened.png') });

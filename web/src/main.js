@@ -689,7 +689,9 @@ function describeStep() {
     const after = o.arc_length_after ?? 0;
     const change = before > 0 ? ` (${((100 * (after - before)) / before).toFixed(1)} %)` : '';
     text = `Level ${r.level}: total arc length ${Number(before.toPrecision(3))} → ${Number(after.toPrecision(3))}${change}; `
-      + `${fmt(o.moved_arcs ?? 0)} arc moves kept, ${fmt(o.rejected_moves ?? 0)} refused, ${fmt(o.passes ?? 0)} passes, `
+      + `${fmt(o.moved_arcs ?? 0)} arc moves kept, ${fmt(o.rejected_moves ?? 0)} refused`
+      + `${o.saddle_order_refusals ? ` (${fmt(o.saddle_order_refusals)} would have taken an arc out of its saddle past its neighbour)` : ''}, `
+      + `${fmt(o.passes ?? 0)} passes, `
       + `${fmt(o.split_edges ?? 0)} edges split to make room, ${fmt(o.refined_extrema ?? 0)} crowded extrema refined`
       + `${o.near_path_moves ? ` (${fmt(o.near_path_moves)} moves found near the arc's old path)` : ''}; ${fmt(r.cells)} base cells.`;
   } else if (id === 'parameterized') {

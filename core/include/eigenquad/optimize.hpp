@@ -155,6 +155,7 @@ struct OptimizeStats {
   int movedArcs = 0;             // accepted moves over all passes
   int quickMoves = 0;            // of them, by the shortcut between two simple quads (OptimizeOptions::quickMoves)
   int rejectedMoves = 0;
+  int saddleOrderRefusals = 0;   // of rejectedMoves, paths that would have left a saddle past a neighbouring arc (keepSaddleOrder)
   int searches = 0;              // shortest-path searches run (OptimizeOptions::reuseSearches skips some)
   int unenterable = 0;           // of them, answered "no path" by OptimizeOptions::checkEntry
   int keptAfterLosses = 0;       // arcs not searched again as their cells only gave triangles up near them (reuseSearches)
