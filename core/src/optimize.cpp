@@ -280,6 +280,13 @@ int cleanupValence(Combinatorial& c, int minValence) {
   }
 }
 
+// "minimum at subdivision node 5703": a critical point as the errors name it (in the
+// subdivision's numbering, not the work mesh's).
+std::string pointAt(const BaseCriticalPoint& p, const WorkOrder& order) {
+  const char* type = p.type == CriticalType::Minimum ? "minimum" : p.type == CriticalType::Maximum ? "maximum" : "saddle";
+  return std::string(type) + " at subdivision node " + str(order.original(p.node));
+}
+
 class Optimizer {
  public:
   Optimizer(OptimizedComplex& out, const WorkOrder& order, bool quickMoves, bool reuseSearches, bool checkEntry)
@@ -625,10 +632,11 @@ class Optimizer {
   // wedges alternate). A move between cells that are not both quads can take an arc out past
   // its neighbour there (the new path leaves the saddle on the other side of another arc):
   // then two arcs of one kind are neighbours and the cell between them, with no extremum of
-  // the other kind, cannot become a quadrilateral. Counts the pairs of neighbouring arcs of
-  // one kind around arc ai's saddle with ai's first node after the saddle at `first`
-  // (neighbours by the order of their first nodes around the saddle; 0 when it cannot tell).
-  int sameKindNeighbours(std::size_t ai, int32_t first) const {
+  // the other kind, cannot become a quadrilateral. Whether arc ai, leaving its saddle through
+  // node `first` instead of its own first node, makes more pairs of neighbouring arcs of one
+  // kind there (neighbours by the order of their first nodes around the saddle; false when
+  // that order cannot be told).
+  bool reordersSaddle(std::size_t ai, int32_t first) const {
     const BaseArc& a = o_.arcs[ai];
     const int32_t S = a.nodes.front();
     // The link of S as a cycle: each star triangle gives the edge between its other two corners.
@@ -637,31 +645,40 @@ class Optimizer {
       const int32_t t = star_[k];
       int j = 0;
       while (j < 3 && o_.triangles[3 * t + j] != S) ++j;
-      if (j == 3) return 0;
+      if (j == 3) return false;
       link.push_back({o_.triangles[3 * t + (j + 1) % 3], o_.triangles[3 * t + (j + 2) % 3]});
     }
-    if (link.empty()) return 0;
+    if (link.empty()) return false;
     std::vector<int32_t> ring{link[0].first};
     while (ring.size() <= link.size()) {
       auto it = std::find_if(link.begin(), link.end(), [&](const std::pair<int32_t, int32_t>& e) { return e.first == ring.back(); });
-      if (it == link.end()) return 0;  // S on a boundary or a non-manifold link
+      if (it == link.end()) return false;  // S on a boundary or a non-manifold link
       if (it->second == ring.front()) break;
       ring.push_back(it->second);
     }
-    if (ring.size() != link.size()) return 0;
-    std::vector<std::pair<int, int>> around;  // (position of the first node, kind)
+    if (ring.size() != link.size()) return false;
+    auto position = [&](int32_t n) {
+      const auto pos = std::find(ring.begin(), ring.end(), n);
+      return pos == ring.end() ? -1 : static_cast<int>(pos - ring.begin());
+    };
+    std::vector<std::pair<int, int>> around;  // (position of the first node, kind), ai's own first
+    std::size_t own = 0;
     for (std::size_t b = 0; b < o_.arcs.size(); ++b) {
       const BaseArc& arc = o_.arcs[b];
       if (arc.nodes.size() < 2 || arc.nodes.front() != S) continue;
-      const int32_t n = b == ai ? first : arc.nodes[1];
-      const auto pos = std::find(ring.begin(), ring.end(), n);
-      if (pos == ring.end()) return 0;
-      around.push_back({static_cast<int>(pos - ring.begin()), static_cast<int>(arc.kind)});
+      if (b == ai) own = around.size();
+      around.push_back({position(arc.nodes[1]), static_cast<int>(arc.kind)});
+      if (around.back().first < 0 && b != ai) return false;
     }
-    std::sort(around.begin(), around.end());
-    int same = 0;
-    for (std::size_t i = 0; i < around.size(); ++i) same += around[i].second == around[(i + 1) % around.size()].second;
-    return same;
+    auto sameKindNeighbours = [](std::vector<std::pair<int, int>> order) {
+      std::sort(order.begin(), order.end());
+      int same = 0;
+      for (std::size_t i = 0; i < order.size(); ++i) same += order[i].second == order[(i + 1) % order.size()].second;
+      return same;
+    };
+    const int before = around[own].first < 0 ? 0 : sameKindNeighbours(around);
+    around[own].first = position(first);
+    return around[own].first >= 0 && sameKindNeighbours(around) > before;
   }
 
   // Near-path retries (OptimizeOptions::corridorRetries), once enabled: an arc that shares nodes
@@ -724,8 +741,7 @@ class Optimizer {
       mark(a.nodes, +1);
       return path.empty() ? Outcome::NoPath : Outcome::SamePath;
     }
-    if (keepSaddleOrder_ && path[1] != a.nodes[1] && !(isQuad_[L] && isQuad_[R]) &&
-        sameKindNeighbours(ai, path[1]) > sameKindNeighbours(ai, a.nodes[1])) {
+    if (keepSaddleOrder_ && path[1] != a.nodes[1] && !(isQuad_[L] && isQuad_[R]) && reordersSaddle(ai, path[1])) {
       mark(a.nodes, +1);
       ++o_.stats.rejectedMoves;
       ++o_.stats.saddleOrderRefusals;
@@ -1041,11 +1057,7 @@ class Optimizer {
 
   // Why a final cell is not a quad, from what its boundary passes.
   Error notQuadError(std::size_t c, const detail::CellDisk& d) const {
-    auto name = [&](int32_t cp) {
-      const BaseCriticalPoint& p = o_.criticalPoints[static_cast<std::size_t>(cp)];
-      const char* type = p.type == CriticalType::Minimum ? "minimum" : p.type == CriticalType::Maximum ? "maximum" : "saddle";
-      return std::string(type) + " at subdivision node " + str(order_.original(p.node));
-    };
+    auto name = [&](int32_t cp) { return pointAt(o_.criticalPoints[static_cast<std::size_t>(cp)], order_); };
     const std::string cell = "cell " + str(static_cast<long>(c)) + " of the base complex";
     if (!d.disk)
       return Error{ErrorCode::Unsupported, cell + " is not a disk once its arcs are separated (its arcs enclose a handle or pinch it); "
@@ -1525,8 +1537,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     const BaseArc& arc = out.arcs[a];
     auto extremum = [&](const BaseArc& x) {
       const BaseCriticalPoint& e = out.criticalPoints[static_cast<std::size_t>(x.extremum)];
-      return std::string(e.type == CriticalType::Minimum ? "the minimum" : "the maximum") + " at subdivision node " + str(order.original(e.node)) +
-             ", reached by " + str(e.valence) + " arcs";
+      return "the " + pointAt(e, order) + ", reached by " + str(e.valence) + " arcs";
     };
     std::size_t other = out.arcs.size();
     for (std::size_t b = 0; b < out.arcs.size() && other == out.arcs.size(); ++b)
