@@ -416,41 +416,28 @@ TEST(Remesh, SharedArcsFirstSeparateBundlesIndexOrderCannot) {
   std::printf("fields built: shared arcs first %d, index order %d (%d compared without refinement)\n", builtFirst, builtIndex, unrefined);
 }
 
-// A sphere with six limbs (an icosphere of 2 562 vertices pushed out by up to `length` radii
-// within 32 degrees of six directions): the steepest paths of its eigenfields run along the
-// limbs in bundles, as on elephant's trunk and legs.
-Mesh limbedSphere(double length) {
+// An icosphere of 2 562 vertices pushed out into limbs: by up to `length` radii where the
+// cosine to a direction of `dirs` exceeds `width`, growing as sqrt((cos - width) / span).
+Mesh sphereWithLimbs(const std::vector<std::array<double, 3>>& dirs, double length, double width, double span) {
   Mesh m = makeIcosphere(4);
-  const double dirs[6][3] = {{1, 0, 0}, {-0.5, 0.86, 0}, {-0.5, -0.86, 0}, {0, 0, 1}, {0.3, 0.3, -0.9}, {-0.6, 0.2, 0.77}};
   for (std::size_t v = 0; v < m.vertexCount(); ++v) {
     double* p = &m.positions[3 * v];
     const double r = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
     double grow = 1;
     for (const auto& d : dirs) {
       const double c = (p[0] * d[0] + p[1] * d[1] + p[2] * d[2]) / (r * std::sqrt(d[0] * d[0] + d[1] * d[1] + d[2] * d[2]));
-      if (c > 0.85) grow += length * std::sqrt((c - 0.85) / 0.15);
+      if (c > width) grow += length * std::sqrt((c - width) / span);
     }
     for (int a = 0; a < 3; ++a) p[a] *= grow;
   }
   return m;
 }
 
-// A sphere pushed out into limbs along `dirs` (unit vectors): by up to `length` radii where
-// the direction's cosine exceeds `width`. The directions below came from a seeded search for
-// fields whose final cells are not quadrilaterals.
-Mesh sphereWithLimbs(const std::vector<std::array<double, 3>>& dirs, double length, double width) {
-  Mesh m = makeIcosphere(4);
-  for (std::size_t v = 0; v < m.vertexCount(); ++v) {
-    double* p = &m.positions[3 * v];
-    const double r = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-    double grow = 1;
-    for (const auto& d : dirs) {
-      const double c = (p[0] * d[0] + p[1] * d[1] + p[2] * d[2]) / r;
-      if (c > width) grow += length * std::sqrt((c - width) / (1 - width));
-    }
-    for (int a = 0; a < 3; ++a) p[a] *= grow;
-  }
-  return m;
+// A sphere with six limbs (an icosphere of 2 562 vertices pushed out by up to `length` radii
+// within 32 degrees of six directions): the steepest paths of its eigenfields run along the
+// limbs in bundles, as on elephant's trunk and legs.
+Mesh limbedSphere(double length) {
+  return sphereWithLimbs({{1, 0, 0}, {-0.5, 0.86, 0}, {-0.5, -0.86, 0}, {0, 0, 1}, {0.3, 0.3, -0.9}, {-0.6, 0.2, 0.77}}, length, 0.85, 0.15);
 }
 
 // Moves that would take an arc out of its saddle past a neighbouring arc are refused
@@ -458,7 +445,8 @@ Mesh sphereWithLimbs(const std::vector<std::array<double, 3>>& dirs, double leng
 // into valid quad surfaces. With such moves allowed, they fail at the end, and the error says
 // why from the corners the cell's boundary passes: a cell of two corners (both ascending arcs of
 // a saddle into one maximum, nothing between them) and a cell around a slit (a maximum reached
-// by one arc). (The old message blamed a too coarse mesh.)
+// by one arc). (The old message blamed a too coarse mesh.) The limb directions came from a
+// seeded search for such fields.
 TEST(Remesh, SaddleOrderKeptAndCellsThatAreNotQuadrilateralsSayWhy) {
   struct Case {
     std::vector<std::array<double, 3>> dirs;
@@ -491,7 +479,7 @@ TEST(Remesh, SaddleOrderKeptAndCellsThatAreNotQuadrilateralsSayWhy) {
   };
   for (const Case& c : cases) {
     const std::string what = "field " + std::to_string(c.field);
-    const Mesh mesh = sphereWithLimbs(c.dirs, c.length, c.width);
+    const Mesh mesh = sphereWithLimbs(c.dirs, c.length, c.width, 1 - c.width);
     Pipeline p;
     ASSERT_TRUE(p.setMesh(mesh).ok());
     EigenParams ep;
