@@ -36,8 +36,10 @@
 //     nodes first (OptimizeOptions::sharedArcsFirst).
 //  4. Every arc must then share no node with another arc but its ends, and every cell must be
 //     a quad disk: otherwise Unsupported, naming the arc (with the arc or critical point it
-//     shares a node with, the node, and the extremum they run into and its arc count) or the
-//     cell, and the likely cause (no room for this many cells near that extremum).
+//     shares a node with, the node, and the extremum they run into and its arc count: no room
+//     for this many cells near that extremum), or the cell and why it is no quadrilateral, from
+//     the corners its boundary passes (a saddle whose two arcs of one kind bound it with nothing
+//     between them, a slit inside it, or the list of its corners).
 //  5. Sliver merging (Sec. 5.2): two nearby saddles joined to far-away extrema make a long thin
 //     cell (min, sA, max, sB). Criterion: |sA - sB| < sliverRatio * |min - max| (Euclidean
 //     distances of the corner nodes; a square cell has ratio 1, a diamond of width w and length
