@@ -127,7 +127,7 @@ int main(int argc, char** argv) {
       std::map<std::string, double> sum;
       for (const auto& e : one->timings) sum[e.stage] += e.seconds;
       for (const auto& [name, s] : sum) stage[name].push_back(s);
-      remeshTimes.push_back(sum["optimize"] + sum["parameterize"] + sum["resample"] + sum["relax"] + sum["orthogonalize"] + sum["snap"] + sum["diagonals"] + sum["fit"]);
+      remeshTimes.push_back(sum["work mesh"] + sum["optimize"] + sum["parameterize"] + sum["resample"] + sum["relax"] + sum["orthogonalize"] + sum["snap"] + sum["diagonals"] + sum["fit"]);
       last = std::move(one.value());
     }
     if (out.contains("error")) {

@@ -378,25 +378,22 @@ int32_t Subdivision::neighbour(int32_t sub, int side) const {
   return 6 * (twin / 3) + 2 * (twin % 3) + (1 - half);
 }
 
-Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::vector<double>& field) {
-  if (mesh.degree != 3) return Error{ErrorCode::InvalidArgument, "the Morse-Smale complex needs a triangle mesh"};
-  if (field.size() != mesh.vertexCount())
-    return Error{ErrorCode::InvalidArgument, "the field has " + std::to_string(field.size()) + " values but the mesh has " +
-                                                 std::to_string(mesh.vertexCount()) + " vertices"};
-  for (std::size_t i = 0; i < field.size(); ++i)
-    if (!std::isfinite(field[i]))
-      return Error{ErrorCode::NonFiniteCoordinate, "field value " + std::to_string(i) + " is NaN or infinite"};
+namespace {
+
+// What the extraction and subdivideMesh both require of the mesh before its topology: triangles,
+// indices in range, at least one face.
+Status checkTriangleMesh(const Mesh& mesh) {
+  if (mesh.degree != 3) return Status{ErrorCode::InvalidArgument, "the Morse-Smale complex needs a triangle mesh"};
   for (int32_t v : mesh.indices)
     if (v < 0 || static_cast<std::size_t>(v) >= mesh.vertexCount())
-      return Error{ErrorCode::IndexOutOfRange, "a face references vertex " + std::to_string(v) + " but the mesh has " +
-                                                   std::to_string(mesh.vertexCount()) + " vertices"};
-  const auto [lo, hi] = std::minmax_element(field.begin(), field.end());
-  if (mesh.faceCount() == 0) return Error{ErrorCode::Empty, "the mesh has no faces"};
-  // Constant up to rounding (eigenfield 0 is the constant vector, computed to ~1e-14): its
-  // critical points would be noise.
-  if (!(*hi - *lo > 1e-9 * std::max(std::abs(*hi), std::abs(*lo))))
-    return Error{ErrorCode::InvalidArgument, "the field is constant (up to rounding): it has no Morse-Smale complex"};
+      return Status{ErrorCode::IndexOutOfRange, "a face references vertex " + std::to_string(v) + " but the mesh has " +
+                                                    std::to_string(mesh.vertexCount()) + " vertices"};
+  if (mesh.faceCount() == 0) return Status{ErrorCode::Empty, "the mesh has no faces"};
+  return Status::success();
+}
 
+// The topology of a closed, oriented surface of one component, or what is wrong and where.
+Result<Topology> closedTopology(const Mesh& mesh) {
   Topology t = buildTopology(mesh);
   if (!isClosedOrientedSurface(t)) {
     // The full report names what is wrong, and where.
@@ -409,17 +406,14 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
       return Error{ErrorCode::InvalidArgument, std::to_string(report->unreferencedVertices) + " vertices are used by no face"};
     return Error{ErrorCode::Unsupported, "the mesh is not a closed, oriented surface with one component"};
   }
-  const std::vector<int32_t> rank = rankByValue(field);
-  Gradient g = processLowerStars(mesh, t, rank);
-  const int32_t* idx = mesh.indices.data();
-  const int32_t V = t.V, E = t.E, F = t.F;
-  std::vector<int32_t> vertexSide = std::move(t.vertexSide);
-  t.vertexFaces = std::vector<int32_t>();
+  return t;
+}
 
-  MorseSmaleComplex c;
-  c.valueMin = *lo;
-  c.valueMax = *hi;
-  Subdivision& s = c.subdivision;
+// The subdivision's arrays from the mesh and its topology (whose edge and side tables move
+// into it): one function for the complex's extraction and for subdivideMesh.
+void fillSubdivision(Subdivision& s, const Mesh& mesh, Topology& t) {
+  const int32_t V = t.V, E = t.E, F = t.F;
+  const int32_t* idx = mesh.indices.data();
   s.vertexCount = V;
   s.edgeCount = E;
   s.faceCount = F;
@@ -428,7 +422,6 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
   s.sideTwin = std::move(t.sideTwin);
   const int32_t* edgeVertices = s.edgeVertices.data();
   const int32_t* faceEdges = s.faceEdges.data();
-  const int32_t* sideTwin = s.sideTwin.data();
   const int32_t edgeNode0 = V, faceNode0 = V + E;
   {
     detail::assignLarge(s.positions, 3 * (static_cast<std::size_t>(V) + E + F));
@@ -460,6 +453,53 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
       tri[3] = mid, tri[4] = b, tri[5] = centre;
     }
   }
+}
+
+}  // namespace
+
+Result<Subdivision> subdivideMesh(const Mesh& mesh) {
+  if (Status st = checkTriangleMesh(mesh); !st) return st.error();
+  auto t = closedTopology(mesh);
+  if (!t) return t.error();
+  Subdivision s;
+  fillSubdivision(s, mesh, t.value());
+  return s;
+}
+
+Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::vector<double>& field) {
+  if (mesh.degree != 3) return Error{ErrorCode::InvalidArgument, "the Morse-Smale complex needs a triangle mesh"};
+  if (field.size() != mesh.vertexCount())
+    return Error{ErrorCode::InvalidArgument, "the field has " + std::to_string(field.size()) + " values but the mesh has " +
+                                                 std::to_string(mesh.vertexCount()) + " vertices"};
+  for (std::size_t i = 0; i < field.size(); ++i)
+    if (!std::isfinite(field[i]))
+      return Error{ErrorCode::NonFiniteCoordinate, "field value " + std::to_string(i) + " is NaN or infinite"};
+  if (Status st = checkTriangleMesh(mesh); !st) return st.error();
+  const auto [lo, hi] = std::minmax_element(field.begin(), field.end());
+  // Constant up to rounding (eigenfield 0 is the constant vector, computed to ~1e-14): its
+  // critical points would be noise.
+  if (!(*hi - *lo > 1e-9 * std::max(std::abs(*hi), std::abs(*lo))))
+    return Error{ErrorCode::InvalidArgument, "the field is constant (up to rounding): it has no Morse-Smale complex"};
+
+  auto topology = closedTopology(mesh);
+  if (!topology) return topology.error();
+  Topology& t = topology.value();
+  const std::vector<int32_t> rank = rankByValue(field);
+  Gradient g = processLowerStars(mesh, t, rank);
+  const int32_t* idx = mesh.indices.data();
+  const int32_t V = t.V, E = t.E, F = t.F;
+  std::vector<int32_t> vertexSide = std::move(t.vertexSide);
+  t.vertexFaces = std::vector<int32_t>();
+
+  MorseSmaleComplex c;
+  c.valueMin = *lo;
+  c.valueMax = *hi;
+  Subdivision& s = c.subdivision;
+  fillSubdivision(s, mesh, t);
+  const int32_t* edgeVertices = s.edgeVertices.data();
+  const int32_t* faceEdges = s.faceEdges.data();
+  const int32_t* sideTwin = s.sideTwin.data();
+  const int32_t edgeNode0 = V, faceNode0 = V + E;
   // The side of edge e in face f, and the face across it.
   auto sideOf = [&](int32_t e, int32_t f) {
     int32_t slot = 3 * f;

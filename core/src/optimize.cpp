@@ -4,6 +4,8 @@
 #include <cmath>
 #include <initializer_list>
 #include <limits>
+#include <memory>
+#include <optional>
 #include <queue>
 #include <string>
 
@@ -14,6 +16,10 @@ namespace {
 
 constexpr int32_t kNone = -1;
 constexpr int kRefineRounds = 3;  // local refinements when arcs cannot be separated
+
+}  // namespace
+
+namespace detail {
 
 // The work mesh renumbered for memory locality. The subdivision numbers its nodes mesh vertices
 // first, then edge midpoints, then face centres (morse_smale.hpp), and its sub-triangles in the
@@ -78,6 +84,7 @@ class WorkOrder {
   // Work number of subdivision node n, and back; likewise for triangles. Nodes and triangles
   // appended by splits (numbers past the subdivision's) are their own in both.
   int32_t node(int32_t n) const { return map(toWork_, n); }
+  bool mapped() const { return !toWork_.empty(); }
   int32_t original(int32_t n) const { return map(toSub_, n); }
   int32_t triangle(std::size_t t) const { return map(toWorkTriangle_, static_cast<int32_t>(t)); }
   int32_t originalTriangle(int32_t t) const { return map(toSubTriangle_, t); }
@@ -158,6 +165,74 @@ class WorkOrder {
   std::vector<int32_t> toWork_, toSub_;                   // nodes: subdivision -> work, work -> subdivision
   std::vector<int32_t> toWorkTriangle_, toSubTriangle_;  // triangles likewise
 };
+
+// The triangles around each node (CSR: star[starStart[n] .. starStart[n + 1]) for node n), each
+// star in the subdivision's triangle order.
+void buildStars(const std::vector<int32_t>& triangles, std::size_t nodes, const WorkOrder& order, std::vector<int32_t>& starStart,
+                std::vector<int32_t>& star) {
+  const std::size_t tris = triangles.size() / 3;
+  starStart.assign(nodes + 1, 0);
+  for (int32_t v : triangles) ++starStart[static_cast<std::size_t>(v) + 1];
+  for (std::size_t i = 0; i < nodes; ++i) starStart[i + 1] += starStart[i];
+  star.resize(triangles.size());
+  std::vector<int32_t> fill(starStart.begin(), starStart.end() - 1);
+  for (std::size_t k = 0; k < tris; ++k) {
+    const int32_t t = order.triangle(k);
+    for (int i = 0; i < 3; ++i) star[static_cast<std::size_t>(fill[static_cast<std::size_t>(triangles[3 * static_cast<std::size_t>(t) + i])]++)] = t;
+  }
+}
+
+// The sub-triangle of the work mesh across edge j of sub-triangle `sub` (the work mesh's
+// edge order: (a, mid, centre) or (mid, b, centre) from corner 0).
+inline int32_t workNeighbour(const Subdivision& sd, int32_t sub, int j) {
+  const bool firstHalf = sub % 2 == 0;
+  return sd.neighbour(sub, j == 0 ? 0 : (j == 1) == firstHalf ? 1 : 2);
+}
+
+}  // namespace detail
+
+struct WorkMesh {
+  WorkMesh(const Subdivision& sd, bool reorder) : order(sd, reorder), localityOrder(reorder) {}
+  detail::WorkOrder order;
+  bool localityOrder;
+  int32_t vertexCount = 0, edgeCount = 0, faceCount = 0;
+  OptimizedComplex mesh;  // positions, triangles and adjacency in work numbers (nothing else set)
+  std::vector<int32_t> starStart, star;
+  bool closed = true;
+};
+
+std::shared_ptr<const WorkMesh> prepareWorkMesh(const Subdivision& sd, bool localityOrder) {
+  auto w = std::make_shared<WorkMesh>(sd, localityOrder);
+  w->vertexCount = sd.vertexCount;
+  w->edgeCount = sd.edgeCount;
+  w->faceCount = sd.faceCount;
+  w->order.build(sd, w->mesh, [&](int32_t sub, int j) { return detail::workNeighbour(sd, sub, j); });
+  detail::buildStars(w->mesh.triangles, w->mesh.positions.size() / 3, w->order, w->starStart, w->star);
+  w->closed = std::find(w->mesh.adjacency.begin(), w->mesh.adjacency.end(), kNone) == w->mesh.adjacency.end();
+  return w;
+}
+
+std::size_t workMeshBytes(const WorkMesh& w) {
+  const std::size_t nodes = w.mesh.positions.size() / 3, tris = w.mesh.triangles.size() / 3;
+  return sizeof(double) * w.mesh.positions.size() + sizeof(int32_t) * (w.mesh.triangles.size() + w.mesh.adjacency.size() + w.starStart.size() +
+                                                                       w.star.size() + 2 * (w.order.mapped() ? nodes + tris : 0));
+}
+
+namespace {
+
+using detail::WorkOrder;
+
+// Whether `w` was prepared from a subdivision like `sd` (the same counts and mesh vertices) in
+// that order.
+bool matches(const WorkMesh& w, const Subdivision& sd, bool localityOrder) {
+  if (w.localityOrder != localityOrder || w.vertexCount != sd.vertexCount || w.edgeCount != sd.edgeCount || w.faceCount != sd.faceCount ||
+      w.mesh.positions.size() != sd.positions.size() || w.mesh.triangles.size() != sd.triangles.size())
+    return false;
+  for (int32_t n = 0; n < sd.vertexCount; ++n)
+    for (int a = 0; a < 3; ++a)
+      if (w.mesh.positions[3 * static_cast<std::size_t>(w.order.node(n)) + a] != sd.positions[3 * static_cast<std::size_t>(n) + a]) return false;
+  return true;
+}
 
 std::string str(long v) { return std::to_string(v); }
 
@@ -289,10 +364,18 @@ std::string pointAt(const BaseCriticalPoint& p, const WorkOrder& order) {
 
 class Optimizer {
  public:
-  Optimizer(OptimizedComplex& out, const WorkOrder& order, bool quickMoves, bool reuseSearches, bool checkEntry)
+  // `work`: the prepared work mesh `out`'s arrays were copied from (its stars are copied too), or null.
+  Optimizer(OptimizedComplex& out, const WorkOrder& order, const WorkMesh* work, bool quickMoves, bool reuseSearches, bool checkEntry)
       : o_(out), order_(order), quickMoves_(quickMoves), reuseSearches_(reuseSearches), checkEntry_(checkEntry) {
     reserveRoom();
-    rebuild();
+    if (work) {
+      starStart_.assign(work->starStart.begin(), work->starStart.end());
+      star_.assign(work->star.begin(), work->star.end());
+      closed_ = work->closed;
+      rebuildScratch();
+    } else {
+      rebuild();
+    }
     arcEdge_.assign(o_.triangles.size(), 0);
     std::fill(nodeUse_.begin(), nodeUse_.end(), 0);
     for (const BaseArc& a : o_.arcs) mark(a.nodes, +1);
@@ -333,6 +416,9 @@ class Optimizer {
   // Node stars, arc use and per-node scratch, after the critical points or arcs changed.
   void rebuild() {
     rebuildStars();
+    rebuildScratch();
+  }
+  void rebuildScratch() {
     // Every per-node and per-triangle array afresh (capacity kept), then arc use and critical points.
     eachScratchArray([](auto& array, bool, auto) { array.clear(); });
     grow();
@@ -354,17 +440,8 @@ class Optimizer {
 
   // The sub-triangles around every node (CSR), and whether the work mesh is closed.
   void rebuildStars() {
-    const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
     closed_ = std::find(o_.adjacency.begin(), o_.adjacency.end(), kNone) == o_.adjacency.end();
-    starStart_.assign(nodes + 1, 0);
-    for (int32_t v : o_.triangles) ++starStart_[v + 1];
-    for (std::size_t i = 0; i < nodes; ++i) starStart_[i + 1] += starStart_[i];
-    star_.resize(o_.triangles.size());
-    std::vector<int32_t> fill(starStart_.begin(), starStart_.end() - 1);
-    for (std::size_t k = 0; k < tris; ++k) {  // each star in the subdivision's triangle order
-      const int32_t t = order_.triangle(k);
-      for (int i = 0; i < 3; ++i) star_[fill[o_.triangles[3 * static_cast<std::size_t>(t) + i]]++] = t;
-    }
+    detail::buildStars(o_.triangles, o_.positions.size() / 3, order_, starStart_, star_);
   }
 
   // A fresh stamp for the flood fills and searches (all stamps cleared when it wraps).
@@ -1378,7 +1455,8 @@ class Optimizer {
 
 }  // namespace
 
-Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const SimplifiedComplex& level, const OptimizeOptions& options) {
+Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const SimplifiedComplex& level, const OptimizeOptions& options,
+                                         const WorkMesh* work) {
   const Subdivision& sd = raw.subdivision;
   if (level.cellOfTriangle.size() != sd.triangles.size() / 3 || level.arcs.size() != 4 * static_cast<std::size_t>(level.saddles))
     return Error{ErrorCode::InvalidArgument, "the simplified complex does not belong to this Morse-Smale complex"};
@@ -1453,13 +1531,20 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   out.triangles.reserve(3 * Optimizer::roomForTriangles(tris));
   out.adjacency.reserve(3 * Optimizer::roomForTriangles(tris));
   out.meshFaces = sd.faceCount;
-  const WorkOrder order(sd, options.localityOrder);
-  order.build(sd, out, [&](int32_t sub, int j) {
-    const bool firstHalf = sub % 2 == 0;  // (a, mid, centre) or (mid, b, centre)
-    return sd.neighbour(sub, j == 0 ? 0 : (j == 1) == firstHalf ? 1 : 2);
-  });
+  // A prepared work mesh of this subdivision is copied; otherwise it is built here.
+  if (work && !matches(*work, sd, options.localityOrder)) work = nullptr;
+  std::optional<WorkOrder> ownOrder;
+  if (work) {
+    out.positions.assign(work->mesh.positions.begin(), work->mesh.positions.end());
+    out.triangles.assign(work->mesh.triangles.begin(), work->mesh.triangles.end());
+    out.adjacency.assign(work->mesh.adjacency.begin(), work->mesh.adjacency.end());
+  } else {
+    ownOrder.emplace(sd, options.localityOrder);
+    ownOrder->build(sd, out, [&](int32_t sub, int j) { return detail::workNeighbour(sd, sub, j); });
+  }
+  const WorkOrder& order = work ? work->order : *ownOrder;
   order.toWork(out);
-  Optimizer opt(out, order, options.quickMoves, options.reuseSearches, options.checkEntry);
+  Optimizer opt(out, order, work, options.quickMoves, options.reuseSearches, options.checkEntry);
   opt.keepSaddleOrder(options.keepSaddleOrder);
   if (auto st = opt.labelCells(); !st) return st.error();
   out.stats.splitEdges += opt.splitBridges();

@@ -20,6 +20,8 @@ Status Pipeline::setMesh(Mesh mesh) {
   if (!report) return report.error();
   surfaceBuild_ = {};  // waits for a build still running on the old mesh (it keeps that mesh alive)
   surface_.reset();
+  workMeshBuild_ = {};  // likewise
+  workMesh_.reset();
   mesh_ = std::make_shared<const Mesh>(std::move(mesh));
   report_ = std::make_shared<const MeshReport>(std::move(report.value()));
   operators_.reset();
@@ -45,6 +47,47 @@ void Pipeline::prepareReferenceSurface() {
     // no thread to be had: referenceSurface() builds it
   }
 #endif
+}
+
+void Pipeline::prepareWorkMesh() {
+  // Not in WebAssembly (see prepareReferenceSurface): built at the first optimization there.
+#ifndef __EMSCRIPTEN__
+  if (!mesh_ || workMesh_ || workMeshBuild_.valid() || mesh_->faceCount() > kWorkMeshFaces || detail::stageThreads() < 2) return;
+  try {
+    workMeshBuild_ = std::async(std::launch::async, [mesh = mesh_]() -> PreparedWorkMesh {
+                       const auto t0 = Clock::now();
+                       auto sd = subdivideMesh(*mesh);
+                       if (!sd) return {};
+                       auto work = eigenquad::prepareWorkMesh(sd.value(), true);
+                       return {work, since(t0)};
+                     }).share();
+  } catch (const std::system_error&) {
+    // no thread to be had: workMesh() builds it
+  }
+#endif
+}
+
+const WorkMesh* Pipeline::workMesh(const OptimizeOptions& options) {
+  if (!options.localityOrder || !complex_ || !mesh_ || mesh_->faceCount() > kWorkMeshFaces) return nullptr;  // built by the optimizer
+  if (workMesh_) return workMesh_.get();
+  // Logged with the time this thread spent on it: the wait for the second core's build, or the build.
+  const auto t0 = Clock::now();
+  if (workMeshBuild_.valid()) {
+    try {
+      const PreparedWorkMesh prepared = workMeshBuild_.get();
+      workMesh_ = prepared.work;
+      if (workMesh_)
+        log_.push_back({"work mesh", since(t0), "built in " + std::to_string(prepared.seconds) + " s on a second core, for every field of the mesh"});
+    } catch (...) {
+      // (out of memory on the helper): built below
+    }
+    workMeshBuild_ = {};
+  }
+  if (!workMesh_) {
+    workMesh_ = eigenquad::prepareWorkMesh(complex_->subdivision, true);
+    log_.push_back({"work mesh", since(t0), "for every field of the mesh"});
+  }
+  return workMesh_.get();
 }
 
 Result<std::shared_ptr<const ReferenceSurface>> Pipeline::referenceSurface() {
@@ -122,6 +165,7 @@ Result<std::shared_ptr<const MorseSmaleComplex>> Pipeline::complex(const EigenPa
   if (col < 0)
     return Error{ErrorCode::InvalidArgument, "eigenfield " + std::to_string(field) + " is not among the computed indices " +
                                                  std::to_string(b.firstIndex) + ".." + std::to_string(b.firstIndex + b.count() - 1)};
+  prepareWorkMesh();  // on the second core while this thread extracts the complex
   const auto t0 = Clock::now();
   const Eigen::VectorXd x = b.vectors.col(col);
   auto c = extractMorseSmaleComplex(*mesh_, std::vector<double>(x.data(), x.data() + x.size()));
@@ -154,8 +198,9 @@ Result<std::shared_ptr<const OptimizedComplex>> Pipeline::optimized(std::size_t 
   if (optimized_ && optimizedSteps_ == steps && optimizeOptions_ == options) return optimized_;
   auto l = level(steps);
   if (!l) return l.error();
+  const WorkMesh* work = workMesh(options);
   const auto t0 = Clock::now();
-  auto o = optimizeComplex(*complex_, *l, options);
+  auto o = optimizeComplex(*complex_, *l, options, work);
   if (!o) return o.error();
   resetRemesh();
   optimized_ = std::make_shared<const OptimizedComplex>(std::move(o.value()));

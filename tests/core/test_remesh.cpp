@@ -591,6 +591,49 @@ TEST(Remesh, EntryCheckGivesTheSearchedResult) {
   EXPECT_GT(answered, 3) << "the check never answered a search: the comparison says little";
 }
 
+// Two base complexes are the same, field by field (arcs and snapshots, cells, statistics).
+void expectSameComplex(const OptimizedComplex& a, const OptimizedComplex& b, const std::string& what) {
+  auto sameArcs = [](const std::vector<BaseArc>& x, const std::vector<BaseArc>& y, const std::string& which) {
+    ASSERT_EQ(x.size(), y.size()) << which;
+    for (std::size_t i = 0; i < x.size(); ++i) {
+      EXPECT_EQ(x[i].nodes, y[i].nodes) << which << " arc " << i;
+      EXPECT_EQ(x[i].saddle, y[i].saddle) << which << " arc " << i;
+      EXPECT_EQ(x[i].extremum, y[i].extremum) << which << " arc " << i;
+      EXPECT_EQ(x[i].length, y[i].length) << which << " arc " << i;
+    }
+  };
+  EXPECT_EQ(a.positions, b.positions) << what;
+  EXPECT_EQ(a.triangles, b.triangles) << what;
+  EXPECT_EQ(a.adjacency, b.adjacency) << what;
+  EXPECT_EQ(a.cellOfTriangle, b.cellOfTriangle) << what;
+  EXPECT_EQ(a.arcEdge, b.arcEdge) << what;
+  EXPECT_EQ(a.meshFaces, b.meshFaces) << what;
+  ASSERT_EQ(a.criticalPoints.size(), b.criticalPoints.size()) << what;
+  for (std::size_t c = 0; c < a.criticalPoints.size(); ++c) {
+    EXPECT_EQ(a.criticalPoints[c].node, b.criticalPoints[c].node) << what;
+    EXPECT_EQ(a.criticalPoints[c].raw, b.criticalPoints[c].raw) << what;
+    EXPECT_EQ(a.criticalPoints[c].valence, b.criticalPoints[c].valence) << what;
+  }
+  sameArcs(a.arcs, b.arcs, what);
+  sameArcs(a.snapshots.beforeRerouting, b.snapshots.beforeRerouting, what + " (before rerouting)");
+  sameArcs(a.snapshots.afterMerging, b.snapshots.afterMerging, what + " (after merging)");
+  EXPECT_EQ(a.snapshots.mergedAway, b.snapshots.mergedAway) << what;
+  ASSERT_EQ(a.cells.size(), b.cells.size()) << what;
+  for (std::size_t c = 0; c < a.cells.size(); ++c) {
+    const BaseCell &x = a.cells[c], &y = b.cells[c];
+    EXPECT_EQ(std::make_tuple(x.minimum, x.maximum, x.saddleA, x.saddleB, x.triangles),
+              std::make_tuple(y.minimum, y.maximum, y.saddleA, y.saddleB, y.triangles)) << what << " cell " << c;
+    for (int k = 0; k < 4; ++k) EXPECT_EQ(x.sideArc[k], y.sideArc[k]) << what << " cell " << c;
+  }
+  const OptimizeStats &u = a.stats, &v = b.stats;
+  EXPECT_EQ(std::make_tuple(u.cleanupCancellations, u.passes, u.movedArcs, u.quickMoves, u.rejectedMoves, u.searches, u.refinedNodes,
+                            u.splitEdges, u.mergedSlivers),
+            std::make_tuple(v.cleanupCancellations, v.passes, v.movedArcs, v.quickMoves, v.rejectedMoves, v.searches, v.refinedNodes,
+                            v.splitEdges, v.mergedSlivers)) << what;
+  EXPECT_EQ(u.lengthBefore, v.lengthBefore) << what;
+  EXPECT_EQ(u.lengthAfter, v.lengthAfter) << what;
+}
+
 // The optimizer's renumbering of the work mesh for memory locality (OptimizeOptions::
 // localityOrder) changes where things are kept, not what comes out: the same complex, numbered as
 // the subdivision, with or without it.
@@ -599,50 +642,92 @@ TEST(Remesh, LocalityOrderGivesTheSubdivisionOrdersResult) {
   ordered.keepSnapshots = plain.keepSnapshots = true;  // as the web page asks: they are numbered back too
   plain.localityOrder = false;
   int split = 0, merged = 0;
-  auto sameArcs = [](const std::vector<BaseArc>& a, const std::vector<BaseArc>& b, const std::string& what) {
-    ASSERT_EQ(a.size(), b.size()) << what;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-      EXPECT_EQ(a[i].nodes, b[i].nodes) << what << " arc " << i;
-      EXPECT_EQ(a[i].saddle, b[i].saddle) << what << " arc " << i;
-      EXPECT_EQ(a[i].extremum, b[i].extremum) << what << " arc " << i;
-      EXPECT_EQ(a[i].length, b[i].length) << what << " arc " << i;
-    }
-  };
   const int compared = expectSameOptimization(ordered, plain, [&](const OptimizedComplex& a, const OptimizedComplex& b, const std::string& what) {
-    EXPECT_EQ(a.positions, b.positions) << what;
-    EXPECT_EQ(a.triangles, b.triangles) << what;
-    EXPECT_EQ(a.adjacency, b.adjacency) << what;
-    EXPECT_EQ(a.arcEdge, b.arcEdge) << what;
-    EXPECT_EQ(a.meshFaces, b.meshFaces) << what;
-    ASSERT_EQ(a.criticalPoints.size(), b.criticalPoints.size()) << what;
-    for (std::size_t c = 0; c < a.criticalPoints.size(); ++c) {
-      EXPECT_EQ(a.criticalPoints[c].node, b.criticalPoints[c].node) << what;
-      EXPECT_EQ(a.criticalPoints[c].raw, b.criticalPoints[c].raw) << what;
-      EXPECT_EQ(a.criticalPoints[c].valence, b.criticalPoints[c].valence) << what;
-    }
-    sameArcs(a.arcs, b.arcs, what);
-    sameArcs(a.snapshots.beforeRerouting, b.snapshots.beforeRerouting, what + " (before rerouting)");
-    sameArcs(a.snapshots.afterMerging, b.snapshots.afterMerging, what + " (after merging)");
-    EXPECT_EQ(a.snapshots.mergedAway, b.snapshots.mergedAway) << what;
-    for (std::size_t c = 0; c < std::min(a.cells.size(), b.cells.size()); ++c) {
-      const BaseCell &x = a.cells[c], &y = b.cells[c];
-      EXPECT_EQ(std::make_tuple(x.minimum, x.maximum, x.saddleA, x.saddleB, x.triangles),
-                std::make_tuple(y.minimum, y.maximum, y.saddleA, y.saddleB, y.triangles)) << what << " cell " << c;
-      for (int k = 0; k < 4; ++k) EXPECT_EQ(x.sideArc[k], y.sideArc[k]) << what << " cell " << c;
-    }
-    const OptimizeStats &u = a.stats, &v = b.stats;
-    EXPECT_EQ(std::make_tuple(u.cleanupCancellations, u.passes, u.movedArcs, u.quickMoves, u.rejectedMoves, u.searches, u.refinedNodes,
-                              u.splitEdges, u.mergedSlivers),
-              std::make_tuple(v.cleanupCancellations, v.passes, v.movedArcs, v.quickMoves, v.rejectedMoves, v.searches, v.refinedNodes,
-                              v.splitEdges, v.mergedSlivers)) << what;
-    EXPECT_EQ(u.lengthBefore, v.lengthBefore) << what;
-    EXPECT_EQ(u.lengthAfter, v.lengthAfter) << what;
-    split += u.splitEdges > 0;
+    expectSameComplex(a, b, what);
+    split += a.stats.splitEdges > 0;
     merged += !a.snapshots.mergedAway.empty();
   });
   EXPECT_GT(compared, 10);
   EXPECT_GT(split, 3) << "no bridge was split: the splits' order was not compared";
   EXPECT_GT(merged, 0) << "no sliver was merged: mergedAway was not compared";
+}
+
+// A work mesh prepared once per mesh (prepareWorkMesh, from subdivideMesh) gives every field's
+// optimization the complex that building its own gives; one of another mesh (the same counts,
+// vertices moved) or of the other order is not used. subdivideMesh is each complex's subdivision.
+TEST(Remesh, PreparedWorkMeshGivesTheBuiltOnesResult) {
+  OptimizeOptions options;
+  options.keepSnapshots = true;
+  int compared = 0, split = 0;
+  for (const Surface& s : surfaces()) {
+    auto sd = subdivideMesh(s.mesh);
+    ASSERT_TRUE(sd.ok()) << s.name << ": " << sd.error().message;
+    const std::shared_ptr<const WorkMesh> work = prepareWorkMesh(sd.value());
+    EXPECT_GT(workMeshBytes(*work), 300 * s.mesh.faceCount()) << s.name;
+    Mesh moved = s.mesh;  // the same topology and counts, other vertex positions
+    for (double& x : moved.positions) x *= 1.5;
+    const std::shared_ptr<const WorkMesh> other = prepareWorkMesh(subdivideMesh(moved).value());
+    const std::shared_ptr<const WorkMesh> unordered = prepareWorkMesh(sd.value(), false);
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    for (int field : {6, 12}) {
+      EigenParams ep;
+      ep.k = 13;
+      auto complex = p.complex(ep, field);
+      ASSERT_TRUE(complex.ok()) << complex.error().message;
+      const Subdivision& own = complex.value()->subdivision;
+      const std::string what = std::string(s.name) + " field " + std::to_string(field);
+      EXPECT_EQ(sd->positions, own.positions) << what;
+      EXPECT_EQ(sd->triangles, own.triangles) << what;
+      EXPECT_EQ(sd->edgeVertices, own.edgeVertices) << what;
+      EXPECT_EQ(sd->sideTwin, own.sideTwin) << what;
+      auto level = p.level(autoSteps(*p.hierarchy()).steps);
+      ASSERT_TRUE(level.ok()) << what;
+      auto built = optimizeComplex(*complex.value(), level.value(), options);
+      auto prepared = optimizeComplex(*complex.value(), level.value(), options, work.get());
+      auto wrongMesh = optimizeComplex(*complex.value(), level.value(), options, other.get());
+      auto wrongOrder = optimizeComplex(*complex.value(), level.value(), options, unordered.get());
+      ASSERT_EQ(built.ok(), prepared.ok()) << what;
+      ASSERT_EQ(built.ok(), wrongMesh.ok()) << what;
+      ASSERT_EQ(built.ok(), wrongOrder.ok()) << what;
+      if (!built) continue;
+      expectSameComplex(*built, *prepared, what);
+      expectSameComplex(*built, *wrongMesh, what + " (another mesh's work mesh)");
+      expectSameComplex(*built, *wrongOrder, what + " (the other order's work mesh)");
+      split += built->stats.splitEdges > 0;
+      ++compared;
+    }
+  }
+  EXPECT_GT(compared, 6);
+  EXPECT_GT(split, 2) << "no bridge was split: the copied work mesh's room for splits was not tried";
+  // The subdivision of a mesh that is no closed surface: the extraction's error.
+  Mesh open = makeIcosphere(2);
+  open.indices.resize(open.indices.size() - 3);
+  auto bad = subdivideMesh(open);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("boundary"), std::string::npos) << bad.error().message;
+}
+
+// The pipeline keeps one work mesh for every field and level of its mesh: the first optimization
+// logs it, later ones (another level, another field) do not build it again; a new mesh does.
+TEST(Pipeline, KeepsTheWorkMeshForEveryFieldOfTheMesh) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeGenusSurface(2, 6, 2)).ok());
+  EigenParams ep;
+  ep.k = 13;
+  auto count = [&]() { return std::count_if(p.log().begin(), p.log().end(), [](const StageLogEntry& e) { return e.stage == "work mesh"; }); };
+  ASSERT_TRUE(p.complex(ep, 6).ok());
+  const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+  ASSERT_TRUE(p.optimized(steps).ok());
+  EXPECT_EQ(count(), 1);
+  ASSERT_TRUE(p.optimized(steps > 0 ? steps - 1 : steps + 1).ok());
+  ASSERT_TRUE(p.complex(ep, 9).ok());
+  ASSERT_TRUE(p.optimized(autoSteps(*p.hierarchy()).steps).ok());
+  EXPECT_EQ(count(), 1) << "the work mesh was built again for another level or field";
+  ASSERT_TRUE(p.setMesh(makeTorus(40, 20)).ok());
+  ASSERT_TRUE(p.complex(ep, 6).ok());
+  ASSERT_TRUE(p.optimized(autoSteps(*p.hierarchy()).steps).ok());
+  EXPECT_EQ(count(), 2) << "a new mesh kept the old mesh's work mesh";
 }
 
 // traceCell (the optimizer's quick disk test) gives buildCellDisk's answer: on every cell of

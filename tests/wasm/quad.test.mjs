@@ -109,7 +109,8 @@ test('a new d re-runs only resample; the same spec again computes nothing; a new
     const level = complexOf(session);
     session.clearLog();
     const a = session.quadMesh({ level: level.steps, d: 4 });
-    assert.deepEqual(stages(session), ['level', 'optimize', 'parameterize', 'resample']);
+    // The optimizer's work mesh, once for the mesh (every later level and field reuses it).
+    assert.deepEqual(stages(session), ['level', 'work mesh', 'optimize', 'parameterize', 'resample']);
     session.clearLog();
     const b = session.quadMesh({ level: level.steps, d: 7 });
     assert.deepEqual(stages(session), ['resample'], 'a new d: only resample');

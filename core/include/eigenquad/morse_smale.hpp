@@ -99,6 +99,11 @@ struct MorseSmaleComplex {
 // The complex of `field` (one value per vertex) on `mesh`.
 Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::vector<double>& field);
 
+// The subdivision alone: a function of the mesh, the same as every complex of it has (the
+// optimizer's work mesh is built from it once per mesh, see prepareWorkMesh). The same errors
+// as the extraction for a mesh that is not a closed, oriented triangle surface.
+Result<Subdivision> subdivideMesh(const Mesh& mesh);
+
 // Re-runs the structural checks listed above (used by tests and by later stages).
 Status validateComplex(const MorseSmaleComplex& complex);
 

@@ -56,7 +56,9 @@
 // hierarchy (validateSimplified holds).
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "eigenquad/morse_smale.hpp"
@@ -200,7 +202,21 @@ struct OptimizedComplex {
   OptimizeSnapshots snapshots;          // empty unless OptimizeOptions::keepSnapshots
 };
 
+// The optimizer's work mesh: the subdivision renumbered for memory locality (in the order
+// OptimizeOptions::localityOrder asks for), with its triangles' adjacency and the triangles
+// around each node. A function of the mesh alone, so one serves every field and level of it:
+// the Pipeline prepares it once per mesh (on a second core while the first complex is
+// extracted) and optimizeComplex copies it instead of building it each time (bunny00: ~20 ms of
+// its 0.17 s). Immutable; opaque.
+struct WorkMesh;
+std::shared_ptr<const WorkMesh> prepareWorkMesh(const Subdivision& sd, bool localityOrder = true);
+// The memory it holds, in bytes (about 370 bytes a mesh face).
+std::size_t workMeshBytes(const WorkMesh& work);
+
+// `work` (may be null): a work mesh prepared from this complex's subdivision. One that does not
+// match it (another mesh's counts or vertex positions, the other order) is not used: the work
+// mesh is built here, as without one. The result is the same either way.
 Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const SimplifiedComplex& level,
-                                         const OptimizeOptions& options = {});
+                                         const OptimizeOptions& options = {}, const WorkMesh* work = nullptr);
 
 }  // namespace eigenquad

@@ -8,6 +8,9 @@
 // changed. Results are shared_ptr<const T>: callers may keep them; nothing mutates them.
 // Every computation is appended to a log (stage name, seconds), which the CLI prints and the
 // web app's tests read to prove that, say, a new persistence threshold re-solved nothing.
+// Two results depend on the mesh alone and are kept for all its fields and levels: the input
+// prepared for closest-point queries (referenceSurface) and the optimizer's work mesh
+// (optimize.hpp; logged once as "work mesh", with the time the optimization waited for it).
 #pragma once
 
 #include <future>
@@ -48,6 +51,10 @@ struct StageLogEntry {
   std::string detail;  // parameters, in words
 };
 
+// Meshes of up to this many faces keep the optimizer's work mesh between fields and levels
+// (about 370 bytes a face: 93 MB here); larger ones build it at every optimization.
+constexpr std::size_t kWorkMeshFaces = 250000;
+
 class Pipeline {
  public:
   // Replaces the mesh; every downstream result becomes stale.
@@ -77,7 +84,9 @@ class Pipeline {
   Result<SimplifiedComplex> level(std::size_t steps);
 
   // The base complex of level `steps` (valence cleanup, separated and straightened arcs),
-  // cached by (steps, options) for the current complex.
+  // cached by (steps, options) for the current complex. Its work mesh is the mesh's (see above):
+  // complex() starts building it on a second core where there is one (not in WebAssembly),
+  // the first optimization builds it otherwise.
   Result<std::shared_ptr<const OptimizedComplex>> optimized(std::size_t steps, const OptimizeOptions& options = {});
   // Its cells on the unit square (cached with it).
   Result<std::shared_ptr<const CellParameterization>> parameterization(std::size_t steps, const OptimizeOptions& options = {});
@@ -110,6 +119,16 @@ class Pipeline {
   std::shared_ptr<const PersistenceHierarchy> hierarchy_;
   EigenParams complexParams_;
   int complexField_ = -1;
+  // The optimizer's work mesh (optimize.hpp), a function of the mesh: kept for meshes of up to
+  // kWorkMeshFaces faces, prepared on a second core when the first complex is extracted.
+  struct PreparedWorkMesh {
+    std::shared_ptr<const WorkMesh> work;  // null: the build failed (the complex says why)
+    double seconds = 0;
+  };
+  std::shared_ptr<const WorkMesh> workMesh_;
+  std::shared_future<PreparedWorkMesh> workMeshBuild_;
+  void prepareWorkMesh();
+  const WorkMesh* workMesh(const OptimizeOptions& options);
   std::shared_ptr<const OptimizedComplex> optimized_;
   std::size_t optimizedSteps_ = 0;
   OptimizeOptions optimizeOptions_;
