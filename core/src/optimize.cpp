@@ -1569,12 +1569,16 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     for (int pass = 0; pass < passes; ++pass) {
       ++out.stats.passes;
       rerouted.assign(out.arcs.size(), 0);
+      bool moved = false;
       if (refined && options.sharedArcsFirst)
         for (std::size_t a = 0; a < out.arcs.size(); ++a)
-          if (opt.sharedNode(out.arcs[a]) != kNone) opt.reroute(a), rerouted[a] = 1;
+          if (opt.sharedNode(out.arcs[a]) != kNone) moved = opt.reroute(a) || moved, rerouted[a] = 1;
       // (A move takes only free nodes, so an arc not sharing one above does not share one now.)
       for (std::size_t a = 0; a < out.arcs.size(); ++a)
-        if (!rerouted[a] && (everyArc || opt.sharedNode(out.arcs[a]) != kNone)) opt.reroute(a);
+        if (!rerouted[a] && (everyArc || opt.sharedNode(out.arcs[a]) != kNone)) moved = opt.reroute(a) || moved;
+      // A pass that moved no arc left every path and label as it found them: the next would
+      // search the same graphs and refuse the same moves.
+      if (!moved) break;
       double now = 0;
       bool shared = false;
       for (BaseArc& a : out.arcs) {
