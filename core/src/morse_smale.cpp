@@ -1,6 +1,8 @@
 #include "eigenquad/morse_smale.hpp"
 
 #include <algorithm>
+#include <memory>
+#include <optional>
 #include <array>
 #include <cmath>
 #include <cstring>
@@ -10,12 +12,7 @@
 #include "eigenquad/mesh_report.hpp"
 
 namespace eigenquad {
-namespace {
-
-constexpr int32_t kNone = -1;
-
-// Side k of a face joins corner k and corner k+1; `slot` = 3f + k names it.
-inline int32_t nextSlot(int32_t slot) { return slot % 3 == 2 ? slot - 2 : slot + 1; }
+namespace detail {
 
 // Mesh connectivity the gradient needs. Edges are numbered by (lower vertex, upper vertex);
 // the two sides of an edge are twins; a vertex's faces are walked through twins, so no
@@ -29,6 +26,21 @@ struct Topology {
   std::vector<int32_t> vertexFaces;   // V: sides leaving each vertex (its face count)
   bool edgesPaired = true;            // every edge: two sides, in different faces, opposite directions
 };
+
+}  // namespace detail
+
+struct MeshTopology {
+  detail::Topology t;
+};
+
+namespace {
+
+using detail::Topology;
+
+constexpr int32_t kNone = -1;
+
+// Side k of a face joins corner k and corner k+1; `slot` = 3f + k names it.
+inline int32_t nextSlot(int32_t slot) { return slot % 3 == 2 ? slot - 2 : slot + 1; }
 
 // The side leaving v after `slot` (which leaves v) in the fan around v.
 inline int32_t nextAround(const Topology& t, int32_t slot) { return nextSlot(t.sideTwin[slot]); }
@@ -409,17 +421,33 @@ Result<Topology> closedTopology(const Mesh& mesh) {
   return t;
 }
 
-// The subdivision's arrays from the mesh and its topology (whose edge and side tables move
-// into it): one function for the complex's extraction and for subdivideMesh.
-void fillSubdivision(Subdivision& s, const Mesh& mesh, Topology& t) {
+// Whether `t` is the topology of `mesh` (its counts, and every face's sides on the edges of
+// its corners): a prepared one of another mesh is not used.
+bool topologyOf(const Topology& t, const Mesh& mesh) {
+  if (static_cast<std::size_t>(t.V) != mesh.vertexCount() || static_cast<std::size_t>(t.F) != mesh.faceCount() ||
+      t.faceEdges.size() != mesh.indices.size() || t.sideTwin.size() != mesh.indices.size() || t.vertexSide.size() != mesh.vertexCount())
+    return false;
+  for (std::size_t slot = 0; slot < mesh.indices.size(); ++slot) {
+    const int32_t e = t.faceEdges[slot];
+    if (e < 0 || e >= t.E) return false;
+    const int32_t a = mesh.indices[slot], b = mesh.indices[static_cast<std::size_t>(nextSlot(static_cast<int32_t>(slot)))];
+    if (t.edgeVertices[2 * static_cast<std::size_t>(e)] != std::min(a, b) || t.edgeVertices[2 * static_cast<std::size_t>(e) + 1] != std::max(a, b))
+      return false;
+  }
+  return true;
+}
+
+// The subdivision's arrays from the mesh and its topology (whose edge and side tables it
+// copies): one function for the complex's extraction and for subdivideMesh.
+void fillSubdivision(Subdivision& s, const Mesh& mesh, const Topology& t) {
   const int32_t V = t.V, E = t.E, F = t.F;
   const int32_t* idx = mesh.indices.data();
   s.vertexCount = V;
   s.edgeCount = E;
   s.faceCount = F;
-  s.edgeVertices = std::move(t.edgeVertices);
-  s.faceEdges = std::move(t.faceEdges);
-  s.sideTwin = std::move(t.sideTwin);
+  s.edgeVertices = t.edgeVertices;
+  s.faceEdges = t.faceEdges;
+  s.sideTwin = t.sideTwin;
   const int32_t* edgeVertices = s.edgeVertices.data();
   const int32_t* faceEdges = s.faceEdges.data();
   const int32_t edgeNode0 = V, faceNode0 = V + E;
@@ -457,16 +485,29 @@ void fillSubdivision(Subdivision& s, const Mesh& mesh, Topology& t) {
 
 }  // namespace
 
-Result<Subdivision> subdivideMesh(const Mesh& mesh) {
+Result<std::shared_ptr<const MeshTopology>> prepareTopology(const Mesh& mesh) {
   if (Status st = checkTriangleMesh(mesh); !st) return st.error();
   auto t = closedTopology(mesh);
   if (!t) return t.error();
+  auto out = std::make_shared<MeshTopology>();
+  out->t = std::move(t.value());
+  return std::shared_ptr<const MeshTopology>(std::move(out));
+}
+
+Result<Subdivision> subdivideMesh(const Mesh& mesh, const MeshTopology* prepared) {
+  if (Status st = checkTriangleMesh(mesh); !st) return st.error();
   Subdivision s;
+  if (prepared && topologyOf(prepared->t, mesh)) {
+    fillSubdivision(s, mesh, prepared->t);
+    return s;
+  }
+  auto t = closedTopology(mesh);
+  if (!t) return t.error();
   fillSubdivision(s, mesh, t.value());
   return s;
 }
 
-Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::vector<double>& field) {
+Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::vector<double>& field, const MeshTopology* prepared) {
   if (mesh.degree != 3) return Error{ErrorCode::InvalidArgument, "the Morse-Smale complex needs a triangle mesh"};
   if (field.size() != mesh.vertexCount())
     return Error{ErrorCode::InvalidArgument, "the field has " + std::to_string(field.size()) + " values but the mesh has " +
@@ -481,15 +522,19 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
   if (!(*hi - *lo > 1e-9 * std::max(std::abs(*hi), std::abs(*lo))))
     return Error{ErrorCode::InvalidArgument, "the field is constant (up to rounding): it has no Morse-Smale complex"};
 
-  auto topology = closedTopology(mesh);
-  if (!topology) return topology.error();
-  Topology& t = topology.value();
+  // The mesh's topology: the prepared one when it is this mesh's, else built here.
+  std::optional<Topology> own;
+  if (!prepared || !topologyOf(prepared->t, mesh)) {
+    auto built = closedTopology(mesh);
+    if (!built) return built.error();
+    own = std::move(built.value());
+  }
+  const Topology& t = own ? *own : prepared->t;
   const std::vector<int32_t> rank = rankByValue(field);
   Gradient g = processLowerStars(mesh, t, rank);
   const int32_t* idx = mesh.indices.data();
   const int32_t V = t.V, E = t.E, F = t.F;
-  std::vector<int32_t> vertexSide = std::move(t.vertexSide);
-  t.vertexFaces = std::vector<int32_t>();
+  const std::vector<int32_t>& vertexSide = t.vertexSide;
 
   MorseSmaleComplex c;
   c.valueMin = *lo;

@@ -22,6 +22,7 @@ Status Pipeline::setMesh(Mesh mesh) {
   surface_.reset();
   workMeshBuild_ = {};  // likewise
   workMesh_.reset();
+  topology_.reset();
   mesh_ = std::make_shared<const Mesh>(std::move(mesh));
   report_ = std::make_shared<const MeshReport>(std::move(report.value()));
   operators_.reset();
@@ -54,9 +55,9 @@ void Pipeline::prepareWorkMesh() {
 #ifndef __EMSCRIPTEN__
   if (!mesh_ || workMesh_ || workMeshBuild_.valid() || mesh_->faceCount() > kWorkMeshFaces || detail::stageThreads() < 2) return;
   try {
-    workMeshBuild_ = std::async(std::launch::async, [mesh = mesh_]() -> PreparedWorkMesh {
+    workMeshBuild_ = std::async(std::launch::async, [mesh = mesh_, topology = topology_]() -> PreparedWorkMesh {
                        const auto t0 = Clock::now();
-                       auto sd = subdivideMesh(*mesh);
+                       auto sd = subdivideMesh(*mesh, topology.get());
                        if (!sd) return {};
                        auto work = eigenquad::prepareWorkMesh(sd.value(), true);
                        return {work, since(t0)};
@@ -165,10 +166,17 @@ Result<std::shared_ptr<const MorseSmaleComplex>> Pipeline::complex(const EigenPa
   if (col < 0)
     return Error{ErrorCode::InvalidArgument, "eigenfield " + std::to_string(field) + " is not among the computed indices " +
                                                  std::to_string(b.firstIndex) + ".." + std::to_string(b.firstIndex + b.count() - 1)};
+  if (!topology_) {  // the mesh's edges and sides, for every field
+    const auto t0 = Clock::now();
+    auto t = prepareTopology(*mesh_);
+    if (!t) return t.error();
+    topology_ = t.value();
+    log_.push_back({"topology", since(t0), "for every field of the mesh"});
+  }
   prepareWorkMesh();  // on the second core while this thread extracts the complex
   const auto t0 = Clock::now();
   const Eigen::VectorXd x = b.vectors.col(col);
-  auto c = extractMorseSmaleComplex(*mesh_, std::vector<double>(x.data(), x.data() + x.size()));
+  auto c = extractMorseSmaleComplex(*mesh_, std::vector<double>(x.data(), x.data() + x.size()), topology_.get());
   if (!c) return c.error();
   const double extract = since(t0);
   const auto t1 = Clock::now();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 #include <random>
+#include <tuple>
 
 #include "eigenquad/eigenbasis.hpp"
 #include "eigenquad/generate.hpp"
@@ -25,6 +26,11 @@ std::vector<double> eigenfield(const Mesh& m, int j) {
   const Eigen::VectorXd x = b->vectors.col(j);
   return std::vector<double>(x.data(), x.data() + x.size());
 }
+
+struct NamedMesh {
+  const char* name;
+  Mesh mesh;
+};
 
 void expectValid(const Mesh& m, const std::vector<double>& f, const std::string& what) {
   SCOPED_TRACE(what);
@@ -52,16 +58,12 @@ TEST(MorseSmale, HeightOnTheSphereHasOneMinimumAndOneMaximum) {
 }
 
 TEST(MorseSmale, EigenfieldsOnGeneratedSurfaces) {
-  struct Case {
-    const char* name;
-    Mesh mesh;
-  };
-  std::vector<Case> cases;
+  std::vector<NamedMesh> cases;
   cases.push_back({"sphere", makeIcosphere(4)});
   cases.push_back({"torus", makeTorus(64, 24)});
   cases.push_back({"genus2", makeGenusSurface(2, 6, 4)});
   cases.push_back({"genus3", makeGenusSurface(3, 5, 4)});
-  for (const Case& c : cases)
+  for (const NamedMesh& c : cases)
     for (int j : {5, 12, 30}) expectValid(c.mesh, eigenfield(c.mesh, j), std::string(c.name) + " field " + std::to_string(j));
 }
 
@@ -230,4 +232,64 @@ TEST(MorseSmale, LowTorusFieldsHaveTheAnalyticCriticalPoints) {
     EXPECT_EQ(c->minima, n) << "field " << j;
     EXPECT_EQ(c->saddles, 2 * n) << "field " << j;
   }
+}
+
+// The mesh's topology prepared once (prepareTopology, as the Pipeline keeps it for every field)
+// gives the complex that building it in the extraction gives; one of another mesh with the same
+// counts (the faces reversed in order and rotated) is not used; subdivideMesh from it is the
+// complex's subdivision.
+TEST(MorseSmale, PreparedTopologyGivesTheSameComplex) {
+  auto same = [](const MorseSmaleComplex& a, const MorseSmaleComplex& b, const std::string& what) {
+    ASSERT_EQ(a.criticalPoints.size(), b.criticalPoints.size()) << what;
+    for (std::size_t i = 0; i < a.criticalPoints.size(); ++i) {
+      const CriticalPoint &x = a.criticalPoints[i], &y = b.criticalPoints[i];
+      EXPECT_EQ(std::make_tuple(x.type, x.vertex, x.cell, x.node, x.value), std::make_tuple(y.type, y.vertex, y.cell, y.node, y.value)) << what;
+    }
+    ASSERT_EQ(a.arcs.size(), b.arcs.size()) << what;
+    for (std::size_t i = 0; i < a.arcs.size(); ++i) {
+      EXPECT_EQ(a.arcs[i].nodes, b.arcs[i].nodes) << what << " arc " << i;
+      EXPECT_EQ(a.arcs[i].vertices, b.arcs[i].vertices) << what << " arc " << i;
+    }
+    EXPECT_EQ(a.cellOfTriangle, b.cellOfTriangle) << what;
+    EXPECT_EQ(a.cells.size(), b.cells.size()) << what;
+    EXPECT_EQ(a.subdivision.positions, b.subdivision.positions) << what;
+    EXPECT_EQ(a.subdivision.triangles, b.subdivision.triangles) << what;
+    EXPECT_EQ(a.subdivision.edgeVertices, b.subdivision.edgeVertices) << what;
+    EXPECT_EQ(a.subdivision.faceEdges, b.subdivision.faceEdges) << what;
+    EXPECT_EQ(a.subdivision.sideTwin, b.subdivision.sideTwin) << what;
+  };
+  std::vector<NamedMesh> cases;
+  cases.push_back({"sphere", makeIcosphere(3)});
+  cases.push_back({"torus", makeTorus(40, 16)});
+  cases.push_back({"genus2", makeGenusSurface(2, 5, 3)});
+  for (const NamedMesh& c : cases) {
+    auto topology = prepareTopology(c.mesh);
+    ASSERT_TRUE(topology.ok()) << c.name << ": " << topology.error().message;
+    Mesh reversed = c.mesh;  // the same vertices and counts, other faces at each index
+    const std::size_t nf = c.mesh.faceCount();
+    for (std::size_t i = 0; i < nf; ++i)
+      for (int k = 0; k < 3; ++k) reversed.indices[3 * i + k] = c.mesh.indices[3 * (nf - 1 - i) + (k + 1) % 3];
+    for (int j : {5, 12}) {
+      const std::string what = std::string(c.name) + " field " + std::to_string(j);
+      const std::vector<double> f = eigenfield(c.mesh, j);
+      auto built = extractMorseSmaleComplex(c.mesh, f);
+      auto prepared = extractMorseSmaleComplex(c.mesh, f, topology.value().get());
+      ASSERT_TRUE(built.ok() && prepared.ok()) << what;
+      same(*built, *prepared, what);
+      auto reversedOwn = extractMorseSmaleComplex(reversed, f);
+      auto reversedOther = extractMorseSmaleComplex(reversed, f, topology.value().get());
+      ASSERT_TRUE(reversedOwn.ok() && reversedOther.ok()) << what;
+      same(*reversedOwn, *reversedOther, what + " (another mesh's topology)");
+      auto sd = subdivideMesh(c.mesh, topology.value().get());
+      ASSERT_TRUE(sd.ok()) << what;
+      EXPECT_EQ(sd->positions, built->subdivision.positions) << what;
+      EXPECT_EQ(sd->triangles, built->subdivision.triangles) << what;
+      EXPECT_EQ(subdivideMesh(reversed, topology.value().get())->triangles, reversedOwn->subdivision.triangles) << what;
+    }
+  }
+  Mesh open = makeIcosphere(2);
+  open.indices.resize(open.indices.size() - 3);
+  auto bad = prepareTopology(open);
+  ASSERT_FALSE(bad.ok());
+  EXPECT_NE(bad.error().message.find("boundary"), std::string::npos) << bad.error().message;
 }

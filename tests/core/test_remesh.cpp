@@ -708,14 +708,21 @@ TEST(Remesh, PreparedWorkMeshGivesTheBuiltOnesResult) {
   EXPECT_NE(bad.error().message.find("boundary"), std::string::npos) << bad.error().message;
 }
 
-// The pipeline keeps one work mesh for every field and level of its mesh: the first optimization
-// logs it, later ones (another level, another field) do not build it again; a new mesh does.
+// The pipeline keeps one topology and one work mesh for every field and level of its mesh: the
+// first complex and the first optimization log them, later ones (another level, another field)
+// do not build them again; a new mesh does.
 TEST(Pipeline, KeepsTheWorkMeshForEveryFieldOfTheMesh) {
   Pipeline p;
   ASSERT_TRUE(p.setMesh(makeGenusSurface(2, 6, 2)).ok());
   EigenParams ep;
   ep.k = 13;
-  auto count = [&]() { return std::count_if(p.log().begin(), p.log().end(), [](const StageLogEntry& e) { return e.stage == "work mesh"; }); };
+  auto counted = [&](const char* stage) {
+    return std::count_if(p.log().begin(), p.log().end(), [&](const StageLogEntry& e) { return e.stage == stage; });
+  };
+  auto count = [&]() {
+    EXPECT_EQ(counted("topology"), counted("work mesh")) << "the topology and the work mesh are built as often";
+    return counted("work mesh");
+  };
   ASSERT_TRUE(p.complex(ep, 6).ok());
   const std::size_t steps = autoSteps(*p.hierarchy()).steps;
   ASSERT_TRUE(p.optimized(steps).ok());

@@ -350,7 +350,8 @@ test('a level request adds only a level entry; the same complex again is cached'
     s.clearLog();
     const c = s.complex({ k: 16 }, 12);
     assert.equal(c.cached, false);
-    assert.deepEqual(stages(s), ['operators', 'eigenbasis', 'complex', 'hierarchy']);
+    // The mesh's topology once, for every field.
+    assert.deepEqual(stages(s), ['operators', 'eigenbasis', 'topology', 'complex', 'hierarchy']);
     s.clearLog();
     for (const spec of [{ steps: 0 }, { steps: c.steps }, { persistence: 0.01 }, { cells: 4 }, { auto: true }]) {
       s.level(spec);
@@ -365,7 +366,7 @@ test('a level request adds only a level entry; the same complex again is cached'
     // another field of the same eigenbasis: extraction only, no solve
     const other = s.complex({ k: 16 }, 9);
     assert.equal(other.cached, false);
-    assert.deepEqual(stages(s), ['complex', 'hierarchy']);
+    assert.deepEqual(stages(s), ['complex', 'hierarchy'], 'another field: no topology again');
     s.clearLog();
     // the eigenbasis the complex used is the one eigenfield() reads
     assert.deepEqual(s.eigenfield(9).field, other.field);

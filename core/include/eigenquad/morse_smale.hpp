@@ -31,6 +31,7 @@
 #pragma once
 
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -96,13 +97,24 @@ struct MorseSmaleComplex {
   double valueMin = 0, valueMax = 0;
 };
 
-// The complex of `field` (one value per vertex) on `mesh`.
-Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::vector<double>& field);
+// The mesh's edges and sides as the extraction numbers them (opaque, immutable): a function of
+// the mesh alone, which the Pipeline prepares once for every field of it (bunny00: 9 of the
+// extraction's 35 ms). The same errors as the extraction for a mesh that is not a closed,
+// oriented triangle surface of one component.
+struct MeshTopology;
+Result<std::shared_ptr<const MeshTopology>> prepareTopology(const Mesh& mesh);
+
+// The complex of `field` (one value per vertex) on `mesh`. `topology` (may be null): prepared
+// from this mesh; one of another mesh (its counts or the edges of a face differ) is not used,
+// the topology is built here as without one. The result is the same either way.
+Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::vector<double>& field,
+                                                   const MeshTopology* topology = nullptr);
 
 // The subdivision alone: a function of the mesh, the same as every complex of it has (the
-// optimizer's work mesh is built from it once per mesh, see prepareWorkMesh). The same errors
-// as the extraction for a mesh that is not a closed, oriented triangle surface.
-Result<Subdivision> subdivideMesh(const Mesh& mesh);
+// optimizer's work mesh is built from it once per mesh, see prepareWorkMesh); `topology` as
+// for the extraction. The same errors as the extraction for a mesh that is not a closed,
+// oriented triangle surface.
+Result<Subdivision> subdivideMesh(const Mesh& mesh, const MeshTopology* topology = nullptr);
 
 // Re-runs the structural checks listed above (used by tests and by later stages).
 Status validateComplex(const MorseSmaleComplex& complex);

@@ -8,9 +8,11 @@
 // changed. Results are shared_ptr<const T>: callers may keep them; nothing mutates them.
 // Every computation is appended to a log (stage name, seconds), which the CLI prints and the
 // web app's tests read to prove that, say, a new persistence threshold re-solved nothing.
-// Two results depend on the mesh alone and are kept for all its fields and levels: the input
-// prepared for closest-point queries (referenceSurface) and the optimizer's work mesh
-// (optimize.hpp; logged once as "work mesh", with the time the optimization waited for it).
+// Three results depend on the mesh alone and are kept for all its fields and levels: its
+// topology as the complex's extraction numbers it (morse_smale.hpp; logged once as
+// "topology"), the input prepared for closest-point queries (referenceSurface) and the
+// optimizer's work mesh (optimize.hpp; logged once as "work mesh", with the time the
+// optimization waited for it).
 #pragma once
 
 #include <future>
@@ -125,6 +127,7 @@ class Pipeline {
     std::shared_ptr<const WorkMesh> work;  // null: the build failed (the complex says why)
     double seconds = 0;
   };
+  std::shared_ptr<const MeshTopology> topology_;  // the mesh's, for every complex (morse_smale.hpp)
   std::shared_ptr<const WorkMesh> workMesh_;
   std::shared_future<PreparedWorkMesh> workMeshBuild_;
   void prepareWorkMesh();
