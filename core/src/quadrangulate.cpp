@@ -380,8 +380,24 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
   }
   auto arcVertex = [&](int32_t arc, int k) { return arcFirst[arc] + k - 1; };
 
-  std::vector<int32_t> grid(static_cast<std::size_t>(d + 1) * (d + 1));
-  for (std::size_t c = 0; c < cells; ++c) {
+  // Cells are independent: two threads where there are two cores and enough quads. Cell c's
+  // (d - 1)^2 interior points and its quads have fixed places (the cells' counts before it), so
+  // the vertex and face numbers are the ones of one thread going through the cells in order.
+  auto slitTips = [&](const BaseCell& cell) {  // quads left out below (at d = 1 both tips are the one quad)
+    const bool far = cell.sideArc[1] == cell.sideArc[2], near = cell.sideArc[3] == cell.sideArc[0];
+    return d == 1 ? (far || near ? 1 : 0) : (far ? 1 : 0) + (near ? 1 : 0);
+  };
+  const std::size_t firstInterior = out.vertexKind.size(), inner = d > 1 ? static_cast<std::size_t>(d - 1) * (d - 1) : 0;
+  std::vector<std::size_t> quadStart(cells + 1, 0);
+  for (std::size_t c = 0; c < cells; ++c) quadStart[c + 1] = quadStart[c] + static_cast<std::size_t>(d) * d - slitTips(base.cells[c]);
+  P.resize(3 * (firstInterior + cells * inner));
+  out.vertexKind.resize(firstInterior + cells * inner, QuadVertexKind::Interior);
+  out.mesh.indices.resize(4 * quadStart[cells]);
+  out.faceCell.resize(quadStart[cells]);
+  const int threads = cells >= 2 && quads >= 4096 ? detail::stageThreads() : 1;
+  std::vector<std::vector<int32_t>> grids(static_cast<std::size_t>(threads), std::vector<int32_t>(static_cast<std::size_t>(d + 1) * (d + 1)));
+  std::vector<std::optional<Error>> failed(cells);
+  auto resampleCell = [&](std::size_t c, std::vector<int32_t>& grid) -> Status {
     const BaseCell& cell = base.cells[c];
     const CellPatch& patch = param.patches[c];
     auto at = [&](int i, int j) -> int32_t& { return grid[static_cast<std::size_t>(j) * (d + 1) + i]; };
@@ -447,9 +463,12 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
             const Vec3 x = nodePos(base, patch.nodes[patch.triangles[3 * bestT + k]]);
             for (int a = 0; a < 3; ++a) p[a] += bary[k] * x[a];
           }
-          at(i, j) = addVertex(p, QuadVertexKind::Interior);
+          const std::size_t vertex = firstInterior + c * inner + static_cast<std::size_t>(j - 1) * (d - 1) + (i - 1);
+          for (int a = 0; a < 3; ++a) P[3 * vertex + a] = p[a];
+          at(i, j) = static_cast<int32_t>(vertex);
         }
     }
+    std::size_t face = quadStart[c];
     for (int j = 0; j < d; ++j)
       for (int i = 0; i < d; ++i) {
         const int32_t q[4] = {at(i, j), at(i + 1, j), at(i + 1, j + 1), at(i, j + 1)};
@@ -463,10 +482,16 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
             if (q[a] == q[b])
               return Error{ErrorCode::Internal, "check failed: quad (" + str(i) + ", " + str(j) + ") of cell " + str(static_cast<long>(c)) +
                                                     " repeats a vertex"};
-        out.mesh.indices.insert(out.mesh.indices.end(), q, q + 4);
-        out.faceCell.push_back(static_cast<int32_t>(c));
+        std::copy(q, q + 4, &out.mesh.indices[4 * face]);
+        out.faceCell[face++] = static_cast<int32_t>(c);
       }
-  }
+    return Status::success();
+  };
+  detail::forEachIndex(cells, threads, [&](std::size_t c, int worker) {
+    if (Status st = resampleCell(c, grids[static_cast<std::size_t>(worker)]); !st) failed[c] = st.error();
+  });
+  for (const std::optional<Error>& e : failed)
+    if (e) return *e;
   out.mesh.degree = 4;
   out.collapsedDoublets = collapseDoublets(out);
   return out;
