@@ -10,7 +10,6 @@
 #include <string>
 
 #include "detail/cell_disk.hpp"
-#include "detail/parallel.hpp"
 
 namespace eigenquad {
 namespace {
@@ -118,16 +117,13 @@ class WorkOrder {
   }
 
   // The optimized complex back in the subdivision's numbers.
-  // The five arrays are independent: two threads where there are two cores (bunny00 ~7 -> ~4 ms).
   void restore(OptimizedComplex& c) const {
-    auto positionsBack = [&]() {
-      std::vector<double> positions(c.positions.size());
-      for (std::size_t n = 0; n < c.positions.size() / 3; ++n) {
-        const auto to = static_cast<std::size_t>(original(static_cast<int32_t>(n)));
-        for (int a = 0; a < 3; ++a) positions[3 * to + a] = c.positions[3 * n + a];
-      }
-      c.positions.swap(positions);
-    };
+    std::vector<double> positions(c.positions.size());
+    for (std::size_t n = 0; n < c.positions.size() / 3; ++n) {
+      const auto to = static_cast<std::size_t>(original(static_cast<int32_t>(n)));
+      for (int a = 0; a < 3; ++a) positions[3 * to + a] = c.positions[3 * n + a];
+    }
+    c.positions.swap(positions);
     // Per-triangle arrays: each triangle's entries to its subdivision number (node or triangle
     // numbers in them renumbered too).
     auto move = [&](std::vector<int32_t>& array, int width, int32_t (WorkOrder::*entry)(int32_t) const) {
@@ -141,15 +137,10 @@ class WorkOrder {
       }
       array.swap(moved);
     };
-    forEachIndex(5, stageThreads(), [&](std::size_t task, int) {
-      switch (task) {
-        case 0: move(c.triangles, 3, &WorkOrder::original); break;
-        case 1: move(c.adjacency, 3, &WorkOrder::originalTriangle); break;
-        case 2: positionsBack(); break;
-        case 3: move(c.arcEdge, 3, nullptr); break;
-        default: move(c.cellOfTriangle, 1, nullptr); break;
-      }
-    });
+    move(c.triangles, 3, &WorkOrder::original);
+    move(c.adjacency, 3, &WorkOrder::originalTriangle);
+    move(c.cellOfTriangle, 1, nullptr);
+    move(c.arcEdge, 3, nullptr);
     for (BaseCriticalPoint& p : c.criticalPoints) p.node = original(p.node);
     for (std::vector<BaseArc>* arcs : {&c.arcs, &c.snapshots.beforeRerouting, &c.snapshots.afterMerging})
       for (BaseArc& a : *arcs)
