@@ -265,8 +265,9 @@ export class EigenquadError extends Error {
  * @property {{minima: number, saddles: number, maxima: number}} critical_points  of the base complex
  * @property {Record<string, number>} optimize  the base-complex optimization's statistics
  * @property {Record<string, number>} timings   seconds of each stage behind the result (read, mesh,
- *   operators, eigenbasis, complex, hierarchy, level, optimize, parameterize, resample, relax,
- *   snap, orthogonalize, diagonals, fit, subdivide, quality)
+ *   operators, eigenbasis, topology, complex, hierarchy, level, work mesh, optimize, parameterize,
+ *   resample, relax, snap, orthogonalize, diagonals, fit, subdivide, quality; topology and work
+ *   mesh are built once per mesh, at its first complex and first quad mesh, and keep that time)
  */
 
 /**

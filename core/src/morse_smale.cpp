@@ -539,6 +539,7 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
   MorseSmaleComplex c;
   c.valueMin = *lo;
   c.valueMax = *hi;
+  c.preparedTopology = !own;
   Subdivision& s = c.subdivision;
   fillSubdivision(s, mesh, t);
   const int32_t* edgeVertices = s.edgeVertices.data();

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstring>
 #include <initializer_list>
 #include <limits>
 #include <memory>
@@ -191,10 +192,42 @@ inline int32_t workNeighbour(const Subdivision& sd, int32_t sub, int j) {
 
 }  // namespace detail
 
+namespace detail {
+
+// A 64-bit fingerprint of what the work mesh is made of: the mesh vertices' positions (the
+// midpoints and centres follow from them and the faces), the sub-triangles and the side twins.
+// One sequential pass in four independent lanes (bunny00: 7 MB, under 1 ms).
+inline uint64_t fingerprint(const Subdivision& sd) {
+  uint64_t lane[4] = {0x9E3779B97F4A7C15ull, 0xC2B2AE3D27D4EB4Full, 0x165667B19E3779F9ull, 0x27D4EB2F165667C5ull};
+  std::size_t next = 0;
+  auto mix = [&](uint64_t x) {
+    uint64_t& h = lane[next++ & 3];
+    h = (h ^ x) * 0xBF58476D1CE4E5B9ull;
+    h ^= h >> 29;
+  };
+  const std::size_t vertexCoordinates = 3 * static_cast<std::size_t>(std::max(0, sd.vertexCount));
+  for (std::size_t i = 0; i < std::min(vertexCoordinates, sd.positions.size()); ++i) {
+    uint64_t bits;
+    std::memcpy(&bits, &sd.positions[i], sizeof bits);
+    mix(bits);
+  }
+  const std::size_t pairs = sd.triangles.size() / 2;
+  for (std::size_t i = 0; i < pairs; ++i)
+    mix(static_cast<uint64_t>(static_cast<uint32_t>(sd.triangles[2 * i])) << 32 | static_cast<uint32_t>(sd.triangles[2 * i + 1]));
+  if (sd.triangles.size() % 2) mix(static_cast<uint32_t>(sd.triangles.back()));
+  for (const int32_t x : sd.sideTwin) mix(static_cast<uint32_t>(x));
+  uint64_t h = sd.positions.size();
+  for (const uint64_t x : lane) h = (h ^ x) * 0x94D049BB133111EBull, h ^= h >> 31;
+  return h;
+}
+
+}  // namespace detail
+
 struct WorkMesh {
-  WorkMesh(const Subdivision& sd, bool reorder) : order(sd, reorder), localityOrder(reorder) {}
+  WorkMesh(const Subdivision& sd, bool reorder) : order(sd, reorder), localityOrder(reorder), fingerprint(detail::fingerprint(sd)) {}
   detail::WorkOrder order;
   bool localityOrder;
+  uint64_t fingerprint;  // of the subdivision it was prepared from
   int32_t vertexCount = 0, edgeCount = 0, faceCount = 0;
   OptimizedComplex mesh;  // positions, triangles and adjacency in work numbers (nothing else set)
   std::vector<int32_t> starStart, star;
@@ -222,16 +255,13 @@ namespace {
 
 using detail::WorkOrder;
 
-// Whether `w` was prepared from a subdivision like `sd` (the same counts and mesh vertices) in
-// that order.
+// Whether `w` was prepared from a subdivision like `sd` (the same counts and the same
+// fingerprint of its positions, sub-triangles and side twins: faces rotated or reordered differ)
+// in that order.
 bool matches(const WorkMesh& w, const Subdivision& sd, bool localityOrder) {
-  if (w.localityOrder != localityOrder || w.vertexCount != sd.vertexCount || w.edgeCount != sd.edgeCount || w.faceCount != sd.faceCount ||
-      w.mesh.positions.size() != sd.positions.size() || w.mesh.triangles.size() != sd.triangles.size())
-    return false;
-  for (int32_t n = 0; n < sd.vertexCount; ++n)
-    for (int a = 0; a < 3; ++a)
-      if (w.mesh.positions[3 * static_cast<std::size_t>(w.order.node(n)) + a] != sd.positions[3 * static_cast<std::size_t>(n) + a]) return false;
-  return true;
+  return w.localityOrder == localityOrder && w.vertexCount == sd.vertexCount && w.edgeCount == sd.edgeCount && w.faceCount == sd.faceCount &&
+         w.mesh.positions.size() == sd.positions.size() && w.mesh.triangles.size() == sd.triangles.size() &&
+         w.fingerprint == detail::fingerprint(sd);
 }
 
 std::string str(long v) { return std::to_string(v); }
@@ -1543,6 +1573,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     ownOrder->build(sd, out, [&](int32_t sub, int j) { return detail::workNeighbour(sd, sub, j); });
   }
   const WorkOrder& order = work ? work->order : *ownOrder;
+  out.stats.preparedWorkMesh = work != nullptr;
   order.toWork(out);
   Optimizer opt(out, order, work, options.quickMoves, options.reuseSearches, options.checkEntry);
   opt.keepSaddleOrder(options.keepSaddleOrder);

@@ -1,7 +1,7 @@
 #include "eigenquad/pipeline.hpp"
 
 #include <chrono>
-#include <system_error>
+#include <exception>
 
 #include "detail/parallel.hpp"
 
@@ -44,7 +44,7 @@ void Pipeline::prepareReferenceSurface() {
                       auto built = ReferenceSurface::build(mesh);
                       return built ? built.value() : nullptr;
                     }).share();
-  } catch (const std::system_error&) {
+  } catch (const std::exception&) {  // no thread (system_error) or no memory to start one
     // no thread to be had: referenceSurface() builds it
   }
 #endif
@@ -62,7 +62,7 @@ void Pipeline::prepareWorkMesh() {
                        auto work = eigenquad::prepareWorkMesh(sd.value(), true);
                        return {work, since(t0)};
                      }).share();
-  } catch (const std::system_error&) {
+  } catch (const std::exception&) {  // no thread (system_error) or no memory to start one
     // no thread to be had: workMesh() builds it
   }
 #endif

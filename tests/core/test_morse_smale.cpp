@@ -275,10 +275,13 @@ TEST(MorseSmale, PreparedTopologyGivesTheSameComplex) {
       auto built = extractMorseSmaleComplex(c.mesh, f);
       auto prepared = extractMorseSmaleComplex(c.mesh, f, topology.value().get());
       ASSERT_TRUE(built.ok() && prepared.ok()) << what;
+      EXPECT_FALSE(built->preparedTopology) << what;
+      EXPECT_TRUE(prepared->preparedTopology) << what << ": the prepared topology was not used";
       same(*built, *prepared, what);
       auto reversedOwn = extractMorseSmaleComplex(reversed, f);
       auto reversedOther = extractMorseSmaleComplex(reversed, f, topology.value().get());
       ASSERT_TRUE(reversedOwn.ok() && reversedOther.ok()) << what;
+      EXPECT_FALSE(reversedOther->preparedTopology) << what << ": another mesh's topology was used";
       same(*reversedOwn, *reversedOther, what + " (another mesh's topology)");
       auto sd = subdivideMesh(c.mesh, topology.value().get());
       ASSERT_TRUE(sd.ok()) << what;

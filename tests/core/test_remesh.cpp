@@ -667,6 +667,10 @@ TEST(Remesh, PreparedWorkMeshGivesTheBuiltOnesResult) {
     Mesh moved = s.mesh;  // the same topology and counts, other vertex positions
     for (double& x : moved.positions) x *= 1.5;
     const std::shared_ptr<const WorkMesh> other = prepareWorkMesh(subdivideMesh(moved).value());
+    Mesh rotated = s.mesh;  // the same node positions (vertices, midpoints, centres), each face's corners rotated
+    for (std::size_t f = 0; f < rotated.faceCount(); ++f)
+      std::rotate(rotated.indices.begin() + 3 * f, rotated.indices.begin() + 3 * f + 1, rotated.indices.begin() + 3 * f + 3);
+    const std::shared_ptr<const WorkMesh> turned = prepareWorkMesh(subdivideMesh(rotated).value());
     const std::shared_ptr<const WorkMesh> unordered = prepareWorkMesh(sd.value(), false);
     Pipeline p;
     ASSERT_TRUE(p.setMesh(s.mesh).ok());
@@ -687,13 +691,21 @@ TEST(Remesh, PreparedWorkMeshGivesTheBuiltOnesResult) {
       auto prepared = optimizeComplex(*complex.value(), level.value(), options, work.get());
       auto wrongMesh = optimizeComplex(*complex.value(), level.value(), options, other.get());
       auto wrongOrder = optimizeComplex(*complex.value(), level.value(), options, unordered.get());
+      auto wrongFaces = optimizeComplex(*complex.value(), level.value(), options, turned.get());
       ASSERT_EQ(built.ok(), prepared.ok()) << what;
       ASSERT_EQ(built.ok(), wrongMesh.ok()) << what;
       ASSERT_EQ(built.ok(), wrongOrder.ok()) << what;
+      ASSERT_EQ(built.ok(), wrongFaces.ok()) << what;
       if (!built) continue;
+      EXPECT_FALSE(built->stats.preparedWorkMesh) << what;
+      EXPECT_TRUE(prepared->stats.preparedWorkMesh) << what << ": the prepared work mesh was not used";
+      EXPECT_FALSE(wrongMesh->stats.preparedWorkMesh) << what << ": another mesh's work mesh was used";
+      EXPECT_FALSE(wrongOrder->stats.preparedWorkMesh) << what << ": the other order's work mesh was used";
+      EXPECT_FALSE(wrongFaces->stats.preparedWorkMesh) << what << ": the rotated faces' work mesh was used";
       expectSameComplex(*built, *prepared, what);
       expectSameComplex(*built, *wrongMesh, what + " (another mesh's work mesh)");
       expectSameComplex(*built, *wrongOrder, what + " (the other order's work mesh)");
+      expectSameComplex(*built, *wrongFaces, what + " (the rotated faces' work mesh)");
       split += built->stats.splitEdges > 0;
       ++compared;
     }
@@ -723,13 +735,23 @@ TEST(Pipeline, KeepsTheWorkMeshForEveryFieldOfTheMesh) {
     EXPECT_EQ(counted("topology"), counted("work mesh")) << "the topology and the work mesh are built as often";
     return counted("work mesh");
   };
-  ASSERT_TRUE(p.complex(ep, 6).ok());
+  auto complexUsedTopology = [&](int field) {
+    auto c = p.complex(ep, field);
+    EXPECT_TRUE(c.ok());
+    return c.ok() && c.value()->preparedTopology;
+  };
+  auto optimizedUsedWorkMesh = [&](std::size_t steps) {
+    auto o = p.optimized(steps);
+    EXPECT_TRUE(o.ok());
+    return o.ok() && o.value()->stats.preparedWorkMesh;
+  };
+  EXPECT_TRUE(complexUsedTopology(6));
   const std::size_t steps = autoSteps(*p.hierarchy()).steps;
-  ASSERT_TRUE(p.optimized(steps).ok());
+  EXPECT_TRUE(optimizedUsedWorkMesh(steps));
   EXPECT_EQ(count(), 1);
-  ASSERT_TRUE(p.optimized(steps > 0 ? steps - 1 : steps + 1).ok());
-  ASSERT_TRUE(p.complex(ep, 9).ok());
-  ASSERT_TRUE(p.optimized(autoSteps(*p.hierarchy()).steps).ok());
+  EXPECT_TRUE(optimizedUsedWorkMesh(steps > 0 ? steps - 1 : steps + 1));
+  EXPECT_TRUE(complexUsedTopology(9));
+  EXPECT_TRUE(optimizedUsedWorkMesh(autoSteps(*p.hierarchy()).steps));
   EXPECT_EQ(count(), 1) << "the work mesh was built again for another level or field";
   ASSERT_TRUE(p.setMesh(makeTorus(40, 20)).ok());
   ASSERT_TRUE(p.complex(ep, 6).ok());

@@ -95,6 +95,7 @@ struct MorseSmaleComplex {
   int minima = 0, saddles = 0, maxima = 0;
   int eulerCharacteristic = 0;
   double valueMin = 0, valueMax = 0;
+  bool preparedTopology = false;              // extracted with a prepared topology (prepareTopology), not its own
 };
 
 // The mesh's edges and sides as the extraction numbers them (opaque, immutable): a function of

@@ -154,6 +154,7 @@ struct BaseCell {
 };
 
 struct OptimizeStats {
+  bool preparedWorkMesh = false;  // a prepared work mesh was copied (optimizeComplex's `work`), not built
   int cleanupCancellations = 0;  // step 1
   int passes = 0;
   int movedArcs = 0;             // accepted moves over all passes
@@ -214,8 +215,9 @@ std::shared_ptr<const WorkMesh> prepareWorkMesh(const Subdivision& sd, bool loca
 std::size_t workMeshBytes(const WorkMesh& work);
 
 // `work` (may be null): a work mesh prepared from this complex's subdivision. One that does not
-// match it (another mesh's counts or vertex positions, the other order) is not used: the work
-// mesh is built here, as without one. The result is the same either way.
+// match it (other counts, another fingerprint of the subdivision's positions, sub-triangles and
+// side twins, the other order) is not used: the work mesh is built here, as without one. The
+// result is the same either way (stats.preparedWorkMesh tells which it was).
 Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const SimplifiedComplex& level,
                                          const OptimizeOptions& options = {}, const WorkMesh* work = nullptr);
 

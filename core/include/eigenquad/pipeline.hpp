@@ -12,7 +12,9 @@
 // topology as the complex's extraction numbers it (morse_smale.hpp; logged once as
 // "topology"), the input prepared for closest-point queries (referenceSurface) and the
 // optimizer's work mesh (optimize.hpp; logged once as "work mesh", with the time the
-// optimization waited for it).
+// optimization waited for it). The topology comes first in complex(): a mesh that is no closed,
+// oriented surface gets that error before any about the field (and again at every call: a
+// failure is not kept).
 #pragma once
 
 #include <future>
