@@ -2,6 +2,9 @@
 
 #include <chrono>
 #include <exception>
+#include <future>
+#include <type_traits>
+#include <utility>
 
 #include "detail/parallel.hpp"
 
@@ -11,6 +14,24 @@ namespace {
 using Clock = std::chrono::steady_clock;
 
 double since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
+
+// `build` started on a second core, where there is one; an empty future where there is none
+// (and in WebAssembly, whose pool has one helper thread, which the stages after this one want:
+// a helper still finishing would leave them one thread), or where no thread could be started
+// (system_error) or had no memory: the caller then builds on its own thread when it needs it.
+template <class Build>
+std::shared_future<std::invoke_result_t<Build>> onSecondCore(Build&& build) {
+#ifndef __EMSCRIPTEN__
+  if (detail::stageThreads() >= 2) {
+    try {
+      return std::async(std::launch::async, std::forward<Build>(build)).share();
+    } catch (const std::exception&) {
+    }
+  }
+#endif
+  (void)build;
+  return {};
+}
 
 }  // namespace
 
@@ -35,37 +56,22 @@ Status Pipeline::setMesh(Mesh mesh) {
 }
 
 void Pipeline::prepareReferenceSurface() {
-  // Not in WebAssembly: its pool has one helper thread, which the stages after this one want
-  // (a helper still finishing would leave them one thread); built on first use instead.
-#ifndef __EMSCRIPTEN__
-  if (!mesh_ || surface_ || surfaceBuild_.valid() || detail::stageThreads() < 2) return;
-  try {
-    surfaceBuild_ = std::async(std::launch::async, [mesh = mesh_]() -> std::shared_ptr<const ReferenceSurface> {
-                      auto built = ReferenceSurface::build(mesh);
-                      return built ? built.value() : nullptr;
-                    }).share();
-  } catch (const std::exception&) {  // no thread (system_error) or no memory to start one
-    // no thread to be had: referenceSurface() builds it
-  }
-#endif
+  if (!mesh_ || surface_ || surfaceBuild_.valid()) return;
+  surfaceBuild_ = onSecondCore([mesh = mesh_]() -> std::shared_ptr<const ReferenceSurface> {  // else referenceSurface() builds it
+    auto built = ReferenceSurface::build(mesh);
+    return built ? built.value() : nullptr;
+  });
 }
 
 void Pipeline::prepareWorkMesh() {
-  // Not in WebAssembly (see prepareReferenceSurface): built at the first optimization there.
-#ifndef __EMSCRIPTEN__
-  if (!mesh_ || workMesh_ || workMeshBuild_.valid() || mesh_->faceCount() > kWorkMeshFaces || detail::stageThreads() < 2) return;
-  try {
-    workMeshBuild_ = std::async(std::launch::async, [mesh = mesh_, topology = topology_]() -> PreparedWorkMesh {
-                       const auto t0 = Clock::now();
-                       auto sd = subdivideMesh(*mesh, topology.get());
-                       if (!sd) return {};
-                       auto work = eigenquad::prepareWorkMesh(sd.value(), true);
-                       return {work, since(t0)};
-                     }).share();
-  } catch (const std::exception&) {  // no thread (system_error) or no memory to start one
-    // no thread to be had: workMesh() builds it
-  }
-#endif
+  if (!mesh_ || workMesh_ || workMeshBuild_.valid() || mesh_->faceCount() > kWorkMeshFaces) return;
+  workMeshBuild_ = onSecondCore([mesh = mesh_, topology = topology_]() -> PreparedWorkMesh {  // else workMesh() builds it
+    const auto t0 = Clock::now();
+    auto sd = subdivideMesh(*mesh, topology.get());
+    if (!sd) return {};
+    auto work = eigenquad::prepareWorkMesh(sd.value(), true);
+    return {work, since(t0)};
+  });
 }
 
 const WorkMesh* Pipeline::workMesh(const OptimizeOptions& options) {
