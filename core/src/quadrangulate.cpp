@@ -48,6 +48,20 @@ Vec3 alongPolyline(const std::vector<Vec3>& p, const std::vector<double>& cumula
   return {p[i - 1][0] + f * (p[i][0] - p[i - 1][0]), p[i - 1][1] + f * (p[i][1] - p[i - 1][1]), p[i - 1][2] + f * (p[i][2] - p[i - 1][2])};
 }
 
+// body(c, worker) -> Status for every cell c on `threads` threads (detail::forEachIndex); the
+// first failing cell's error by cell number, as one thread going through them in order would
+// report it.
+template <class Body>
+Status eachCell(std::size_t cells, int threads, Body&& body) {
+  std::vector<std::optional<Error>> failed(cells);
+  detail::forEachIndex(cells, threads, [&](std::size_t c, int worker) {
+    if (Status st = body(c, worker); !st) failed[c] = st.error();
+  });
+  for (const std::optional<Error>& e : failed)
+    if (e) return *e;
+  return Status::success();
+}
+
 // Removes every vertex with exactly two incident quads (a doublet: a valence-2 extremum, or a
 // vertex left with valence 2 by an earlier removal) by merging its two quads
 // (M, a, q, b) + (M, b, q', a) -> (a, q, b, q'), which keeps the orientation and the surface
@@ -217,7 +231,6 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
   std::vector<Scratch> work(static_cast<std::size_t>(threads));
   CellParameterization out;
   out.patches.resize(base.cells.size());
-  std::vector<std::optional<Error>> failed(base.cells.size());
   auto parameterizeCell = [&](std::size_t c, Scratch& own) -> Status {
     if (own.scratch.empty()) {
       own.scratch.assign(tris, -1);
@@ -334,11 +347,9 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
     }
     return Status::success();
   };
-  detail::forEachIndex(base.cells.size(), threads, [&](std::size_t c, int worker) {
-    if (Status st = parameterizeCell(c, work[static_cast<std::size_t>(worker)]); !st) failed[c] = st.error();
-  });
-  for (const std::optional<Error>& e : failed)
-    if (e) return *e;
+  if (Status st = eachCell(base.cells.size(), threads, [&](std::size_t c, int worker) { return parameterizeCell(c, work[static_cast<std::size_t>(worker)]); });
+      !st)
+    return st.error();
   return out;
 }
 
@@ -396,7 +407,6 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
   out.faceCell.resize(quadStart[cells]);
   const int threads = cells >= 2 && quads >= 4096 ? detail::stageThreads() : 1;
   std::vector<std::vector<int32_t>> grids(static_cast<std::size_t>(threads), std::vector<int32_t>(static_cast<std::size_t>(d + 1) * (d + 1)));
-  std::vector<std::optional<Error>> failed(cells);
   auto resampleCell = [&](std::size_t c, std::vector<int32_t>& grid) -> Status {
     const BaseCell& cell = base.cells[c];
     const CellPatch& patch = param.patches[c];
@@ -487,11 +497,8 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
       }
     return Status::success();
   };
-  detail::forEachIndex(cells, threads, [&](std::size_t c, int worker) {
-    if (Status st = resampleCell(c, grids[static_cast<std::size_t>(worker)]); !st) failed[c] = st.error();
-  });
-  for (const std::optional<Error>& e : failed)
-    if (e) return *e;
+  if (Status st = eachCell(cells, threads, [&](std::size_t c, int worker) { return resampleCell(c, grids[static_cast<std::size_t>(worker)]); }); !st)
+    return st.error();
   out.mesh.degree = 4;
   out.collapsedDoublets = collapseDoublets(out);
   return out;
