@@ -483,6 +483,15 @@ void fillSubdivision(Subdivision& s, const Mesh& mesh, const Topology& t) {
   }
 }
 
+// The topology of `mesh`: `prepared` when it is this mesh's, else built into `own`.
+Result<const Topology*> topologyFor(const Mesh& mesh, const MeshTopology* prepared, std::optional<Topology>& own) {
+  if (prepared && topologyOf(prepared->t, mesh)) return &prepared->t;
+  auto built = closedTopology(mesh);
+  if (!built) return built.error();
+  own = std::move(built.value());
+  return &*own;
+}
+
 }  // namespace
 
 Result<std::shared_ptr<const MeshTopology>> prepareTopology(const Mesh& mesh) {
@@ -496,14 +505,11 @@ Result<std::shared_ptr<const MeshTopology>> prepareTopology(const Mesh& mesh) {
 
 Result<Subdivision> subdivideMesh(const Mesh& mesh, const MeshTopology* prepared) {
   if (Status st = checkTriangleMesh(mesh); !st) return st.error();
-  Subdivision s;
-  if (prepared && topologyOf(prepared->t, mesh)) {
-    fillSubdivision(s, mesh, prepared->t);
-    return s;
-  }
-  auto t = closedTopology(mesh);
+  std::optional<Topology> own;
+  auto t = topologyFor(mesh, prepared, own);
   if (!t) return t.error();
-  fillSubdivision(s, mesh, t.value());
+  Subdivision s;
+  fillSubdivision(s, mesh, *t.value());
   return s;
 }
 
@@ -522,14 +528,10 @@ Result<MorseSmaleComplex> extractMorseSmaleComplex(const Mesh& mesh, const std::
   if (!(*hi - *lo > 1e-9 * std::max(std::abs(*hi), std::abs(*lo))))
     return Error{ErrorCode::InvalidArgument, "the field is constant (up to rounding): it has no Morse-Smale complex"};
 
-  // The mesh's topology: the prepared one when it is this mesh's, else built here.
   std::optional<Topology> own;
-  if (!prepared || !topologyOf(prepared->t, mesh)) {
-    auto built = closedTopology(mesh);
-    if (!built) return built.error();
-    own = std::move(built.value());
-  }
-  const Topology& t = own ? *own : prepared->t;
+  auto topology = topologyFor(mesh, prepared, own);
+  if (!topology) return topology.error();
+  const Topology& t = *topology.value();
   const std::vector<int32_t> rank = rankByValue(field);
   Gradient g = processLowerStars(mesh, t, rank);
   const int32_t* idx = mesh.indices.data();
