@@ -190,13 +190,12 @@ inline int32_t workNeighbour(const Subdivision& sd, int32_t sub, int j) {
   return sd.neighbour(sub, j == 0 ? 0 : (j == 1) == firstHalf ? 1 : 2);
 }
 
-}  // namespace detail
+// Whether no triangle edge lies on a boundary (every adjacency set).
+inline bool closedMesh(const std::vector<int32_t>& adjacency) { return std::find(adjacency.begin(), adjacency.end(), kNone) == adjacency.end(); }
 
-namespace detail {
-
-// A 64-bit fingerprint of what the work mesh is made of: the mesh vertices' positions (the
-// midpoints and centres follow from them and the faces), the sub-triangles and the side twins.
-// One sequential pass in four independent lanes (bunny00: 7 MB, under 1 ms).
+// A 64-bit fingerprint of what the work mesh is made of: the mesh vertices' positions and the
+// edge and side tables (edgeVertices, faceEdges, sideTwin), from which the midpoints, centres and
+// sub-triangles follow. One sequential pass in four independent lanes (bunny00: 3.6 MB).
 inline uint64_t fingerprint(const Subdivision& sd) {
   uint64_t lane[4] = {0x9E3779B97F4A7C15ull, 0xC2B2AE3D27D4EB4Full, 0x165667B19E3779F9ull, 0x27D4EB2F165667C5ull};
   std::size_t next = 0;
@@ -211,11 +210,11 @@ inline uint64_t fingerprint(const Subdivision& sd) {
     std::memcpy(&bits, &sd.positions[i], sizeof bits);
     mix(bits);
   }
-  const std::size_t pairs = sd.triangles.size() / 2;
-  for (std::size_t i = 0; i < pairs; ++i)
-    mix(static_cast<uint64_t>(static_cast<uint32_t>(sd.triangles[2 * i])) << 32 | static_cast<uint32_t>(sd.triangles[2 * i + 1]));
-  if (sd.triangles.size() % 2) mix(static_cast<uint32_t>(sd.triangles.back()));
-  for (const int32_t x : sd.sideTwin) mix(static_cast<uint32_t>(x));
+  for (const std::vector<int32_t>* table : {&sd.edgeVertices, &sd.faceEdges, &sd.sideTwin}) {
+    const std::vector<int32_t>& t = *table;
+    for (std::size_t i = 0; i + 1 < t.size(); i += 2) mix(static_cast<uint64_t>(static_cast<uint32_t>(t[i])) << 32 | static_cast<uint32_t>(t[i + 1]));
+    mix(t.size() % 2 ? static_cast<uint32_t>(t.back()) : ~uint64_t{0});
+  }
   uint64_t h = sd.positions.size();
   for (const uint64_t x : lane) h = (h ^ x) * 0x94D049BB133111EBull, h ^= h >> 31;
   return h;
@@ -224,11 +223,13 @@ inline uint64_t fingerprint(const Subdivision& sd) {
 }  // namespace detail
 
 struct WorkMesh {
-  WorkMesh(const Subdivision& sd, bool reorder) : order(sd, reorder), localityOrder(reorder), fingerprint(detail::fingerprint(sd)) {}
+  WorkMesh(const Subdivision& sd, bool reorder)
+      : order(sd, reorder), localityOrder(reorder), fingerprint(detail::fingerprint(sd)), vertexCount(sd.vertexCount),
+        edgeCount(sd.edgeCount), faceCount(sd.faceCount) {}
   detail::WorkOrder order;
   bool localityOrder;
-  uint64_t fingerprint;  // of the subdivision it was prepared from
-  int32_t vertexCount = 0, edgeCount = 0, faceCount = 0;
+  uint64_t fingerprint;  // of the subdivision it was prepared from, and its counts
+  int32_t vertexCount, edgeCount, faceCount;
   OptimizedComplex mesh;  // positions, triangles and adjacency in work numbers (nothing else set)
   std::vector<int32_t> starStart, star;
   bool closed = true;
@@ -236,12 +237,9 @@ struct WorkMesh {
 
 std::shared_ptr<const WorkMesh> prepareWorkMesh(const Subdivision& sd, bool localityOrder) {
   auto w = std::make_shared<WorkMesh>(sd, localityOrder);
-  w->vertexCount = sd.vertexCount;
-  w->edgeCount = sd.edgeCount;
-  w->faceCount = sd.faceCount;
   w->order.build(sd, w->mesh, [&](int32_t sub, int j) { return detail::workNeighbour(sd, sub, j); });
   detail::buildStars(w->mesh.triangles, w->mesh.positions.size() / 3, w->order, w->starStart, w->star);
-  w->closed = std::find(w->mesh.adjacency.begin(), w->mesh.adjacency.end(), kNone) == w->mesh.adjacency.end();
+  w->closed = detail::closedMesh(w->mesh.adjacency);
   return w;
 }
 
@@ -256,8 +254,8 @@ namespace {
 using detail::WorkOrder;
 
 // Whether `w` was prepared from a subdivision like `sd` (the same counts and the same
-// fingerprint of its positions, sub-triangles and side twins: faces rotated or reordered differ)
-// in that order.
+// fingerprint of its vertices and edge and side tables: faces rotated or reordered differ) in
+// that order.
 bool matches(const WorkMesh& w, const Subdivision& sd, bool localityOrder) {
   return w.localityOrder == localityOrder && w.vertexCount == sd.vertexCount && w.edgeCount == sd.edgeCount && w.faceCount == sd.faceCount &&
          w.mesh.positions.size() == sd.positions.size() && w.mesh.triangles.size() == sd.triangles.size() &&
@@ -470,7 +468,7 @@ class Optimizer {
 
   // The sub-triangles around every node (CSR), and whether the work mesh is closed.
   void rebuildStars() {
-    closed_ = std::find(o_.adjacency.begin(), o_.adjacency.end(), kNone) == o_.adjacency.end();
+    closed_ = detail::closedMesh(o_.adjacency);
     detail::buildStars(o_.triangles, o_.positions.size() / 3, order_, starStart_, star_);
   }
 

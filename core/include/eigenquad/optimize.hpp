@@ -215,8 +215,8 @@ std::shared_ptr<const WorkMesh> prepareWorkMesh(const Subdivision& sd, bool loca
 std::size_t workMeshBytes(const WorkMesh& work);
 
 // `work` (may be null): a work mesh prepared from this complex's subdivision. One that does not
-// match it (other counts, another fingerprint of the subdivision's positions, sub-triangles and
-// side twins, the other order) is not used: the work mesh is built here, as without one. The
+// match it (other counts, another fingerprint of the subdivision's vertex positions and edge
+// and side tables, the other order) is not used: the work mesh is built here, as without one. The
 // result is the same either way (stats.preparedWorkMesh tells which it was).
 Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const SimplifiedComplex& level,
                                          const OptimizeOptions& options = {}, const WorkMesh* work = nullptr);
