@@ -43,8 +43,10 @@ std::array<Vec3, 4> quadCornersOf(const Mesh& quads, std::size_t f) {
   return p;
 }
 
-// Both one-sided distances on two threads from this many samples together.
+// Both one-sided distances on two threads from this many vertices together.
 constexpr std::size_t kParallelSamples = 8192;
+// The one-sided maxima are exact to within this fraction of the reference's bounding-box diagonal.
+constexpr double kDistanceTolerance = 1e-4;
 
 // Degree, face count, index range and finite positions; `what` names the mesh in messages.
 Status validate(const Mesh& m, const char* what, bool triangleOnly) {
@@ -83,16 +85,98 @@ struct OneSided {
   double rms = 0;
 };
 
-OneSided measure(const std::vector<Vec3>& samples, const TriangleGrid& target) {
+// How far the surface of `source` (its faces as trianglesOf splits them) lies from `target`:
+// the largest distance of any of its points, and the area-weighted RMS distance.
+// Branch and bound over pieces of the source's triangles, each with its corners' distances and
+// nearest target triangles. Two upper bounds on the distance of any point of a piece: the
+// distance to a surface is 1-Lipschitz (no point is farther than a corner's distance plus its
+// reach from that corner), and the distance to one target triangle is convex (no point is
+// farther from a corner's nearest triangle than the farthest corner is from it). Best first, the
+// piece of the largest bound is split in four (its edge midpoints measured) until no bound
+// exceeds the largest distance found by more than `tolerance`: the maximum over the surface, not
+// its vertices, to within `tolerance`. Where corners share their nearest triangle the second
+// bound is exact, so flat stretches need no split. A budget of queries ends a search that would
+// need more (4 per source vertex and 100 000: surfaces that nearly coincide, whose triangles
+// are of other sizes, where the distance stays within the tolerance of its maximum nearly
+// everywhere); the result is then the largest distance measured, a lower bound, the best-first
+// order having spent the budget on the pieces that could hide a larger one.
+// The RMS weights each triangle's corner distances by a third of its area.
+OneSided measureSurface(const Mesh& source, const std::vector<bool>& used, const TriangleGrid& target, double tolerance) {
   OneSided out;
-  double sum2 = 0;
   TriangleGrid::Stamps stamps;
-  for (const Vec3& p : samples) {
-    const double d = std::sqrt(target.closest(p, static_cast<std::size_t>(-1), stamps).distance2);
-    out.max = std::max(out.max, d);
-    sum2 += d * d;
+  const auto& targets = target.triangles();
+  struct Point {
+    Vec3 p;
+    double d = 0;
+    std::size_t nearest = 0;  // target triangle
+  };
+  std::size_t hint = static_cast<std::size_t>(-1);  // queries start at a nearby point's nearest triangle
+  auto measure = [&](const Vec3& p) {
+    const TriangleGrid::Hit hit = target.closest(p, hint, stamps);
+    hint = hit.triangle;
+    out.max = std::max(out.max, std::sqrt(hit.distance2));
+    return Point{p, std::sqrt(hit.distance2), hit.triangle};
+  };
+  const std::size_t nv = source.vertexCount();
+  std::vector<Point> at(nv);
+  for (std::size_t v = 0; v < nv; ++v)
+    if (used[v]) at[v] = measure(source.position(v));
+  struct Piece {
+    std::array<Point, 3> c;
+    double bound = 0;
+  };
+  auto bound = [&](Piece& t) {
+    const std::array<Point, 3>& c = t.c;
+    const double e01 = std::sqrt(dist2(c[0].p, c[1].p)), e12 = std::sqrt(dist2(c[1].p, c[2].p)), e20 = std::sqrt(dist2(c[2].p, c[0].p));
+    double b = std::min({c[0].d + std::max(e01, e20), c[1].d + std::max(e01, e12), c[2].d + std::max(e12, e20)});
+    for (int k = 0; k < 3; ++k) {
+      const std::array<Vec3, 3>& tri = targets[c[k].nearest];
+      double farthest = c[k].d;
+      for (int i = 0; i < 3 && farthest < b; ++i)
+        if (i != k && c[i].nearest != c[k].nearest)
+          farthest = std::max(farthest, std::sqrt(dist2(c[i].p, detail::closestOnTriangle(c[i].p, tri[0], tri[1], tri[2]))));
+        else if (i != k)
+          farthest = std::max(farthest, c[i].d);
+      b = std::min(b, farthest);
+    }
+    t.bound = b;
+  };
+  auto lower = [](const Piece& a, const Piece& b) { return a.bound < b.bound; };
+  std::vector<Piece> heap;
+  double area = 0, sum2 = 0;
+  for (std::size_t f = 0; f < source.faceCount(); ++f)
+    for (int k = 1; k + 1 < source.degree; ++k) {
+      Piece t{{at[static_cast<std::size_t>(source.corner(f, 0))], at[static_cast<std::size_t>(source.corner(f, k))],
+               at[static_cast<std::size_t>(source.corner(f, k + 1))]}};
+      const double a = 0.5 * norm(cross(sub(t.c[1].p, t.c[0].p), sub(t.c[2].p, t.c[0].p)));
+      area += a;
+      sum2 += a * (t.c[0].d * t.c[0].d + t.c[1].d * t.c[1].d + t.c[2].d * t.c[2].d) / 3;
+      if (std::max({t.c[0].d, t.c[1].d, t.c[2].d}) + std::sqrt(std::max({dist2(t.c[0].p, t.c[1].p), dist2(t.c[1].p, t.c[2].p),
+                                                                          dist2(t.c[2].p, t.c[0].p)})) <= out.max + tolerance)
+        continue;  // within reach of the maximum already (the cheapest of the bounds)
+      bound(t);
+      if (t.bound > out.max + tolerance) heap.push_back(t);
+    }
+  std::make_heap(heap.begin(), heap.end(), lower);
+  std::size_t budget = 4 * nv + 100'000;  // queries (three per split)
+  while (!heap.empty() && heap.front().bound > out.max + tolerance && budget >= 3) {
+    std::pop_heap(heap.begin(), heap.end(), lower);
+    const Piece t = heap.back();
+    heap.pop_back();
+    hint = t.c[0].nearest;
+    std::array<Point, 3> mid;  // mid[i] halves edge i -> i + 1
+    for (int i = 0; i < 3; ++i) mid[i] = measure(scale(add(t.c[i].p, t.c[(i + 1) % 3].p), 0.5));
+    budget -= 3;
+    for (Piece child : {Piece{{t.c[0], mid[0], mid[2]}}, Piece{{mid[0], t.c[1], mid[1]}}, Piece{{mid[2], mid[1], t.c[2]}},
+                        Piece{{mid[0], mid[1], mid[2]}}}) {
+      bound(child);
+      if (child.bound > out.max + tolerance) {
+        heap.push_back(child);
+        std::push_heap(heap.begin(), heap.end(), lower);
+      }
+    }
   }
-  out.rms = samples.empty() ? 0.0 : std::sqrt(sum2 / static_cast<double>(samples.size()));
+  out.rms = area > 0 ? std::sqrt(sum2 / area) : 0.0;
   return out;
 }
 
@@ -188,31 +272,19 @@ Result<QuadQuality> measureAll(const Mesh& quads, const Mesh* reference, const T
     const double diag = boundingBox(*reference).diagonal;
     if (!(diag > 0)) return Error{ErrorCode::InvalidArgument, "the reference mesh has a zero bounding-box diagonal"};
 
-    std::vector<Vec3> quadSamples;
-    quadSamples.reserve(nv + quads.faceCount());
-    for (std::size_t v = 0; v < nv; ++v)
-      if (used[v]) quadSamples.push_back(quads.position(v));
-    for (std::size_t f = 0; f < quads.faceCount(); ++f) {
-      Vec3 c{0, 0, 0};
-      for (int k = 0; k < deg; ++k) c = add(c, quads.position(quads.corner(f, k)));
-      quadSamples.push_back(scale(c, 1.0 / deg));
-    }
-    std::vector<Vec3> refSamples;
-    const std::vector<bool> refUsed = referencedVertices(*reference);
-    for (std::size_t v = 0; v < reference->vertexCount(); ++v)
-      if (refUsed[v]) refSamples.push_back(reference->position(v));
-
     // Quads -> reference and reference -> quads (each with its own grid and stamps), at once.
+    const std::vector<bool> refUsed = referencedVertices(*reference);
+    const double tolerance = kDistanceTolerance * diag;
     OneSided toRef, fromRef;
-    const int threads = quadSamples.size() + refSamples.size() >= kParallelSamples ? detail::stageThreads() : 1;
+    const int threads = nv + reference->vertexCount() >= kParallelSamples ? detail::stageThreads() : 1;
     detail::forEachIndex(2, threads, [&](std::size_t side, int) {
       if (side == 0) {
         std::optional<TriangleGrid> own;
         if (!prepared) own.emplace(trianglesOf(*reference));
-        toRef = measure(quadSamples, prepared ? *prepared : *own);
+        toRef = measureSurface(quads, used, prepared ? *prepared : *own, tolerance);
       } else {
         const TriangleGrid quadGrid(trianglesOf(quads));
-        fromRef = measure(refSamples, quadGrid);
+        fromRef = measureSurface(*reference, refUsed, quadGrid, tolerance);
       }
     });
     q.hausdorff = std::max(toRef.max, fromRef.max) / diag;

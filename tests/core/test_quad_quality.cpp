@@ -2,6 +2,8 @@
 // distances against a triangulated torus and a scaled copy of it.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -186,9 +188,69 @@ TEST(QuadQuality, DistanceToScaledCopyIsTheOffset) {
   const QuadQuality q = qualityOf(quads, &torus.tris);
   ASSERT_TRUE(q.hausdorff && q.rms);
   EXPECT_NEAR(*q.hausdorff, torus.hausdorff, 0.05 * torus.hausdorff);
-  // RMS over samples uniform in v: (s-1) sqrt(mean (cos v + 0.4)^2) = (s-1) sqrt(0.5 + 0.16).
-  const double expectedRms = (s - 1) * std::sqrt(0.66) / torus.diag;
+  // RMS over the surface, whose area element is (1 + 0.4 cos v) du dv:
+  // (s-1) sqrt(mean (cos v + 0.4)^2 (1 + 0.4 cos v)) = (s-1) sqrt(0.5 + 0.16 + 0.32 * 0.5).
+  const double expectedRms = (s - 1) * std::sqrt(0.82) / torus.diag;
   EXPECT_NEAR(*q.rms, expectedRms, 0.10 * expectedRms);
+}
+
+namespace {
+using Vec3 = std::array<double, 3>;
+
+// Distance from p to the torus of radii 1 and 0.4 about the z axis (makeTorus's surface).
+double torusDistance(const Vec3& p) {
+  const double rho = std::hypot(p[0], p[1]);
+  return std::abs(std::hypot(rho - 1.0, p[2]) - 0.4);
+}
+
+struct DenseDistance {
+  double surface = 0;   // over 40 x 40 barycentric samples of every triangle
+  double vertices = 0;  // over the corners alone
+};
+// The farthest points of a mesh's faces (split as the report splits them: fanned from corner 0)
+// from the torus.
+DenseDistance denseTorusDistance(const Mesh& m) {
+  DenseDistance out;
+  const int n = 40;
+  for (std::size_t f = 0; f < m.faceCount(); ++f)
+    for (int k = 1; k + 1 < m.degree; ++k) {
+      const Vec3 a = m.position(m.corner(f, 0)), b = m.position(m.corner(f, k)), c = m.position(m.corner(f, k + 1));
+      for (const Vec3& corner : {a, b, c}) out.vertices = std::max(out.vertices, torusDistance(corner));
+      for (int i = 0; i <= n; ++i)
+        for (int j = 0; i + j <= n; ++j) {
+          const double wa = 1.0 * i / n, wb = 1.0 * j / n, wc = 1 - wa - wb;
+          Vec3 p;
+          for (int x = 0; x < 3; ++x) p[x] = wa * a[x] + wb * b[x] + wc * c[x];
+          out.surface = std::max(out.surface, torusDistance(p));
+        }
+    }
+  return out;
+}
+}  // namespace
+
+// The one-sided maxima are over the surfaces, not their vertices: a coarse torus whose corners
+// all lie on a fine one (within its faceting, ~1e-4) is farther from it in its faces' interiors,
+// both as the input (its triangles against fine quads) and as the output (its quads against fine
+// triangles). The figures match dense sampling of the exact torus to within the fine mesh's
+// faceting, far above what the corners alone give.
+TEST(QuadQuality, DistancesAreOverWholeSurfacesNotTheirVertices) {
+  const Mesh fineTris = makeTorus(256, 128), fineQuads = makeQuadTorus(256, 128);
+  const Mesh coarseTris = makeTorus(12, 6), coarseQuads = makeQuadTorus(12, 6);
+  const double faceting = 0.4 * (1 - std::cos(3.14159265358979323846 / 128)) + 1e-4;  // fine mesh vs torus, and slack
+
+  const DenseDistance in = denseTorusDistance(coarseTris);
+  const QuadQuality asInput = qualityOf(fineQuads, &coarseTris);
+  ASSERT_TRUE(asInput.inputToOutputMax);
+  const double inDiag = analyzeMesh(coarseTris)->bboxDiagonal;
+  EXPECT_NEAR(*asInput.inputToOutputMax * inDiag, in.surface, faceting);
+  EXPECT_GT(in.surface, 50 * in.vertices);  // so corner samples alone would miss it
+
+  const DenseDistance out = denseTorusDistance(coarseQuads);
+  const QuadQuality asOutput = qualityOf(coarseQuads, &fineTris);
+  ASSERT_TRUE(asOutput.outputToInputMax);
+  const double outDiag = analyzeMesh(fineTris)->bboxDiagonal;
+  EXPECT_NEAR(*asOutput.outputToInputMax * outDiag, out.surface, faceting);
+  EXPECT_GT(out.surface, 50 * out.vertices);
 }
 
 // Against a prepared reference (its grid built once, as the remesh and the web page keep it) the

@@ -21,21 +21,29 @@
 //                 whose smallest corner value is below 0.3 (the usual "bad element" threshold)
 //   edge lengths  edgeLengthVariation = population stddev / mean over the distinct edges
 //   distances     when `reference` (a triangle mesh) is given, the two-sided Hausdorff and RMS
-//                 distances as fractions of the reference's bounding-box diagonal. One side samples
-//                 every quad-mesh vertex and quad centre (mean of its 4 corners) and measures to the
-//                 reference surface; the other samples every reference vertex and measures to the
-//                 quad mesh (each quad split into 2 triangles along its 0-2 diagonal). Distances to
-//                 a surface are exact point-triangle distances, the nearest triangle found through
-//                 a uniform grid holding each triangle in the cells its bounding box overlaps.
-//                 hausdorff = max of the two one-sided maxima (also reported on their own:
-//                 input_to_output_max, output_to_input_max); rms = max of the two one-sided RMS.
+//                 distances between the two surfaces as fractions of the reference's bounding-box
+//                 diagonal, the quad mesh's surface being its quads split into 2 triangles along
+//                 their 0-2 diagonals. Each one-sided maximum is over every point of one surface
+//                 (not only its vertices) to the other, exact to within 1e-4 of the diagonal: a
+//                 branch and bound that splits a triangle only where its corners' distances do
+//                 not already bound its interior (the distance is 1-Lipschitz, and its distance
+//                 to any one triangle of the other surface is convex), measuring the midpoints;
+//                 on surfaces that nearly coincide a budget of 4 queries per vertex (+ 100 000)
+//                 may end it first, leaving the largest distance measured.
+//                 Distances to a surface are exact point-triangle distances, the nearest
+//                 triangle found through a uniform grid holding each triangle in the cells its
+//                 bounding box overlaps. hausdorff = max of the two one-sided maxima (also
+//                 reported on their own: input_to_output_max, output_to_input_max); rms = max of
+//                 the two one-sided RMS distances, each over its surface's area (each
+//                 triangle's corner distances weighted by a third of its area).
 // A triangle mesh (degree 3) is not an error: pureQuad = false, topology, valence (with the quad
 // rule above), edge lengths and distances are reported, the quad-only angle and scaled-Jacobian
 // fields are empty (null in JSON).
 //
 // Complexity: O(F log F) for topology and edges, O(F) for angles; distances O((S + T) * k) with
-// S samples, T triangles and k the triangles in the grid cells around a sample (a handful for
-// samples near the surface): 50k quads against 50k triangles takes about 0.2 s. The grid is
+// S the vertices and measured midpoints (at most 4 V + 100 000 a side), T triangles and k the
+// triangles in the grid cells around a sample (a handful for samples near the surface): 32k
+// quads against 30k triangles takes about 0.2 s. The grid is
 // tuned for what this measures, two surfaces close to each other; a sample many cells away
 // from the other surface visits every cell within its distance (a reference displaced by a
 // few bounding-box diagonals takes seconds at that size, not minutes).
@@ -82,8 +90,8 @@ struct QuadQuality {
   // Only with a reference mesh; fractions of the reference's bounding-box diagonal.
   std::optional<double> hausdorff;
   std::optional<double> rms;
-  std::optional<double> inputToOutputMax;   // the one-sided maxima: reference samples -> quads
-  std::optional<double> outputToInputMax;   // quad samples -> reference
+  std::optional<double> inputToOutputMax;   // the one-sided maxima: the reference's surface -> quads
+  std::optional<double> outputToInputMax;   // the quads' surface -> reference
 };
 
 // See the header comment. `reference` may be null (no distances). The two one-sided distances
