@@ -17,6 +17,9 @@
 namespace eigenquad {
 namespace {
 
+// The target search counts a Hausdorff distance below this fraction of the diagonal as this one.
+constexpr double kCloseEnough = 0.005;
+
 // The vertices marked in `mask` (one entry per vertex, or empty: none) and every vertex that
 // shares a quad with one of them.
 std::vector<char> withQuadNeighbours(const Mesh& quads, const std::vector<char>& mask) {
@@ -364,19 +367,28 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     return Error{ErrorCode::Unsupported, "no eigenfield in " + std::to_string(target.firstField) + ".." + std::to_string(lastField) +
                                              " gives a quad mesh near " + std::to_string(target.targetQuads) + " quads" + why};
   }
-  // Valid meshes close to the input (Hausdorff within 1.25 x the closest one's, or under
-  // 0.5 % of the diagonal) compete on angles; without a valid one, the least inverted wins.
-  double closest = std::numeric_limits<double>::infinity();
+  // Among valid meshes, the one of the smallest sum of its mean angle deviation over the best
+  // one's and its Hausdorff distance over the closest one's (distances under 0.5 % of the
+  // diagonal count as 0.5 %: close enough, angles decide): no threshold for a small change of
+  // either to cross (a band of 1.25 x the closest distance, until session 21, dropped bunny00's
+  // field 30, 2.65 deg at 1.135 %, for field 36, 5.10 deg at 0.942 %, when a relaxation change
+  // moved it 2 % farther). Without a valid one, the least inverted wins.
+  double closest = std::numeric_limits<double>::infinity(), straightest = std::numeric_limits<double>::infinity();
   for (const RemeshResult& r : results)
-    if (r.valid) closest = std::min(closest, r.quality.hausdorff.value_or(1));
-  const double near = std::max(1.25 * closest, 0.005);
+    if (r.valid) {
+      closest = std::min(closest, std::max(r.quality.hausdorff.value_or(1), kCloseEnough));
+      straightest = std::min(straightest, r.quality.angleMeanDeviationDeg.value_or(180));
+    }
+  straightest = std::max(straightest, 1e-6);
+  auto score = [&](const QuadQuality& q) {
+    return q.angleMeanDeviationDeg.value_or(180) / straightest + std::max(q.hausdorff.value_or(1), kCloseEnough) / closest;
+  };
   std::size_t pick = results.size();
   for (std::size_t i = 0; i < results.size(); ++i) {
     const QuadQuality& q = results[i].quality;
     if (anyValid) {
-      if (!results[i].valid || q.hausdorff.value_or(1) > near) continue;
-      if (pick == results.size() || q.angleMeanDeviationDeg.value_or(180) < results[pick].quality.angleMeanDeviationDeg.value_or(180))
-        pick = i;
+      if (!results[i].valid) continue;
+      if (pick == results.size() || score(q) < score(results[pick].quality)) pick = i;
     } else if (pick == results.size() || q.scaledJacobianMin.value_or(-1) > results[pick].quality.scaledJacobianMin.value_or(-1)) {
       pick = i;
     }

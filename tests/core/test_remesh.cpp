@@ -185,6 +185,15 @@ TEST(Remesh, TargetSearchGivesAValidMeshNearTheTarget) {
     }
     if (coarseRemeshed > 0) EXPECT_TRUE(finerInReach < t.candidates || !finerValid) << s.name << ": a coarse field was remeshed first";
     if (finerValid) EXPECT_LE(best.d, dPreferred) << s.name;
+    // The winner has the smallest angle / smallest angle + distance / closest distance of the
+    // valid candidates (distances under 0.5 % counted as 0.5 %), recomputed from what `tried` lists.
+    double straightest = 1e300, closest = 1e300;
+    for (const auto& x : r->tried)
+      if (x.remeshed && x.valid) straightest = std::min(straightest, x.angleMeanDeviationDeg), closest = std::min(closest, std::max(x.hausdorff, 0.005));
+    auto score = [&](double angle, double hausdorff) { return angle / std::max(straightest, 1e-6) + std::max(hausdorff, 0.005) / closest; };
+    const double bestScore = score(*best.quality.angleMeanDeviationDeg, *best.quality.hausdorff);
+    for (const auto& x : r->tried)
+      if (x.remeshed && x.valid) EXPECT_LE(bestScore, score(x.angleMeanDeviationDeg, x.hausdorff) + 1e-12) << s.name << ": field " << x.field << " scores lower";
   }
 }
 

@@ -15,9 +15,9 @@
 // band of width kTargetBand (a finer base complex follows more of the surface). Taking fields
 // from the two rankings in turn, the first `candidates` that remesh are the candidates (up to
 // 3 x `candidates` while none of them is valid). The winner is, among the valid meshes (no inverted quad: scaled
-// Jacobian > 0 everywhere, no valence-2 vertex) that are close to the input (Hausdorff
-// distance within 1.25 x the closest candidate's, or under 0.5 % of the diagonal), the one with
-// the smallest mean |angle - 90|; when no candidate is valid, the one with the largest minimum scaled
+// Jacobian > 0 everywhere, no valence-2 vertex), the one with the smallest
+// mean |angle - 90| / the smallest among them + Hausdorff distance / the closest one's (distances
+// under 0.5 % of the diagonal counted as 0.5 %); when no candidate is valid, the one with the largest minimum scaled
 // Jacobian, flagged valid = false. Fields whose base complex fails (too coarse a mesh for
 // their cells, no saddle left) are skipped with their error kept in `tried`.
 #pragma once
