@@ -560,7 +560,9 @@ class Session {
       if (s->relax > 0) {
         stageNotice(progress, "relax", t0);
         const auto tr = Clock::now();
-        auto relaxed = eq::relaxQuadMesh(result, input, {}, eq::relaxOptionsOf(p), &relaxStats);
+        eq::RelaxOptions ro = eq::relaxOptionsOf(p);
+        ro.startFaces = &q.faceHint;  // the faces the resampling placed the vertices on
+        auto relaxed = eq::relaxQuadMesh(result, input, {}, ro, &relaxStats);
         if (!relaxed) return errorValue(relaxed.error());
         result = std::move(relaxed.value());
         t["relax"] = since(tr);
@@ -579,7 +581,7 @@ class Session {
         stageNotice(progress, "orthogonalize", t0);
         const auto to = Clock::now();
         double before = 0;
-        auto squared = eq::orthogonalizeStage(result, input, p, snapStats.lockedCorners, false, &before);
+        auto squared = eq::orthogonalizeStage(result, input, p, snapStats.lockedCorners, false, &before, &relaxStats.lastFaces);
         if (!squared) return errorValue(squared.error());
         angleBefore = before;
         result = std::move(squared.value());

@@ -382,17 +382,29 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
   if (!segments.empty()) wire.emplace(std::move(segments));
   // Each vertex remembers its last triangle (or segment): the next query starts there.
   std::vector<std::size_t> lastHit(nv, static_cast<std::size_t>(-1));
+  if (opts.startFaces != nullptr && opts.startFaces->size() == nv)
+    for (std::size_t v = 0; v < nv; ++v) {
+      const int32_t f = (*opts.startFaces)[v];
+      if (f >= 0 && static_cast<std::size_t>(f) < reference.faceCount() && !sliding[v]) lastHit[v] = static_cast<std::size_t>(f);
+    }
   // Vertices on the surface take the local descent from their last triangle (one or a few
   // tests); the grid's global search when there is none yet, or when the descent ends farther
   // from p than the vertex's present position `from` (a surface point, so the nearest point is
   // no farther).
   // Queries on two threads: each its own stamps for each grid (the walk's queries are const).
   std::array<TriangleGrid::Stamps, 2> gridStamps, wireStamps;
+  struct alignas(64) Counter {  // one cache line per thread
+    long count = 0;
+  };
+  std::array<Counter, 2> gridSearches;
   // Each vertex's copy of its last triangle, in vertex order: most moves end inside it, and
   // testing the copy (the test the descent starts with, so the same answer) reads memory next to
   // the neighbouring vertices' instead of a random place among the reference's triangles
   // (bunny00: 5 MB of them, a cache miss per projection).
   std::vector<std::array<Vec3, 3>> lastTriangle(opts.copyLastTriangles ? nv : 0);
+  if (opts.copyLastTriangles)
+    for (std::size_t v = 0; v < nv; ++v)
+      if (lastHit[v] < reference.faceCount()) lastTriangle[v] = grid.triangles()[lastHit[v]];
   auto project = [&](std::size_t v, const Vec3& p, const Vec3& from, int worker = 0) {
     const auto w = static_cast<std::size_t>(worker);
     TriangleGrid::Hit hit;
@@ -409,7 +421,10 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
         if (inside) hit = TriangleGrid::Hit{q, detail::dist2(p, q), lastHit[v]};
       }
       if (local && !inside) hit = walk.descend(p, lastHit[v]);
-      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) hit = grid.closest(p, lastHit[v], gridStamps[w]);
+      if (!local || hit.distance2 > detail::dist2(p, from) * (1 + 1e-9) + 1e-300) {
+        hit = grid.closest(p, lastHit[v], gridStamps[w]);
+        ++gridSearches[w].count;
+      }
       if (opts.copyLastTriangles && hit.triangle != lastHit[v]) lastTriangle[v] = grid.triangles()[hit.triangle];
     }
     lastHit[v] = hit.triangle;
@@ -683,7 +698,13 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
     iterate(0, opts.orthogonalIterations, true);
     untangleAll();
   }
-  if (stats) stats->extraIterations = extra;
+  if (stats) {
+    stats->extraIterations = extra;
+    stats->gridSearches = gridSearches[0].count + gridSearches[1].count;
+    stats->lastFaces.assign(nv, -1);
+    for (std::size_t v = 0; v < nv; ++v)
+      if (!sliding[v] && lastHit[v] < reference.faceCount()) stats->lastFaces[v] = static_cast<int32_t>(lastHit[v]);
+  }
   return m;
 }
 

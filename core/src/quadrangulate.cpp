@@ -116,10 +116,12 @@ int collapseDoublets(QuadMesh& m) {
   std::vector<int32_t> newIndex(nv, -1);
   std::vector<double> positions;
   std::vector<QuadVertexKind> kinds;
+  std::vector<int32_t> hints;
   for (std::size_t v = 0; v < nv; ++v)
     if (!deadVertex[v]) {
       newIndex[v] = static_cast<int32_t>(kinds.size());
       kinds.push_back(m.vertexKind[v]);
+      hints.push_back(m.faceHint[v]);
       positions.insert(positions.end(), &m.mesh.positions[3 * v], &m.mesh.positions[3 * v] + 3);
     }
   std::vector<int32_t> indices;
@@ -133,6 +135,7 @@ int collapseDoublets(QuadMesh& m) {
   m.mesh.positions = std::move(positions);
   m.mesh.indices = std::move(indices);
   m.vertexKind = std::move(kinds);
+  m.faceHint = std::move(hints);
   m.faceCell = std::move(faceCell);
   return removed;
 }
@@ -364,9 +367,19 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
 
   QuadMesh out;
   out.d = d;
+  // A face of the input mesh at each subdivision node (the face of the first of its six
+  // sub-triangles found; sub-triangles an optimizer split appended give none).
+  std::vector<int32_t> nodeFace(base.positions.size() / 3, -1);
+  const std::size_t meshSubTriangles = std::min(6 * static_cast<std::size_t>(std::max(base.meshFaces, 0)), base.triangles.size() / 3);
+  for (std::size_t t = 0; t < meshSubTriangles; ++t)
+    for (int k = 0; k < 3; ++k) {
+      int32_t& face = nodeFace[static_cast<std::size_t>(base.triangles[3 * t + k])];
+      if (face < 0) face = static_cast<int32_t>(t / 6);
+    }
   std::vector<double>& P = out.mesh.positions;
-  auto addVertex = [&](const Vec3& p, QuadVertexKind kind) {
+  auto addVertex = [&](const Vec3& p, QuadVertexKind kind, int32_t node) {
     P.insert(P.end(), p.begin(), p.end());
+    out.faceHint.push_back(nodeFace[static_cast<std::size_t>(node)]);
     out.vertexKind.push_back(kind);
     return static_cast<int32_t>(out.vertexKind.size() - 1);
   };
@@ -374,7 +387,7 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
     const QuadVertexKind kind = cp.type == CriticalType::Minimum ? QuadVertexKind::Minimum
                                 : cp.type == CriticalType::Saddle ? QuadVertexKind::Saddle
                                                                   : QuadVertexKind::Maximum;
-    out.criticalVertex.push_back(addVertex(nodePos(base, cp.node), kind));
+    out.criticalVertex.push_back(addVertex(nodePos(base, cp.node), kind, cp.node));
   }
   // Arc samples k = 1 .. d-1 from the saddle.
   std::vector<int32_t> arcFirst(base.arcs.size(), -1);
@@ -387,7 +400,12 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
       cum.push_back(cum.empty() ? 0.0 : cum.back() + dist(pts[pts.size() - 2], pts.back()));
     }
     arcFirst[a] = static_cast<int32_t>(out.vertexKind.size());
-    for (int k = 1; k < d; ++k) addVertex(alongPolyline(pts, cum, static_cast<double>(k) / d), QuadVertexKind::Arc);
+    for (int k = 1; k < d; ++k) {
+      // The node starting the segment the sample falls on (by arc length, as alongPolyline).
+      const double at = cum.back() * k / d;
+      const std::size_t segment = static_cast<std::size_t>(std::upper_bound(cum.begin(), cum.end(), at) - cum.begin());
+      addVertex(alongPolyline(pts, cum, static_cast<double>(k) / d), QuadVertexKind::Arc, arc.nodes[std::min(segment, arc.nodes.size()) - 1]);
+    }
   }
   auto arcVertex = [&](int32_t arc, int k) { return arcFirst[arc] + k - 1; };
 
@@ -403,6 +421,7 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
   for (std::size_t c = 0; c < cells; ++c) quadStart[c + 1] = quadStart[c] + static_cast<std::size_t>(d) * d - slitTips(base.cells[c]);
   P.resize(3 * (firstInterior + cells * inner));
   out.vertexKind.resize(firstInterior + cells * inner, QuadVertexKind::Interior);
+  out.faceHint.resize(firstInterior + cells * inner, -1);
   out.mesh.indices.resize(4 * quadStart[cells]);
   out.faceCell.resize(quadStart[cells]);
   const int threads = cells >= 2 && quads >= 4096 ? detail::stageThreads() : 1;
@@ -475,6 +494,7 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
           }
           const std::size_t vertex = firstInterior + c * inner + static_cast<std::size_t>(j - 1) * (d - 1) + (i - 1);
           for (int a = 0; a < 3; ++a) P[3 * vertex + a] = p[a];
+          out.faceHint[vertex] = nodeFace[static_cast<std::size_t>(patch.nodes[patch.triangles[3 * bestT]])];
           at(i, j) = static_cast<int32_t>(vertex);
         }
     }

@@ -72,11 +72,13 @@ RelaxOptions relaxOptionsOf(const RemeshParams& params) {
 bool runsOrthogonalize(const RemeshParams& params) { return params.orthogonalize > 0 && params.relax > 0; }
 
 Result<Mesh> orthogonalizeStage(const Mesh& quads, const ReferenceSurface& surface, const RemeshParams& params,
-                                const std::vector<char>& snappedCorners, bool slideBoundary, double* angleBeforeDeg) {
+                                const std::vector<char>& snappedCorners, bool slideBoundary, double* angleBeforeDeg,
+                                const std::vector<int32_t>* startFaces) {
   if (!runsOrthogonalize(params)) return quads;
   if (angleBeforeDeg) *angleBeforeDeg = meanAngleDeviationDeg(quads);
   RelaxOptions ro = orthogonalOptionsOf(params);
   ro.slideBoundary = slideBoundary;
+  ro.startFaces = startFaces;
   return relaxQuadMesh(quads, surface, withQuadNeighbours(quads, snappedCorners), ro);
 }
 
@@ -204,10 +206,12 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     if (!prepared) return prepared.error();
     surface = prepared.value();
   }
+  RelaxStats rs;  // its lastFaces start the orthogonality steps' projections
   if (params.relax > 0) {
     const auto t0 = Clock::now();
-    RelaxStats rs;
-    auto relaxed = relaxQuadMesh(out.mesh, *surface, {}, relaxOptionsOf(params), &rs);
+    RelaxOptions ro = relaxOptionsOf(params);
+    ro.startFaces = &quads.value()->faceHint;
+    auto relaxed = relaxQuadMesh(out.mesh, *surface, {}, ro, &rs);
     if (!relaxed) return relaxed.error();
     out.mesh = std::move(relaxed.value());
     out.relaxExtra = rs.extraIterations;
@@ -228,7 +232,7 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (runsOrthogonalize(params)) {
     const auto t0 = Clock::now();
     double before = 0;
-    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners, false, &before);
+    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners, false, &before, &rs.lastFaces);
     if (!orthogonal) return orthogonal.error();
     out.angleBeforeOrthogonalizeDeg = before;
     out.mesh = std::move(orthogonal.value());

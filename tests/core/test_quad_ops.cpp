@@ -335,6 +335,69 @@ TEST(QuadOpsRelax, CopiesOfTheLastTrianglesGiveTheSameResult) {
   EXPECT_GT(farthest, 0.06) << "the vertices hardly moved: the comparison says little";
 }
 
+// RelaxOptions::startFaces say where each vertex's first search begins: a local descent from
+// that face instead of the grid's global answer (the two can differ where a point lies inside
+// the surface, each face under it being a local minimum). With the faces at the vertices, the
+// faces RelaxStats::lastFaces reports, or faces far off (face 0 for all: the grid answers once
+// the descent ends farther away than the vertex was), every vertex ends on the reference face
+// lastFaces names, and the relaxation is the hint-less one up to those first choices.
+TEST(QuadOpsRelax, StartFacesOnlyChangeWhereTheSearchBegins) {
+  Mesh quads = makeQuadSphere(4);
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {  // uneven, back on the sphere
+    double* p = &quads.positions[3 * v];
+    for (int a = 0; a < 3; ++a) p[a] += 0.03 * std::sin(5.0 * static_cast<double>(v) + 2.0 * a);
+    const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    for (int a = 0; a < 3; ++a) p[a] /= len;
+  }
+  const Mesh reference = makeIcosphere(5);
+  const std::vector<std::array<Vec3, 3>> triangles = detail::trianglesOf(reference);
+  auto onItsFace = [&](const Mesh& m, const RelaxStats& stats, const char* what) {
+    ASSERT_EQ(stats.lastFaces.size(), m.vertexCount()) << what;
+    for (std::size_t v = 0; v < m.vertexCount(); ++v) {
+      const int32_t f = stats.lastFaces[v];
+      ASSERT_TRUE(f >= 0 && static_cast<std::size_t>(f) < triangles.size()) << what << ", vertex " << v;
+      const Vec3 p = m.position(v);
+      ASSERT_LT(detail::dist2(p, detail::closestOnTriangle(p, triangles[f][0], triangles[f][1], triangles[f][2])), 1e-24) << what << ", vertex " << v;
+    }
+  };
+  auto faceAt = [&](const Vec3& p) {  // brute force: the face nearest p
+    int32_t best = 0;
+    double bestD = 1e300;
+    for (std::size_t f = 0; f < triangles.size(); ++f) {
+      const double d = detail::dist2(p, detail::closestOnTriangle(p, triangles[f][0], triangles[f][1], triangles[f][2]));
+      if (d < bestD) bestD = d, best = static_cast<int32_t>(f);
+    }
+    return best;
+  };
+  RelaxOptions opts{20, false, 1.8};
+  RelaxStats plainStats;
+  auto plain = relaxQuadMesh(quads, reference, {}, opts, &plainStats);
+  ASSERT_TRUE(plain.ok()) << plain.error().message;
+  onItsFace(*plain, plainStats, "no hints");
+  const double plainAngle = *qualityOf(*plain).angleMeanDeviationDeg;
+  std::vector<int32_t> atStart(quads.vertexCount()), farOff(quads.vertexCount(), 0);
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) atStart[v] = faceAt(quads.position(v));
+  const std::pair<const char*, const std::vector<int32_t>*> hints[] = {
+      {"faces at the vertices", &atStart}, {"last faces", &plainStats.lastFaces}, {"face 0", &farOff}};
+  for (const auto& [what, faces] : hints) {
+    RelaxOptions hinted = opts;
+    hinted.startFaces = faces;
+    RelaxStats stats;
+    auto r = relaxQuadMesh(quads, reference, {}, hinted, &stats);
+    ASSERT_TRUE(r.ok()) << r.error().message;
+    onItsFace(*r, stats, what);
+    double farthest = 0;
+    for (std::size_t v = 0; v < quads.vertexCount(); ++v)
+      for (int a = 0; a < 3; ++a) farthest = std::max(farthest, std::abs(r->position(v)[a] - plain->position(v)[a]));
+    EXPECT_LT(farthest, 0.01) << what;
+    EXPECT_NEAR(*qualityOf(*r).angleMeanDeviationDeg, plainAngle, 0.01 * plainAngle) << what;
+    // Faces at or near the vertices spare the first iteration's grid searches; faces far off do not.
+    if (faces != &farOff) EXPECT_LT(stats.gridSearches * 2, plainStats.gridSearches) << what;
+    else EXPECT_GE(stats.gridSearches, plainStats.gridSearches / 2) << what;
+  }
+  EXPECT_GE(plainStats.gridSearches, static_cast<long>(quads.vertexCount())) << "every vertex's first projection";
+}
+
 TEST(QuadOpsRelax, AggressiveStepsNeverInvert) {
   const Mesh grid = makeJitteredGrid(12, 0.35, 3u);
   ASSERT_GT(*qualityOf(grid).scaledJacobianMin, 0.0);

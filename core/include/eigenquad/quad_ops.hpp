@@ -70,6 +70,7 @@
 // finite in (0, 2); orthogonalWeight in [0, 10].
 #pragma once
 
+#include <cstdint>
 #include <vector>
 
 #include "eigenquad/mesh.hpp"
@@ -119,10 +120,19 @@ struct RelaxOptions {
   // orthogonalWeight times its edges' squared lengths over their mean). 0: none.
   int orthogonalIterations = 0;
   double orthogonalWeight = 0.05;
+  // Per quad-mesh vertex (or null, or of another size: none), a reference face at or near it
+  // (QuadMesh::faceHint, or RelaxStats::lastFaces of an earlier relaxation of the same mesh):
+  // its first projection is then a local descent from that face, the grid answering only when
+  // the descent ends farther away than the vertex was, instead of a grid query each (bunny00's
+  // 9.8k vertices: 5 ms of the first iteration's 7). Entries out of range are ignored. Must
+  // outlive the call.
+  const std::vector<int32_t>* startFaces = nullptr;
 };
 
 struct RelaxStats {
   int extraIterations = 0;  // iterations the repair added (RelaxOptions::repairIterations)
+  std::vector<int32_t> lastFaces;  // per vertex: the reference face of its last projection, -1 if never projected
+  long gridSearches = 0;           // projections the grid answered (no start face, or the descent ended too far)
 };
 
 // See the header comment. `fixed` is empty (nothing fixed) or has quads.vertexCount() entries.

@@ -58,6 +58,10 @@ struct QuadMesh {
   std::vector<QuadVertexKind> vertexKind; // per vertex
   std::vector<int32_t> faceCell;          // per quad: the base cell it came from
   std::vector<int32_t> criticalVertex;    // per base critical point: its vertex (-1 if collapsed)
+  // Per vertex: a face of the input mesh the vertex lies on or next to (that of a subdivision
+  // node of the triangle or arc segment it was placed on), -1 if none is known: where the
+  // relaxation's first projection of the vertex starts its local search (RelaxOptions::startFaces).
+  std::vector<int32_t> faceHint;
   int collapsedDoublets = 0;              // vertices of valence 2 removed (see below)
 };
 

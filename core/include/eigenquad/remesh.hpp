@@ -109,8 +109,10 @@ bool runsOrthogonalize(const RemeshParams& params);
 // 0.50 -> 0.73 % with the snapped corners alone held); `slideBoundary` as RelaxOptions'
 // (open components). `angleBeforeDeg`, when given, receives the mean |angle - 90| the stage
 // starts from (meanAngleDeviationDeg of `quads`). Unless runsOrthogonalize(params): `quads` as is.
+// `startFaces`: RelaxOptions::startFaces (e.g. the relaxation's RelaxStats::lastFaces).
 Result<Mesh> orthogonalizeStage(const Mesh& quads, const ReferenceSurface& surface, const RemeshParams& params,
-                                const std::vector<char>& snappedCorners, bool slideBoundary = false, double* angleBeforeDeg = nullptr);
+                                const std::vector<char>& snappedCorners, bool slideBoundary = false, double* angleBeforeDeg = nullptr,
+                                const std::vector<int32_t>* startFaces = nullptr);
 // The feature snapping a remesh runs when params.snap > 0: that tolerance, 5 rounds, corners
 // kept at scaled Jacobian >= 0.05, 20 relaxation iterations (relaxOptionsOf's settings) a round.
 SnapOptions snapOptionsOf(const RemeshParams& params);
