@@ -553,7 +553,13 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
             Vec3 c{0, 0, 0};
             for (uint32_t i = nbStart[v]; i < nbStart[v + 1]; ++i) c = add(c, at(static_cast<std::size_t>(nb[i])));
             c = scale(c, 1.0 / static_cast<double>(nbStart[v + 1] - nbStart[v]));
-            Vec3 move = scale(sub(c, p), step);
+            // A vertex of an inverted quad takes a plain step: over-relaxed, a fold is as likely
+            // pushed into a bowtie as undone (see the warm-up above).
+            double stepHere = step;
+            if (step > 1)
+              for (uint32_t i = faceStart[v]; i < faceStart[v + 1]; ++i)
+                if (shapeOf[vf[i]].sjMin <= 0) stepHere = 1;
+            Vec3 move = scale(sub(c, p), stepHere);
             move = sub(move, scale(normal, dot(move, normal)));
             const Vec3 target = project(v, add(p, move), p, worker);
             if (finite(target) && guarded(target)) set(v, target);

@@ -274,7 +274,8 @@ test('the bunny\'s quad mesh: quad wireframe, extraordinary vertices, d slider (
     checkQuadReport(report, 0, 'bunny');
     assert.equal(report.field, DEFAULT_FIELD);
     assert.equal(report.d, 12);
-    assert.equal(report.relax, 60);
+    assert.equal(report.relax, Number(await page.getByTestId('relax-input').inputValue()), 'the quad mesh uses the page\'s relaxation steps');
+    assert.equal(report.relax, 35);
     assert.ok(report.faces >= 1500 && report.faces <= 4000, `about 2000 quads: ${report.faces}`);
     console.log(`bunny quad mesh: ${report.faces} quads, ${report.cells} cells; timings (s): ${JSON.stringify(report.timings)}`);
 

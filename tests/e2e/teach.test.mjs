@@ -550,7 +550,7 @@ test('the stage stepper walks from the raw complex to Catmull-Clark, explaining 
 
     await step('quads');
     assert.equal(await viewport.getAttribute('data-view'), 'quads');
-    const quads = await quadsWith('r.relax === 60 && r.subdivide === 0');
+    const quads = await quadsWith('r.relax === 35 && r.subdivide === 0');
     assert.equal(quads.faces, base.faces);
     assert.match(await explanation.textContent(), /relaxation/);
     assert.match(await numbers.textContent(), new RegExp(`${quads.faces.toLocaleString('en-US')} quads`));

@@ -44,10 +44,11 @@ struct RemeshParams {
   bool autoLevel = true;     // the largest gap in log persistence
   double persistence = 0;    // used when !autoLevel
   int d = 8;
-  int relax = 60;            // relaxation iterations (0: off)
-  double relaxStep = 1.8;    // over-relaxed umbrella steps (SOR; the inversion guard keeps them safe):
-                             // bunny00 at 10k quads, mean |angle - 90|: 13.7 deg at 30 x 1.0,
-                             // 6.9 at 30 x 1.8, 5.2 at 60 x 1.8, 4.4 at 400 x 1.0 (see README)
+  int relax = 35;            // relaxation iterations (0: off)
+  double relaxStep = 1.9;    // over-relaxed umbrella steps (SOR; the inversion guard keeps them safe):
+                             // bunny00 at 10k quads, mean |angle - 90| after them and the 20
+                             // orthogonality iterations: 2.82 deg at 60 x 1.8, 2.65 at 35 x 1.9 in
+                             // 2/3 of the time (session 21; README, Numbers)
   bool fixExtraordinary = false;
   // After the relaxation and snapping (snapped corners kept): orthogonality iterations
   // (RelaxOptions::orthogonalIterations, orthogonalOptionsOf; 0 or relax = 0: none).
