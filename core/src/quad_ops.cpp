@@ -707,9 +707,16 @@ Result<Mesh> relaxQuadMesh(const Mesh& quads, const ReferenceSurface& surface, c
   if (stats) {
     stats->extraIterations = extra;
     stats->gridSearches = gridSearches[0].count + gridSearches[1].count;
+    // The face each vertex's final position lies on: its last projection's face, or, where that
+    // was a move refused or a probe not taken, the end of a descent from it to the position.
     stats->lastFaces.assign(nv, -1);
-    for (std::size_t v = 0; v < nv; ++v)
-      if (!sliding[v] && lastHit[v] < reference.faceCount()) stats->lastFaces[v] = static_cast<int32_t>(lastHit[v]);
+    for (std::size_t v = 0; v < nv; ++v) {
+      if (sliding[v] || locked[v] || !(lastHit[v] < reference.faceCount())) continue;
+      const Vec3 p = at(v);
+      const std::array<Vec3, 3>& t = grid.triangles()[lastHit[v]];
+      const bool on = detail::dist2(p, detail::closestOnTriangle(p, t[0], t[1], t[2])) <= 1e-24 * (1 + dot(p, p));
+      stats->lastFaces[v] = static_cast<int32_t>(on ? lastHit[v] : walk.descend(p, lastHit[v]).triangle);
+    }
   }
   return m;
 }

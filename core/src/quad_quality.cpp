@@ -96,11 +96,12 @@ struct OneSided {
 // exceeds the largest distance found by more than `tolerance`: the maximum over the surface, not
 // its vertices, to within `tolerance`. Where corners share their nearest triangle the second
 // bound is exact, so flat stretches need no split. A budget of queries ends a search that would
-// need more (4 per source vertex and 100 000: surfaces that nearly coincide, whose triangles
+// need more (4 per source vertex and 100 000, at most a million: surfaces that nearly coincide, whose triangles
 // are of other sizes, where the distance stays within the tolerance of its maximum nearly
 // everywhere); the result is then the largest distance measured, a lower bound, the best-first
 // order having spent the budget on the pieces that could hide a larger one.
-// The RMS weights each triangle's corner distances by a third of its area.
+// The RMS integrates d^2 over each face: a triangle by its corners, a quad by its corners and
+// the middle of its 0-2 diagonal (see below).
 OneSided measureSurface(const Mesh& source, const std::vector<bool>& used, const TriangleGrid& target, double tolerance) {
   OneSided out;
   TriangleGrid::Stamps stamps;
@@ -143,22 +144,57 @@ OneSided measureSurface(const Mesh& source, const std::vector<bool>& used, const
   };
   auto lower = [](const Piece& a, const Piece& b) { return a.bound < b.bound; };
   std::vector<Piece> heap;
-  double area = 0, sum2 = 0;
-  for (std::size_t f = 0; f < source.faceCount(); ++f)
+  double area = 0, sum2 = 0, plain2 = 0;
+  std::size_t samples = 0;
+  for (std::size_t f = 0; f < source.faceCount(); ++f) {
+    // The mean of d^2 over the face: a triangle's corners, a third each (exact for linear
+    // functions); a quad's corners 1/12 each and the midpoint of its 0-2 diagonal (a point of
+    // both its triangles) 2/3, the weights exact for quadratics on a parallelogram (whose centre
+    // that midpoint is): corners alone miss a quad's sag, the corners of a relaxed quad mesh
+    // lying on the reference.
+    double faceArea = 0, corner2 = 0;
+    for (int k = 0; k < source.degree; ++k) {
+      const double d = at[static_cast<std::size_t>(source.corner(f, k))].d;
+      corner2 += d * d;
+    }
     for (int k = 1; k + 1 < source.degree; ++k) {
       Piece t{{at[static_cast<std::size_t>(source.corner(f, 0))], at[static_cast<std::size_t>(source.corner(f, k))],
                at[static_cast<std::size_t>(source.corner(f, k + 1))]}};
-      const double a = 0.5 * norm(cross(sub(t.c[1].p, t.c[0].p), sub(t.c[2].p, t.c[0].p)));
-      area += a;
-      sum2 += a * (t.c[0].d * t.c[0].d + t.c[1].d * t.c[1].d + t.c[2].d * t.c[2].d) / 3;
+      faceArea += 0.5 * norm(cross(sub(t.c[1].p, t.c[0].p), sub(t.c[2].p, t.c[0].p)));
       if (std::max({t.c[0].d, t.c[1].d, t.c[2].d}) + std::sqrt(std::max({dist2(t.c[0].p, t.c[1].p), dist2(t.c[1].p, t.c[2].p),
                                                                           dist2(t.c[2].p, t.c[0].p)})) <= out.max + tolerance)
         continue;  // within reach of the maximum already (the cheapest of the bounds)
       bound(t);
       if (t.bound > out.max + tolerance) heap.push_back(t);
     }
+    double mean2 = corner2 / 3;
+    if (source.degree == 4) {
+      const Vec3 middle = scale(add(at[static_cast<std::size_t>(source.corner(f, 0))].p, at[static_cast<std::size_t>(source.corner(f, 2))].p), 0.5);
+      const double dc = measure(middle).d;
+      mean2 = corner2 / 12 + 2 * dc * dc / 3;
+      plain2 += dc * dc;
+      ++samples;
+    }
+    area += faceArea;
+    sum2 += faceArea * mean2;
+    plain2 += corner2;
+    samples += static_cast<std::size_t>(source.degree);
+  }
+  // Queries (three per split): 4 per vertex and 100 000, at most a million.
+  std::size_t budget = std::min<std::size_t>(4 * nv + 100'000, 1'000'000);
+  // Only the budget/3 pieces of the largest bounds can still be split (children only add pieces
+  // above the others): the rest are dropped, whenever the heap holds twice as many, so memory
+  // stays within a few budgets however many triangles come within the tolerance.
+  auto trim = [&]() {
+    const std::size_t keep = budget / 3 + 1;
+    if (heap.size() <= 2 * keep) return;
+    std::nth_element(heap.begin(), heap.begin() + static_cast<std::ptrdiff_t>(keep), heap.end(),
+                     [](const Piece& a, const Piece& b) { return a.bound > b.bound; });
+    heap.resize(keep);
+    std::make_heap(heap.begin(), heap.end(), lower);
+  };
   std::make_heap(heap.begin(), heap.end(), lower);
-  std::size_t budget = 4 * nv + 100'000;  // queries (three per split)
+  trim();
   while (!heap.empty() && heap.front().bound > out.max + tolerance && budget >= 3) {
     std::pop_heap(heap.begin(), heap.end(), lower);
     const Piece t = heap.back();
@@ -175,8 +211,10 @@ OneSided measureSurface(const Mesh& source, const std::vector<bool>& used, const
         std::push_heap(heap.begin(), heap.end(), lower);
       }
     }
+    trim();
   }
-  out.rms = area > 0 ? std::sqrt(sum2 / area) : 0.0;
+  // (A surface of zero area: the plain mean over its faces' corners and diagonals' middles.)
+  out.rms = area > 0 ? std::sqrt(sum2 / area) : samples > 0 ? std::sqrt(plain2 / static_cast<double>(samples)) : 0.0;
   return out;
 }
 

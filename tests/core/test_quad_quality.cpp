@@ -236,21 +236,58 @@ DenseDistance denseTorusDistance(const Mesh& m) {
 TEST(QuadQuality, DistancesAreOverWholeSurfacesNotTheirVertices) {
   const Mesh fineTris = makeTorus(256, 128), fineQuads = makeQuadTorus(256, 128);
   const Mesh coarseTris = makeTorus(12, 6), coarseQuads = makeQuadTorus(12, 6);
-  const double faceting = 0.4 * (1 - std::cos(3.14159265358979323846 / 128)) + 1e-4;  // fine mesh vs torus, and slack
+  // The fine meshes' distance from the exact torus (the sag of their minor and major circles'
+  // chords), plus the search's tolerance (1e-4 of the diagonal) and the dense sampling's step.
+  const double pi = 3.14159265358979323846;
+  const double faceting = 0.4 * (1 - std::cos(pi / 128)) + 1.4 * (1 - std::cos(pi / 256));
+  auto slack = [&](double diag) { return faceting + 1e-4 * diag + 1e-4; };
 
   const DenseDistance in = denseTorusDistance(coarseTris);
   const QuadQuality asInput = qualityOf(fineQuads, &coarseTris);
   ASSERT_TRUE(asInput.inputToOutputMax);
   const double inDiag = analyzeMesh(coarseTris)->bboxDiagonal;
-  EXPECT_NEAR(*asInput.inputToOutputMax * inDiag, in.surface, faceting);
-  EXPECT_GT(in.surface, 50 * in.vertices);  // so corner samples alone would miss it
+  EXPECT_NEAR(*asInput.inputToOutputMax * inDiag, in.surface, slack(inDiag));
+  // The corners lie on the torus: samples there alone would give the fine mesh's faceting.
+  EXPECT_LT(in.vertices, 1e-12);
+  EXPECT_GT(in.surface, 20 * slack(inDiag));
 
   const DenseDistance out = denseTorusDistance(coarseQuads);
   const QuadQuality asOutput = qualityOf(coarseQuads, &fineTris);
-  ASSERT_TRUE(asOutput.outputToInputMax);
+  ASSERT_TRUE(asOutput.outputToInputMax && asOutput.rms);
   const double outDiag = analyzeMesh(fineTris)->bboxDiagonal;
-  EXPECT_NEAR(*asOutput.outputToInputMax * outDiag, out.surface, faceting);
-  EXPECT_GT(out.surface, 50 * out.vertices);
+  EXPECT_NEAR(*asOutput.outputToInputMax * outDiag, out.surface, slack(outDiag));
+  EXPECT_LT(out.vertices, 1e-12);
+  EXPECT_GT(out.surface, 20 * slack(outDiag));
+}
+
+// Two surfaces with the same vertices that differ between them: a coarse quad torus and its
+// quads split along the other diagonal. Every vertex lies on the other surface, so vertex
+// samples would give 0 for both the maximum and the RMS; the faces' interiors do not.
+TEST(QuadQuality, SameVerticesOtherFacesAreApart) {
+  Mesh quads = makeQuadTorus(12, 6);
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v)  // non-planar quads (the torus's own are trapezoids)
+    for (int a = 0; a < 3; ++a) quads.positions[3 * v + a] *= 1 + 0.05 * std::sin(7.0 * static_cast<double>(v));
+  Mesh otherSplit = quads;
+  otherSplit.degree = 3;
+  otherSplit.indices.clear();
+  for (std::size_t f = 0; f < quads.faceCount(); ++f) {
+    const int32_t c0 = quads.corner(f, 0), c1 = quads.corner(f, 1), c2 = quads.corner(f, 2), c3 = quads.corner(f, 3);
+    otherSplit.indices.insert(otherSplit.indices.end(), {c1, c2, c3, c1, c3, c0});
+  }
+  const QuadQuality q = qualityOf(quads, &otherSplit);
+  ASSERT_TRUE(q.hausdorff && q.rms && q.inputToOutputMax && q.outputToInputMax);
+  EXPECT_GT(*q.inputToOutputMax, 1e-3);
+  EXPECT_GT(*q.outputToInputMax, 1e-3);
+  EXPECT_GT(*q.rms, 0.1 * *q.hausdorff);
+  EXPECT_LT(*q.rms, *q.hausdorff);
+  // Against its own split the same quads are at 0 (the test above is not about the grid).
+  Mesh ownSplit = otherSplit;
+  ownSplit.indices.clear();
+  for (std::size_t f = 0; f < quads.faceCount(); ++f) {
+    const int32_t c0 = quads.corner(f, 0), c1 = quads.corner(f, 1), c2 = quads.corner(f, 2), c3 = quads.corner(f, 3);
+    ownSplit.indices.insert(ownSplit.indices.end(), {c0, c1, c2, c0, c2, c3});
+  }
+  EXPECT_LT(*qualityOf(quads, &ownSplit).hausdorff, 1e-12);
 }
 
 // Against a prepared reference (its grid built once, as the remesh and the web page keep it) the

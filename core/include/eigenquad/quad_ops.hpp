@@ -31,12 +31,15 @@
 // T removes the component along the vertex normal (the normalized sum of the vector areas of
 // the incident quads), and project() is the nearest point on the reference triangle mesh:
 // the first time a vertex moves, the closest point (a uniform grid over the reference
-// triangles, built once); after that a local descent from the vertex's last triangle across
+// triangles, built once), or with opts.startFaces a local descent from the vertex's start face
+// as below; after that a local descent from the vertex's last triangle across
 // the edge or around the corner its closest point lies on, while the distance falls (one or a
 // few point-triangle tests; it stays on the vertex's sheet of a thin part), and the grid
 // again when the descent ends farther away than the vertex was. The tangential move
 // evens out edge lengths and pulls corner angles towards 90 degrees without shrinking the
 // surface; the projection removes what the tangent-plane approximation adds.
+// (A vertex of a quad that is inverted takes step = min(step, 1): over-relaxed, a fold is as
+// likely pushed into a bowtie as undone.)
 // A move is rejected (the vertex keeps its position for that iteration) when p' is not
 // finite, when the vertex normal vanishes, or when for any incident quad the smallest
 // scaled-Jacobian corner value (e_next x e_prev) . n / (|e_next| |e_prev|), n the unit average
@@ -131,7 +134,8 @@ struct RelaxOptions {
 
 struct RelaxStats {
   int extraIterations = 0;  // iterations the repair added (RelaxOptions::repairIterations)
-  std::vector<int32_t> lastFaces;  // per vertex: the reference face of its last projection, -1 if never projected
+  std::vector<int32_t> lastFaces;  // per vertex: the reference face its final position lies on (its last
+                                   // projection's, or a descent's from there), -1 if fixed or never projected
   long gridSearches = 0;           // projections the grid answered (no start face, or the descent ended too far)
 };
 

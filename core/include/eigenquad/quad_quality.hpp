@@ -28,14 +28,15 @@
 //                 branch and bound that splits a triangle only where its corners' distances do
 //                 not already bound its interior (the distance is 1-Lipschitz, and its distance
 //                 to any one triangle of the other surface is convex), measuring the midpoints;
-//                 on surfaces that nearly coincide a budget of 4 queries per vertex (+ 100 000)
-//                 may end it first, leaving the largest distance measured.
+//                 on surfaces that nearly coincide a budget of 4 queries per vertex + 100 000
+//                 (at most a million) may end it first, leaving the largest distance measured.
 //                 Distances to a surface are exact point-triangle distances, the nearest
 //                 triangle found through a uniform grid holding each triangle in the cells its
 //                 bounding box overlaps. hausdorff = max of the two one-sided maxima (also
 //                 reported on their own: input_to_output_max, output_to_input_max); rms = max of
-//                 the two one-sided RMS distances, each over its surface's area (each
-//                 triangle's corner distances weighted by a third of its area).
+//                 the two one-sided RMS distances, each over its surface's area (a
+//                 triangle by its corners, a quad by its corners, 1/12 each, and the middle of
+//                 its 0-2 diagonal, 2/3).
 // A triangle mesh (degree 3) is not an error: pureQuad = false, topology, valence (with the quad
 // rule above), edge lengths and distances are reported, the quad-only angle and scaled-Jacobian
 // fields are empty (null in JSON).
