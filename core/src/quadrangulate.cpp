@@ -36,11 +36,13 @@ double angleAt(const Vec3& a, const Vec3& b, const Vec3& c) {
   return std::atan2(s, co);
 }
 
-// The point at arc-length fraction t of a polyline.
-Vec3 alongPolyline(const std::vector<Vec3>& p, const std::vector<double>& cumulative, double t) {
+// The point at arc-length fraction t of a polyline; with `start`, also the index of the polyline
+// point that begins the segment it lies on (the first or last point at the ends).
+Vec3 alongPolyline(const std::vector<Vec3>& p, const std::vector<double>& cumulative, double t, std::size_t* start = nullptr) {
   const double target = t * cumulative.back();
   const auto it = std::lower_bound(cumulative.begin(), cumulative.end(), target);
   std::size_t i = static_cast<std::size_t>(it - cumulative.begin());
+  if (start) *start = i == 0 ? 0 : std::min(i, p.size()) - 1;
   if (i == 0) return p.front();
   if (i >= p.size()) return p.back();
   const double seg = cumulative[i] - cumulative[i - 1];
@@ -401,10 +403,9 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
     }
     arcFirst[a] = static_cast<int32_t>(out.vertexKind.size());
     for (int k = 1; k < d; ++k) {
-      // The node starting the segment the sample falls on (by arc length, as alongPolyline).
-      const double at = cum.back() * k / d;
-      const std::size_t segment = static_cast<std::size_t>(std::upper_bound(cum.begin(), cum.end(), at) - cum.begin());
-      addVertex(alongPolyline(pts, cum, static_cast<double>(k) / d), QuadVertexKind::Arc, arc.nodes[std::min(segment, arc.nodes.size()) - 1]);
+      std::size_t start = 0;  // the node beginning the sample's segment
+      const Vec3 sample = alongPolyline(pts, cum, static_cast<double>(k) / d, &start);
+      addVertex(sample, QuadVertexKind::Arc, arc.nodes[start]);
     }
   }
   auto arcVertex = [&](int32_t arc, int k) { return arcFirst[arc] + k - 1; };
