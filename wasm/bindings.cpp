@@ -571,7 +571,7 @@ class Session {
       if (s->snap > 0) {
         stageNotice(progress, "snap", t0);
         const auto tn = Clock::now();
-        auto snapped = eq::snapToFeatures(result, input, eq::snapOptionsOf(p), &snapStats);
+        auto snapped = eq::snapToFeatures(result, input, eq::snapOptionsOf(p, relaxStats.lastFaces.empty() ? &q.faceHint : &relaxStats.lastFaces), &snapStats);
         if (!snapped) return errorValue(snapped.error());
         result = std::move(snapped.value());
         t["snap"] = since(tn);

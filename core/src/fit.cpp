@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "detail/parallel.hpp"
 #include "detail/quad_edges.hpp"
 #include "detail/quad_shape.hpp"
 #include "detail/triangle_grid.hpp"
@@ -31,6 +32,7 @@ using detail::Vec3;
 constexpr int kGuardHalvings = 8;  // then a failing quad's step of the round is undone
 constexpr double kSamplesPerQuad = 4;  // reference samples per quad's area, at least
 constexpr int kMaxSplit = 64;           // a reference triangle gets at most 64 x 64 samples
+constexpr std::size_t kQueryBlock = 1024;  // samples a thread takes at a time for its nearest-point queries
 
 std::string num(double x) {
   std::ostringstream s;
@@ -184,14 +186,24 @@ Result<Mesh> fitToReference(const Mesh& quadsIn, const Mesh& referenceIn, const 
   struct Fit {
     double rms, farthest;  // the samples' RMS distance and largest distance, units of the diagonal
   };
+  // The nearest-point queries on two threads where there are two cores (each sample's query
+  // starts from its last answer, so the answers do not depend on the split), the sums in order.
+  const int threads = points.size() >= 2 * kQueryBlock ? detail::stageThreads() : 1;
+  std::vector<TriangleGrid::Stamps> stamps(static_cast<std::size_t>(threads));
+  std::vector<TriangleGrid::Hit> hits(points.size());
   auto measure = [&]() {
-    TriangleGrid grid(detail::trianglesOf(m));  // quad f is triangles 2f (0, 1, 2) and 2f + 1 (0, 2, 3)
+    const TriangleGrid grid(detail::trianglesOf(m));  // quad f is triangles 2f (0, 1, 2) and 2f + 1 (0, 2, 3)
+    detail::forEachIndex((points.size() + kQueryBlock - 1) / kQueryBlock, threads, [&](std::size_t block, int worker) {
+      for (std::size_t j = block * kQueryBlock; j < std::min(points.size(), (block + 1) * kQueryBlock); ++j) {
+        hits[j] = grid.closest(points[j].x, hint[j], stamps[static_cast<std::size_t>(worker)]);
+        hint[j] = hits[j].triangle;
+      }
+    });
     samples.clear();
     double sum = 0, far2 = 0;
     for (std::size_t j = 0; j < points.size(); ++j) {
       const Vec3& x = points[j].x;
-      const TriangleGrid::Hit hit = grid.closest(x, hint[j]);
-      hint[j] = hit.triangle;
+      const TriangleGrid::Hit& hit = hits[j];
       far2 = std::max(far2, hit.distance2);
       const std::array<Vec3, 3>& tri = grid.triangles()[hit.triangle];
       const Vec3 n = cross(sub(tri[1], tri[0]), sub(tri[2], tri[0]));

@@ -732,6 +732,30 @@ Status checkSnapOptions(const SnapOptions& opts) {
 }
 }  // namespace
 
+namespace {
+// The nearest triangle of `grid` to every vertex of `mesh` (hits[v]), on two threads where
+// there are two cores and enough vertices, each thread's share in blocks of consecutive
+// vertices whose queries start from the previous answer (neighbours in a mesh's vertex order
+// are mostly neighbours on its surface). The same answers as one query per vertex without a
+// hint, up to ties between triangles at the same distance.
+void nearestToVertices(const Mesh& mesh, const TriangleGrid& grid, std::vector<TriangleGrid::Hit>& hits) {
+  const std::size_t nv = mesh.vertexCount();
+  hits.resize(nv);
+  constexpr std::size_t kBlock = 512;
+  const std::size_t blocks = (nv + kBlock - 1) / kBlock;
+  const int threads = nv >= kParallelItems ? detail::stageThreads() : 1;
+  std::vector<TriangleGrid::Stamps> stamps(static_cast<std::size_t>(threads));
+  detail::forEachIndex(blocks, threads, [&](std::size_t block, int worker) {
+    TriangleGrid::Stamps& own = stamps[static_cast<std::size_t>(worker)];
+    std::size_t hint = static_cast<std::size_t>(-1);
+    for (std::size_t v = block * kBlock; v < std::min(nv, (block + 1) * kBlock); ++v) {
+      hits[v] = grid.closest(mesh.position(v), hint, own);
+      hint = hits[v].triangle;
+    }
+  });
+}
+}  // namespace
+
 Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats) {
   if (Status st = checkSnapOptions(opts); !st) return st.error();
   if (Status st = validateMesh(quads, "the quad mesh", 4); !st) return st.error();
@@ -762,15 +786,17 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
   std::vector<char> keptLocked = locked;
   double bestFar2 = std::numeric_limits<double>::infinity();
   int bestSnapped = 0;
-  auto farthest2 = [&](TriangleGrid& grid) {
+  std::vector<TriangleGrid::Hit> hits;
+  auto farthest2 = [&](const TriangleGrid& grid) {
+    nearestToVertices(reference, grid, hits);
     double worst = 0;
-    for (std::size_t v = 0; v < reference.vertexCount(); ++v) worst = std::max(worst, grid.closest(reference.position(v)).distance2);
+    for (const TriangleGrid::Hit& h : hits) worst = std::max(worst, h.distance2);
     return worst;
   };
   // The farthest distance of a candidate as the caller will have it: after alignDiagonals when
   // that runs next (it changes which fan each quad is seen as), else as it is. `unaligned`: its
   // distance on `grid` (candidate's own fans) when known, or negative.
-  auto farthestAsKept = [&](const Mesh& candidate, TriangleGrid& grid, double unaligned) -> Result<double> {
+  auto farthestAsKept = [&](const Mesh& candidate, const TriangleGrid& grid, double unaligned) -> Result<double> {
     const double own = unaligned >= 0 ? unaligned : farthest2(grid);
     if (!opts.alignedDiagonals) return own;
     auto aligned = alignDiagonals(candidate, surface);
@@ -779,6 +805,7 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
     TriangleGrid alignedGrid(detail::trianglesOf(aligned.value()));
     return farthest2(alignedGrid);
   };
+  std::vector<int32_t> startFaces;
   bool measured = false;  // m's farthest distance is known (bestFar2 considered it)
   for (int round = 0; round < opts.rounds; ++round) {
     ++s.rounds;
@@ -788,11 +815,11 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
       std::size_t vertex, quad;  // the reference vertex, its closest quad at the round's start
     };
     std::vector<Far> far;
+    nearestToVertices(reference, grid, hits);
     double worst = 0;
-    for (std::size_t v = 0; v < reference.vertexCount(); ++v) {
-      const TriangleGrid::Hit hit = grid.closest(reference.position(v));
-      worst = std::max(worst, hit.distance2);
-      if (hit.distance2 > limit * limit) far.push_back({hit.distance2, v, hit.triangle / 2});
+    for (std::size_t v = 0; v < hits.size(); ++v) {
+      worst = std::max(worst, hits[v].distance2);
+      if (hits[v].distance2 > limit * limit) far.push_back({hits[v].distance2, v, hits[v].triangle / 2});
     }
     auto asKept = farthestAsKept(m, grid, worst);
     if (!asKept) return asKept.error();
@@ -826,9 +853,17 @@ Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& surface, 
     if (moved == 0) break;
     measured = false;
     if (opts.relax.iterations > 0) {
-      auto relaxed = relaxQuadMesh(m, surface, locked, opts.relax);
+      // Each round's relaxation starts its projections from the faces the previous one (or
+      // the caller's, opts.relax.startFaces) ended on; the snapped corners are held.
+      RelaxOptions ro = opts.relax;
+      ro.startFaces = startFaces.empty() ? opts.relax.startFaces : &startFaces;
+      RelaxStats rs;
+      auto relaxed = relaxQuadMesh(m, surface, locked, ro, &rs);
       if (!relaxed) return relaxed.error();
       m = std::move(relaxed.value());
+      startFaces = std::move(rs.lastFaces);
+      ++s.relaxations;
+      s.gridSearches += rs.gridSearches;
     }
   }
   if (!measured) {  // the last round's result

@@ -91,13 +91,14 @@ RelaxOptions orthogonalOptionsOf(const RemeshParams& params) {
   return ro;
 }
 
-SnapOptions snapOptionsOf(const RemeshParams& params) {
+SnapOptions snapOptionsOf(const RemeshParams& params, const std::vector<int32_t>* startFaces) {
   SnapOptions so;
   so.tolerance = params.snap;
   so.rounds = 5;
   so.minScaledJacobian = 0.05;
   so.relax = relaxOptionsOf(params);
   so.relax.iterations = 20;
+  so.relax.startFaces = startFaces;
   so.alignedDiagonals = params.alignDiagonals;
   return so;
 }
@@ -222,7 +223,7 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (params.snap > 0) {
     const auto t0 = Clock::now();
     SnapStats ss;
-    auto snapped = snapToFeatures(out.mesh, *surface, snapOptionsOf(params), &ss);
+    auto snapped = snapToFeatures(out.mesh, *surface, snapOptionsOf(params, rs.lastFaces.empty() ? &quads.value()->faceHint : &rs.lastFaces), &ss);
     if (!snapped) return snapped.error();
     snappedCorners = std::move(ss.lockedCorners);
     out.mesh = std::move(snapped.value());

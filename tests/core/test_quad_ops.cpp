@@ -335,6 +335,31 @@ TEST(QuadOpsRelax, CopiesOfTheLastTrianglesGiveTheSameResult) {
   EXPECT_GT(farthest, 0.06) << "the vertices hardly moved: the comparison says little";
 }
 
+namespace {
+// A quad sphere whose vertices moved unevenly and back onto the unit sphere.
+Mesh unevenQuadSphere(int level) {
+  Mesh quads = makeQuadSphere(level);
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {
+    double* p = &quads.positions[3 * v];
+    for (int a = 0; a < 3; ++a) p[a] += 0.03 * std::sin(5.0 * static_cast<double>(v) + 2.0 * a);
+    const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
+    for (int a = 0; a < 3; ++a) p[a] /= len;
+  }
+  return quads;
+}
+
+// Brute force: the triangle nearest p.
+int32_t nearestTriangle(const std::vector<std::array<Vec3, 3>>& triangles, const Vec3& p) {
+  int32_t best = 0;
+  double bestD = 1e300;
+  for (std::size_t f = 0; f < triangles.size(); ++f) {
+    const double d = detail::dist2(p, detail::closestOnTriangle(p, triangles[f][0], triangles[f][1], triangles[f][2]));
+    if (d < bestD) bestD = d, best = static_cast<int32_t>(f);
+  }
+  return best;
+}
+}  // namespace
+
 // RelaxOptions::startFaces say where each vertex's first search begins: a local descent from
 // that face instead of the grid's global answer (the two can differ where a point lies inside
 // the surface, each face under it being a local minimum). With the faces at the vertices, the
@@ -342,13 +367,7 @@ TEST(QuadOpsRelax, CopiesOfTheLastTrianglesGiveTheSameResult) {
 // the descent ends farther away than the vertex was), every vertex ends on the reference face
 // lastFaces names, and the relaxation is the hint-less one up to those first choices.
 TEST(QuadOpsRelax, StartFacesOnlyChangeWhereTheSearchBegins) {
-  Mesh quads = makeQuadSphere(4);
-  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {  // uneven, back on the sphere
-    double* p = &quads.positions[3 * v];
-    for (int a = 0; a < 3; ++a) p[a] += 0.03 * std::sin(5.0 * static_cast<double>(v) + 2.0 * a);
-    const double len = std::sqrt(p[0] * p[0] + p[1] * p[1] + p[2] * p[2]);
-    for (int a = 0; a < 3; ++a) p[a] /= len;
-  }
+  const Mesh quads = unevenQuadSphere(4);
   const Mesh reference = makeIcosphere(5);
   const std::vector<std::array<Vec3, 3>> triangles = detail::trianglesOf(reference);
   auto onItsFace = [&](const Mesh& m, const RelaxStats& stats, const char* what) {
@@ -360,15 +379,6 @@ TEST(QuadOpsRelax, StartFacesOnlyChangeWhereTheSearchBegins) {
       ASSERT_LT(detail::dist2(p, detail::closestOnTriangle(p, triangles[f][0], triangles[f][1], triangles[f][2])), 1e-24) << what << ", vertex " << v;
     }
   };
-  auto faceAt = [&](const Vec3& p) {  // brute force: the face nearest p
-    int32_t best = 0;
-    double bestD = 1e300;
-    for (std::size_t f = 0; f < triangles.size(); ++f) {
-      const double d = detail::dist2(p, detail::closestOnTriangle(p, triangles[f][0], triangles[f][1], triangles[f][2]));
-      if (d < bestD) bestD = d, best = static_cast<int32_t>(f);
-    }
-    return best;
-  };
   RelaxOptions opts{20, false, 1.8};
   RelaxStats plainStats;
   auto plain = relaxQuadMesh(quads, reference, {}, opts, &plainStats);
@@ -376,7 +386,7 @@ TEST(QuadOpsRelax, StartFacesOnlyChangeWhereTheSearchBegins) {
   onItsFace(*plain, plainStats, "no hints");
   const double plainAngle = *qualityOf(*plain).angleMeanDeviationDeg;
   std::vector<int32_t> atStart(quads.vertexCount()), farOff(quads.vertexCount(), 0);
-  for (std::size_t v = 0; v < quads.vertexCount(); ++v) atStart[v] = faceAt(quads.position(v));
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) atStart[v] = nearestTriangle(triangles, quads.position(v));
   const std::pair<const char*, const std::vector<int32_t>*> hints[] = {
       {"faces at the vertices", &atStart}, {"last faces", &plainStats.lastFaces}, {"face 0", &farOff}};
   for (const auto& [what, faces] : hints) {
@@ -636,6 +646,48 @@ TEST(QuadOpsSnap, NeverLeavesTheQuadsFartherFromTheInput) {
       EXPECT_LE(*qualityOf(*alignedAfter, &reference).inputToOutputMax, *qualityOf(*alignedBefore, &reference).inputToOutputMax)
           << "level " << level << ", tolerance " << tolerance;
     }
+}
+
+// Each round's relaxation starts its projections from the faces the previous one ended on,
+// the first from the caller's (SnapOptions::relax.startFaces): only the first round without
+// them needs a grid search per vertex, none with good ones, and the result is the one without
+// hints up to where the searches began. The reference has enough vertices for the rounds'
+// nearest-point queries to run on two threads.
+TEST(QuadOpsSnap, RoundsStartFromTheFacesTheLastOneEndedOn) {
+  const Mesh quads = unevenQuadSphere(4);
+  Mesh reference = makeIcosphere(5);  // with tips for the corners to snap onto
+  ASSERT_GE(reference.vertexCount(), 4096u);
+  for (std::size_t v = 0; v < reference.vertexCount(); v += 211)
+    for (int a = 0; a < 3; ++a) reference.positions[3 * v + a] *= 1.04;
+  const std::vector<std::array<Vec3, 3>> triangles = detail::trianglesOf(reference);
+  std::vector<int32_t> atStart(quads.vertexCount());
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) atStart[v] = nearestTriangle(triangles, quads.position(v));
+  SnapOptions o;
+  o.tolerance = 0.001;
+  o.relax.iterations = 5;
+  o.relax.step = 1.8;
+  SnapStats plain, hinted;
+  auto a = snapToFeatures(quads, reference, o, &plain);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  o.relax.startFaces = &atStart;
+  auto b = snapToFeatures(quads, reference, o, &hinted);
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  const auto nv = static_cast<long>(quads.vertexCount());
+  ASSERT_GE(plain.relaxations, 2) << "too few rounds to see where the later ones start";
+  EXPECT_GT(plain.snapped, 0);
+  EXPECT_GE(plain.gridSearches, nv / 2) << "the first round has no faces to start from";
+  EXPECT_LT(plain.gridSearches, nv + nv / 2) << "later rounds searched the grid again";
+  EXPECT_LT(hinted.gridSearches, nv / 10);
+  EXPECT_EQ(hinted.relaxations, plain.relaxations);
+  // Where a projection lands on an edge, the two searches may name either triangle, and the
+  // rounding that follows can tip a corner's snap the other way: the same meshes but for a
+  // few vertices and their neighbours, equally near the input.
+  EXPECT_NEAR(hinted.snapped, plain.snapped, 0.02 * plain.snapped);
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v)
+    if (detail::dist2(a->position(v), b->position(v)) > 1e-12) ++moved;
+  EXPECT_LT(moved, quads.vertexCount() / 8);  // 96 of 1538 when written
+  EXPECT_NEAR(*qualityOf(*b, &reference).inputToOutputMax, *qualityOf(*a, &reference).inputToOutputMax, 0.02 * *qualityOf(*a, &reference).inputToOutputMax);
 }
 
 // Diagonal alignment: a quad folded over a ridge along its 1-3 diagonal cuts under the ridge

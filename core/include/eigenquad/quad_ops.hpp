@@ -165,7 +165,9 @@ struct SnapOptions {
   double tolerance = 0.005;
   int rounds = 5;
   double minScaledJacobian = 0.05;
-  RelaxOptions relax;  // e.g. relaxOptionsOf(params) with iterations = 20
+  RelaxOptions relax;  // e.g. relaxOptionsOf(params) with iterations = 20; its startFaces (per vertex of
+                       // the input) start the first round's projections, each later round's the faces
+                       // the previous round's relaxation ended on
   // Rounds are compared by their farthest reference vertex as alignDiagonals leaves them (set
   // when it runs next, as a remesh does): the fan each quad is seen as changes that distance,
   // and the mesh returned must be no farther from the reference than the input was, as the
@@ -176,6 +178,8 @@ struct SnapStats {
   int snapped = 0;  // corners moved onto reference vertices
   int rounds = 0;
   std::vector<char> lockedCorners;  // per vertex of the result: 1 where a corner was snapped (the later orthogonality steps keep them)
+  int relaxations = 0;     // rounds whose snapped corners the relaxation settled in
+  long gridSearches = 0;   // their projections the grid answered (RelaxStats::gridSearches, summed)
 };
 Result<Mesh> snapToFeatures(const Mesh& quads, const Mesh& reference, const SnapOptions& opts, SnapStats* stats = nullptr);
 Result<Mesh> snapToFeatures(const Mesh& quads, const ReferenceSurface& reference, const SnapOptions& opts, SnapStats* stats = nullptr);

@@ -115,8 +115,10 @@ Result<Mesh> orthogonalizeStage(const Mesh& quads, const ReferenceSurface& surfa
                                 const std::vector<char>& snappedCorners, bool slideBoundary = false, double* angleBeforeDeg = nullptr,
                                 const std::vector<int32_t>* startFaces = nullptr);
 // The feature snapping a remesh runs when params.snap > 0: that tolerance, 5 rounds, corners
-// kept at scaled Jacobian >= 0.05, 20 relaxation iterations (relaxOptionsOf's settings) a round.
-SnapOptions snapOptionsOf(const RemeshParams& params);
+// kept at scaled Jacobian >= 0.05, 20 relaxation iterations (relaxOptionsOf's settings) a round,
+// their first projections from `startFaces` (RelaxOptions::startFaces: the relaxation's
+// RelaxStats::lastFaces, or the resampling's QuadMesh::faceHint when it did not run).
+SnapOptions snapOptionsOf(const RemeshParams& params, const std::vector<int32_t>* startFaces = nullptr);
 
 // The fitting a remesh runs when params.fit > 0: that many rounds, FitOptions' defaults otherwise.
 FitOptions fitOptionsOf(const RemeshParams& params);
