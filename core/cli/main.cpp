@@ -471,6 +471,7 @@ struct RemeshArgs {
   bool byField = false;
   long targetQuads = 0;
   bool byTarget = false;
+  int lastField = 0;  // the target search's; 0: eq::autoLastField
   std::string laplacian = "cotan";
   int threads = 0;
   double persistence = 0;
@@ -502,6 +503,7 @@ int runRemeshComponents(const RemeshArgs& a, const eq::Mesh& mesh, const eq::Rem
   eq::ComponentsOptions options;
   options.byTarget = a.byTarget;
   options.target.targetQuads = a.byTarget ? a.targetQuads : options.target.targetQuads;
+  options.target.lastField = a.lastField;
   options.params = params;
   options.minVertices = a.minVertices;
   options.keepGoing = a.keepGoing;
@@ -603,6 +605,7 @@ int runRemesh(const RemeshArgs& a) {
   if (a.byTarget) {
     eq::TargetOptions target;
     target.targetQuads = a.targetQuads;
+    target.lastField = a.lastField;
     auto t = eq::remeshToTarget(pipeline, target, params);
     for (const auto& e : pipeline.log()) progress(e.stage, e.seconds, e.detail);
     if (!t) return fail(t.error());
@@ -729,6 +732,11 @@ int main(int argc, char** argv) {
   auto* rmField = decimal(remeshCmd->add_option("--field", rm.field, "eigenfield index"))->capture_default_str();
   auto* rmTarget = decimal(remeshCmd->add_option("--target-quads", rm.targetQuads, "choose the eigenfield and d to land near N quads (best valid mesh of a few candidates)"))->type_name("N");
   rmField->excludes(rmTarget);
+  remeshCmd->add_option("--last-field", rm.lastField, "the last eigenfield the target search considers (0: about N / 64 for N quads, within 40..160)")
+      ->check(CLI::Range(0, 100000))
+      ->needs(rmTarget)
+      ->type_name("J")
+      ->capture_default_str();
   remeshCmd->add_option("--laplacian", rm.laplacian, "cotan | intrinsic | plain | graph")->capture_default_str();
   addThreadsOption(remeshCmd, rm.threads);
   auto* rmPersistence = remeshCmd->add_option("--persistence", rm.persistence, "cancel pairs of persistence <= P (0..1)")->type_name("P");

@@ -263,14 +263,22 @@ int preferredMaxD(const TargetOptions& target) {
   return std::max(target.minD, static_cast<int>(std::lround(std::sqrt(static_cast<double>(target.targetQuads) / kPreferredCells))));
 }
 
+int autoLastField(long targetQuads) {
+  return static_cast<int>(std::clamp<long>((targetQuads + kQuadsPerLastField / 2) / kQuadsPerLastField, kMinLastField, kMaxLastField));
+}
+
 Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& target, const RemeshParams& base) {
   if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
   if (target.targetQuads < 1 || target.targetQuads > 50000000)
     return Error{ErrorCode::InvalidArgument, "the target quad count must lie in [1, 50000000], not " + std::to_string(target.targetQuads)};
-  if (target.firstField < 1 || target.lastField < target.firstField || target.candidates < 1 || target.minD < 1)
-    return Error{ErrorCode::InvalidArgument, "the field range, candidate count and minimum d of the target search must be positive"};
+  const int requestedLast = target.lastField == 0 ? autoLastField(target.targetQuads) : target.lastField;
+  if (target.firstField < 1 || requestedLast < target.firstField)
+    return Error{ErrorCode::InvalidArgument, "the target search's fields " + std::to_string(target.firstField) + ".." + std::to_string(requestedLast) +
+                                                 " are no range of positive indices (its last field must be at least its first)"};
+  if (target.candidates < 1 || target.minD < 1)
+    return Error{ErrorCode::InvalidArgument, "the candidate count and minimum d of the target search must be positive"};
   const long n = static_cast<long>(pipeline.mesh()->vertexCount());
-  const int lastField = static_cast<int>(std::min<long>(target.lastField, n - 2));
+  const int lastField = static_cast<int>(std::min<long>(requestedLast, n - 2));
   if (lastField < target.firstField)
     return Error{ErrorCode::InvalidArgument, "the mesh has " + std::to_string(n) + " vertices: too few eigenfields to choose from"};
   EigenParams eigen = base.eigen;

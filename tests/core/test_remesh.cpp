@@ -197,6 +197,48 @@ TEST(Remesh, TargetSearchGivesAValidMeshNearTheTarget) {
   }
 }
 
+// With no last field given the target search's fields reach about N / 64 for N quads (layouts
+// down to d ~ 7), never fewer than kMinLastField nor more than kMaxLastField or the mesh has: every
+// field of that range is tried, none beyond it.
+TEST(Remesh, TargetSearchFieldsScaleWithTheTarget) {
+  EXPECT_EQ(autoLastField(800), kMinLastField);
+  EXPECT_EQ(autoLastField(4000), 63);
+  EXPECT_EQ(autoLastField(10000), 156);
+  EXPECT_EQ(autoLastField(50000000), kMaxLastField);
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeTorus(60, 30)).ok());
+  for (long quads : {800L, 4000L}) {
+    TargetOptions t;
+    t.targetQuads = quads;
+    t.candidates = 1;
+    auto r = remeshToTarget(p, t, RemeshParams{});
+    ASSERT_TRUE(r.ok()) << quads << " quads: " << r.error().message;
+    std::vector<int> fields;
+    for (const auto& x : r->tried) fields.push_back(x.field);
+    ASSERT_FALSE(fields.empty());
+    EXPECT_EQ(fields.front(), t.firstField) << quads << " quads";
+    EXPECT_EQ(fields.back(), autoLastField(quads)) << quads << " quads";
+    EXPECT_EQ(fields.size(), static_cast<std::size_t>(autoLastField(quads) - t.firstField + 1)) << quads << " quads";
+  }
+  Pipeline small;  // 60 vertices: fields up to 58, not 63
+  ASSERT_TRUE(small.setMesh(makeTorus(10, 6)).ok());
+  TargetOptions t;
+  t.targetQuads = 4000;
+  t.candidates = 1;
+  auto r = remeshToTarget(small, t, RemeshParams{});
+  if (r.ok()) {
+    ASSERT_FALSE(r->tried.empty());
+    EXPECT_EQ(r->tried.back().field, 58);
+  } else {
+    EXPECT_NE(r.error().message.find("4..58"), std::string::npos) << r.error().message;
+  }
+  t.lastField = 3;  // below the first field
+  auto empty = remeshToTarget(p, t, RemeshParams{});
+  ASSERT_FALSE(empty.ok());
+  EXPECT_EQ(empty.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(empty.error().message.find("4..3"), std::string::npos) << empty.error().message;
+}
+
 // The target search's candidates come from two rankings in turn: even with two candidates, the
 // finer field whose quad count is nearest the target and the one of most cells among the counts
 // in the nearest band of width kTargetBand (of those that did not fail) are both remeshed.

@@ -7,7 +7,7 @@
 // so a second call with a new d or relax re-runs only what changed.
 //
 // remeshToTarget(): the eigenfield and d that land near N quads with the best mesh. For each
-// field j in [firstField, lastField] the complex and its automatic level are computed (cheap:
+// field j in [firstField, lastField] (lastField 0: autoLastField(N), about N / 64) the complex and its automatic level are computed (cheap:
 // no new eigensolve, one extraction each) and d_j = round(sqrt(N / cells_j)), clamped to
 // [minD, 64]; fields whose quad count cells_j * d_j^2 is within `tolerance` of N are ranked
 // two ways, those of at least kPreferredCells cells (d_j <= round(sqrt(N / 16))) before the
@@ -143,9 +143,20 @@ constexpr double kPreferredCells = 16;
 // equally near for the target search's second ranking (see remeshToTarget).
 constexpr double kTargetBand = 0.025;
 
+// The last field of a target search for N quads when TargetOptions::lastField is 0:
+// round(N / kQuadsPerLastField) within [kMinLastField, kMaxLastField]. Fields have about 1.3
+// cells per index (bunny00, fandisk, elephant), so the finest layouts searched have d ~ 7. A
+// finer base complex follows more of the surface (at 10k quads, fields up to 156 instead of 40:
+// mean |angle - 90| bunny00 2.9 -> 3.9, fandisk 4.2 -> 3.5, elephant 9.4 -> 4.7 deg, input ->
+// output 0.43 -> 0.44, 0.46 -> 0.50, 0.73 -> 0.49 % snapped and fitted) at the price of more
+// irregular vertices (15 -> 33, 16 -> 54, 41 -> 80) and a longer search.
+constexpr long kQuadsPerLastField = 64;
+constexpr int kMinLastField = 40, kMaxLastField = 160;
+int autoLastField(long targetQuads);
+
 struct TargetOptions {
   long targetQuads = 4000;
-  int firstField = 4, lastField = 40;
+  int firstField = 4, lastField = 0;  // 0: autoLastField(targetQuads)
   int candidates = 6;
   double tolerance = 0.35;   // relative distance of cells * d^2 from the target
   int minD = 3;
