@@ -545,7 +545,6 @@ class Session {
       auto surface = pipeline_.referenceSurface();
       if (!surface) return errorValue(surface.error());
       const eq::ReferenceSurface& input = *surface.value();
-      eq::Mesh result = q.mesh;
       using Clock = std::chrono::steady_clock;
       auto since = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
       nlohmann::ordered_json t;
@@ -556,63 +555,13 @@ class Session {
       p.fixExtraordinary = s->fixExtraordinary;
       p.snap = s->snap;
       p.fit = s->fit;
-      eq::RelaxStats relaxStats;
-      if (s->relax > 0) {
-        stageNotice(progress, "relax", t0);
-        const auto tr = Clock::now();
-        eq::RelaxOptions ro = eq::relaxOptionsOf(p);
-        ro.startFaces = &q.faceHint;  // the faces the resampling placed the vertices on
-        auto relaxed = eq::relaxQuadMesh(result, input, {}, ro, &relaxStats);
-        if (!relaxed) return errorValue(relaxed.error());
-        result = std::move(relaxed.value());
-        t["relax"] = since(tr);
-      }
-      eq::SnapStats snapStats;
-      if (s->snap > 0) {
-        stageNotice(progress, "snap", t0);
-        const auto tn = Clock::now();
-        auto snapped = eq::snapToFeatures(result, input, eq::snapOptionsOf(p, relaxStats.lastFaces.empty() ? &q.faceHint : &relaxStats.lastFaces), &snapStats);
-        if (!snapped) return errorValue(snapped.error());
-        result = std::move(snapped.value());
-        t["snap"] = since(tn);
-      }
-      std::optional<double> angleBefore;  // the orthogonality stage's starting mean |angle - 90|
-      if (eq::runsOrthogonalize(p)) {
-        stageNotice(progress, "orthogonalize", t0);
-        const auto to = Clock::now();
-        double before = 0;
-        auto squared = eq::orthogonalizeStage(result, input, p, snapStats.lockedCorners, false, &before, &relaxStats.lastFaces);
-        if (!squared) return errorValue(squared.error());
-        angleBefore = before;
-        result = std::move(squared.value());
-        t["orthogonalize"] = since(to);
-      }
-      eq::DiagonalStats diagonalStats;
-      {
-        stageNotice(progress, "diagonals", t0);
-        const auto td = Clock::now();
-        auto aligned = eq::alignDiagonals(result, input, &diagonalStats);
-        if (!aligned) return errorValue(aligned.error());
-        result = std::move(aligned.value());
-        t["diagonals"] = since(td);
-      }
-      eq::FitStats fitStats;
-      if (s->fit > 0) {
-        stageNotice(progress, "fit", t0);
-        const auto tf = Clock::now();
-        auto fitted = eq::fitToReference(result, input.mesh(), eq::fitOptionsOf(p), &fitStats);
-        if (!fitted) return errorValue(fitted.error());
-        result = std::move(fitted.value());
-        t["fit"] = since(tf);
-      }
-      if (s->subdivide > 0) {
-        stageNotice(progress, "subdivide", t0);
-        const auto ts = Clock::now();
-        auto sub = eq::catmullClark(result, s->subdivide);
-        if (!sub) return errorValue(sub.error());
-        result = std::move(sub.value());
-        t["subdivide"] = since(ts);
-      }
+      p.subdivide = s->subdivide;
+      p.alignDiagonals = true;
+      eq::RemeshResult r;  // the stages after the resampling, as the CLI runs them
+      if (eq::Status st = eq::finishStages(q, &input, input.mesh(), p, r, [&](const char* stage) { stageNotice(progress, stage, t0); }); !st)
+        return errorValue(st.error());
+      for (const auto& e : r.timings) t[e.stage] = e.seconds;
+      eq::Mesh& result = r.mesh;
       stageNotice(progress, "quality", t0);
       const auto tq = Clock::now();
       auto quality = eq::measureQuadMesh(result, input);
@@ -626,15 +575,16 @@ class Session {
       j["level"] = s->steps;
       j["d"] = s->d;
       j["relax"] = s->relax;
-      j["relax_extra"] = relaxStats.extraIterations;
+      j["relax_extra"] = r.relaxExtra;
       j["orthogonalize"] = s->orthogonalize;
-      j["angle_mean_deviation_before_orthogonalize_deg"] = angleBefore ? nlohmann::ordered_json(*angleBefore) : nlohmann::ordered_json();
+      j["angle_mean_deviation_before_orthogonalize_deg"] =
+          r.angleBeforeOrthogonalizeDeg ? nlohmann::ordered_json(*r.angleBeforeOrthogonalizeDeg) : nlohmann::ordered_json();
       j["snap"] = s->snap;
-      j["snapped"] = snapStats.snapped;
+      j["snapped"] = r.snapped;
       j["fit"] = s->fit;
-      if (fitStats.rounds > 0)
-        j["fitted"] = nlohmann::ordered_json::parse(eq::fitStatsJson(fitStats));
-      j["rotated_quads"] = diagonalStats.rotated;
+      if (r.fitted.rounds > 0)
+        j["fitted"] = nlohmann::ordered_json::parse(eq::fitStatsJson(r.fitted));
+      j["rotated_quads"] = r.rotatedQuads;
       j["subdivide"] = s->subdivide;
       j["collapsed_doublets"] = q.collapsedDoublets;
       j["cleanup"] = cleanup_;

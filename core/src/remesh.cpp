@@ -4,6 +4,7 @@
 #include <sstream>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include <nlohmann/json.hpp>
@@ -150,6 +151,65 @@ Status diagonalStage(RemeshResult& r, const Reference& reference) {
 
 }  // namespace
 
+Status finishStages(const QuadMesh& quads, const ReferenceSurface* surface, const Mesh& input, const RemeshParams& params,
+                    RemeshResult& out, const std::function<void(const char*)>& onStage) {
+  auto starting = [&](const char* stage) {
+    if (onStage) onStage(stage);
+    return Clock::now();
+  };
+  if ((params.relax > 0 || params.snap > 0 || params.alignDiagonals) && surface == nullptr)
+    return Error{ErrorCode::InvalidArgument, "the relaxation, snapping and diagonal alignment need the input's prepared surface"};
+  out.mesh = quads.mesh;
+  RelaxStats rs;  // its lastFaces start the snapping's and the orthogonality steps' projections
+  if (params.relax > 0) {
+    const auto t0 = starting("relax");
+    RelaxOptions ro = relaxOptionsOf(params);
+    ro.startFaces = &quads.faceHint;
+    auto relaxed = relaxQuadMesh(out.mesh, *surface, {}, ro, &rs);
+    if (!relaxed) return relaxed.error();
+    out.mesh = std::move(relaxed.value());
+    out.relaxExtra = rs.extraIterations;
+    out.timings.push_back({"relax", since(t0), std::to_string(params.relax) + " iterations" +
+                                                   (rs.extraIterations > 0 ? " + " + std::to_string(rs.extraIterations) + " to undo inverted quads" : "")});
+  }
+  std::vector<char> snappedCorners;  // empty: none
+  if (params.snap > 0) {
+    const auto t0 = starting("snap");
+    SnapStats ss;
+    auto snapped = snapToFeatures(out.mesh, *surface, snapOptionsOf(params, rs.lastFaces.empty() ? &quads.faceHint : &rs.lastFaces), &ss);
+    if (!snapped) return snapped.error();
+    snappedCorners = std::move(ss.lockedCorners);
+    out.mesh = std::move(snapped.value());
+    out.snapped = ss.snapped;
+    out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
+  }
+  if (runsOrthogonalize(params)) {
+    const auto t0 = starting("orthogonalize");
+    double before = 0;
+    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners, false, &before, &rs.lastFaces);
+    if (!orthogonal) return orthogonal.error();
+    out.angleBeforeOrthogonalizeDeg = before;
+    out.mesh = std::move(orthogonal.value());
+    out.timings.push_back({"orthogonalize", since(t0), std::to_string(params.orthogonalize) + " iterations"});
+  }
+  if (params.alignDiagonals) {
+    starting("diagonals");
+    if (Status st = diagonalStage(out, *surface); !st) return st.error();
+  }
+  if (params.fit > 0) {
+    starting("fit");
+    if (Status st = fitStage(out, input, params); !st) return st.error();
+  }
+  if (params.subdivide > 0) {
+    const auto t0 = starting("subdivide");
+    auto sub = catmullClark(out.mesh, params.subdivide);
+    if (!sub) return sub.error();
+    out.mesh = std::move(sub.value());
+    out.timings.push_back({"subdivide", since(t0), std::to_string(params.subdivide) + " Catmull-Clark levels"});
+  }
+  return Status::success();
+}
+
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   if (!pipeline.mesh()) return Error{ErrorCode::InvalidArgument, "no mesh is loaded"};
   if (params.field < 1) return Error{ErrorCode::InvalidArgument, "the eigenfield index must be >= 1 (field 0 is the constant)"};
@@ -198,7 +258,6 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
   out.base = pipeline.optimized(choice.steps, params.optimize).value();
   out.cells = out.base->cells.size();
   out.collapsedDoublets = quads.value()->collapsedDoublets;
-  out.mesh = quads.value()->mesh;
   out.timings.assign(pipeline.log().begin() + static_cast<std::ptrdiff_t>(logStart), pipeline.log().end());
   const Mesh& input = *pipeline.mesh();
   std::shared_ptr<const ReferenceSurface> surface;
@@ -207,49 +266,7 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params) {
     if (!prepared) return prepared.error();
     surface = prepared.value();
   }
-  RelaxStats rs;  // its lastFaces start the orthogonality steps' projections
-  if (params.relax > 0) {
-    const auto t0 = Clock::now();
-    RelaxOptions ro = relaxOptionsOf(params);
-    ro.startFaces = &quads.value()->faceHint;
-    auto relaxed = relaxQuadMesh(out.mesh, *surface, {}, ro, &rs);
-    if (!relaxed) return relaxed.error();
-    out.mesh = std::move(relaxed.value());
-    out.relaxExtra = rs.extraIterations;
-    out.timings.push_back({"relax", since(t0), std::to_string(params.relax) + " iterations" +
-                                                   (rs.extraIterations > 0 ? " + " + std::to_string(rs.extraIterations) + " to undo inverted quads" : "")});
-  }
-  std::vector<char> snappedCorners;  // empty: none
-  if (params.snap > 0) {
-    const auto t0 = Clock::now();
-    SnapStats ss;
-    auto snapped = snapToFeatures(out.mesh, *surface, snapOptionsOf(params, rs.lastFaces.empty() ? &quads.value()->faceHint : &rs.lastFaces), &ss);
-    if (!snapped) return snapped.error();
-    snappedCorners = std::move(ss.lockedCorners);
-    out.mesh = std::move(snapped.value());
-    out.snapped = ss.snapped;
-    out.timings.push_back({"snap", since(t0), std::to_string(ss.snapped) + " corners onto input vertices in " + std::to_string(ss.rounds) + " rounds"});
-  }
-  if (runsOrthogonalize(params)) {
-    const auto t0 = Clock::now();
-    double before = 0;
-    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners, false, &before, &rs.lastFaces);
-    if (!orthogonal) return orthogonal.error();
-    out.angleBeforeOrthogonalizeDeg = before;
-    out.mesh = std::move(orthogonal.value());
-    out.timings.push_back({"orthogonalize", since(t0), std::to_string(params.orthogonalize) + " iterations"});
-  }
-  if (params.alignDiagonals)
-    if (Status st = diagonalStage(out, *surface); !st) return st.error();
-  if (params.fit > 0)
-    if (Status st = fitStage(out, input, params); !st) return st.error();
-  if (params.subdivide > 0) {
-    const auto t0 = Clock::now();
-    auto sub = catmullClark(out.mesh, params.subdivide);
-    if (!sub) return sub.error();
-    out.mesh = std::move(sub.value());
-    out.timings.push_back({"subdivide", since(t0), std::to_string(params.subdivide) + " Catmull-Clark levels"});
-  }
+  if (Status st = finishStages(*quads.value(), surface.get(), input, params, out); !st) return st.error();
   const auto t0 = Clock::now();
   auto quality = surface ? measureQuadMesh(out.mesh, *surface) : measureQuadMesh(out.mesh, &input);
   if (!quality) return quality.error();

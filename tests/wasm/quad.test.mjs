@@ -486,12 +486,15 @@ test('quadMesh progress: each stage is announced once, in pipeline order; a bad 
   withSession(meshes[0].off, meshes[0].file, (s) => {
     const level = complexOf(s);
     const seen = [];
-    const q = s.quadMesh({ level: level.steps, d: 4, relax: 3, orthogonalize: 2, subdivide: 1 }, (p) => {
+    const q = s.quadMesh({ level: level.steps, d: 4, relax: 3, snap: 0.01, orthogonalize: 2, fit: 1, subdivide: 1 }, (p) => {
       seen.push(p.phase);
       assert.equal(typeof p.seconds, 'number');
     });
-    assert.deepEqual(seen, ['optimize', 'parameterize', 'resample', 'relax', 'orthogonalize', 'diagonals', 'subdivide', 'quality']);
+    assert.deepEqual(seen, ['optimize', 'parameterize', 'resample', 'relax', 'snap', 'orthogonalize', 'diagonals', 'fit', 'subdivide', 'quality']);
     assert.equal(q.report.subdivide, 1);
+    // Each announced stage has its time in the report.
+    for (const stage of ['relax', 'snap', 'orthogonalize', 'diagonals', 'fit', 'subdivide', 'quality'])
+      assert.equal(typeof q.report.timings[stage], 'number', `timings.${stage}`);
     const plain = [];
     s.quadMesh({ level: level.steps, d: 5 }, (p) => plain.push(p.phase));
     assert.deepEqual(plain, ['optimize', 'parameterize', 'resample', 'diagonals', 'quality'], 'no relax or subdivide: not announced');

@@ -23,6 +23,7 @@
 #pragma once
 
 #include <cstddef>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -92,6 +93,18 @@ struct RemeshResult {
 };
 
 Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params);
+
+// The stages a remesh runs after the resampling, in order, as `params` ask: the relaxation
+// (relax > 0; its first projections from quads.faceHint), feature snapping (snap > 0), the
+// orthogonality steps (runsOrthogonalize), the diagonal alignment (alignDiagonals), fitting
+// (fit > 0) and Catmull-Clark (subdivide > 0). out.mesh receives the result; each stage appends
+// its entry to out.timings and its figures to out (relaxExtra, snapped,
+// angleBeforeOrthogonalizeDeg, rotatedQuads, fitted). `surface`: the input prepared
+// (Pipeline::referenceSurface), needed by the relaxation, snapping and alignment (null when none
+// of them runs); `input` the mesh the fit fits. `onStage`, when given, is told each stage's name
+// as it starts (the web page's progress). Shared by remesh() and the WebAssembly module.
+Status finishStages(const QuadMesh& quads, const ReferenceSurface* surface, const Mesh& input, const RemeshParams& params,
+                    RemeshResult& out, const std::function<void(const char*)>& onStage = {});
 
 // The relaxation a remesh runs: the params' iterations, step, fixed extraordinary vertices and
 // repair iterations (shared by remesh, open components and the web page's quad mesh).
