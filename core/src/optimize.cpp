@@ -1594,7 +1594,8 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
   // still share nodes before the others: the room the refinement made goes to them first.
   bool refined = false;
   std::vector<char> rerouted;
-  auto runPasses = [&](bool everyArc) {
+  // `also`: per arc, whether it is rerouted too when not everyArc (arcs sharing a node always are).
+  auto runPasses = [&](bool everyArc, const std::vector<char>* also = nullptr) {
     for (int pass = 0; pass < passes; ++pass) {
       ++out.stats.passes;
       rerouted.assign(out.arcs.size(), 0);
@@ -1604,7 +1605,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
           if (opt.sharedNode(out.arcs[a]) != kNone) moved = opt.reroute(a) || moved, rerouted[a] = 1;
       // (A move takes only free nodes, so an arc not sharing one above does not share one now.)
       for (std::size_t a = 0; a < out.arcs.size(); ++a)
-        if (!rerouted[a] && (everyArc || opt.sharedNode(out.arcs[a]) != kNone)) moved = opt.reroute(a) || moved;
+        if (!rerouted[a] && (everyArc || (also && (*also)[a]) || opt.sharedNode(out.arcs[a]) != kNone)) moved = opt.reroute(a) || moved;
       // A pass that moved no arc left every path and label as it found them: the next would
       // search the same graphs and refuse the same moves.
       if (!moved) break;
@@ -1645,7 +1646,12 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     if (out.stats.mergedSlivers > 0) {
       assembled = false;
       if (auto st = opt.labelCells(); !st) return st.error();
-      runPasses(true);
+      // The merged saddles' arcs (new paths through the slivers) are straightened; the others
+      // were straight already and keep their paths unless one shares a node.
+      std::vector<char> merged(out.arcs.size(), 0);
+      for (std::size_t a = 0; a < out.arcs.size(); ++a)
+        merged[a] = out.criticalPoints[static_cast<std::size_t>(out.arcs[a].saddle)].valence > 4;
+      runPasses(options.straightenAllAfterMerging, &merged);
     }
   } else {
     snapshot(out.snapshots.afterMerging);

@@ -889,7 +889,7 @@ TEST(Remesh, QuickCellTraceAgreesWithTheCellDisk) {
 // saddle of valence 6 and a valid quad surface with a valence-6 vertex there; ratio 0 merges
 // nothing and the thinnest cell's ratio is reported either way.
 TEST(Remesh, SliverMergingGivesValenceSixSaddlesAndValidMeshes) {
-  int merges = 0;
+  int merges = 0, fewerSearches = 0, straightened = 0;
   for (const Surface& s : surfaces()) {
     Pipeline p;
     ASSERT_TRUE(p.setMesh(s.mesh).ok());
@@ -916,6 +916,22 @@ TEST(Remesh, SliverMergingGivesValenceSixSaddlesAndValidMeshes) {
       EXPECT_EQ(b.cells.size() + static_cast<std::size_t>(b.stats.mergedSlivers), plainCells) << what;
       if (b.stats.mergedSlivers == 0) continue;
       merges += b.stats.mergedSlivers;
+      // After the merges only the merged saddles' arcs (and any sharing a node) are rerouted:
+      // fewer searches than straightening every arc again, as short a complex within 1 %, and
+      // shorter than the merges left it (their arcs were straightened).
+      OptimizeOptions every = all;
+      every.straightenAllAfterMerging = true;
+      every.keepSnapshots = true;
+      auto full = p.optimized(steps, every);
+      ASSERT_TRUE(full.ok()) << what << ": " << full.error().message;
+      expectValidBase(*full.value(), chi, what + " (every arc straightened after merging)");
+      EXPECT_LE(b.stats.searches, full.value()->stats.searches) << what;
+      EXPECT_NEAR(b.stats.lengthAfter, full.value()->stats.lengthAfter, 0.01 * full.value()->stats.lengthAfter) << what;
+      double merged = 0;
+      for (const BaseArc& a : full.value()->snapshots.afterMerging) merged += a.length;
+      EXPECT_LE(b.stats.lengthAfter, merged * (1 + 1e-12)) << what;
+      fewerSearches += b.stats.searches < full.value()->stats.searches;
+      straightened += b.stats.lengthAfter < merged * (1 - 1e-9);
       auto q = p.quadMesh(steps, 4, all);
       ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
       auto quality = measureQuadMesh(q.value()->mesh, &s.mesh);
@@ -934,6 +950,8 @@ TEST(Remesh, SliverMergingGivesValenceSixSaddlesAndValidMeshes) {
     }
   }
   EXPECT_GT(merges, 0) << "no sliver was merged on any surface at ratio 1";
+  EXPECT_GT(fewerSearches, 0) << "rerouting the merged saddles' arcs searched as often as rerouting every arc";
+  EXPECT_GT(straightened, 0) << "the merged arcs were never straightened after the merges";
 }
 
 // A new d re-runs only the resampling; a new level re-runs optimize and parameterize, not the

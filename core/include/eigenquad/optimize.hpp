@@ -47,8 +47,9 @@
 //     the Morse relation): sB's two arcs into the sliver are removed, its other two arcs are
 //     rerouted from sA through the sliver to where they were, and the sliver's triangles go to
 //     its three neighbours at sB. Thinnest first; a merge is kept only when the three new
-//     cells are quad disks; each saddle is merged at most once. The arcs are then straightened
-//     again (step 3's passes). Cells = (sum of saddle valences) / 2.
+//     cells are quad disks; each saddle is merged at most once. The merged saddles' arcs are
+//     then straightened (step 3's passes over them and any arc sharing a node;
+//     OptimizeOptions::straightenAllAfterMerging: all arcs). Cells = (sum of saddle valences) / 2.
 //
 // Cost: step 1 O(A^2) for A arcs (thousands at most); each pass O(S log S) for the S
 // sub-triangles (every sub-triangle lies in the two cells of about 4 arcs).
@@ -119,13 +120,18 @@ struct OptimizeOptions {
   // never be a quadrilateral (it fails at the end: "has only two corners", "surrounds the
   // maximum ..."). Such moves are refused. false: allowed (for the test that compares the two).
   bool keepSaddleOrder = true;
+  // After sliver merging (step 5) the passes reroute the merged saddles' arcs and those sharing
+  // a node; the others were straightened already (bunny00 at field 110: one merge cost a pass
+  // over all 492 arcs, 0.05 s). true: every arc (for the test that compares the two).
+  bool straightenAllAfterMerging = false;
 
   // Every field (the pipeline caches a base complex by these; a new option belongs here too).
   bool operator==(const OptimizeOptions& o) const {
     return maxPasses == o.maxPasses && straighten == o.straighten && minExtremumValence == o.minExtremumValence &&
            sliverRatio == o.sliverRatio && keepSnapshots == o.keepSnapshots && quickMoves == o.quickMoves &&
            localityOrder == o.localityOrder && reuseSearches == o.reuseSearches && sharedArcsFirst == o.sharedArcsFirst &&
-           corridorRetries == o.corridorRetries && checkEntry == o.checkEntry && keepSaddleOrder == o.keepSaddleOrder;
+           corridorRetries == o.corridorRetries && checkEntry == o.checkEntry && keepSaddleOrder == o.keepSaddleOrder &&
+           straightenAllAfterMerging == o.straightenAllAfterMerging;
   }
 };
 
