@@ -198,6 +198,43 @@ Result<std::shared_ptr<const MorseSmaleComplex>> Pipeline::complex(const EigenPa
   return complex_;
 }
 
+Result<std::vector<Pipeline::FieldCells>> Pipeline::fieldCells(const EigenParams& params, int first, int last,
+                                                                const std::function<Result<std::size_t>(const PersistenceHierarchy&)>& stepsOf) {
+  auto basis = eigenbasis(params);
+  if (!basis) return basis.error();
+  const Eigenbasis& b = *basis.value();
+  if (first > last) return std::vector<FieldCells>{};
+  if (b.column(first) < 0 || b.column(last) < 0)
+    return Error{ErrorCode::InvalidArgument, "eigenfields " + std::to_string(first) + ".." + std::to_string(last) + " are not among the computed indices " +
+                                                 std::to_string(b.firstIndex) + ".." + std::to_string(b.firstIndex + b.count() - 1)};
+  if (!topology_) {
+    const auto t0 = Clock::now();
+    auto t = prepareTopology(*mesh_);
+    if (!t) return t.error();
+    topology_ = t.value();
+    log_.push_back({"topology", since(t0), "for every field of the mesh"});
+  }
+  prepareWorkMesh();
+  const auto t0 = Clock::now();
+  std::vector<FieldCells> out(static_cast<std::size_t>(last - first + 1));
+  const int threads = detail::stageThreads();
+  detail::forEachIndex(out.size(), threads, [&](std::size_t i, int) {
+    FieldCells& f = out[i];
+    f.field = first + static_cast<int>(i);
+    const Eigen::VectorXd x = b.vectors.col(b.column(f.field));
+    auto c = extractMorseSmaleComplex(*mesh_, std::vector<double>(x.data(), x.data() + x.size()), topology_.get());
+    if (!c) return void(f.error = c.error());
+    auto h = buildPersistenceHierarchy(*c);
+    if (!h) return void(f.error = h.error());
+    auto steps = stepsOf(*h);
+    if (!steps) return void(f.error = steps.error());
+    f.cells = cellsAtLevel(*h, *steps);
+  });
+  log_.push_back({"complexes", since(t0), "fields " + std::to_string(first) + ".." + std::to_string(last) + " on " + std::to_string(threads) +
+                                              (threads == 1 ? " thread" : " threads")});
+  return out;
+}
+
 Result<SimplifiedComplex> Pipeline::level(std::size_t steps) {
   if (!hierarchy_) return Error{ErrorCode::InvalidArgument, "no complex has been computed yet"};
   const auto t0 = Clock::now();

@@ -310,15 +310,22 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     double distance;
   };
   std::vector<Option> options;
-  for (int j = target.firstField; j <= lastField; ++j) {
-    auto complex = pipeline.complex(eigen, j);
-    if (!complex) {
-      if (complex.error().code == ErrorCode::Cancelled) return complex.error();
-      out.tried.push_back({j, 0, 0, false, false, 0, 0, 0, complex.error().message});
+  auto stepsOf = [&](const PersistenceHierarchy& h) -> Result<std::size_t> {
+    if (base.autoLevel) return autoSteps(h).steps;
+    auto c = stepsForPersistence(h, base.persistence);
+    if (!c) return c.error();
+    return c->steps;
+  };
+  auto fields = pipeline.fieldCells(eigen, target.firstField, lastField, stepsOf);
+  if (!fields) return fields.error();
+  for (const Pipeline::FieldCells& f : *fields) {
+    const int j = f.field;
+    if (f.error) {
+      if (f.error->code == ErrorCode::Cancelled) return *f.error;
+      out.tried.push_back({j, 0, 0, false, false, 0, 0, 0, f.error->message});
       continue;
     }
-    const LevelChoice choice = base.autoLevel ? autoSteps(*pipeline.hierarchy()) : stepsForPersistence(*pipeline.hierarchy(), base.persistence).value();
-    const std::size_t cells = cellsAtLevel(*pipeline.hierarchy(), choice.steps);
+    const std::size_t cells = f.cells;
     if (cells == 0) {
       out.tried.push_back({j, 0, 0, false, false, 0, 0, 0, "no cells at its level"});
       continue;

@@ -236,3 +236,61 @@ TEST(Pipeline, KeepsTheReferenceSurfaceWithTheMesh) {
   EXPECT_EQ(&d.value()->mesh(), p.mesh().get());
   EXPECT_EQ(d.value()->mesh().vertexCount(), makeTorus(24, 12).vertexCount());
 }
+
+// The target search's cell counts of many fields (extracted on two threads, none kept) are
+// what each field's own complex and level give; a field whose level fails says why and the
+// others are unaffected; one log entry for all; a range outside the basis is an error.
+TEST(Pipeline, FieldCellsAreEachFieldsOwnComplexAtItsLevel) {
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(makeTorus(40, 20)).ok());
+  EigenParams ep;
+  ep.k = 30;
+  auto stepsOf = [](const PersistenceHierarchy& h) -> Result<std::size_t> { return autoSteps(h).steps; };
+  p.clearLog();
+  auto all = p.fieldCells(ep, 3, 29, stepsOf);
+  ASSERT_TRUE(all.ok()) << all.error().message;
+  ASSERT_EQ(all->size(), 27u);
+  std::size_t complexes = 0;
+  for (const auto& e : p.log()) {
+    EXPECT_NE(e.stage, "complex");
+    complexes += e.stage == "complexes";
+  }
+  EXPECT_EQ(complexes, 1u);
+  EXPECT_EQ(p.hierarchy(), nullptr) << "no complex is kept";
+  int counted = 0;
+  for (const Pipeline::FieldCells& f : *all) {
+    ASSERT_TRUE(p.complex(ep, f.field).ok());
+    const std::size_t own = cellsAtLevel(*p.hierarchy(), autoSteps(*p.hierarchy()).steps);
+    EXPECT_FALSE(f.error) << "field " << f.field << ": " << f.error->message;
+    EXPECT_EQ(f.cells, own) << "field " << f.field;
+    counted += own > 0;
+  }
+  EXPECT_GT(counted, 20);
+  // A failing level: odd fields refused, even ones counted as before.
+  auto evenOnly = [](const PersistenceHierarchy& h) -> Result<std::size_t> {
+    if (h.cancellations.size() % 2 == 1) return Error{ErrorCode::InvalidArgument, "odd"};
+    return autoSteps(h).steps;
+  };
+  auto some = p.fieldCells(ep, 3, 29, evenOnly);
+  ASSERT_TRUE(some.ok());
+  int refused = 0;
+  for (std::size_t i = 0; i < some->size(); ++i) {
+    const auto &f = (*some)[i], &g = (*all)[i];
+    EXPECT_EQ(f.field, g.field);
+    if (f.error) {
+      EXPECT_EQ(f.error->message, "odd");
+      ++refused;
+    } else {
+      EXPECT_EQ(f.cells, g.cells) << "field " << f.field;
+    }
+  }
+  EXPECT_GT(refused, 0);
+  EXPECT_LT(refused, 27);
+  auto outside = p.fieldCells(ep, 3, 40, stepsOf);
+  ASSERT_FALSE(outside.ok());
+  EXPECT_EQ(outside.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(outside.error().message.find("3..40"), std::string::npos) << outside.error().message;
+  auto none = p.fieldCells(ep, 5, 4, stepsOf);
+  ASSERT_TRUE(none.ok());
+  EXPECT_TRUE(none->empty());
+}

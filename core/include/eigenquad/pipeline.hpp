@@ -17,8 +17,10 @@
 // failure is not kept).
 #pragma once
 
+#include <functional>
 #include <future>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -82,6 +84,19 @@ class Pipeline {
   Result<std::shared_ptr<const MorseSmaleComplex>> complex(const EigenParams& params, int field,
                                                           const ProgressCallback& progress = {});
   std::shared_ptr<const PersistenceHierarchy> hierarchy() const { return hierarchy_; }
+
+  // For every field in [first, last] of eigenbasis(params): its complex's cell count at the
+  // level `stepsOf` picks from its hierarchy (e.g. autoSteps), or why there is none (the
+  // extraction's or stepsOf's error). The complexes are extracted on two threads where there
+  // are two cores and kept by none (complex() extracts the one chosen); one log entry,
+  // "complexes", for all. The target search's first step (remesh.hpp).
+  struct FieldCells {
+    int field = 0;
+    std::size_t cells = 0;
+    std::optional<Error> error;
+  };
+  Result<std::vector<FieldCells>> fieldCells(const EigenParams& params, int first, int last,
+                                             const std::function<Result<std::size_t>(const PersistenceHierarchy&)>& stepsOf);
 
   // The complex after the first `steps` cancellations of the current hierarchy (not cached:
   // it costs milliseconds).
