@@ -162,6 +162,16 @@ Result<std::shared_ptr<const Eigenbasis>> Pipeline::eigenbasis(const EigenParams
   return eigenbasis_;
 }
 
+Status Pipeline::ensureTopology() {
+  if (topology_) return Status::success();  // the mesh's edges and sides, for every field
+  const auto t0 = Clock::now();
+  auto t = prepareTopology(*mesh_);
+  if (!t) return t.error();
+  topology_ = t.value();
+  log_.push_back({"topology", since(t0), "for every field of the mesh"});
+  return Status::success();
+}
+
 Result<std::shared_ptr<const MorseSmaleComplex>> Pipeline::complex(const EigenParams& params, int field,
                                                                   const ProgressCallback& progress) {
   auto basis = eigenbasis(params, progress);
@@ -172,13 +182,7 @@ Result<std::shared_ptr<const MorseSmaleComplex>> Pipeline::complex(const EigenPa
   if (col < 0)
     return Error{ErrorCode::InvalidArgument, "eigenfield " + std::to_string(field) + " is not among the computed indices " +
                                                  std::to_string(b.firstIndex) + ".." + std::to_string(b.firstIndex + b.count() - 1)};
-  if (!topology_) {  // the mesh's edges and sides, for every field
-    const auto t0 = Clock::now();
-    auto t = prepareTopology(*mesh_);
-    if (!t) return t.error();
-    topology_ = t.value();
-    log_.push_back({"topology", since(t0), "for every field of the mesh"});
-  }
+  if (Status st = ensureTopology(); !st) return st.error();
   prepareWorkMesh();  // on the second core while this thread extracts the complex
   const auto t0 = Clock::now();
   const Eigen::VectorXd x = b.vectors.col(col);
@@ -207,13 +211,7 @@ Result<std::vector<Pipeline::FieldCells>> Pipeline::fieldCells(const EigenParams
   if (b.column(first) < 0 || b.column(last) < 0)
     return Error{ErrorCode::InvalidArgument, "eigenfields " + std::to_string(first) + ".." + std::to_string(last) + " are not among the computed indices " +
                                                  std::to_string(b.firstIndex) + ".." + std::to_string(b.firstIndex + b.count() - 1)};
-  if (!topology_) {
-    const auto t0 = Clock::now();
-    auto t = prepareTopology(*mesh_);
-    if (!t) return t.error();
-    topology_ = t.value();
-    log_.push_back({"topology", since(t0), "for every field of the mesh"});
-  }
+  if (Status st = ensureTopology(); !st) return st.error();
   prepareWorkMesh();
   const auto t0 = Clock::now();
   std::vector<FieldCells> out(static_cast<std::size_t>(last - first + 1));

@@ -145,6 +145,7 @@ class Pipeline {
     double seconds = 0;
   };
   std::shared_ptr<const MeshTopology> topology_;  // the mesh's, for every complex (morse_smale.hpp)
+  Status ensureTopology();                         // prepares it once (logged)
   std::shared_ptr<const WorkMesh> workMesh_;
   std::shared_future<PreparedWorkMesh> workMeshBuild_;
   void prepareWorkMesh();
