@@ -7,8 +7,9 @@
 // so a second call with a new d or relax re-runs only what changed.
 //
 // remeshToTarget(): the eigenfield and d that land near N quads with the best mesh. For each
-// field j in [firstField, lastField] (lastField 0: autoLastField(N), about N / 64) the complex and its automatic level are computed (cheap:
-// no new eigensolve, one extraction each) and d_j = round(sqrt(N / cells_j)), clamped to
+// field j in [firstField, lastField] (lastField 0: autoLastField(N), about N / 64) the complex
+// and its automatic level are computed (Pipeline::fieldCells: no new eigensolve, one
+// extraction each, on two threads) and d_j = round(sqrt(N / cells_j)), clamped to
 // [minD, 64]; fields whose quad count cells_j * d_j^2 is within `tolerance` of N are ranked
 // two ways, those of at least kPreferredCells cells (d_j <= round(sqrt(N / 16))) before the
 // coarser ones in both: by that distance, and by most cells among the distances in the same
