@@ -89,7 +89,8 @@ class Pipeline {
   // level `stepsOf` picks from its hierarchy (e.g. autoSteps), or why there is none (the
   // extraction's or stepsOf's error). The complexes are extracted on two threads where there
   // are two cores and kept by none (complex() extracts the one chosen); one log entry,
-  // "complexes", for all. The target search's first step (remesh.hpp).
+  // "complexes", for all. `stepsOf` is called from both threads (it must only read shared
+  // state). The target search's first step (remesh.hpp).
   struct FieldCells {
     int field = 0;
     std::size_t cells = 0;
