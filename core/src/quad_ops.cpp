@@ -730,9 +730,7 @@ Status checkSnapOptions(const SnapOptions& opts) {
     return Status{ErrorCode::InvalidArgument, "the snapping's smallest scaled Jacobian must lie in [0, 1), not " + std::to_string(opts.minScaledJacobian)};
   return Status::success();
 }
-}  // namespace
 
-namespace {
 // The nearest triangle of `grid` to every vertex of `mesh` (hits[v]), on two threads where
 // there are two cores and enough vertices, each thread's share in blocks of consecutive
 // vertices whose queries start from the previous answer (neighbours in a mesh's vertex order
