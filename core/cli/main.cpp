@@ -613,7 +613,7 @@ int runRemesh(const RemeshArgs& a) {
       if (x.remeshed || x.error.empty() || x.cells > 0)
         tried.push_back({{"field", x.field}, {"cells", x.cells}, {"d", x.d}, {"remeshed", x.remeshed}, {"valid", x.valid},
                          {"angle_mean_deviation_deg", x.angleMeanDeviationDeg}, {"scaled_jacobian_min", x.scaledJacobianMin},
-                         {"hausdorff", x.hausdorff},
+                         {"hausdorff", x.hausdorff}, {"irregular_vertices", x.irregularVertices},
                          {"skipped", x.error}});
     r = std::move(t.value().best);
   } else {

@@ -20,6 +20,11 @@ namespace {
 
 // The target search counts a Hausdorff distance below this fraction of the diagonal as this one.
 constexpr double kCloseEnough = 0.005;
+// The target search's third criterion: each doubling of the irregular vertices over the fewest
+// among the valid candidates costs kIrregularWeight (half of what the straightest or the closest
+// candidate's own ratio counts); counts under kFewIrregular (a cube's 8 corners) count as that.
+constexpr double kIrregularWeight = 0.5;
+constexpr std::size_t kFewIrregular = 8;
 
 // The vertices marked in `mask` (one entry per vertex, or empty: none) and every vertex that
 // shares a quad with one of them.
@@ -391,6 +396,7 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
     t.angleMeanDeviationDeg = r->quality.angleMeanDeviationDeg.value_or(0);
     t.scaledJacobianMin = r->quality.scaledJacobianMin.value_or(-1);
     t.hausdorff = r->quality.hausdorff.value_or(1);
+    t.irregularVertices = r->quality.irregularVertices;
     anyValid = anyValid || r->valid;
     results.push_back(std::move(r.value()));
   }
@@ -411,14 +417,18 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
   // field 30, 2.65 deg at 1.135 %, for field 36, 5.10 deg at 0.942 %, when a relaxation change
   // moved it 2 % farther). Without a valid one, the least inverted wins.
   double closest = std::numeric_limits<double>::infinity(), straightest = std::numeric_limits<double>::infinity();
+  double fewest = std::numeric_limits<double>::infinity();
+  auto irregular = [](const QuadQuality& q) { return static_cast<double>(std::max(q.irregularVertices, kFewIrregular)); };
   for (const RemeshResult& r : results)
     if (r.valid) {
       closest = std::min(closest, std::max(r.quality.hausdorff.value_or(1), kCloseEnough));
       straightest = std::min(straightest, r.quality.angleMeanDeviationDeg.value_or(180));
+      fewest = std::min(fewest, irregular(r.quality));
     }
   straightest = std::max(straightest, 1e-6);
   auto score = [&](const QuadQuality& q) {
-    return q.angleMeanDeviationDeg.value_or(180) / straightest + std::max(q.hausdorff.value_or(1), kCloseEnough) / closest;
+    return q.angleMeanDeviationDeg.value_or(180) / straightest + std::max(q.hausdorff.value_or(1), kCloseEnough) / closest +
+           kIrregularWeight * std::log2(irregular(q) / fewest);
   };
   std::size_t pick = results.size();
   for (std::size_t i = 0; i < results.size(); ++i) {

@@ -185,15 +185,23 @@ TEST(Remesh, TargetSearchGivesAValidMeshNearTheTarget) {
     }
     if (coarseRemeshed > 0) EXPECT_TRUE(finerInReach < t.candidates || !finerValid) << s.name << ": a coarse field was remeshed first";
     if (finerValid) EXPECT_LE(best.d, dPreferred) << s.name;
-    // The winner has the smallest angle / smallest angle + distance / closest distance of the
-    // valid candidates (distances under 0.5 % counted as 0.5 %), recomputed from what `tried` lists.
-    double straightest = 1e300, closest = 1e300;
+    // The winner has the smallest angle / smallest angle + distance / closest distance +
+    // 0.5 log2(irregular vertices / fewest) of the valid candidates (distances under 0.5 %
+    // counted as 0.5 %, fewer than 8 irregular vertices as 8), recomputed from what `tried` lists.
+    double straightest = 1e300, closest = 1e300, fewest = 1e300;
+    auto irregular = [](std::size_t n) { return static_cast<double>(std::max<std::size_t>(n, 8)); };
     for (const auto& x : r->tried)
-      if (x.remeshed && x.valid) straightest = std::min(straightest, x.angleMeanDeviationDeg), closest = std::min(closest, std::max(x.hausdorff, 0.005));
-    auto score = [&](double angle, double hausdorff) { return angle / std::max(straightest, 1e-6) + std::max(hausdorff, 0.005) / closest; };
-    const double bestScore = score(*best.quality.angleMeanDeviationDeg, *best.quality.hausdorff);
+      if (x.remeshed && x.valid) {
+        straightest = std::min(straightest, x.angleMeanDeviationDeg), closest = std::min(closest, std::max(x.hausdorff, 0.005));
+        fewest = std::min(fewest, irregular(x.irregularVertices));
+      }
+    auto score = [&](double angle, double hausdorff, std::size_t irr) {
+      return angle / std::max(straightest, 1e-6) + std::max(hausdorff, 0.005) / closest + 0.5 * std::log2(irregular(irr) / fewest);
+    };
+    const double bestScore = score(*best.quality.angleMeanDeviationDeg, *best.quality.hausdorff, best.quality.irregularVertices);
     for (const auto& x : r->tried)
-      if (x.remeshed && x.valid) EXPECT_LE(bestScore, score(x.angleMeanDeviationDeg, x.hausdorff) + 1e-12) << s.name << ": field " << x.field << " scores lower";
+      if (x.remeshed && x.valid)
+        EXPECT_LE(bestScore, score(x.angleMeanDeviationDeg, x.hausdorff, x.irregularVertices) + 1e-12) << s.name << ": field " << x.field << " scores lower";
   }
 }
 

@@ -18,7 +18,8 @@
 // 3 x `candidates` while none of them is valid). The winner is, among the valid meshes (no inverted quad: scaled
 // Jacobian > 0 everywhere, no valence-2 vertex), the one with the smallest
 // mean |angle - 90| / the smallest among them + Hausdorff distance / the closest one's (distances
-// under 0.5 % of the diagonal counted as 0.5 %); when no candidate is valid, the one with the largest minimum scaled
+// under 0.5 % of the diagonal counted as 0.5 %) + 0.5 log2(irregular vertices / the fewest's, counts
+// under 8 counted as 8: each doubling costs half a ratio); when no candidate is valid, the one with the largest minimum scaled
 // Jacobian, flagged valid = false. Fields whose base complex fails (too coarse a mesh for
 // their cells, no saddle left) are skipped with their error kept in `tried`.
 #pragma once
@@ -193,6 +194,7 @@ struct TargetResult {
     double scaledJacobianMin;
     double hausdorff = 0;    // of the remeshed candidate, fraction of the bbox diagonal
     std::string error;       // why the field was skipped, if it was
+    std::size_t irregularVertices = 0;  // of the remeshed candidate
   };
   std::vector<Tried> tried;
 };
