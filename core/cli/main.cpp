@@ -732,7 +732,9 @@ int main(int argc, char** argv) {
   auto* rmField = decimal(remeshCmd->add_option("--field", rm.field, "eigenfield index"))->capture_default_str();
   auto* rmTarget = decimal(remeshCmd->add_option("--target-quads", rm.targetQuads, "choose the eigenfield and d to land near N quads (best valid mesh of a few candidates)"))->type_name("N");
   rmField->excludes(rmTarget);
-  remeshCmd->add_option("--last-field", rm.lastField, "the last eigenfield the target search considers (0: about N / 64 for N quads, within 40..160)")
+  remeshCmd->add_option("--last-field", rm.lastField,
+                        "the last eigenfield the target search considers (0: about N / " + std::to_string(eq::kQuadsPerLastField) +
+                            " for N quads, within " + std::to_string(eq::kMinLastField) + ".." + std::to_string(eq::kMaxLastField) + ")")
       ->check(CLI::Range(0, 100000))
       ->needs(rmTarget)
       ->type_name("J")

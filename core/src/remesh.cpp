@@ -325,8 +325,7 @@ Result<TargetResult> remeshToTarget(Pipeline& pipeline, const TargetOptions& tar
   if (!fields) return fields.error();
   for (const Pipeline::FieldCells& f : *fields) {
     const int j = f.field;
-    if (f.error) {
-      if (f.error->code == ErrorCode::Cancelled) return *f.error;
+    if (f.error) {  // (the extraction takes no progress callback: nothing here is a cancellation)
       out.tried.push_back({j, 0, 0, false, false, 0, 0, 0, f.error->message});
       continue;
     }
