@@ -17,6 +17,7 @@ namespace {
 
 constexpr int32_t kNone = -1;
 constexpr int kRefineRounds = 3;  // local refinements when arcs cannot be separated
+constexpr double kCrowdedSlack = 1.25;  // a refinement's bridges: see the refinement rounds
 
 }  // namespace
 
@@ -297,6 +298,17 @@ struct Box {
   }
 };
 
+// The points p with |S - p| + |p - X| <= bound: an ellipsoid with foci S and X. An A* search
+// from S to X with the straight distance as its heuristic settles only nodes inside the one
+// whose bound is the length of the path it finds (see Optimizer::reroute).
+struct SearchRegion {
+  double s[3], x[3], bound;
+  bool contains(const double* p) const {
+    auto d = [p](const double* q) { return std::sqrt((p[0] - q[0]) * (p[0] - q[0]) + (p[1] - q[1]) * (p[1] - q[1]) + (p[2] - q[2]) * (p[2] - q[2])); };
+    return d(s) + d(x) <= bound;
+  }
+};
+
 // A set of at most four cell labels: the cells a path search or a flood fill may enter.
 struct Labels {
   int32_t id[4] = {-1, -1, -1, -1};
@@ -504,19 +516,28 @@ class Optimizer {
   // could run between them; the midpoints of these "bridges" are inside the strip and are
   // joined to each other, so after the split every strip has a free path through it.
   // Returns the number of edges split. The node stars are rebuilt after any split, or when
-  // `starsStale` (a refinement before it left them so).
-  int splitBridges(bool starsStale = false) {
+  // `starsStale` (a refinement before it left them so). With `near`, only bridges whose ends
+  // both lie in one of its regions are split (a refinement's: where crowded arcs search).
+  int splitBridges(bool starsStale = false, const std::vector<SearchRegion>* near = nullptr) {
     int total = 0;
     // A split makes no new bridge (its midpoint is on no arc), but each sweep splits a triangle
     // once: the bridges left for the next sweep lie in triangles a split changed or made, or
     // beside them. The first sweep looks at every triangle, the next ones at those.
     std::vector<int32_t> look;
     auto onArc = [&](int32_t n) { return nodeUse_[n] > 0 || critical_[n] != kNone; };
+    auto inRegion = [&](int32_t u, int32_t v) {
+      if (near == nullptr) return true;
+      const double* p = &o_.positions[3 * static_cast<std::size_t>(u)];
+      const double* q = &o_.positions[3 * static_cast<std::size_t>(v)];
+      for (const SearchRegion& r : *near)
+        if (r.contains(p) && r.contains(q)) return true;
+      return false;
+    };
     // Edge i of triangle t is a bridge with a neighbour among the first `tris` triangles.
     auto bridge = [&](std::size_t t, int i, std::size_t tris) {
       const int32_t n = o_.adjacency[3 * t + i];
-      return n >= 0 && static_cast<std::size_t>(n) < tris && arcEdge_[3 * t + i] == 0 && onArc(o_.triangles[3 * t + i]) &&
-             onArc(o_.triangles[3 * t + (i + 1) % 3]);
+      const int32_t u = o_.triangles[3 * t + i], v = o_.triangles[3 * t + (i + 1) % 3];
+      return n >= 0 && static_cast<std::size_t>(n) < tris && arcEdge_[3 * t + i] == 0 && onArc(u) && onArc(v) && inRegion(u, v);
     };
     // Sweeps go in the subdivision's order (WorkOrder), which decides which of two bridges of a
     // triangle is split first.
@@ -613,6 +634,19 @@ class Optimizer {
     }
   }
 
+  // Where a search for arc a's path may go: the nodes within its present length of both ends
+  // (SearchRegion), the length taken `slack` times (an arc that shares nodes cannot keep its
+  // path: its new one is longer).
+  SearchRegion searchRegion(const BaseArc& a, double slack) const {
+    SearchRegion r;
+    for (int k = 0; k < 3; ++k) {
+      r.s[k] = o_.positions[3 * static_cast<std::size_t>(a.nodes.front()) + k];
+      r.x[k] = o_.positions[3 * static_cast<std::size_t>(a.nodes.back()) + k];
+    }
+    r.bound = length(a.nodes) * slack;
+    return r;
+  }
+
   double length(const std::vector<int32_t>& p) const {
     double l = 0;
     for (std::size_t i = 1; i < p.size(); ++i) l += dist(p[i - 1], p[i]);
@@ -642,6 +676,16 @@ class Optimizer {
       }
       cellSize_.push_back(static_cast<int32_t>(queue.size()));
     }
+    if (Status st = cellsReset(); !st) return st;
+    isQuad_.assign(cellSize_.size(), 0);
+    std::vector<std::vector<int32_t>> members(cellSize_.size());
+    for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
+    for (std::size_t c = 0; c < members.size(); ++c) isQuad_[c] = isQuadCell(members[c]);
+    return Status::success();
+  }
+
+  // New cell numbers: no change recorded, every search's last answer stale; the count checked.
+  Status cellsReset() {
     cellVersion_.assign(cellSize_.size(), 0);
     changes_.assign(cellSize_.size(), {});
     ++meshVersion_;
@@ -653,10 +697,6 @@ class Optimizer {
     if (2 * cellSize_.size() != corners)
       return Error{ErrorCode::Internal, "check failed: the arcs cut the surface into " + str(static_cast<long>(cellSize_.size())) +
                                             " cells for " + str(o_.saddles) + " saddles with " + str(static_cast<long>(corners)) + " arcs"};
-    isQuad_.assign(cellSize_.size(), 0);
-    std::vector<std::vector<int32_t>> members(cellSize_.size());
-    for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
-    for (std::size_t c = 0; c < members.size(); ++c) isQuad_[c] = isQuadCell(members[c]);
     return Status::success();
   }
 
@@ -1052,7 +1092,8 @@ class Optimizer {
   // second node, so the sliver's triangles go to its three neighbours at sB and sA becomes a
   // saddle of valence 6 (a monkey saddle, index 2 in the Morse relation). A merge is kept only
   // when the three new cells are quad disks; slivers are taken thinnest first, each saddle
-  // merged at most once. Returns the number of merges; cells must be reassembled after it.
+  // merged at most once. Returns the number of merges; cells must be renumbered
+  // (renumberCells) and reassembled after it.
   // `mergedAway`, when given, receives the nodes of the saddles merged into another.
   int mergeSlivers(double maxRatio, double& smallestRatio, std::vector<int32_t>* mergedAway = nullptr) {
     struct Candidate {
@@ -1110,8 +1151,33 @@ class Optimizer {
     o_.saddles -= merged;
     o_.cells.clear();
     tried_.clear();
-    rebuild();
+    // The triangles, the stars and the arcs' marks are as the merges left them; only the
+    // critical points' numbers changed (a merged-away saddle's node was cleared by mergeInto).
+    for (std::size_t p = 0; p < o_.criticalPoints.size(); ++p) critical_[o_.criticalPoints[p].node] = static_cast<int32_t>(p);
+    sidesValid_ = false;
     return merged;
+  }
+
+  // After merges (whose cells' triangles mergeInto labelled, the sliver's left empty): the
+  // cells numbered as labelCells would number them, in the subdivision's triangle order, the
+  // sliver's number gone; sizes and quad flags follow their cells. Searches start afresh.
+  Status renumberCells() {
+    const std::size_t tris = o_.triangles.size() / 3;
+    std::vector<int32_t> number(cellSize_.size(), kNone);
+    int32_t next = 0;
+    for (std::size_t k = 0; k < tris && static_cast<std::size_t>(next) < number.size(); ++k) {
+      int32_t& n = number[o_.cellOfTriangle[order_.triangle(k)]];
+      if (n == kNone) n = next++;
+    }
+    std::vector<int32_t> size(static_cast<std::size_t>(next), 0);
+    std::vector<char> quad(static_cast<std::size_t>(next), 0);
+    for (std::size_t c = 0; c < number.size(); ++c)
+      if (number[c] != kNone) size[number[c]] = cellSize_[c], quad[number[c]] = isQuad_[c];
+      else if (cellSize_[c] != 0) return Error{ErrorCode::Internal, "check failed: cell " + str(static_cast<long>(c)) + " has triangles but none is labelled"};
+    for (int32_t& c : o_.cellOfTriangle) c = number[c];
+    cellSize_ = std::move(size);
+    isQuad_ = std::move(quad);
+    return cellsReset();
   }
 
  const std::vector<int32_t>& arcEdges() const { return arcEdge_; }
@@ -1625,13 +1691,21 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     // Arcs still sharing nodes: no room between them at this resolution. Split the bridges
     // of the strips between arcs and refine around the crowded extrema, then try again.
     std::vector<int32_t> refine;
+    // Bridges are split only where those arcs will search (their regions, the length taken
+    // kCrowdedSlack times): split elsewhere, a bridge makes room no arc lacks, and every arc
+    // whose search could reach a split searches again (bunny00, field 110: 458 splits for 2
+    // crowded extrema, 259 searches of 0.04 s; OptimizeOptions::splitBridgesEverywhere).
+    std::vector<SearchRegion> crowded;
     for (const BaseArc& a : out.arcs)
-      if (opt.sharedNode(a) != kNone) refine.push_back(a.nodes.back());
+      if (opt.sharedNode(a) != kNone) {
+        refine.push_back(a.nodes.back());
+        crowded.push_back(opt.searchRegion(a, kCrowdedSlack));
+      }
     if (refine.empty() || round == kRefineRounds) break;
     std::sort(refine.begin(), refine.end(), [&](int32_t a, int32_t b) { return order.original(a) < order.original(b); });
     refine.erase(std::unique(refine.begin(), refine.end()), refine.end());
     for (std::size_t i = 0; i < refine.size(); ++i) opt.refineAround(refine[i], i + 1 < refine.size());  // the last one's stars: below
-    out.stats.splitEdges += opt.splitBridges(true);
+    out.stats.splitEdges += opt.splitBridges(true, options.splitBridgesEverywhere ? nullptr : &crowded);
     out.stats.refinedNodes += static_cast<int>(refine.size());
     refined = true;
     if (options.corridorRetries) opt.enableCorridorRetries();
@@ -1645,7 +1719,7 @@ Result<OptimizedComplex> optimizeComplex(const MorseSmaleComplex& raw, const Sim
     snapshot(out.snapshots.afterMerging);
     if (out.stats.mergedSlivers > 0) {
       assembled = false;
-      if (auto st = opt.labelCells(); !st) return st.error();
+      if (auto st = options.relabelAfterMerging ? opt.labelCells() : opt.renumberCells(); !st) return st.error();
       // The merged saddles' arcs (new paths through the slivers) are straightened; the others
       // were straight already and keep their paths unless one shares a node.
       std::vector<char> merged(out.arcs.size(), 0);

@@ -711,6 +711,62 @@ TEST(Remesh, LocalityOrderGivesTheSubdivisionOrdersResult) {
   EXPECT_GT(merged, 0) << "no sliver was merged: mergedAway was not compared";
 }
 
+// After sliver merging the cells are renumbered from the labels the merges left
+// (OptimizeOptions::relabelAfterMerging false): the complex that flooding the work mesh afresh gives.
+TEST(Remesh, RenumberedCellsAfterMergingAreTheRelabelledOnes) {
+  OptimizeOptions renumbered, relabelled;
+  renumbered.keepSnapshots = relabelled.keepSnapshots = true;
+  renumbered.sliverRatio = relabelled.sliverRatio = 0.5;  // more merges to compare
+  relabelled.relabelAfterMerging = true;
+  int merged = 0;
+  const int compared = expectSameOptimization(renumbered, relabelled, [&](const OptimizedComplex& a, const OptimizedComplex& b, const std::string& what) {
+    expectSameComplex(a, b, what);
+    merged += a.stats.mergedSlivers > 0;
+  });
+  EXPECT_GT(compared, 10);
+  EXPECT_GT(merged, 3) << "too few fields with merges: the renumbering was hardly compared";
+}
+
+// A refinement splits the bridges only where the arcs that still share nodes search
+// (OptimizeOptions::splitBridgesEverywhere false): every field that splitting all of them
+// separates is separated too, into a valid quad surface, with fewer splits and searches, and a
+// complex as short within 1 %.
+TEST(Remesh, RefinementSplitsBridgesOnlyNearCrowdedArcs) {
+  OptimizeOptions near, everywhere;
+  everywhere.splitBridgesEverywhere = true;
+  int refined = 0, fewer = 0;
+  for (const Surface& s : surfaces()) {
+    Pipeline p;
+    ASSERT_TRUE(p.setMesh(s.mesh).ok());
+    const long genus = genusOf(s.mesh);
+    for (int field = 4; field <= 24; field += 2) {
+      EigenParams ep;
+      ep.k = 25;
+      ASSERT_TRUE(p.complex(ep, field).ok());
+      const std::size_t steps = autoSteps(*p.hierarchy()).steps;
+      const std::string what = std::string(s.name) + " field " + std::to_string(field);
+      auto all = p.optimized(steps, everywhere);
+      if (!all || all.value()->stats.refinedNodes == 0) continue;
+      auto a = p.optimized(steps, near);
+      ASSERT_TRUE(a.ok()) << what << ": splitting every bridge separates the arcs, splitting near them does not: " << a.error().message;
+      ++refined;
+      const OptimizeStats &u = a.value()->stats, &v = all.value()->stats;
+      EXPECT_LE(u.splitEdges, v.splitEdges) << what;
+      EXPECT_LE(u.searches, v.searches) << what;
+      EXPECT_NEAR(u.lengthAfter, v.lengthAfter, 0.01 * v.lengthAfter) << what;
+      fewer += u.splitEdges < v.splitEdges && u.searches < v.searches;
+      auto q = p.quadMesh(steps, 4, near);
+      ASSERT_TRUE(q.ok()) << what << ": " << q.error().message;
+      auto quality = measureQuadMesh(q.value()->mesh, &s.mesh);
+      ASSERT_TRUE(quality.ok());
+      expectQuadSurface(*quality, genus, what);
+    }
+  }
+  EXPECT_GT(refined, 3) << "too few fields needed a refinement: the two were hardly compared";
+  EXPECT_GT(fewer, 2) << "splitting near the crowded arcs saved neither splits nor searches";
+  std::printf("refined fields %d, with fewer splits and searches %d\n", refined, fewer);
+}
+
 // A work mesh prepared once per mesh (prepareWorkMesh, from subdivideMesh) gives every field's
 // optimization the complex that building its own gives; one of another mesh (the same counts,
 // vertices moved) or of the other order is not used. subdivideMesh is each complex's subdivision.

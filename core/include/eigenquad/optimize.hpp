@@ -124,6 +124,13 @@ struct OptimizeOptions {
   // a node; the others were straightened already (bunny00 at field 110: one merge cost a pass
   // over all 492 arcs, 0.05 s). true: every arc (for the test that compares the two).
   bool straightenAllAfterMerging = false;
+  // A refinement (step 3) splits the bridges near the arcs that still share nodes (where their
+  // searches go). true: every bridge of the work mesh, as the first split does (for the test
+  // that compares the two).
+  bool splitBridgesEverywhere = false;
+  // After sliver merging the cells are renumbered (the merges labelled their triangles).
+  // true: labelled afresh by flooding the work mesh (the same cells; for the test that compares the two).
+  bool relabelAfterMerging = false;
 
   // Every field (the pipeline caches a base complex by these; a new option belongs here too).
   bool operator==(const OptimizeOptions& o) const {
@@ -131,7 +138,8 @@ struct OptimizeOptions {
            sliverRatio == o.sliverRatio && keepSnapshots == o.keepSnapshots && quickMoves == o.quickMoves &&
            localityOrder == o.localityOrder && reuseSearches == o.reuseSearches && sharedArcsFirst == o.sharedArcsFirst &&
            corridorRetries == o.corridorRetries && checkEntry == o.checkEntry && keepSaddleOrder == o.keepSaddleOrder &&
-           straightenAllAfterMerging == o.straightenAllAfterMerging;
+           straightenAllAfterMerging == o.straightenAllAfterMerging && splitBridgesEverywhere == o.splitBridgesEverywhere &&
+           relabelAfterMerging == o.relabelAfterMerging;
   }
 };
 
