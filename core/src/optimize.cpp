@@ -11,6 +11,8 @@
 #include <string>
 
 #include "detail/cell_disk.hpp"
+#include "detail/morton.hpp"
+#include "detail/parallel.hpp"
 
 namespace eigenquad {
 namespace {
@@ -18,6 +20,7 @@ namespace {
 constexpr int32_t kNone = -1;
 constexpr int kRefineRounds = 3;  // local refinements when arcs cannot be separated
 constexpr double kCrowdedSlack = 1.25;  // a refinement's bridges: see the refinement rounds
+constexpr std::size_t kParallelCellTriangles = 1 << 15;  // work meshes checked cell by cell on two threads (Optimizer::cellWorkers)
 
 }  // namespace
 
@@ -48,26 +51,16 @@ class WorkOrder {
     for (int a = 0; a < 3; ++a) lo[a] = std::numeric_limits<double>::infinity(), hi[a] = -lo[a];
     for (std::size_t n = 0; n < static_cast<std::size_t>(sd.vertexCount); ++n)  // the mesh vertices span the surface
       for (int a = 0; a < 3; ++a) lo[a] = std::min(lo[a], sd.positions[3 * n + a]), hi[a] = std::max(hi[a], sd.positions[3 * n + a]);
-    // Key: 10 bits an axis of the face centre's place in the box (node V + E + f), interleaved
-    // (30 bits), above the face's number (ties by face number).
-    std::vector<uint64_t> keys(faces);
+    // Faces by the Morton key of their centres (node V + E + f) in the vertices' box, ties by face number.
     const std::size_t firstCentre = static_cast<std::size_t>(sd.vertexCount) + static_cast<std::size_t>(sd.edgeCount);
-    for (std::size_t f = 0; f < faces; ++f) {
-      uint64_t key = 0;
-      for (int a = 0; a < 3; ++a) {
-        const double c = sd.positions[3 * (firstCentre + f) + a];
-        const double unit = hi[a] > lo[a] ? (c - lo[a]) / (hi[a] - lo[a]) : 0.0;  // NaN for a box beyond doubles
-        key |= spreadBits(std::isfinite(unit) ? static_cast<uint64_t>(std::clamp(unit, 0.0, 1.0) * 1023.0) : 0u) << a;
-      }
-      keys[f] = key << 32 | f;
-    }
-    std::sort(keys.begin(), keys.end());
+    const std::vector<uint32_t> byKey =
+        detail::mortonOrder(faces, lo, hi, [&](std::size_t f) { return &sd.positions[3 * (firstCentre + f)]; });
     const std::size_t tris = sd.triangles.size() / 3;
     toWorkTriangle_.resize(tris);
     toSubTriangle_.resize(tris);
     for (std::size_t r = 0; r < faces; ++r)
       for (std::size_t k = 0; k < 6; ++k) {
-        const std::size_t from = 6 * (keys[r] & 0xFFFFFFFFu) + k, to = 6 * r + k;
+        const std::size_t from = 6 * static_cast<std::size_t>(byKey[r]) + k, to = 6 * r + k;
         toSubTriangle_[to] = static_cast<int32_t>(from);
         toWorkTriangle_[from] = static_cast<int32_t>(to);
       }
@@ -76,8 +69,8 @@ class WorkOrder {
     auto take = [&](int32_t n) {
       if (toWork_[n] == kNone) toWork_[n] = static_cast<int32_t>(toSub_.size()), toSub_.push_back(n);
     };
-    for (const uint64_t key : keys) {
-      const std::size_t f = key & 0xFFFFFFFFu;
+    for (const uint32_t face : byKey) {
+      const std::size_t f = face;
       for (std::size_t i = 18 * f; i < 18 * (f + 1); ++i) take(sd.triangles[i]);
     }
     for (std::size_t n = 0; n < nodes; ++n) take(static_cast<int32_t>(n));  // on no triangle
@@ -153,16 +146,6 @@ class WorkOrder {
  private:
   static int32_t map(const std::vector<int32_t>& m, int32_t i) {
     return i >= 0 && static_cast<std::size_t>(i) < m.size() ? m[static_cast<std::size_t>(i)] : i;
-  }
-  // x's low 21 bits spread to every third bit (bit i to bit 3i).
-  static uint64_t spreadBits(uint64_t x) {
-    x &= 0x1FFFFF;
-    x = (x | x << 32) & 0x1F00000000FFFFull;
-    x = (x | x << 16) & 0x1F0000FF0000FFull;
-    x = (x | x << 8) & 0x100F00F00F00F00Full;
-    x = (x | x << 4) & 0x10C30C30C30C30C3ull;
-    x = (x | x << 2) & 0x1249249249249249ull;
-    return x;
   }
   std::vector<int32_t> toWork_, toSub_;                   // nodes: subdivision -> work, work -> subdivision
   std::vector<int32_t> toWorkTriangle_, toSubTriangle_;  // triangles likewise
@@ -680,7 +663,7 @@ class Optimizer {
     isQuad_.assign(cellSize_.size(), 0);
     std::vector<std::vector<int32_t>> members(cellSize_.size());
     for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
-    for (std::size_t c = 0; c < members.size(); ++c) isQuad_[c] = isQuadCell(members[c]);
+    detail::forEachIndex(members.size(), cellWorkers(), [&](std::size_t c, int worker) { isQuad_[c] = isQuadCell(members[c], worker); });
     return Status::success();
   }
 
@@ -1050,9 +1033,9 @@ class Optimizer {
     for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
     std::vector<std::vector<int32_t>> arcsOf(o_.criticalPoints.size());
     for (std::size_t a = 0; a < o_.arcs.size(); ++a) arcsOf[o_.arcs[a].saddle].push_back(static_cast<int32_t>(a));
-    o_.cells.clear();
-    for (std::size_t c = 0; c < members.size(); ++c) {
-      const detail::CellDisk d = disk(members[c]);
+    o_.cells.assign(members.size(), BaseCell{});
+    Status st = detail::eachItem(members.size(), cellWorkers(), [&](std::size_t c, int worker) -> Status {
+      const detail::CellDisk d = disk(members[c], worker);
       if (!quadDisk(d)) return notQuadError(c, d);
       const std::size_t m = d.loop.size();
       std::size_t c0 = 0;
@@ -1079,9 +1062,11 @@ class Optimizer {
           return Error{ErrorCode::Internal, "check failed: side " + str(k) + " of cell " + str(static_cast<long>(c)) +
                                                 " follows no arc of its saddle"};
       }
-      o_.cells.push_back(cell);
-    }
-    return Status::success();
+      o_.cells[c] = cell;
+      return Status::success();
+    });
+    if (!st) o_.cells.clear();
+    return st;
   }
 
   // Sliver merging (paper Sec. 5.2), on assembled cells. A cell (min, sA, max, sB) is a
@@ -1211,19 +1196,34 @@ class Optimizer {
     }
   }
 
-  detail::CellDisk disk(const std::vector<int32_t>& tris) {
-    return detail::buildCellDisk(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), scratch_,
-                                 [&](int32_t n) { return critical_[n] != kNone; }, &nodeLocal_);
+  // Worker 0 uses the optimizer's own scratch, worker 1 helperScratch_ (see cellWorkers).
+  detail::CellDisk disk(const std::vector<int32_t>& tris, int worker = 0) {
+    return detail::buildCellDisk(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), worker ? helperScratch_.scratch : scratch_,
+                                 [&](int32_t n) { return critical_[n] != kNone; }, worker ? &helperScratch_.nodeLocal : &nodeLocal_);
   }
 
-  detail::CellShape shape(const std::vector<int32_t>& tris) {
-    return detail::traceCell(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), inCell_, nodeCount_,
-                             [&](int32_t n) { return critical_[n] != kNone; });
+  detail::CellShape shape(const std::vector<int32_t>& tris, int worker = 0) {
+    return detail::traceCell(tris, o_.triangles.data(), o_.adjacency.data(), arcEdge_.data(), worker ? helperScratch_.inCell : inCell_,
+                             worker ? helperScratch_.nodeCount : nodeCount_, [&](int32_t n) { return critical_[n] != kNone; });
   }
 
-  char isQuadCell(const std::vector<int32_t>& tris) {
-    const detail::CellShape s = shape(tris);
+  char isQuadCell(const std::vector<int32_t>& tris, int worker = 0) {
+    const detail::CellShape s = shape(tris, worker);
     return s.disk ? quadCorners(s.corners) : 0;
+  }
+
+  // Threads for a check of every cell (disk() / shape() of each, nothing else written): two
+  // where there are two cores and the work mesh is large, the helper's scratch then sized to
+  // the work mesh (it only grows; entries neutral).
+  int cellWorkers() {
+    const std::size_t nodes = o_.positions.size() / 3, tris = o_.triangles.size() / 3;
+    const int threads = tris >= kParallelCellTriangles ? detail::stageThreads() : 1;
+    if (threads < 2) return 1;
+    helperScratch_.scratch.resize(tris, -1);
+    helperScratch_.inCell.resize(tris, 0);
+    helperScratch_.nodeCount.resize(nodes, 0);
+    helperScratch_.nodeLocal.resize(nodes, -1);
+    return threads;
   }
 
   // Why a final cell is not a quad, from what its boundary passes.
@@ -1544,6 +1544,13 @@ class Optimizer {
   std::vector<char> inCell_;
   std::vector<int32_t> nodeCount_;
   std::vector<int32_t> nodeLocal_;  // per node, -1: buildCellDisk's shortcut
+  // A second thread's copies of the four arrays above that disk() and shape() use, for the
+  // cells labelCells and assembleCells check on two threads (sized when first used).
+  struct CellScratch {
+    std::vector<int32_t> scratch, nodeCount, nodeLocal;
+    std::vector<char> inCell;
+  } helperScratch_;
+  int cellThreads_ = 1;
   bool keepSaddleOrder_ = true;
 };
 

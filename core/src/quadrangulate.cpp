@@ -28,12 +28,19 @@ double dist(const Vec3& a, const Vec3& b) {
 }
 
 // The angle at a in triangle (a, b, c), robust for short edges.
-double angleAt(const Vec3& a, const Vec3& b, const Vec3& c) {
+// tan(a / 2) of the angle a at corner a of triangle (a, b, c), without trigonometry: with
+// s = |u x v| and c = u . v (u, v the edges from a), tan(a / 2) = s / (|u||v| + c) =
+// (|u||v| - c) / s, whichever does not cancel (bunny00's cells: atan2 and tan were a tenth of
+// the parameterization). A straight corner (s = 0, c < 0) gives tan(pi / 2) in doubles, as
+// tan(atan2(0, c) / 2) does.
+double halfAngleTan(const Vec3& a, const Vec3& b, const Vec3& c) {
   const Vec3 u{b[0] - a[0], b[1] - a[1], b[2] - a[2]}, v{c[0] - a[0], c[1] - a[1], c[2] - a[2]};
   const Vec3 x{u[1] * v[2] - u[2] * v[1], u[2] * v[0] - u[0] * v[2], u[0] * v[1] - u[1] * v[0]};
   const double s = std::sqrt(x[0] * x[0] + x[1] * x[1] + x[2] * x[2]);
   const double co = u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
-  return std::atan2(s, co);
+  const double lengths = std::sqrt(u[0] * u[0] + u[1] * u[1] + u[2] * u[2]) * std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+  if (co >= 0) return lengths + co > 0 ? s / (lengths + co) : 0.0;
+  return s > 0 ? (lengths - co) / s : std::tan(0.5 * std::atan2(0.0, co));
 }
 
 // The point at arc-length fraction t of a polyline; with `start`, also the index of the polyline
@@ -48,20 +55,6 @@ Vec3 alongPolyline(const std::vector<Vec3>& p, const std::vector<double>& cumula
   const double seg = cumulative[i] - cumulative[i - 1];
   const double f = seg > 0 ? (target - cumulative[i - 1]) / seg : 0.0;
   return {p[i - 1][0] + f * (p[i][0] - p[i - 1][0]), p[i - 1][1] + f * (p[i][1] - p[i - 1][1]), p[i - 1][2] + f * (p[i][2] - p[i - 1][2])};
-}
-
-// body(c, worker) -> Status for every cell c on `threads` threads (detail::forEachIndex); the
-// first failing cell's error by cell number, as one thread going through them in order would
-// report it.
-template <class Body>
-Status eachCell(std::size_t cells, int threads, Body&& body) {
-  std::vector<std::optional<Error>> failed(cells);
-  detail::forEachIndex(cells, threads, [&](std::size_t c, int worker) {
-    if (Status st = body(c, worker); !st) failed[c] = st.error();
-  });
-  for (const std::optional<Error>& e : failed)
-    if (e) return *e;
-  return Status::success();
 }
 
 // Removes every vertex with exactly two incident quads (a doublet: a valence-2 extremum, or a
@@ -326,7 +319,7 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
         const int32_t i = patch.triangles[3 * t + k], j = patch.triangles[3 * t + (k + 1) % 3], l = patch.triangles[3 * t + (k + 2) % 3];
         if (unknown[i] < 0 && unknown[j] < 0 && unknown[l] < 0) continue;
         const Vec3 xi = nodePos(base, patch.nodes[i]), xj = nodePos(base, patch.nodes[j]), xl = nodePos(base, patch.nodes[l]);
-        const double h = std::tan(0.5 * angleAt(xi, xj, xl));
+        const double h = halfAngleTan(xi, xj, xl);
         for (int32_t other : {j, l}) {
           const double len = dist(xi, other == j ? xj : xl);
           double w = len > 0 ? h / len : 0.0;
@@ -352,7 +345,7 @@ Result<CellParameterization> parameterizeCells(const OptimizedComplex& base) {
     }
     return Status::success();
   };
-  if (Status st = eachCell(base.cells.size(), threads, [&](std::size_t c, int worker) { return parameterizeCell(c, work[static_cast<std::size_t>(worker)]); });
+  if (Status st = detail::eachItem(base.cells.size(), threads, [&](std::size_t c, int worker) { return parameterizeCell(c, work[static_cast<std::size_t>(worker)]); });
       !st)
     return st.error();
   return out;
@@ -518,7 +511,7 @@ Result<QuadMesh> resampleCells(const OptimizedComplex& base, const CellParameter
       }
     return Status::success();
   };
-  if (Status st = eachCell(cells, threads, [&](std::size_t c, int worker) { return resampleCell(c, grids[static_cast<std::size_t>(worker)]); }); !st)
+  if (Status st = detail::eachItem(cells, threads, [&](std::size_t c, int worker) { return resampleCell(c, grids[static_cast<std::size_t>(worker)]); }); !st)
     return st.error();
   out.mesh.degree = 4;
   out.collapsedDoublets = collapseDoublets(out);

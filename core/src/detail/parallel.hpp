@@ -14,9 +14,12 @@
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <optional>
 #include <system_error>
 #include <thread>
 #include <vector>
+
+#include "eigenquad/result.hpp"
 
 namespace eigenquad::detail {
 
@@ -69,6 +72,19 @@ void forEachIndex(std::size_t count, int threads, Body&& body) {
   for (std::size_t w = 0; w < thrown.size(); ++w)
     if (thrown[w] && thrownAt[w] < first) first = thrownAt[w], error = thrown[w];
   if (error) std::rethrow_exception(error);
+}
+
+// body(c, worker) -> Status for every item c on `threads` threads (forEachIndex); the first
+// failing item's error by index, as one thread going through them in order would report it.
+template <class Body>
+Status eachItem(std::size_t count, int threads, Body&& body) {
+  std::vector<std::optional<Error>> failed(count);
+  forEachIndex(count, threads, [&](std::size_t c, int worker) {
+    if (Status st = body(c, worker); !st) failed[c] = st.error();
+  });
+  for (const std::optional<Error>& e : failed)
+    if (e) return *e;
+  return Status::success();
 }
 
 }  // namespace eigenquad::detail
