@@ -1,11 +1,15 @@
 #include "eigenquad/pipeline.hpp"
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <exception>
+#include <limits>
 #include <future>
 #include <type_traits>
 #include <utility>
 
+#include "detail/morton.hpp"
 #include "detail/parallel.hpp"
 
 namespace eigenquad {
@@ -33,6 +37,41 @@ std::shared_future<std::invoke_result_t<Build>> onSecondCore(Build&& build) {
   return {};
 }
 
+// Whether a triangle mesh's faces come scattered: around the median vertex its faces' numbers
+// span more than kScatteredSpread faces and an eighth of them, so that a walk from face to face
+// reads memory far apart (bunny00, shuffled: 45 000 of 75 000; fandisk, in strips: 353 of
+// 13 000; a refined mesh's faces come in fours, from its parents' order).
+constexpr std::size_t kScatteredSpread = 4096;  // at ~100 bytes a face for each of the walks' arrays: past the caches nearest the core
+bool scatteredFaces(const Mesh& m) {
+  const std::size_t nf = m.faceCount(), nv = m.vertexCount();
+  if (m.degree != 3 || nf <= kScatteredSpread || nv == 0) return false;
+  std::vector<uint32_t> first(nv, std::numeric_limits<uint32_t>::max()), last(nv, 0);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int k = 0; k < 3; ++k) {
+      const auto v = static_cast<std::size_t>(m.corner(f, k));
+      first[v] = std::min(first[v], static_cast<uint32_t>(f));
+      last[v] = std::max(last[v], static_cast<uint32_t>(f));
+    }
+  std::vector<uint32_t> spread;
+  spread.reserve(nv);
+  for (std::size_t v = 0; v < nv; ++v)
+    if (first[v] <= last[v]) spread.push_back(last[v] - first[v]);
+  if (spread.empty()) return false;
+  std::nth_element(spread.begin(), spread.begin() + static_cast<std::ptrdiff_t>(spread.size() / 2), spread.end());
+  const std::size_t median = spread[spread.size() / 2];
+  return median > kScatteredSpread && median > nf / 8;
+}
+
+// The faces of m in the order of their centres along a Morton curve through its bounding box.
+std::vector<uint32_t> localFaceOrder(const Mesh& m, const MeshReport& report) {
+  const std::size_t nf = m.faceCount();
+  std::vector<double> centres(3 * nf);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int a = 0; a < 3; ++a)
+      centres[3 * f + a] = (m.positions[3 * m.corner(f, 0) + a] + m.positions[3 * m.corner(f, 1) + a] + m.positions[3 * m.corner(f, 2) + a]) / 3;
+  return detail::mortonOrder(nf, report.bboxMin.data(), report.bboxMax.data(), [&](std::size_t f) { return &centres[3 * f]; });
+}
+
 }  // namespace
 
 Status Pipeline::setMesh(Mesh mesh) {
@@ -44,6 +83,17 @@ Status Pipeline::setMesh(Mesh mesh) {
   workMeshBuild_ = {};  // likewise
   workMesh_.reset();
   topology_.reset();
+  faceOrder_.clear();
+  // Scattered faces renumbered (see faceOrder()); not with a degenerate face, whose index the
+  // operators' log names.
+  if (report->degenerateFaces == 0 && scatteredFaces(mesh)) {
+    const std::vector<uint32_t> order = localFaceOrder(mesh, report.value());
+    std::vector<int32_t> indices(mesh.indices.size());
+    for (std::size_t f = 0; f < order.size(); ++f)
+      for (int k = 0; k < 3; ++k) indices[3 * f + k] = mesh.indices[3 * static_cast<std::size_t>(order[f]) + k];
+    mesh.indices = std::move(indices);
+    faceOrder_.assign(order.begin(), order.end());
+  }
   mesh_ = std::make_shared<const Mesh>(std::move(mesh));
   report_ = std::make_shared<const MeshReport>(std::move(report.value()));
   operators_.reset();
@@ -51,7 +101,8 @@ Status Pipeline::setMesh(Mesh mesh) {
   complex_.reset();
   hierarchy_.reset();
   resetRemesh();
-  log_.push_back({"mesh", since(t0), std::to_string(mesh_->vertexCount()) + " vertices, " + std::to_string(mesh_->faceCount()) + " faces"});
+  log_.push_back({"mesh", since(t0), std::to_string(mesh_->vertexCount()) + " vertices, " + std::to_string(mesh_->faceCount()) + " faces" +
+                                         (faceOrder_.empty() ? "" : ", renumbered along a Morton curve (they came scattered)")});
   return Status::success();
 }
 

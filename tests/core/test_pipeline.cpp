@@ -1,8 +1,13 @@
 // The pipeline recomputes a stage only when its parameters or an upstream result change.
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <numeric>
+#include <random>
+
 #include "eigenquad/generate.hpp"
 #include "eigenquad/pipeline.hpp"
+#include "eigenquad/remesh.hpp"
 
 using namespace eigenquad;
 
@@ -293,4 +298,87 @@ TEST(Pipeline, FieldCellsAreEachFieldsOwnComplexAtItsLevel) {
   auto none = p.fieldCells(ep, 5, 4, stepsOf);
   ASSERT_TRUE(none.ok());
   EXPECT_TRUE(none->empty());
+}
+
+namespace {
+// m with its faces in a shuffled order (a fixed seed), each face's corners kept.
+Mesh shuffledFaces(const Mesh& m) {
+  std::vector<std::size_t> order(m.faceCount());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::mt19937 random(7);
+  std::shuffle(order.begin(), order.end(), random);
+  Mesh out = m;
+  for (std::size_t f = 0; f < order.size(); ++f)
+    for (int k = 0; k < 3; ++k) out.indices[3 * f + k] = m.corner(order[f], k);
+  return out;
+}
+}  // namespace
+
+// Faces that come scattered (the faces around a vertex far apart in the numbering) are
+// renumbered along a Morton curve, vertices and corners kept, faceOrder() naming each face's
+// given number; faces in a local order, or a mesh with a degenerate face, keep theirs. The
+// renumbered mesh remeshes into the same layout as the ordered one.
+TEST(Pipeline, ScatteredFacesAreRenumberedAlongACurve) {
+  const Mesh torus = makeTorus(80, 40);
+  ASSERT_GT(torus.faceCount(), 4096u);
+  Pipeline ordered;
+  ASSERT_TRUE(ordered.setMesh(torus).ok());
+  EXPECT_TRUE(ordered.faceOrder().empty()) << "the generated torus comes in rings";
+  EXPECT_EQ(ordered.mesh()->indices, torus.indices);
+  EXPECT_EQ(ordered.log().back().detail.find("renumbered"), std::string::npos);
+
+  const Mesh shuffled = shuffledFaces(torus);
+  Pipeline p;
+  ASSERT_TRUE(p.setMesh(shuffled).ok());
+  const std::vector<int32_t>& order = p.faceOrder();
+  ASSERT_EQ(order.size(), shuffled.faceCount());
+  std::vector<int32_t> sorted = order;
+  std::sort(sorted.begin(), sorted.end());
+  for (std::size_t f = 0; f < sorted.size(); ++f) ASSERT_EQ(sorted[f], static_cast<int32_t>(f)) << "not a permutation";
+  const Mesh& m = *p.mesh();
+  EXPECT_EQ(m.positions, shuffled.positions);
+  for (std::size_t f = 0; f < m.faceCount(); ++f)
+    for (int k = 0; k < 3; ++k) ASSERT_EQ(m.corner(f, k), shuffled.corner(static_cast<std::size_t>(order[f]), k)) << "face " << f;
+  EXPECT_NE(p.log().back().detail.find("renumbered along a Morton curve"), std::string::npos) << p.log().back().detail;
+  // Consecutive faces now lie near each other: their centres a few edges apart, not across the torus.
+  auto medianGap = [&](const Mesh& x) {
+    std::vector<double> gaps;
+    for (std::size_t f = 0; f + 1 < x.faceCount(); ++f) {
+      double d2 = 0;
+      for (int a = 0; a < 3; ++a) {
+        const double ca = (x.position(x.corner(f, 0))[a] + x.position(x.corner(f, 1))[a] + x.position(x.corner(f, 2))[a]) / 3;
+        const double cb = (x.position(x.corner(f + 1, 0))[a] + x.position(x.corner(f + 1, 1))[a] + x.position(x.corner(f + 1, 2))[a]) / 3;
+        d2 += (cb - ca) * (cb - ca);
+      }
+      gaps.push_back(std::sqrt(d2));
+    }
+    std::nth_element(gaps.begin(), gaps.begin() + static_cast<std::ptrdiff_t>(gaps.size() / 2), gaps.end());
+    return gaps[gaps.size() / 2];
+  };
+  EXPECT_LT(medianGap(m), 0.1 * medianGap(shuffled));
+  // Set again, the renumbered mesh counts as ordered.
+  Pipeline again;
+  ASSERT_TRUE(again.setMesh(m).ok());
+  EXPECT_TRUE(again.faceOrder().empty());
+
+  // The same layout: the same quads and irregular vertices; the angles within 3 % (the
+  // relaxation's floating-point sums run in another order).
+  RemeshParams params;
+  params.field = 8;
+  params.d = 4;
+  auto a = remesh(ordered, params);
+  auto b = remesh(p, params);
+  ASSERT_TRUE(a.ok()) << a.error().message;
+  ASSERT_TRUE(b.ok()) << b.error().message;
+  EXPECT_TRUE(b->valid);
+  EXPECT_EQ(b->quality.faces, a->quality.faces);
+  EXPECT_EQ(b->quality.irregularVertices, a->quality.irregularVertices);
+  ASSERT_TRUE(a->quality.angleMeanDeviationDeg && b->quality.angleMeanDeviationDeg);
+  EXPECT_NEAR(*b->quality.angleMeanDeviationDeg, *a->quality.angleMeanDeviationDeg, 0.03 * *a->quality.angleMeanDeviationDeg);
+
+  // A degenerate face: the numbers stay (the operators' log names the face by its number).
+  Pipeline degenerate;
+  ASSERT_TRUE(degenerate.setMesh(shuffledFaces(torusWithSliver())).ok());
+  EXPECT_EQ(degenerate.report()->degenerateFaces, 1u);
+  EXPECT_TRUE(degenerate.faceOrder().empty());
 }
