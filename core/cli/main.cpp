@@ -762,7 +762,7 @@ int main(int argc, char** argv) {
   remeshCmd->add_flag("--fix-extraordinary", rm.fixExtraordinary, "relaxation keeps vertices of valence != 4 in place");
   remeshCmd->add_option("--snap", rm.snap,
                          "after the relaxation, pull quad corners onto input vertices farther than this fraction of the bounding-box "
-                         "diagonal from the quads (tips and rims the quads cut), e.g. 0.005 (0: off; closed components only)")
+                         "diagonal from the quads (tips and rims the quads cut), e.g. 0.004 (0: off; closed components only)")
       ->check(CLI::Range(0.0, eq::kMaxSnapTolerance))
       ->capture_default_str();
   decimal(remeshCmd->add_option("--fit", rm.fit,

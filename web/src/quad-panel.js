@@ -35,7 +35,7 @@ const ROWS = [
 ];
 
 /** Feature snapping's tolerance when the toggle is on (a fraction of the bounding-box diagonal). */
-export const SNAP_TOLERANCE = 0.005;
+export const SNAP_TOLERANCE = 0.004;
 /** Fitting rounds when the toggle is on (the README's figures are for 3). */
 export const FIT_ROUNDS = 3;
 
