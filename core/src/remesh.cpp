@@ -158,18 +158,26 @@ Status diagonalStage(RemeshResult& r, const Reference& reference) {
 
 Status finishStages(const QuadMesh& quads, const ReferenceSurface* surface, const Mesh& input, const RemeshParams& params,
                     RemeshResult& out, const std::function<void(const char*)>& onStage) {
+  return finishStages(quads.mesh, &quads.faceHint, false, surface, input, params, out, onStage);
+}
+
+Status finishStages(const Mesh& quads, const std::vector<int32_t>* startFaces, bool slideBoundary, const ReferenceSurface* surface,
+                    const Mesh& input, const RemeshParams& params, RemeshResult& out, const std::function<void(const char*)>& onStage) {
   auto starting = [&](const char* stage) {
     if (onStage) onStage(stage);
     return Clock::now();
   };
   if ((params.relax > 0 || params.snap > 0 || params.alignDiagonals) && surface == nullptr)
     return Error{ErrorCode::InvalidArgument, "the relaxation, snapping and diagonal alignment need the input's prepared surface"};
-  out.mesh = quads.mesh;
+  if (params.snap > 0 && slideBoundary)
+    return Error{ErrorCode::InvalidArgument, "feature snapping needs a closed surface; this quad mesh has a boundary"};
+  out.mesh = quads;
   RelaxStats rs;  // its lastFaces start the snapping's and the orthogonality steps' projections
   if (params.relax > 0) {
     const auto t0 = starting("relax");
     RelaxOptions ro = relaxOptionsOf(params);
-    ro.startFaces = &quads.faceHint;
+    ro.startFaces = startFaces;
+    ro.slideBoundary = slideBoundary;
     auto relaxed = relaxQuadMesh(out.mesh, *surface, {}, ro, &rs);
     if (!relaxed) return relaxed.error();
     out.mesh = std::move(relaxed.value());
@@ -181,7 +189,7 @@ Status finishStages(const QuadMesh& quads, const ReferenceSurface* surface, cons
   if (params.snap > 0) {
     const auto t0 = starting("snap");
     SnapStats ss;
-    auto snapped = snapToFeatures(out.mesh, *surface, snapOptionsOf(params, rs.lastFaces.empty() ? &quads.faceHint : &rs.lastFaces), &ss);
+    auto snapped = snapToFeatures(out.mesh, *surface, snapOptionsOf(params, rs.lastFaces.empty() ? startFaces : &rs.lastFaces), &ss);
     if (!snapped) return snapped.error();
     snappedCorners = std::move(ss.lockedCorners);
     out.mesh = std::move(snapped.value());
@@ -191,7 +199,7 @@ Status finishStages(const QuadMesh& quads, const ReferenceSurface* surface, cons
   if (runsOrthogonalize(params)) {
     const auto t0 = starting("orthogonalize");
     double before = 0;
-    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners, false, &before, &rs.lastFaces);
+    auto orthogonal = orthogonalizeStage(out.mesh, *surface, params, snappedCorners, slideBoundary, &before, &rs.lastFaces);
     if (!orthogonal) return orthogonal.error();
     out.angleBeforeOrthogonalizeDeg = before;
     out.mesh = std::move(orthogonal.value());
@@ -518,28 +526,15 @@ Result<RemeshResult> remeshComponent(const Mesh& part, const MeshReport& report,
     o.ringQuads = st.ringQuads;
     o.targetDoublings = attempt;
     res.mesh = std::move(reopened.value());
-    // The open input's closest-point index, once for the relaxation, the orthogonality steps,
-    // the alignment and the quality report (each built its own from `fine` before).
+    // The open input's closest-point index, once for the stages after the reopening
+    // (relaxation and orthogonality steps with boundary vertices sliding along its loops, the
+    // alignment, the fit, which keeps boundary vertices on them, Catmull-Clark) and the quality report.
     auto surface = ReferenceSurface::build(fine);
     if (!surface) return surface.error();
-    if (options.params.relax > 0) {
-      RelaxOptions ro = relaxOptionsOf(options.params);
-      ro.slideBoundary = true;
-      auto relaxed = relaxQuadMesh(res.mesh, *surface.value(), {}, ro);
-      if (!relaxed) return relaxed.error();
-      res.mesh = std::move(relaxed.value());
-    }
-    auto orthogonal = orthogonalizeStage(res.mesh, *surface.value(), options.params, {}, true);
-    if (!orthogonal) return orthogonal.error();
-    res.mesh = std::move(orthogonal.value());
-    if (Status aligned = diagonalStage(res, *surface.value()); !aligned) return aligned.error();
-    if (options.params.fit > 0)  // against the open surface; the boundary vertices stay on its loops
-      if (Status fit = fitStage(res, fine, options.params); !fit) return fit.error();
-    if (options.params.subdivide > 0) {
-      auto sub = catmullClark(res.mesh, options.params.subdivide);
-      if (!sub) return sub.error();
-      res.mesh = std::move(sub.value());
-    }
+    RemeshParams after = options.params;
+    after.snap = 0;  // closed components only
+    const Mesh reopenedMesh = std::move(res.mesh);
+    if (Status finished = finishStages(reopenedMesh, nullptr, true, surface.value().get(), fine, after, res); !finished) return finished.error();
     auto quality = measureQuadMesh(res.mesh, *surface.value());
     if (!quality) return quality.error();
     res.quality = std::move(quality.value());

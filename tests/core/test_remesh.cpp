@@ -1393,3 +1393,58 @@ TEST(RemeshComponents, AFailingComponentIsNamedOrSkippedWithKeepGoing) {
   EXPECT_EQ(analyzeMesh(kept->mesh).value().components, 1u);
   EXPECT_EQ(kept->quality.genus, 1);
 }
+
+// The stages after the resampling from a quad mesh alone, its boundary sliding (an open
+// component's reopened mesh): the boundary vertices move along the input's boundary and stay
+// on it, the corners of the square stay put, the interior is squared again, every stage is
+// logged; snapping is refused there (closed surfaces only).
+TEST(Remesh, FinishStagesSlideAnOpenMeshsBoundary) {
+  const Mesh input = makeGridDisk(24);
+  Mesh quads = eigenquad::testing::makeQuadGrid(8);
+  // Every vertex but the four corners shifted along the boundary or inside: uneven spacing.
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {
+    double& x = quads.positions[3 * v];
+    double& y = quads.positions[3 * v + 1];
+    const bool corner = (x == 0 || x == 1) && (y == 0 || y == 1);
+    if (corner) continue;
+    if (x > 0 && x < 1) x = x * x;
+    if (y > 0 && y < 1) y = std::sqrt(y);
+  }
+  auto surface = ReferenceSurface::build(input);
+  ASSERT_TRUE(surface.ok());
+  RemeshParams params;
+  params.relax = 20;
+  params.orthogonalize = 10;
+  params.fit = 0;
+  RemeshResult out;
+  ASSERT_TRUE(finishStages(quads, nullptr, true, surface.value().get(), input, params, out).ok());
+  ASSERT_EQ(out.mesh.vertexCount(), quads.vertexCount());
+  int slid = 0;
+  for (std::size_t v = 0; v < quads.vertexCount(); ++v) {
+    const auto before = quads.position(v), after = out.mesh.position(v);
+    const bool onX = before[0] == 0 || before[0] == 1, onY = before[1] == 0 || before[1] == 1;
+    if (onX && onY) {
+      EXPECT_EQ(after, before) << "corner " << v << " moved";
+    } else if (onX) {
+      EXPECT_NEAR(after[0], before[0], 1e-12) << "boundary vertex " << v << " left its side";
+      slid += std::abs(after[1] - before[1]) > 1e-3;
+    } else if (onY) {
+      EXPECT_NEAR(after[1], before[1], 1e-12) << "boundary vertex " << v << " left its side";
+      slid += std::abs(after[0] - before[0]) > 1e-3;
+    }
+    EXPECT_NEAR(after[2], 0.0, 1e-12);
+  }
+  EXPECT_GT(slid, 8) << "the boundary vertices did not slide towards even spacing";
+  for (const char* stage : {"relax", "orthogonalize", "diagonals"})
+    EXPECT_TRUE(std::any_of(out.timings.begin(), out.timings.end(), [&](const StageLogEntry& e) { return e.stage == stage; })) << stage;
+  ASSERT_TRUE(out.angleBeforeOrthogonalizeDeg.has_value());
+  auto q = measureQuadMesh(out.mesh, &input);
+  ASSERT_TRUE(q.ok());
+  EXPECT_LT(*q->angleMeanDeviationDeg, *out.angleBeforeOrthogonalizeDeg + 1e-9);
+  params.snap = 0.004;
+  RemeshResult refused;
+  const Status snapped = finishStages(quads, nullptr, true, surface.value().get(), input, params, refused);
+  ASSERT_FALSE(snapped.ok());
+  EXPECT_EQ(snapped.error().code, ErrorCode::InvalidArgument);
+  EXPECT_NE(snapped.error().message.find("closed surface"), std::string::npos) << snapped.error().message;
+}

@@ -107,6 +107,12 @@ Result<RemeshResult> remesh(Pipeline& pipeline, const RemeshParams& params);
 // as it starts (the web page's progress). Shared by remesh() and the WebAssembly module.
 Status finishStages(const QuadMesh& quads, const ReferenceSurface* surface, const Mesh& input, const RemeshParams& params,
                     RemeshResult& out, const std::function<void(const char*)>& onStage = {});
+// The same stages from a quad mesh alone: `startFaces` (one input face per vertex, or null) start
+// the relaxation's projections, and with `slideBoundary` its boundary vertices slide along the
+// input's boundary loops in the relaxation and the orthogonality steps (an open component's
+// reopened mesh; snapping, for closed surfaces only, is then refused).
+Status finishStages(const Mesh& quads, const std::vector<int32_t>* startFaces, bool slideBoundary, const ReferenceSurface* surface,
+                    const Mesh& input, const RemeshParams& params, RemeshResult& out, const std::function<void(const char*)>& onStage = {});
 
 // The relaxation a remesh runs: the params' iterations, step, fixed extraordinary vertices and
 // repair iterations (shared by remesh, open components and the web page's quad mesh).
