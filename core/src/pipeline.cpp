@@ -4,8 +4,8 @@
 #include <chrono>
 #include <cmath>
 #include <exception>
-#include <limits>
 #include <future>
+#include <limits>
 #include <type_traits>
 #include <utility>
 
