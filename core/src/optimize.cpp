@@ -661,10 +661,17 @@ class Optimizer {
     }
     if (Status st = cellsReset(); !st) return st;
     isQuad_.assign(cellSize_.size(), 0);
-    std::vector<std::vector<int32_t>> members(cellSize_.size());
-    for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
+    const std::vector<std::vector<int32_t>> members = cellMembers();
     detail::forEachIndex(members.size(), cellWorkers(), [&](std::size_t c, int worker) { isQuad_[c] = isQuadCell(members[c], worker); });
     return Status::success();
+  }
+
+  // Each cell's sub-triangles, ascending.
+  std::vector<std::vector<int32_t>> cellMembers() const {
+    std::vector<std::vector<int32_t>> members(cellSize_.size());
+    const std::size_t tris = o_.triangles.size() / 3;
+    for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
+    return members;
   }
 
   // New cell numbers: no change recorded, every search's last answer stale; the count checked.
@@ -1028,9 +1035,7 @@ class Optimizer {
 
   // Final cells: corners in order, side arcs, checked against the arcs' paths.
   Status assembleCells() {
-    const std::size_t tris = o_.triangles.size() / 3;
-    std::vector<std::vector<int32_t>> members(cellSize_.size());
-    for (std::size_t t = 0; t < tris; ++t) members[o_.cellOfTriangle[t]].push_back(static_cast<int32_t>(t));
+    const std::vector<std::vector<int32_t>> members = cellMembers();
     std::vector<std::vector<int32_t>> arcsOf(o_.criticalPoints.size());
     for (std::size_t a = 0; a < o_.arcs.size(); ++a) arcsOf[o_.arcs[a].saddle].push_back(static_cast<int32_t>(a));
     o_.cells.assign(members.size(), BaseCell{});
@@ -1150,7 +1155,7 @@ class Optimizer {
     const std::size_t tris = o_.triangles.size() / 3;
     std::vector<int32_t> number(cellSize_.size(), kNone);
     int32_t next = 0;
-    for (std::size_t k = 0; k < tris && static_cast<std::size_t>(next) < number.size(); ++k) {
+    for (std::size_t k = 0; k < tris; ++k) {
       int32_t& n = number[o_.cellOfTriangle[order_.triangle(k)]];
       if (n == kNone) n = next++;
     }
@@ -1550,7 +1555,6 @@ class Optimizer {
     std::vector<int32_t> scratch, nodeCount, nodeLocal;
     std::vector<char> inCell;
   } helperScratch_;
-  int cellThreads_ = 1;
   bool keepSaddleOrder_ = true;
 };
 

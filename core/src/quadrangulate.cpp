@@ -2,7 +2,6 @@
 
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
-#include <optional>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -27,7 +26,6 @@ double dist(const Vec3& a, const Vec3& b) {
   return std::sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) + (a[2] - b[2]) * (a[2] - b[2]));
 }
 
-// The angle at a in triangle (a, b, c), robust for short edges.
 // tan(a / 2) of the angle a at corner a of triangle (a, b, c), without trigonometry: with
 // s = |u x v| and c = u . v (u, v the edges from a), tan(a / 2) = s / (|u||v| + c) =
 // (|u||v| - c) / s, whichever does not cancel (bunny00's cells: atan2 and tan were a tenth of
