@@ -89,18 +89,11 @@ export async function openPage(query = '') {
   return { page, problems };
 }
 
-/**
- * Waits for the status line to reach `stage` and returns its text as it was then (read in the
- * same check: a stage the page leaves quickly, such as a remesh that ends while the text is
- * fetched, cannot slip away between the two); on timeout says where it got stuck.
- */
+/** Waits for the status line to reach `stage`; on timeout says where it got stuck. */
 export async function waitForStage(page, stage) {
+  const status = page.locator(`[data-testid=status][data-stage=${stage}]`);
   try {
-    const text = await page.waitForFunction((wanted) => {
-      const status = document.querySelector('[data-testid=status]');
-      return status && status.dataset.stage === wanted ? status.textContent : false;
-    }, stage, { timeout: STAGE_TIMEOUT_MS });
-    return (await text.jsonValue()).trim();
+    await status.waitFor({ timeout: STAGE_TIMEOUT_MS });
   } catch (error) {
     const now = page.locator('[data-testid=status]');
     throw new Error(
@@ -108,6 +101,7 @@ export async function waitForStage(page, stage) {
       { cause: error },
     );
   }
+  return (await status.textContent()).trim();
 }
 
 /** The quad mesh's quality report (the CLI's `remesh --report` keys). */
